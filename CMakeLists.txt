@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.25)
+# C is enabled because idlc emits C sources for the DDS types.
+project(buckrl VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(BUCKRL_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(BUCKRL_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(CycloneDDS REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(fmt REQUIRED)
+
+# Where scenario and config files live; the CLI also honours BUCKRL_DATA_DIR at run time.
+set(BUCKRL_DATA_DIR "${CMAKE_SOURCE_DIR}/deploy")
+
+enable_testing()
+include(GoogleTest)
+
+# buckrl_test(NAME SOURCES... LIBS ...): one GoogleTest executable registered with CTest.
+function(buckrl_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+endfunction()
+
+add_subdirectory(common)
+add_subdirectory(tools)
+add_subdirectory(tests)

@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# buckrl bootstrap: installs missing Debian packages, builds in build/, then runs a command.
+#   ./buckrl.sh build            install + configure + build (Release)
+#   ./buckrl.sh test             build, then the whole CTest suite
+#   ./buckrl.sh train [ARGS...]  build, then `buckrl train ARGS...`
+#   ./buckrl.sh bench            build, then the benchmarks
+#   ./buckrl.sh <cmd> [ARGS...]  build, then `buckrl <cmd> ARGS...` (eval, monitor, ...)
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+build_dir="${BUCKRL_BUILD_DIR:-$root/build}"
+
+# Debian 12 package names; keep in step with the find_package calls in CMakeLists.txt.
+packages=(
+  build-essential cmake pkg-config
+  libeigen3-dev libsundials-dev
+  cyclonedds-dev cyclonedds-tools
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
+  gnuplot-nox
+)
+
+log() { printf 'buckrl.sh: %s\n' "$*" >&2; }
+
+install_missing() {
+  local missing=()
+  local p
+  for p in "${packages[@]}"; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+      missing+=("$p")
+    fi
+  done
+  [ "${#missing[@]}" -eq 0 ] && return 0
+  local sudo=()
+  if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null 2>&1; then
+      sudo=(sudo)
+    else
+      log "missing packages: ${missing[*]}"
+      log "not root and no sudo: install them as root with: apt-get install ${missing[*]}"
+      exit 1
+    fi
+  fi
+  log "installing: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo[@]}" apt-get update -qq >/dev/null
+  "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+build() {
+  install_missing
+  if [ ! -f "$build_dir/CMakeCache.txt" ]; then
+    cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  fi
+  cmake --build "$build_dir" --parallel "$(nproc)" -- --no-print-directory | grep -vE '^\[ *[0-9]+%\]|^Consolidate|^-- ' || true
+  # grep swallows cmake's status; re-check it so a broken build stops here.
+  cmake --build "$build_dir" --parallel "$(nproc)" >/dev/null
+}
+
+cmd="${1:-help}"
+[ $# -gt 0 ] && shift
+case "$cmd" in
+  build) build ;;
+  test)
+    build
+    cd "$build_dir"
+    exec ctest --output-on-failure --timeout 1500 -j "$(nproc)" "$@"
+    ;;
+  bench)
+    build
+    exec "$build_dir/bin/buckrl-bench" "$@"
+    ;;
+  help | -h | --help)
+    sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'
+    ;;
+  *)
+    build
+    exec "$build_dir/bin/buckrl" "$cmd" "$@"
+    ;;
+esac

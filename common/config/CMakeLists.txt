@@ -1,0 +1,5 @@
+add_library(buckrl_config toml_reader.cpp loaders.cpp)
+target_include_directories(buckrl_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(buckrl_config PUBLIC tomlplusplus::tomlplusplus buckrl_sim buckrl_control fmt::fmt)
+
+buckrl_test(config_test SOURCES toml_reader_test.cpp LIBS buckrl_config)

@@ -1,0 +1,5 @@
+add_library(buckrl_control pi.cpp)
+target_include_directories(buckrl_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(buckrl_control PUBLIC fmt::fmt)
+
+buckrl_test(control_test SOURCES pi_test.cpp LIBS buckrl_control)

@@ -1,0 +1,30 @@
+#pragma once
+/// The controller interface every voltage controller implements: the PI baseline, open-loop
+/// duty, and the learned DQN policy. Sampled measurements in, duty out, once per control period.
+
+#include <memory>
+#include <string>
+
+namespace buckrl::control {
+
+/// What a digital controller samples at the start of a control period.
+struct Measurement {
+  double time_s = 0.0;  ///< Sampling instant (s).
+  double vo_v = 0.0;    ///< Output voltage (V).
+  double il_a = 0.0;    ///< Inductor current (A), valley value in trailing-edge PWM.
+  double vin_v = 0.0;   ///< Input voltage (V).
+};
+
+/// Contract: `update` is called exactly once per control period, in time order, after `reset`;
+/// it returns the duty in [0, 1] for the period that starts at `m.time_s`. Not thread-safe.
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  /// Clears internal state (integrators, histories) before an episode.
+  virtual void reset() = 0;
+  virtual double update(const Measurement& m) = 0;
+  /// Short label used in tables and plot legends.
+  virtual std::string name() const = 0;
+};
+
+}  // namespace buckrl::control

@@ -1,0 +1,52 @@
+#pragma once
+/// The double-loop (cascaded) PI of Table II: the voltage PI sets a limited current reference,
+/// the current PI sets the duty in [0, 1]; both integrators have clamping anti-windup.
+
+#include <string>
+
+#include "control/controller.hpp"
+
+namespace buckrl::control {
+
+struct PiConfig {
+  double kvp = 0.33;          ///< Voltage loop proportional gain (A/V).
+  double kvi = 40.0;          ///< Voltage loop integral gain (A/(V s)).
+  double kcp = 0.09;          ///< Current loop proportional gain (1/A), unit carrier.
+  double kci = 35.0;          ///< Current loop integral gain (1/(A s)).
+  double vref_v = 100.0;      ///< Voltage reference (V).
+  double current_max_a = 20.0;  ///< Upper limit of the current reference (A).
+  double current_min_a = 0.0;   ///< Lower limit of the current reference (A).
+  double sample_period_s = 50e-6;  ///< Integration step of the discrete integrators (s).
+};
+
+/// Returns an empty string when `c` is usable, else the reason naming the field.
+std::string validate(const PiConfig& c);
+
+class DoubleLoopPi final : public Controller {
+ public:
+  explicit DoubleLoopPi(const PiConfig& config);
+  void reset() override;
+  double update(const Measurement& m) override;
+  std::string name() const override { return "pi"; }
+  double current_reference_a() const { return iref_a_; }
+
+ private:
+  PiConfig c_;
+  double voltage_integral_a_ = 0.0;  // integral part of the current reference (A)
+  double current_integral_ = 0.0;    // integral part of the duty (1)
+  double iref_a_ = 0.0;
+};
+
+/// Open loop: the same duty every period.
+class ConstantDuty final : public Controller {
+ public:
+  explicit ConstantDuty(double duty);
+  void reset() override {}
+  double update(const Measurement&) override { return duty_; }
+  std::string name() const override;
+
+ private:
+  double duty_;
+};
+
+}  // namespace buckrl::control

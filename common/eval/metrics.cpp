@@ -1,0 +1,117 @@
+#include "eval/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace buckrl::eval {
+
+double time_optimal_deviation_v(double di_a, double inductance_h, double capacitance_f,
+                                double vin_v, double vo_v) {
+  const double slew_v = di_a > 0.0 ? vin_v - vo_v : vo_v;
+  return inductance_h * di_a * di_a / (2.0 * capacitance_f * slew_v);
+}
+
+double sampling_delay_deviation_v(double di_a, double capacitance_f, double period_s) {
+  return std::abs(di_a) * period_s / capacitance_f;
+}
+
+namespace {
+
+struct Event {
+  std::string kind;
+  double t_s, before, after;
+};
+
+std::vector<Event> events_of(const Scenario& s) {
+  std::vector<Event> ev{{"startup", 0.0, 0.0, s.vref_v}};
+  const auto& load = s.load_w.steps();
+  for (size_t i = 1; i < load.size(); ++i)
+    ev.push_back({"load", load[i].t_s, load[i - 1].value, load[i].value});
+  const auto& vin = s.vin_v.steps();
+  for (size_t i = 1; i < vin.size(); ++i)
+    ev.push_back({"vin", vin[i].t_s, vin[i - 1].value, vin[i].value});
+  std::sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.t_s < b.t_s; });
+  return ev;
+}
+
+}  // namespace
+
+Metrics compute_metrics(const Scenario& s, const RunResult& run) {
+  Metrics m;
+  m.complete = run.status == RunStatus::kOk;
+  const std::vector<Event> ev = events_of(s);
+  const auto& tr = run.trace;
+  const double vref = s.vref_v;
+  for (size_t e = 0; e < ev.size(); ++e) {
+    EventMetrics em;
+    em.kind = ev[e].kind;
+    em.t_s = ev[e].t_s;
+    em.before = ev[e].before;
+    em.after = ev[e].after;
+    em.t_end_s = e + 1 < ev.size() ? ev[e + 1].t_s : s.t_end_s;
+    if (em.kind == "startup") em.before = 0.0;
+    // Points of the window [t_s, t_end_s]; an event at a point belongs to the later window.
+    auto first = std::lower_bound(tr.begin(), tr.end(), em.t_s,
+                                  [](const TracePoint& p, double t) { return p.t_s < t; });
+    auto last = std::upper_bound(tr.begin(), tr.end(), em.t_end_s,
+                                 [](double t, const TracePoint& p) { return t < p.t_s; });
+    if (first == last) {
+      m.events.push_back(em);
+      continue;
+    }
+    const bool startup = em.kind == "startup";
+    double peak = 0.0;
+    std::optional<double> last_out_1, last_out_02;
+    for (auto it = first; it != last; ++it) {
+      const double err = it->vo_v - vref;
+      peak = std::max(peak, startup ? err : std::abs(err));
+      if (startup && !em.rise_time_s && std::abs(err) <= 0.01 * vref) em.rise_time_s = it->t_s - em.t_s;
+      if (std::abs(err) > 0.01 * vref) last_out_1 = it->t_s;
+      if (std::abs(err) > 0.002 * vref) last_out_02 = it->t_s;
+      if (it != first) {
+        const auto& a = *(it - 1);
+        em.iae_v_s += 0.5 * (std::abs(a.vo_v - vref) + std::abs(err)) * (it->t_s - a.t_s);
+      }
+    }
+    em.peak_deviation_v = std::max(peak, 0.0);
+    em.peak_deviation_pct = 100.0 * em.peak_deviation_v / vref;
+    const double t_last = (last - 1)->t_s;
+    const bool reached_end = t_last >= em.t_end_s - 1e-9;
+    auto settle = [&](const std::optional<double>& out) -> std::optional<double> {
+      if (!reached_end) return std::nullopt;
+      if (!out) return 0.0;
+      if (*out >= t_last) return std::nullopt;  // still outside at the end
+      return *out - em.t_s;
+    };
+    em.settling_1pct_s = settle(last_out_1);
+    em.settling_0p2pct_s = settle(last_out_02);
+
+    const double window = em.t_end_s - em.t_s;
+    const double tail = window < 0.02 ? 0.5 * window : 0.01;
+    double sum = 0.0, vmax = -1e300, vmin = 1e300;
+    long n = 0;
+    for (auto it = first; it != last; ++it) {
+      if (it->t_s < em.t_end_s - tail) continue;
+      sum += it->vo_v - vref;
+      vmax = std::max(vmax, it->vo_v);
+      vmin = std::min(vmin, it->vo_v);
+      ++n;
+    }
+    if (n > 0) {
+      em.ss_mean_error_v = sum / n;
+      em.ss_ripple_pp_v = vmax - vmin;
+    }
+    if (em.kind == "load") {
+      const double di = (em.after - em.before) / vref;
+      const double vin = s.vin_v.value_at(em.t_s);
+      em.bound_v = time_optimal_deviation_v(di, s.plant.inductance_h, s.plant.capacitance_f, vin, vref);
+      em.bound_sampled_v =
+          *em.bound_v + sampling_delay_deviation_v(di, s.plant.capacitance_f, s.plant.period_s());
+      if (*em.bound_v > 0.0) em.bound_ratio = em.peak_deviation_v / *em.bound_v;
+    }
+    m.events.push_back(em);
+  }
+  return m;
+}
+
+}  // namespace buckrl::eval

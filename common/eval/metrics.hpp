@@ -1,0 +1,50 @@
+#pragma once
+/// Transient and steady-state metrics per scenario event, each load transient beside the
+/// time-optimal bound on its deviation (REFERENCE section 2).
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "eval/runner.hpp"
+#include "eval/scenario.hpp"
+
+namespace buckrl::eval {
+
+/// Least possible peak deviation (V) after a CPL current step `di_a` (A): the inductor current
+/// slews at most at (Vin - Vo)/L up and Vo/L down, so the capacitor must supply or absorb the
+/// difference: L dI^2 / (2 C (Vin - Vo)) for a step up, L dI^2 / (2 C Vo) for a step down.
+double time_optimal_deviation_v(double di_a, double inductance_h, double capacitance_f,
+                                double vin_v, double vo_v);
+/// What a controller that sees the step one period late adds: |dI| T / C (V).
+double sampling_delay_deviation_v(double di_a, double capacitance_f, double period_s);
+
+struct EventMetrics {
+  std::string kind;      ///< "startup", "load" or "vin".
+  double t_s = 0.0;      ///< Event time (s).
+  double t_end_s = 0.0;  ///< End of the window the metrics cover (next event or horizon).
+  double before = 0.0;   ///< Previous value (W for load, V for vin and startup).
+  double after = 0.0;
+  double peak_deviation_v = 0.0;  ///< max |vo - Vref| in the window; startup: overshoot >= 0.
+  double peak_deviation_pct = 0.0;
+  std::optional<double> rise_time_s;       ///< Startup: first entry into +-1 % of Vref.
+  std::optional<double> settling_1pct_s;   ///< Time after the event of the last exit from +-1 %.
+  std::optional<double> settling_0p2pct_s; ///< Same for +-0.2 %; unset if never settled.
+  double ss_mean_error_v = 0.0;   ///< Mean of vo - Vref over the window's steady tail.
+  double ss_ripple_pp_v = 0.0;    ///< max - min of vo over the steady tail.
+  double iae_v_s = 0.0;           ///< Integral of |vo - Vref| over the window (V s).
+  std::optional<double> bound_v;          ///< Time-optimal least peak deviation (load events).
+  std::optional<double> bound_sampled_v;  ///< Bound plus one period of sampling delay.
+  std::optional<double> bound_ratio;      ///< peak_deviation_v / bound_v.
+};
+
+struct Metrics {
+  std::vector<EventMetrics> events;
+  bool complete = true;  ///< False when the run stopped early (metrics cover what ran).
+};
+
+/// Computes the metrics of `run` on `s`. The steady tail is the last 10 ms of each window, or
+/// its second half when the window is shorter than 20 ms.
+Metrics compute_metrics(const Scenario& s, const RunResult& run);
+
+}  // namespace buckrl::eval

@@ -1,0 +1,190 @@
+#include "eval/report.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+namespace buckrl::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string opt_ms(const std::optional<double>& v) {
+  return v ? fmt::format("{:.2f}", *v * 1e3) : std::string("-");
+}
+std::string opt_v(const std::optional<double>& v, const char* f = "{:.2f}") {
+  return v ? fmt::format(fmt::runtime(f), *v) : std::string("-");
+}
+nlohmann::json opt_json(const std::optional<double>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+std::string event_label(const EventMetrics& e) {
+  if (e.kind == "startup") return fmt::format("startup 0->{:g}V", e.after);
+  if (e.kind == "load") return fmt::format("{:g}->{:g}W @{:g}s", e.before, e.after, e.t_s);
+  return fmt::format("Vin {:g}->{:g}V @{:g}s", e.before, e.after, e.t_s);
+}
+}  // namespace
+
+std::string format_table(const Scenario& s, const std::vector<Evaluated>& results) {
+  std::string out = fmt::format("scenario {} ({}), Vref {:g} V, {:g} s\n", s.name, s.file,
+                                s.vref_v, s.t_end_s);
+  out += fmt::format("{:<12} {:<22} {:>9} {:>7} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>7}\n",
+                     "controller", "event", "peak[V]", "peak%", "ts1%[ms]", "ts.2%[ms]",
+                     "ss_err[V]", "ripple[V]", "IAE[mVs]", "bound[V]", "ratio");
+  for (const auto& r : results) {
+    for (const auto& e : r.metrics.events) {
+      out += fmt::format("{:<12} {:<22} {:>9.3f} {:>7.2f} {:>8} {:>8} {:>9.3f} {:>9.3f} {:>8.2f} {:>8} {:>7}\n",
+                         r.run.controller, event_label(e), e.peak_deviation_v,
+                         e.peak_deviation_pct, opt_ms(e.settling_1pct_s),
+                         opt_ms(e.settling_0p2pct_s), e.ss_mean_error_v, e.ss_ripple_pp_v,
+                         e.iae_v_s * 1e3, opt_v(e.bound_v, "{:.3f}"), opt_v(e.bound_ratio, "{:.1f}"));
+    }
+    if (r.run.status != RunStatus::kOk)
+      out += fmt::format("{:<12} status {}: {}\n", r.run.controller, to_string(r.run.status),
+                         r.run.message);
+  }
+  return out;
+}
+
+nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results) {
+  nlohmann::json j;
+  j["scenario"] = {{"name", s.name}, {"file", s.file}, {"t_end_s", s.t_end_s}, {"vref_v", s.vref_v},
+                   {"plant",
+                    {{"vin_v", s.plant.vin_v},
+                     {"inductance_h", s.plant.inductance_h},
+                     {"capacitance_f", s.plant.capacitance_f},
+                     {"load_resistance_ohm", std::isfinite(s.plant.load_resistance_ohm)
+                                                 ? nlohmann::json(s.plant.load_resistance_ohm)
+                                                 : nlohmann::json(nullptr)},
+                     {"inductor_resistance_ohm", s.plant.inductor_resistance_ohm},
+                     {"cpl_vmin_v", s.plant.cpl_vmin_v},
+                     {"switching_frequency_hz", s.plant.switching_frequency_hz},
+                     {"topology", s.plant.topology == sim::Topology::kDiode ? "diode" : "synchronous"}}}};
+  j["results"] = nlohmann::json::array();
+  for (const auto& r : results) {
+    nlohmann::json ev = nlohmann::json::array();
+    for (const auto& e : r.metrics.events) {
+      ev.push_back({{"kind", e.kind},
+                    {"t_s", e.t_s},
+                    {"t_end_s", e.t_end_s},
+                    {"before", e.before},
+                    {"after", e.after},
+                    {"peak_deviation_v", e.peak_deviation_v},
+                    {"peak_deviation_pct", e.peak_deviation_pct},
+                    {"rise_time_s", opt_json(e.rise_time_s)},
+                    {"settling_1pct_s", opt_json(e.settling_1pct_s)},
+                    {"settling_0p2pct_s", opt_json(e.settling_0p2pct_s)},
+                    {"ss_mean_error_v", e.ss_mean_error_v},
+                    {"ss_ripple_pp_v", e.ss_ripple_pp_v},
+                    {"iae_v_s", e.iae_v_s},
+                    {"bound_v", opt_json(e.bound_v)},
+                    {"bound_sampled_v", opt_json(e.bound_sampled_v)},
+                    {"bound_ratio", opt_json(e.bound_ratio)}});
+    }
+    j["results"].push_back({{"controller", r.run.controller},
+                            {"status", to_string(r.run.status)},
+                            {"message", r.run.message},
+                            {"complete", r.metrics.complete},
+                            {"wall_s", r.run.wall_s},
+                            {"events", ev}});
+  }
+  return j;
+}
+
+void write_trace_csv(const std::string& path, const RunResult& run) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error(fmt::format("cannot write {}", path));
+  std::fputs("t_s,vo_v,il_a,duty,p_cpl_w,vin_v,d1_a_per_s,d2_v_per_s\n", f);
+  for (const auto& p : run.trace)
+    fmt::print(f, "{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", p.t_s, p.vo_v,
+               p.il_a, p.duty, p.p_cpl_w, p.vin_v, p.d1_a_per_s, p.d2_v_per_s);
+  const bool failed = std::ferror(f) != 0;
+  if (std::fclose(f) != 0 || failed) throw std::runtime_error(fmt::format("error writing {}", path));
+}
+
+void plot_runs(const std::string& path, const Scenario& s, const std::vector<Evaluated>& results,
+               const PlotOptions& options) {
+  const bool svg = path.ends_with(".svg");
+  if (!svg && !path.ends_with(".png"))
+    throw std::runtime_error(fmt::format("plot {}: the name must end in .png or .svg", path));
+  const fs::path dir = fs::temp_directory_path() /
+                       fmt::format("buckrl-plot-{}-{}", ::getpid(), std::rand());
+  fs::create_directories(dir);
+  std::vector<std::string> csv;
+  for (size_t i = 0; i < results.size(); ++i) {
+    csv.push_back((dir / fmt::format("run{}.csv", i)).string());
+    write_trace_csv(csv.back(), results[i].run);
+  }
+  std::vector<double> load_events;
+  for (size_t i = 1; i < s.load_w.steps().size(); ++i) load_events.push_back(s.load_w.steps()[i].t_s);
+  const int zooms = static_cast<int>(load_events.size());
+  const int rows = zooms > 0 ? 3 : 2;
+
+  std::string gp;
+  gp += svg ? "set terminal svg size 1400,1000 dynamic font 'Sans,12' background '#ffffff'\n"
+            : "set terminal pngcairo size 1400,1000 font 'Sans,11'\n";
+  gp += fmt::format("set output '{}'\n", path);
+  gp += "set datafile separator ','\nset grid lc rgb '#dddddd'\nset key top right\n";
+  gp += "set style line 1 lw 2 lc rgb '#1f77b4'\nset style line 2 lw 2 lc rgb '#d62728'\n";
+  gp += "set style line 3 lw 2 lc rgb '#2ca02c'\nset style line 4 lw 2 lc rgb '#9467bd'\n";
+  gp += fmt::format("set multiplot title '{}'\n",
+                    options.title.empty() ? s.name + ": " + s.description : options.title);
+  auto plot_cmd = [&](const char* column, const char* extra) {
+    std::string c = "plot ";
+    for (size_t i = 0; i < csv.size(); ++i)
+      c += fmt::format("{}'{}' using 1:{} with lines ls {} title '{}'", i ? ", " : "", csv[i], column,
+                       i % 4 + 1, results[i].run.controller);
+    return c + extra + "\n";
+  };
+  const double h = 1.0 / rows;
+  // Row 1: vo over the whole run with the +-1 % band.
+  gp += fmt::format("set size 1,{0}\nset origin 0,{1}\n", h, 1.0 - h);
+  gp += "set ylabel 'v_o [V]'\nset xlabel 't [s]'\n";
+  gp += fmt::format("set xrange [0:{}]\nset yrange [*:*]\n", s.t_end_s);
+  gp += plot_cmd("2", fmt::format(", {0} with lines dt 2 lc rgb '#888888' title '±1 %', {1} with lines dt 2 lc rgb '#888888' notitle",
+                                  s.vref_v * 1.01, s.vref_v * 0.99).c_str());
+  // Row 2: one zoom per load event, with the time-optimal bound as dashed limits.
+  for (int z = 0; z < zooms; ++z) {
+    const double t0 = load_events[z];
+    const double before = s.load_w.value_at(t0 - 1e-12), after = s.load_w.value_at(t0);
+    const double di = (after - before) / s.vref_v;
+    const double bound = time_optimal_deviation_v(di, s.plant.inductance_h, s.plant.capacitance_f,
+                                                  s.vin_v.value_at(t0), s.vref_v);
+    const double bound_v = di > 0 ? s.vref_v - bound : s.vref_v + bound;
+    gp += fmt::format("set size {0},{1}\nset origin {2},{3}\n", 1.0 / zooms, h, z * 1.0 / zooms, h * (rows - 2));
+    gp += fmt::format("set xrange [{}:{}]\nset yrange [*:*]\n", t0 - 0.2 * options.zoom_half_width_s,
+                      t0 + options.zoom_half_width_s);
+    gp += fmt::format("set title '{:g} -> {:g} W at {:g} s'\n", before, after, t0);
+    gp += plot_cmd("2", fmt::format(", {} with lines dt 3 lw 2 lc rgb '#ff7f0e' title 'time-optimal bound {:.2f} V'",
+                                    bound_v, bound).c_str());
+    gp += "unset title\n";
+  }
+  // Last row: inductor current.
+  gp += fmt::format("set size 1,{}\nset origin 0,0\n", h);
+  gp += fmt::format("set xrange [0:{}]\nset yrange [*:*]\nset ylabel 'i_L [A]'\n", s.t_end_s);
+  gp += plot_cmd("3", "");
+  gp += "unset multiplot\n";
+
+  const std::string script = (dir / "plot.gp").string();
+  {
+    std::ofstream f(script);
+    f << gp;
+    if (!f) throw std::runtime_error(fmt::format("cannot write {}", script));
+  }
+  const int rc = std::system(fmt::format("gnuplot '{}' 2>'{}/gnuplot.err'", script, dir.string()).c_str());
+  std::string err;
+  {
+    std::ifstream e(dir / "gnuplot.err");
+    err.assign(std::istreambuf_iterator<char>(e), {});
+  }
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  if (rc != 0)
+    throw std::runtime_error(fmt::format("gnuplot failed for {} (install gnuplot-nox): {}", path, err));
+}
+
+}  // namespace buckrl::eval

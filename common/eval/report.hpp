@@ -1,0 +1,40 @@
+#pragma once
+/// Human and machine outputs of an evaluation: a terminal table, JSON, CSV traces, plots.
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "eval/metrics.hpp"
+#include "eval/runner.hpp"
+#include "eval/scenario.hpp"
+
+namespace buckrl::eval {
+
+struct Evaluated {
+  RunResult run;
+  Metrics metrics;
+};
+
+/// Fixed-width table, one row per controller and event.
+std::string format_table(const Scenario& s, const std::vector<Evaluated>& results);
+
+/// JSON of the scenario, each controller's status and metrics; absent values are null.
+nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results);
+
+/// Writes the trace as CSV with a header row; throws std::runtime_error on I/O failure.
+void write_trace_csv(const std::string& path, const RunResult& run);
+
+struct PlotOptions {
+  std::string title;
+  double zoom_half_width_s = 0.01;  ///< Half-width of the per-event zoom panels (s).
+};
+
+/// Plots vo and iL of every run against time (PNG if `path` ends in .png, SVG if .svg), with a
+/// zoom panel per load event and the time-optimal bound marked. Runs gnuplot; throws
+/// std::runtime_error naming the problem if it is missing or fails.
+void plot_runs(const std::string& path, const Scenario& s, const std::vector<Evaluated>& results,
+               const PlotOptions& options);
+
+}  // namespace buckrl::eval

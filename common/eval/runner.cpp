@@ -1,0 +1,82 @@
+#include "eval/runner.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace buckrl::eval {
+
+std::string_view to_string(RunStatus s) {
+  switch (s) {
+    case RunStatus::kOk: return "ok";
+    case RunStatus::kCollapsed: return "collapsed";
+    case RunStatus::kDiverged: return "diverged";
+    case RunStatus::kSolverFailed: return "solver_failed";
+  }
+  return "?";
+}
+
+RunResult run_scenario(const Scenario& s, control::Controller& controller,
+                       const sim::SimulatorOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  RunResult r;
+  r.controller = controller.name();
+  sim::Simulator simulator(s.plant, s.load_w, s.vin_v, options);
+  const double period = simulator.period_s();
+  const long periods = std::lround(s.t_end_s / period);
+  r.trace.reserve(static_cast<size_t>(periods) * 2 * options.observe_per_segment + 1);
+
+  sim::PlantState x;
+  double duty = 0.0;
+  bool bad = false;
+  bool was_up = false;
+  const sim::Observer observer = [&](double t, const sim::PlantState& st,
+                                     const sim::SegmentInput& u) {
+    if (bad) return;
+    if (!std::isfinite(st.vo_v) || !std::isfinite(st.il_a) || std::abs(st.vo_v) > 3.0 * u.vin_v ||
+        std::abs(st.il_a) > 1e3) {
+      bad = true;
+      r.status = RunStatus::kDiverged;
+      r.message = fmt::format("state left the physical range at t = {:.6f} s", t);
+      return;
+    }
+    sim::SegmentInput avg = u;
+    avg.mu = duty;
+    sim::SegmentInput nominal_in = avg;
+    nominal_in.vin_v = s.nominal.vin_v;
+    if (s.nominal_p_cpl_w) nominal_in.p_cpl_w = *s.nominal_p_cpl_w;
+    const sim::Uncertainty d = sim::lumped_uncertainty(s.plant, avg, s.nominal, nominal_in, st);
+    r.trace.push_back({t, st.vo_v, st.il_a, duty, u.p_cpl_w, u.vin_v, d.d1_a_per_s, d.d2_v_per_s});
+    if (st.vo_v > s.plant.cpl_vmin_v) was_up = true;
+    if (was_up && st.vo_v < s.plant.cpl_vmin_v && r.status == RunStatus::kOk) {
+      bad = true;
+      r.status = RunStatus::kCollapsed;
+      r.message = fmt::format("output collapsed below the CPL cut-off {} V at t = {:.6f} s",
+                              s.plant.cpl_vmin_v, t);
+    }
+  };
+
+  controller.reset();
+  r.trace.push_back({0.0, x.vo_v, x.il_a, 0.0, s.load_w.value_at(0), s.vin_v.value_at(0), 0, 0});
+  for (long k = 0; k < periods && !bad; ++k) {
+    double t = k * period;  // from the index, so load steps land exactly on period boundaries
+    control::Measurement m{t, x.vo_v, x.il_a, simulator.vin_v(t)};
+    duty = controller.update(m);
+    if (!std::isfinite(duty)) {
+      r.status = RunStatus::kDiverged;
+      r.message = fmt::format("controller returned a non-finite duty at t = {:.6f} s", t);
+      break;
+    }
+    sim::AdvanceStatus st = simulator.step_period(duty, t, x, &observer);
+    if (!st.ok) {
+      r.status = RunStatus::kSolverFailed;
+      r.message = st.message;
+      break;
+    }
+  }
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+}  // namespace buckrl::eval

@@ -1,0 +1,130 @@
+#include "eval/scenario.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cstdlib>
+#include <filesystem>
+
+#include "config/loaders.hpp"
+#include "config/toml_reader.hpp"
+
+#ifndef BUCKRL_DATA_DIR
+#define BUCKRL_DATA_DIR "deploy"
+#endif
+
+namespace buckrl::eval {
+
+namespace fs = std::filesystem;
+using config::ConfigError;
+using config::TableReader;
+
+std::string parse_override(std::string_view text, std::pair<std::string, double>& out) {
+  const auto eq = text.find('=');
+  if (eq == std::string_view::npos || eq == 0) return "expected KEY=VALUE";
+  out.first = std::string(text.substr(0, eq));
+  const std::string value(text.substr(eq + 1));
+  char* end = nullptr;
+  out.second = std::strtod(value.c_str(), &end);
+  if (value.empty() || end != value.c_str() + value.size())
+    return fmt::format("value of {} is not a number: \"{}\"", out.first, value);
+  return {};
+}
+
+std::string scenario_dir() {
+  if (const char* d = std::getenv("BUCKRL_DATA_DIR"); d && *d) return std::string(d) + "/scenarios";
+  return std::string(BUCKRL_DATA_DIR) + "/scenarios";
+}
+
+std::vector<std::string> list_scenarios() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(scenario_dir(), ec))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+namespace {
+
+sim::StepSchedule read_steps(TableReader& root, const char* key, const char* value_key,
+                             double t_end_s, std::optional<double> initial) {
+  std::vector<sim::StepSchedule::Step> steps;
+  if (initial) steps.push_back({0.0, *initial});
+  for (TableReader& s : root.tables(key)) {
+    const double t = s.required_number("t_s");
+    const double v = s.required_number(value_key);
+    if (!std::isfinite(t) || t < 0.0) s.fail("t_s", "must be >= 0 and finite");
+    if (t > t_end_s) s.fail("t_s", fmt::format("step at {} s is after the end t_end_s = {} s", t, t_end_s));
+    if (!std::isfinite(v)) s.fail(value_key, "must be finite");
+    s.finish();
+    if (initial && t == 0.0) steps.front().value = v;
+    else steps.push_back({t, v});
+  }
+  if (auto e = sim::StepSchedule::validate(steps); !e.empty()) root.fail(key, e);
+  return sim::StepSchedule(std::move(steps));
+}
+
+}  // namespace
+
+Scenario load_scenario(const std::string& name_or_path, const Overrides& overrides) {
+  std::string path = name_or_path;
+  if (!name_or_path.ends_with(".toml")) {
+    path = scenario_dir() + "/" + name_or_path + ".toml";
+    if (!fs::exists(path)) {
+      std::string known;
+      for (const auto& n : list_scenarios()) known += (known.empty() ? "" : ", ") + n;
+      throw ConfigError(fmt::format("unknown scenario \"{}\" (known: {})", name_or_path, known));
+    }
+  }
+  if (!fs::exists(path)) throw ConfigError(fmt::format("{}: no such file", path));
+  toml::table doc = config::parse_file(path);
+  // Overrides go into [plant] before it is read, so they pass the same validation.
+  if (!overrides.empty()) {
+    if (!doc.contains("plant")) doc.insert("plant", toml::table{});
+    toml::table* plant = doc["plant"].as_table();
+    if (!plant) throw ConfigError(fmt::format("{}: plant: expected a table", path));
+    for (const auto& [k, v] : overrides) plant->insert_or_assign(k, v);
+  }
+
+  TableReader root(doc, path, "");
+  Scenario s;
+  s.file = path;
+  s.name = root.string("name", fs::path(path).stem().string());
+  s.description = root.string("description", "");
+  s.t_end_s = root.required_number("t_end_s");
+  if (!(s.t_end_s > 0.0) || !std::isfinite(s.t_end_s)) root.fail("t_end_s", "must be > 0");
+  s.vref_v = root.number("vref_v", s.vref_v);
+  if (!(s.vref_v > 0.0) || !std::isfinite(s.vref_v)) root.fail("vref_v", "must be > 0");
+
+  TableReader plant = root.table("plant");
+  s.plant = config::read_plant(plant, sim::PlantParams{});
+  if (s.plant.vin_v <= s.vref_v)
+    root.fail("plant.vin_v", fmt::format("Vin = {} V must exceed vref_v = {} V for a buck",
+                                         s.plant.vin_v, s.vref_v));
+  if (s.plant.cpl_vmin_v >= s.vref_v)
+    root.fail("plant.cpl_vmin_v", "must be below vref_v");
+  TableReader nominal = root.table("nominal");
+  if (nominal.has("p_cpl_w")) s.nominal_p_cpl_w = nominal.number("p_cpl_w", 0.0);
+  s.nominal = config::read_plant(nominal, sim::PlantParams{});
+
+  s.load_w = read_steps(root, "load", "p_w", s.t_end_s, std::nullopt);
+  for (const auto& st : s.load_w.steps())
+    if (st.value < 0.0) root.fail("load", fmt::format("power {} W at {} s is negative", st.value, st.t_s));
+  if (s.load_w.steps().front().t_s != 0.0) root.fail("load", "the first step must be at t_s = 0");
+  s.vin_v = read_steps(root, "vin", "vin_v", s.t_end_s, s.plant.vin_v);
+  for (const auto& st : s.vin_v.steps())
+    if (st.value <= s.vref_v)
+      root.fail("vin", fmt::format("Vin = {} V at {} s must exceed vref_v for a buck", st.value, st.t_s));
+
+  TableReader pi = root.table("pi");
+  control::PiConfig pi_defaults;
+  pi_defaults.vref_v = s.vref_v;
+  pi_defaults.sample_period_s = s.plant.period_s();
+  s.pi = config::read_pi(pi, pi_defaults);
+  root.finish();
+  return s;
+}
+
+}  // namespace buckrl::eval

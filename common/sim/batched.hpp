@@ -1,0 +1,63 @@
+#pragma once
+/// Many converters in structure-of-arrays form, one fixed-step RK4 kernel over all of them.
+///
+/// This is the training simulator: each lane is one environment with its own L, C, Vin, R,
+/// series resistance, CPL power and duty. Inputs change only at period boundaries (load steps
+/// of training episodes are drawn on the period grid). Switched fidelity integrates the on
+/// interval d T and the off interval (1 - d) T with the same number of substeps in every lane,
+/// each lane with its own step size, so edges are exact and the loop vectorizes. The diode
+/// topology clamps iL at 0 per substep (no event location: use the scalar integrators for DCM
+/// studies). No allocation in `step`.
+
+#include <Eigen/Core>
+
+#include "sim/plant.hpp"
+#include "sim/simulator.hpp"
+
+namespace buckrl::sim {
+
+class BatchedBuck {
+ public:
+  using Array = Eigen::ArrayXd;
+
+  /// `substeps` RK4 steps per interval (switched: per on and per off interval).
+  BatchedBuck(int num_envs, Fidelity fidelity, int substeps = 2);
+
+  int size() const { return static_cast<int>(il_.size()); }
+  Fidelity fidelity() const { return fidelity_; }
+
+  /// Sets lane `env`'s plant (all but switching frequency, which is shared: `period_s`).
+  void set_plant(int env, const PlantParams& p);
+  void set_load_w(int env, double p_cpl_w) { p_cpl_w_[env] = p_cpl_w; }
+  void set_vin_v(int env, double vin_v) { vin_v_[env] = vin_v; }
+  void set_state(int env, double il_a, double vo_v) {
+    il_[env] = il_a;
+    vo_[env] = vo_v;
+  }
+  void set_period_s(double period_s) { period_s_ = period_s; }
+  double period_s() const { return period_s_; }
+
+  const Array& il_a() const { return il_; }
+  const Array& vo_v() const { return vo_; }
+  const Array& load_w() const { return p_cpl_w_; }
+  const Array& vin_v() const { return vin_v_; }
+
+  /// Advances every lane by one period; `duty` has size() entries, clamped to [0, 1].
+  void step(const Eigen::Ref<const Array>& duty);
+
+ private:
+  void integrate(const Array& drive_v, const Array& h_s);
+
+  Fidelity fidelity_;
+  int substeps_;
+  double period_s_ = 50e-6;
+  Array il_, vo_;                                   // state
+  Array vin_v_, p_cpl_w_;                           // inputs
+  Array inv_l_, inv_c_, inv_r_, r_l_, vmin_v_;      // plant
+  Eigen::Array<bool, Eigen::Dynamic, 1> diode_;     // topology per lane
+  Array d_, drive_, zero_, h_;                      // per-period scratch
+  Array k1i_, k1v_, k2i_, k2v_, k3i_, k3v_, k4i_, k4v_, ti_, tv_;  // RK4 scratch
+  bool any_diode_ = false;
+};
+
+}  // namespace buckrl::sim

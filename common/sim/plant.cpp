@@ -1,0 +1,42 @@
+#include "sim/plant.hpp"
+
+#include <fmt/format.h>
+
+namespace buckrl::sim {
+
+namespace {
+bool positive_finite(double x) { return std::isfinite(x) && x > 0.0; }
+}  // namespace
+
+std::string validate(const PlantParams& p) {
+  if (!positive_finite(p.vin_v)) return fmt::format("vin_v must be > 0 and finite (got {})", p.vin_v);
+  if (!positive_finite(p.inductance_h))
+    return fmt::format("inductance_h must be > 0 and finite (got {})", p.inductance_h);
+  if (!positive_finite(p.capacitance_f))
+    return fmt::format("capacitance_f must be > 0 and finite (got {})", p.capacitance_f);
+  if (std::isnan(p.load_resistance_ohm) || p.load_resistance_ohm <= 0.0)
+    return fmt::format("load_resistance_ohm must be > 0 (inf for none; got {})",
+                       p.load_resistance_ohm);
+  if (!std::isfinite(p.inductor_resistance_ohm) || p.inductor_resistance_ohm < 0.0)
+    return fmt::format("inductor_resistance_ohm must be >= 0 and finite (got {})",
+                       p.inductor_resistance_ohm);
+  if (!positive_finite(p.cpl_vmin_v))
+    return fmt::format("cpl_vmin_v must be > 0 and finite (got {})", p.cpl_vmin_v);
+  if (!positive_finite(p.switching_frequency_hz))
+    return fmt::format("switching_frequency_hz must be > 0 and finite (got {})",
+                       p.switching_frequency_hz);
+  return {};
+}
+
+Uncertainty lumped_uncertainty(const PlantParams& actual, const SegmentInput& actual_input,
+                               const PlantParams& nominal, const SegmentInput& nominal_input,
+                               const PlantState& x) {
+  double dil = 0, dvo = 0, dil0 = 0, dvo0 = 0;
+  PlantState conducting = x;
+  conducting.dcm = false;  // eq. (3)-(4) describe continuous conduction
+  plant_rhs(actual, actual_input, conducting, dil, dvo);
+  plant_rhs(nominal, nominal_input, conducting, dil0, dvo0);
+  return {dil - dil0, dvo - dvo0};
+}
+
+}  // namespace buckrl::sim

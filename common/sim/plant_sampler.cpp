@@ -1,0 +1,75 @@
+#include "sim/plant_sampler.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace buckrl::sim {
+
+namespace {
+std::string check_range(const char* name, const Range& r, bool positive) {
+  if (!std::isfinite(r.lo) || !std::isfinite(r.hi))
+    return fmt::format("{}: bounds must be finite", name);
+  if (r.lo > r.hi) return fmt::format("{}: lower bound {} exceeds upper bound {}", name, r.lo, r.hi);
+  if (positive && r.lo <= 0.0) return fmt::format("{}: must be > 0 (got {})", name, r.lo);
+  return {};
+}
+}  // namespace
+
+std::string validate(const PlantRanges& r) {
+  std::string e;
+  if (!(e = check_range("vin_v", r.vin_v, true)).empty()) return e;
+  if (!(e = check_range("inductance_h", r.inductance_h, true)).empty()) return e;
+  if (!(e = check_range("capacitance_f", r.capacitance_f, true)).empty()) return e;
+  if (r.resistive_load && !(e = check_range("load_resistance_ohm", r.load_resistance_ohm, true)).empty())
+    return e;
+  if (!(e = check_range("p_cpl_w", r.p_cpl_w, false)).empty()) return e;
+  if (r.p_cpl_w.lo < 0.0) return fmt::format("p_cpl_w: must be >= 0 (got {})", r.p_cpl_w.lo);
+  if (!(r.max_steady_duty > 0.0 && r.max_steady_duty <= 1.0))
+    return fmt::format("max_steady_duty: must be in (0, 1] (got {})", r.max_steady_duty);
+  return {};
+}
+
+PlantSampler::PlantSampler(const PlantParams& nominal, const PlantRanges& ranges, double vref_v,
+                           std::uint64_t seed)
+    : nominal_(nominal), ranges_(ranges), vref_v_(vref_v), rng_(seed) {
+  if (auto e = validate(ranges); !e.empty()) throw std::invalid_argument(e);
+}
+
+double PlantSampler::uniform(const Range& r) {
+  if (r.fixed()) return r.lo;
+  return std::uniform_real_distribution<double>(r.lo, r.hi)(rng_);
+}
+
+std::string PlantSampler::reject_reason(const PlantDraw& d) const {
+  const PlantParams& p = d.plant;
+  if (auto e = validate(p); !e.empty()) return e;
+  // Steady state at Vref: load current and the duty it needs, with the series-resistance drop.
+  const double i_load = d.p_cpl_w / vref_v_ + vref_v_ / p.load_resistance_ohm;
+  const double duty = (vref_v_ + p.inductor_resistance_ohm * i_load) / p.vin_v;
+  if (duty > ranges_.max_steady_duty)
+    return fmt::format("needs steady duty {:.3f} > {:.3f} (Vin {:.1f} V too low)", duty,
+                       ranges_.max_steady_duty, p.vin_v);
+  if (vref_v_ <= p.cpl_vmin_v)
+    return fmt::format("Vref {} V is below the CPL cut-off {} V", vref_v_, p.cpl_vmin_v);
+  return {};
+}
+
+PlantDraw PlantSampler::sample() {
+  for (int attempt = 0; attempt < 1000; ++attempt) {
+    PlantDraw d;
+    d.plant = nominal_;
+    d.plant.vin_v = uniform(ranges_.vin_v);
+    d.plant.inductance_h = uniform(ranges_.inductance_h);
+    d.plant.capacitance_f = uniform(ranges_.capacitance_f);
+    d.plant.load_resistance_ohm = ranges_.resistive_load ? uniform(ranges_.load_resistance_ohm)
+                                                         : nominal_.load_resistance_ohm;
+    d.p_cpl_w = uniform(ranges_.p_cpl_w);
+    if (reject_reason(d).empty()) return d;
+    ++rejected_;
+  }
+  throw std::runtime_error("plant ranges: 1000 consecutive draws were non-physical");
+}
+
+}  // namespace buckrl::sim
