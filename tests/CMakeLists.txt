@@ -1,1 +1,4 @@
-# Integration tests of the real binaries live here; unit tests sit beside their components.
+# Tests of the real binaries, run as separate processes. Unit tests sit beside their components.
+buckrl_test(cli_test SOURCES cli_test.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
+target_compile_definitions(cli_test PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>")
+add_dependencies(cli_test buckrl)

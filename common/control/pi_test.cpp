@@ -1,2 +1,67 @@
+#include "control/pi.hpp"
+
 #include <gtest/gtest.h>
-TEST(Placeholder, Builds) { EXPECT_TRUE(true); }
+
+#include <cmath>
+
+namespace buckrl::control {
+namespace {
+
+TEST(DoubleLoopPi, FirstUpdateMatchesHandComputation) {
+  PiConfig c;
+  DoubleLoopPi pi(c);
+  pi.reset();
+  // vo = 99 V, iL = 2 A: ev = 1 V, iref = 0.33 + 40 * 1 * 50e-6 = 0.332 A;
+  // ei = -1.668 A, duty = 0.09 * ei + 35 * ei * 50e-6 < 0 -> clamped to 0 with no integration.
+  EXPECT_EQ(pi.update({0.0, 99.0, 2.0, 200.0}), 0.0);
+  EXPECT_NEAR(pi.current_reference_a(), 0.332, 1e-12);
+  pi.reset();
+  // vo = 90 V, iL = 0: ev = 10, iref = 3.3 + 0.02 = 3.32 A, duty = 0.09*3.32 + 35*3.32*50e-6.
+  EXPECT_NEAR(pi.update({0.0, 90.0, 0.0, 200.0}), 0.09 * 3.32 + 35 * 3.32 * 50e-6, 1e-12);
+}
+
+TEST(DoubleLoopPi, AntiWindupKeepsIntegratorsAtTheLimits) {
+  PiConfig c;
+  DoubleLoopPi pi(c);
+  pi.reset();
+  // Long saturation: output held at 0 V with no current. Without anti-windup the voltage
+  // integrator would reach 40 * 100 * 1 s = 4000 A.
+  for (int k = 0; k < 20000; ++k) pi.update({k * 50e-6, 0.0, 0.0, 200.0});
+  EXPECT_EQ(pi.current_reference_a(), c.current_max_a);
+  // One sample at the reference: the reference must leave the limit at once.
+  pi.update({1.0, 100.0, c.current_max_a, 200.0});
+  EXPECT_LT(pi.current_reference_a(), c.current_max_a);
+  EXPECT_GE(pi.current_reference_a(), c.current_min_a);
+}
+
+TEST(DoubleLoopPi, DutyStaysInUnitInterval) {
+  DoubleLoopPi pi(PiConfig{});
+  for (double vo : {-50.0, 0.0, 50.0, 100.0, 150.0, 1e4})
+    for (double il : {-30.0, 0.0, 10.0, 50.0}) {
+      const double d = pi.update({0.0, vo, il, 200.0});
+      EXPECT_GE(d, 0.0);
+      EXPECT_LE(d, 1.0);
+    }
+}
+
+TEST(PiConfig, ValidateNamesTheField) {
+  PiConfig c;
+  EXPECT_EQ(validate(c), "");
+  c.kvi = -1;
+  EXPECT_NE(validate(c).find("kvi"), std::string::npos);
+  c = PiConfig{};
+  c.current_min_a = 30.0;
+  EXPECT_NE(validate(c).find("current_min_a"), std::string::npos);
+  EXPECT_THROW(DoubleLoopPi{c}, std::invalid_argument);
+}
+
+TEST(ConstantDuty, ReturnsItsDutyAndRefusesOutOfRange) {
+  ConstantDuty d(0.42);
+  EXPECT_EQ(d.update({}), 0.42);
+  EXPECT_EQ(d.name(), "duty:0.42");
+  EXPECT_THROW(ConstantDuty(1.5), std::invalid_argument);
+  EXPECT_THROW(ConstantDuty(std::nan("")), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace buckrl::control

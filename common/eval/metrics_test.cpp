@@ -1,2 +1,86 @@
+#include "eval/metrics.hpp"
+
 #include <gtest/gtest.h>
-TEST(Placeholder, Builds) { EXPECT_TRUE(true); }
+
+namespace buckrl::eval {
+namespace {
+
+TEST(TimeOptimalBound, MatchesHandComputedValues) {
+  // 300 -> 900 W at 100 V: dI = 6 A; L dI^2 / (2 C (Vin - Vo)) = 2e-3*36/(2*150e-6*100) = 2.4 V.
+  EXPECT_NEAR(time_optimal_deviation_v(6.0, 2e-3, 150e-6, 200.0, 100.0), 2.4, 1e-12);
+  // 300 -> 500 W: dI = 2 A -> 0.2667 V.
+  EXPECT_NEAR(time_optimal_deviation_v(2.0, 2e-3, 150e-6, 200.0, 100.0), 0.08 / 0.3, 1e-12);
+  // Step down slews at Vo / L: with Vin = 300 V the two directions differ.
+  EXPECT_NEAR(time_optimal_deviation_v(-6.0, 2e-3, 150e-6, 300.0, 100.0), 2.4, 1e-12);
+  EXPECT_NEAR(time_optimal_deviation_v(6.0, 2e-3, 150e-6, 300.0, 100.0), 1.2, 1e-12);
+  // One 50 us period of delay with 6 A into 150 uF: 2 V.
+  EXPECT_NEAR(sampling_delay_deviation_v(6.0, 150e-6, 50e-6), 2.0, 1e-12);
+}
+
+// A hand-made trajectory: at 100 V until the step at 0.1 s, a triangular dip to 97 V at
+// 0.101 s, linear recovery to 100 V at 0.103 s, then flat to 0.2 s.
+RunResult synthetic() {
+  RunResult r;
+  r.controller = "synthetic";
+  auto vo = [](double t) {
+    if (t < 0.1 || t >= 0.103) return 100.0;
+    if (t < 0.101) return 100.0 - 3.0 * (t - 0.1) / 0.001;
+    return 97.0 + 3.0 * (t - 0.101) / 0.002;
+  };
+  for (int k = 0; k <= 200000; ++k) {
+    const double t = k * 1e-6;
+    r.trace.push_back({t, vo(t), 3.0, 0.5, 300.0, 200.0, 0.0, 0.0});
+  }
+  // Startup window begins at 0 with vo already at 100 V, so its metrics are all zero.
+  return r;
+}
+
+TEST(Metrics, SyntheticTransientByHand) {
+  Scenario s;
+  s.t_end_s = 0.2;
+  s.load_w = sim::StepSchedule({{0.0, 300.0}, {0.1, 900.0}});
+  s.vin_v = sim::StepSchedule(200.0);
+  const Metrics m = compute_metrics(s, synthetic());
+  ASSERT_EQ(m.events.size(), 2u);
+  const EventMetrics& e = m.events[1];
+  EXPECT_EQ(e.kind, "load");
+  EXPECT_NEAR(e.peak_deviation_v, 3.0, 1e-9);
+  EXPECT_NEAR(e.peak_deviation_pct, 3.0, 1e-9);
+  // Out of +-1 % while vo < 99 V: the recovery crosses 99 V at 0.101 + 2/3 * 2 ms.
+  ASSERT_TRUE(e.settling_1pct_s.has_value());
+  EXPECT_NEAR(*e.settling_1pct_s, 0.001 + 0.002 * 2.0 / 3.0, 2e-6);
+  // +-0.2 %: crosses 99.8 V at 0.101 + 2.8/3 * 2 ms.
+  EXPECT_NEAR(*e.settling_0p2pct_s, 0.001 + 0.002 * 2.8 / 3.0, 2e-6);
+  // IAE: the triangle, 0.5 * 3 V * 3 ms.
+  EXPECT_NEAR(e.iae_v_s, 0.5 * 3.0 * 0.003, 1e-8);
+  EXPECT_NEAR(e.ss_mean_error_v, 0.0, 1e-12);
+  EXPECT_NEAR(e.ss_ripple_pp_v, 0.0, 1e-12);
+  ASSERT_TRUE(e.bound_v.has_value());
+  EXPECT_NEAR(*e.bound_v, 2.4, 1e-12);
+  EXPECT_NEAR(*e.bound_ratio, 3.0 / 2.4, 1e-9);
+  EXPECT_NEAR(*e.bound_sampled_v, 4.4, 1e-9);
+  EXPECT_TRUE(m.events[0].settling_1pct_s.has_value());
+  EXPECT_EQ(*m.events[0].settling_1pct_s, 0.0);
+}
+
+TEST(Metrics, UnsettledAndTruncatedRunsHaveNoSettlingTime) {
+  Scenario s;
+  s.t_end_s = 0.2;
+  s.load_w = sim::StepSchedule({{0.0, 300.0}, {0.1, 900.0}});
+  s.vin_v = sim::StepSchedule(200.0);
+  RunResult r = synthetic();
+  for (auto& p : r.trace)
+    if (p.t_s > 0.1) p.vo_v = 95.0;  // never recovers
+  Metrics m = compute_metrics(s, r);
+  EXPECT_FALSE(m.events[1].settling_1pct_s.has_value());
+  EXPECT_NEAR(m.events[1].ss_mean_error_v, -5.0, 1e-12);
+  r = synthetic();
+  r.trace.resize(150000);  // stopped at 0.15 s
+  r.status = RunStatus::kCollapsed;
+  m = compute_metrics(s, r);
+  EXPECT_FALSE(m.complete);
+  EXPECT_FALSE(m.events[1].settling_1pct_s.has_value());
+}
+
+}  // namespace
+}  // namespace buckrl::eval

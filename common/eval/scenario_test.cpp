@@ -1,2 +1,119 @@
+#include "eval/scenario.hpp"
+
 #include <gtest/gtest.h>
-TEST(Placeholder, Builds) { EXPECT_TRUE(true); }
+
+#include <fstream>
+
+#include "config/toml_reader.hpp"
+
+namespace buckrl::eval {
+namespace {
+
+std::string write(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + name + ".toml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string error_of(const std::string& path, const Overrides& o = {}) {
+  try {
+    load_scenario(path, o);
+  } catch (const config::ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const char* kGood = "t_end_s = 0.2\n[[load]]\nt_s = 0.0\np_w = 300.0\n[[load]]\nt_s = 0.08\np_w = 900.0\n";
+
+TEST(Scenario, EveryShippedScenarioLoads) {
+  const auto names = list_scenarios();
+  ASSERT_GE(names.size(), 3u);
+  for (const auto& n : names) {
+    const Scenario s = load_scenario(n);
+    EXPECT_EQ(s.name, n);
+    EXPECT_GT(s.t_end_s, 0.0);
+  }
+}
+
+TEST(Scenario, PaperScenariosMatchThePaper) {
+  const Scenario s = load_scenario("paper-900w");
+  EXPECT_EQ(s.plant.vin_v, 200.0);
+  EXPECT_EQ(s.plant.inductance_h, 2e-3);
+  EXPECT_EQ(s.plant.capacitance_f, 150e-6);
+  EXPECT_EQ(s.plant.switching_frequency_hz, 20e3);
+  EXPECT_EQ(s.vref_v, 100.0);
+  EXPECT_EQ(s.t_end_s, 0.2);
+  EXPECT_EQ(s.load_w.value_at(0.05), 300.0);
+  EXPECT_EQ(s.load_w.value_at(0.1), 900.0);
+  EXPECT_EQ(s.load_w.value_at(0.15), 300.0);
+  EXPECT_EQ(load_scenario("paper-500w").load_w.value_at(0.1), 500.0);
+  EXPECT_EQ(s.pi.kvp, 0.33);
+  EXPECT_EQ(s.pi.kci, 35.0);
+}
+
+TEST(Scenario, OverridesApplyAndAreValidated) {
+  const std::string p = write("good", kGood);
+  EXPECT_EQ(load_scenario(p, {{"inductance_h", 1e-3}}).plant.inductance_h, 1e-3);
+  const std::string e = error_of(p, {{"inductance_h", -1.0}});
+  EXPECT_NE(e.find("plant.inductance_h"), std::string::npos) << e;
+  EXPECT_NE(error_of(p, {{"inductanse_h", 1.0}}).find("unknown key"), std::string::npos);
+}
+
+struct BadCase {
+  const char* name;
+  std::string text;
+  const char* key;
+  const char* reason;
+};
+
+class BadScenario : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadScenario, IsRefusedNamingFileKeyAndReason) {
+  const BadCase& c = GetParam();
+  const std::string path = write(c.name, c.text);
+  const std::string e = error_of(path);
+  EXPECT_NE(e.find(path), std::string::npos) << e;
+  EXPECT_NE(e.find(c.key), std::string::npos) << e;
+  EXPECT_NE(e.find(c.reason), std::string::npos) << e;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadScenario,
+    ::testing::Values(
+        BadCase{"unknown", std::string(kGood) + "colour = 'red'\n", "colour", "unknown key"},
+        BadCase{"missing", "[[load]]\nt_s = 0.0\np_w = 300.0\n", "t_end_s", "missing"},
+        BadCase{"nonnumeric", std::string("t_end_s = 'long'\n"), "t_end_s", "expected a number"},
+        BadCase{"negative_l", std::string(kGood) + "[plant]\ninductance_h = -2e-3\n",
+                "plant.inductance_h", "> 0"},
+        BadCase{"nan_c", std::string(kGood) + "[plant]\ncapacitance_f = nan\n",
+                "plant.capacitance_f", "NaN"},
+        BadCase{"vin_low", std::string(kGood) + "[plant]\nvin_v = 90.0\n", "plant.vin_v",
+                "must exceed vref_v"},
+        BadCase{"late_step", "t_end_s = 0.1\n[[load]]\nt_s = 0.0\np_w = 1.0\n[[load]]\nt_s = 0.5\np_w = 2.0\n",
+                "load[1].t_s", "after the end"},
+        BadCase{"neg_power", "t_end_s = 0.1\n[[load]]\nt_s = 0.0\np_w = -300.0\n", "load",
+                "negative"},
+        BadCase{"unordered", "t_end_s = 0.1\n[[load]]\nt_s = 0.0\np_w = 1.0\n[[load]]\nt_s = 0.05\np_w = 2.0\n[[load]]\nt_s = 0.02\np_w = 2.0\n",
+                "load", "not after"},
+        BadCase{"bad_gain", std::string(kGood) + "[pi]\nkvp = -1.0\n", "pi.kvp", ">= 0"},
+        BadCase{"syntax", std::string("t_end_s = = 1\n"), ":1:", "parsing"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+TEST(Scenario, UnknownNameListsKnownOnes) {
+  const std::string e = error_of("no-such-scenario");
+  EXPECT_NE(e.find("no-such-scenario"), std::string::npos);
+  EXPECT_NE(e.find("paper-900w"), std::string::npos);
+}
+
+TEST(ParseOverride, SplitsKeyAndNumber) {
+  std::pair<std::string, double> o;
+  EXPECT_EQ(parse_override("vin_v=180", o), "");
+  EXPECT_EQ(o.first, "vin_v");
+  EXPECT_EQ(o.second, 180.0);
+  EXPECT_NE(parse_override("vin_v=abc", o), "");
+  EXPECT_NE(parse_override("vin_v", o), "");
+}
+
+}  // namespace
+}  // namespace buckrl::eval

@@ -1,2 +1,103 @@
+#include "sim/batched.hpp"
+
 #include <gtest/gtest.h>
-TEST(Placeholder, Builds) { EXPECT_TRUE(true); }
+
+#include "sim/integrator.hpp"
+
+namespace buckrl::sim {
+namespace {
+
+PlantParams lane_plant(int i) {
+  PlantParams p;
+  p.inductance_h = 1.5e-3 + 0.25e-3 * i;
+  p.capacitance_f = 120e-6 + 20e-6 * i;
+  p.vin_v = 180.0 + 10.0 * i;
+  p.load_resistance_ohm = 15.0 + 5.0 * i;
+  return p;
+}
+
+double lane_duty(int k, int i) { return 0.5 + 0.08 * std::sin(0.05 * k + i); }
+
+// Reference: each lane on its own scalar integrator, PWM segments of the same duty sequence.
+void run_scalar(IntegratorKind kind, Fidelity f, int lanes, int periods, std::vector<PlantState>& out) {
+  IntegratorOptions o;
+  o.rk4_substeps = 2;
+  auto integ = make_integrator(kind, o);
+  out.assign(lanes, PlantState{});
+  for (int i = 0; i < lanes; ++i) {
+    const PlantParams p = lane_plant(i);
+    const double T = p.period_s();
+    for (int k = 0; k < periods; ++k) {
+      const double d = lane_duty(k, i), pw = 100.0;
+      if (f == Fidelity::kAveraged) {
+        ASSERT_TRUE(integ->advance(p, {d, p.vin_v, pw}, T, out[i]).ok);
+      } else {
+        ASSERT_TRUE(integ->advance(p, {1.0, p.vin_v, pw}, d * T, out[i]).ok);
+        ASSERT_TRUE(integ->advance(p, {0.0, p.vin_v, pw}, (1 - d) * T, out[i]).ok);
+      }
+    }
+  }
+}
+
+void run_batched(Fidelity f, int lanes, int periods, BatchedBuck& b) {
+  for (int i = 0; i < lanes; ++i) {
+    b.set_plant(i, lane_plant(i));
+    b.set_load_w(i, 100.0);
+  }
+  Eigen::ArrayXd duty(lanes);
+  for (int k = 0; k < periods; ++k) {
+    for (int i = 0; i < lanes; ++i) duty[i] = lane_duty(k, i);
+    b.step(duty);
+  }
+}
+
+class BatchedFidelity : public ::testing::TestWithParam<Fidelity> {};
+
+TEST_P(BatchedFidelity, EqualsScalarRk4LaneByLane) {
+  const int lanes = 5, periods = 1000;
+  BatchedBuck b(lanes, GetParam(), 2);
+  run_batched(GetParam(), lanes, periods, b);
+  std::vector<PlantState> ref;
+  run_scalar(IntegratorKind::kRk4, GetParam(), lanes, periods, ref);
+  for (int i = 0; i < lanes; ++i) {
+    EXPECT_NEAR(b.vo_v()[i], ref[i].vo_v, 1e-9) << "lane " << i;
+    EXPECT_NEAR(b.il_a()[i], ref[i].il_a, 1e-9) << "lane " << i;
+  }
+}
+
+TEST_P(BatchedFidelity, AgreesWithCvode) {
+  const int lanes = 5, periods = 1000;
+  BatchedBuck b(lanes, GetParam(), 2);
+  run_batched(GetParam(), lanes, periods, b);
+  std::vector<PlantState> ref;
+  run_scalar(IntegratorKind::kCvode, GetParam(), lanes, periods, ref);
+  for (int i = 0; i < lanes; ++i) {
+    EXPECT_NEAR(b.vo_v()[i], ref[i].vo_v, 2e-4) << "lane " << i;
+    EXPECT_NEAR(b.il_a()[i], ref[i].il_a, 2e-4) << "lane " << i;
+    EXPECT_GT(ref[i].vo_v, 50.0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Both, BatchedFidelity,
+                         ::testing::Values(Fidelity::kSwitched, Fidelity::kAveraged),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+TEST(BatchedBuck, ClampsDutyAndDiodeCurrent) {
+  BatchedBuck b(2, Fidelity::kSwitched, 4);
+  PlantParams diode;
+  diode.topology = Topology::kDiode;
+  diode.load_resistance_ohm = 1000.0;
+  b.set_plant(0, diode);
+  b.set_plant(1, diode);
+  b.set_state(0, 0.5, 100.0);
+  b.set_state(1, 0.5, 100.0);
+  Eigen::ArrayXd duty(2);
+  duty << -3.0, 0.0;  // -3 clamps to 0: both lanes identical, off all period
+  b.step(duty);
+  EXPECT_EQ(b.il_a()[0], 0.0);
+  EXPECT_EQ(b.il_a()[0], b.il_a()[1]);
+  EXPECT_EQ(b.vo_v()[0], b.vo_v()[1]);
+}
+
+}  // namespace
+}  // namespace buckrl::sim

@@ -1,0 +1,99 @@
+// Runs the real `buckrl` binary as a user would and checks exit codes, messages and files.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), {}};
+}
+
+Result run(const std::string& args) {
+  const fs::path dir = fs::path(::testing::TempDir());
+  const fs::path out = dir / "cli_out.txt", err = dir / "cli_err.txt";
+  const std::string cmd = std::string(BUCKRL_BIN) + " " + args + " >" + out.string() + " 2>" + err.string();
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+}
+
+std::string write(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(Cli, EvalPrintsJsonWithBoundsForThePaperScenario) {
+  const Result r = run("eval --controller pi --scenario paper-500w --json --model averaged --integrator rk4");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scenario"]["name"], "paper-500w");
+  const auto& events = j["results"][0]["events"];
+  ASSERT_EQ(events.size(), 3u);
+  EXPECT_EQ(events[1]["kind"], "load");
+  EXPECT_NEAR(events[1]["bound_v"].get<double>(), 0.2667, 1e-3);
+  EXPECT_GT(events[1]["bound_ratio"].get<double>(), 1.0);  // no controller beats the bound
+}
+
+TEST(Cli, EvalWritesPlotsAndCsv) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "cli_plot";
+  fs::create_directories(dir);
+  const Result r = run("eval -c pi -c duty:0.5 -s paper-900w --model averaged --integrator rk4 --plot " +
+                       (dir / "p.png").string() + " --csv " + (dir / "t.csv").string());
+  EXPECT_EQ(r.code, 3) << "the open-loop run collapses: exit 3 says so";
+  EXPECT_NE(r.out.find("collapsed"), std::string::npos);
+  const std::string png = slurp(dir / "p.png");
+  ASSERT_GT(png.size(), 1000u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  const std::string csv = slurp(dir / "t-pi.csv");
+  EXPECT_EQ(csv.substr(0, 9), "t_s,vo_v,");
+  EXPECT_EQ(csv.find("nan"), std::string::npos);
+  EXPECT_EQ(slurp(dir / "t-duty_0.5.csv").find("nan"), std::string::npos);
+  const Result svg = run("eval -s paper-startup --model averaged --integrator rk4 --plot " + (dir / "p.svg").string());
+  ASSERT_EQ(svg.code, 0) << svg.err;
+  EXPECT_NE(slurp(dir / "p.svg").find("<svg"), std::string::npos);
+}
+
+struct Bad {
+  const char* name;
+  std::string args;
+  std::string expect;  // in stderr
+};
+
+class CliBadInput : public ::testing::TestWithParam<Bad> {};
+
+TEST_P(CliBadInput, ExitsTwoNamingTheProblem) {
+  const Result r = run(GetParam().args);
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find(GetParam().expect), std::string::npos) << r.err;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, CliBadInput,
+    ::testing::Values(
+        Bad{"unknown_controller", "eval --controller lqr", "unknown controller"},
+        Bad{"duty_range", "eval --controller duty:1.5", "duty must be"},
+        Bad{"model", "eval --model spice", "--model spice"},
+        Bad{"integrator", "eval --integrator euler", "--integrator euler"},
+        Bad{"set_value", "eval --set inductance_h=abc", "not a number"},
+        Bad{"set_physical", "eval --set capacitance_f=-1", "plant.capacitance_f"},
+        Bad{"unknown_scenario", "eval --scenario nope", "unknown scenario"},
+        Bad{"scenario_key", "eval --scenario " + write("k.toml", "t_end_s = 0.1\nfoo = 1\n[[load]]\nt_s = 0.0\np_w = 1.0\n"), "foo: unknown key"},
+        Bad{"unknown_flag", "eval --frobnicate", "frobnicate"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+}  // namespace
