@@ -50,11 +50,17 @@ install_missing() {
 build() {
   install_missing
   if [ ! -f "$build_dir/CMakeCache.txt" ]; then
-    cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >/dev/null
+    mkdir -p "$build_dir"
+    cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >"$build_dir/configure.log" 2>&1 ||
+      { cat "$build_dir/configure.log" >&2; log "cmake configure failed"; exit 1; }
   fi
-  cmake --build "$build_dir" --parallel "$(nproc)" -- --no-print-directory | grep -vE '^\[ *[0-9]+%\]|^Consolidate|^-- ' || true
-  # grep swallows cmake's status; re-check it so a broken build stops here.
-  cmake --build "$build_dir" --parallel "$(nproc)" >/dev/null
+  # Quiet when nothing changed; the full log only when the build fails.
+  local blog="$build_dir/build.log"
+  if ! cmake --build "$build_dir" --parallel "$(nproc)" >"$blog" 2>&1; then
+    grep -E 'error|Error' -A5 "$blog" | head -n 60 >&2
+    log "build failed; full log: $blog"
+    exit 1
+  fi
 }
 
 cmd="${1:-help}"
@@ -68,7 +74,7 @@ case "$cmd" in
     ;;
   bench)
     build
-    exec "$build_dir/bin/buckrl-bench" "$@"
+    exec "$build_dir/bin/buckrl-bench" --benchmark_color=false "$@"
     ;;
   help | -h | --help)
     sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'

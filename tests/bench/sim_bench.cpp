@@ -1,0 +1,124 @@
+// Simulator throughput: control periods simulated per second per core, every integrator and
+// fidelity, one env and batched; and the CVODE reference run of a paper scenario. A summary
+// after the table gives ratios against the targets and against scalar RK4, measured in
+// the same run.
+#include <benchmark/benchmark.h>
+#include <fmt/format.h>
+
+#include <map>
+
+#include "control/pi.hpp"
+#include "eval/runner.hpp"
+#include "eval/scenario.hpp"
+#include "sim/batched.hpp"
+#include "sim/simulator.hpp"
+
+namespace {
+
+using namespace buckrl;
+
+// A stable operating point: 20 ohm (0.05 S) outweighs the CPL's -P/V^2 = -0.03 S.
+sim::PlantParams bench_plant() {
+  sim::PlantParams p;
+  p.load_resistance_ohm = 20.0;
+  return p;
+}
+
+void BM_Scalar(benchmark::State& state) {
+  sim::SimulatorOptions o;
+  o.integrator = static_cast<sim::IntegratorKind>(state.range(0));
+  o.fidelity = static_cast<sim::Fidelity>(state.range(1));
+  o.integrator_options.rtol = 1e-6;  // a training-grade tolerance, not the reference's 1e-10
+  sim::Simulator s(bench_plant(), sim::StepSchedule(300.0), {}, o);
+  sim::PlantState x{8.0, 100.0, false};
+  long k = 0;
+  for (auto _ : state) {
+    double t = k * s.period_s();
+    const double d = 0.5 + 0.02 * ((k & 7) - 3.5) / 3.5;
+    if (!s.step_period(d, t, x, nullptr).ok) state.SkipWithError("integrator failed");
+    ++k;
+  }
+  benchmark::DoNotOptimize(x);
+  state.SetItemsProcessed(k);
+  state.SetLabel(fmt::format("{}/{}", sim::to_string(o.integrator), sim::to_string(o.fidelity)));
+}
+BENCHMARK(BM_Scalar)
+    ->ArgNames({"integrator", "fidelity"})
+    ->ArgsProduct({{0, 1, 2}, {0, 1}});
+
+void BM_Batched(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto f = static_cast<sim::Fidelity>(state.range(1));
+  sim::BatchedBuck b(n, f, 2);
+  for (int i = 0; i < n; ++i) {
+    sim::PlantParams p = bench_plant();
+    p.inductance_h *= 1.0 + 0.2 * (i % 5) / 5.0;
+    b.set_plant(i, p);
+    b.set_load_w(i, 300.0);
+    b.set_state(i, 8.0, 100.0);
+  }
+  Eigen::ArrayXd duty = Eigen::ArrayXd::Constant(n, 0.5);
+  long k = 0;
+  for (auto _ : state) {
+    duty = 0.5 + 0.01 * ((k & 7) - 3.5) / 3.5 + 0.0 * duty;
+    b.step(duty);
+    benchmark::ClobberMemory();
+    ++k;
+  }
+  state.SetItemsProcessed(k * n);
+  state.SetLabel(fmt::format("batched/{}", sim::to_string(f)));
+}
+BENCHMARK(BM_Batched)->ArgNames({"envs", "fidelity"})->ArgsProduct({{1, 64, 256, 4096}, {0, 1}});
+
+void BM_CvodePaper900w(benchmark::State& state) {
+  const eval::Scenario s = eval::load_scenario("paper-900w");
+  sim::SimulatorOptions o;  // switched, CVODE at rtol 1e-10
+  o.observe_per_segment = 1;
+  for (auto _ : state) {
+    control::DoubleLoopPi pi(s.pi);
+    const eval::RunResult r = eval::run_scenario(s, pi, o);
+    if (r.status != eval::RunStatus::kOk) state.SkipWithError("run failed");
+    benchmark::DoNotOptimize(r.trace.data());
+  }
+  state.SetLabel("paper-900w, 0.2 s, switched, CVODE rtol 1e-10");
+}
+BENCHMARK(BM_CvodePaper900w)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+/// Keeps each run's rate for the summary.
+class Collector : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs) {
+      const auto it = r.counters.find("items_per_second");
+      rate[r.benchmark_name()] = it != r.counters.end() ? double(it->second) : 0.0;
+      seconds[r.benchmark_name()] = r.GetAdjustedRealTime() / 1e3;  // ms -> s for kMillisecond
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+  std::map<std::string, double> rate, seconds;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  Collector c;
+  benchmark::RunSpecifiedBenchmarks(&c);
+  auto get = [&](const std::string& n) { return c.rate.count(n) ? c.rate[n] : 0.0; };
+  const double rk4 = get("BM_Scalar/integrator:2/fidelity:0");
+  const double big = get("BM_Batched/envs:4096/fidelity:0");
+  fmt::print("\nsummary (one core)\n");
+  if (big > 0)
+    fmt::print("  batched switched, 4096 envs: {:.2f} M env-periods/s = {:.2f} x the 10 M/s target, "
+               "{:.1f} x scalar RK4\n", big / 1e6, big / 10e6, rk4 > 0 ? big / rk4 : 0.0);
+  for (const char* n : {"BM_Scalar/integrator:0/fidelity:0", "BM_Scalar/integrator:1/fidelity:0",
+                        "BM_Scalar/integrator:2/fidelity:0", "BM_Scalar/integrator:2/fidelity:1"})
+    if (get(n) > 0) fmt::print("  {:<36} {:>10.3f} us/period, {:.1f} x slower than batched\n", n,
+                               1e6 / get(n), big > 0 ? big / get(n) : 0.0);
+  if (c.seconds.count("BM_CvodePaper900w/iterations:3"))
+    fmt::print("  CVODE reference, paper-900w: {:.3f} s per run (target: well under 1 s)\n",
+               c.seconds["BM_CvodePaper900w/iterations:3"]);
+  benchmark::Shutdown();
+  return 0;
+}
