@@ -1,6 +1,7 @@
 // Runs the real `buckrl` binary as a user would and checks exit codes, messages and files.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -25,20 +26,24 @@ std::string slurp(const fs::path& p) {
 
 Result run(const std::string& args) {
   const fs::path dir = fs::path(::testing::TempDir());
-  const fs::path out = dir / "cli_out.txt", err = dir / "cli_err.txt";
-  const std::string cmd = std::string(BUCKRL_BIN) + " " + args + " >" + out.string() + " 2>" + err.string();
+  // One pair of files per process: CTest runs these cases in parallel.
+  const fs::path out = dir / ("cli_out_" + std::to_string(::getpid()) + ".txt");
+  const fs::path err = dir / ("cli_err_" + std::to_string(::getpid()) + ".txt");
+  const std::string cmd =
+      std::string(BUCKRL_BIN) + " " + args + " >" + out.string() + " 2>" + err.string();
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
 }
 
 std::string write(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + "/" + name;
+  const std::string path = ::testing::TempDir() + "/" + std::to_string(::getpid()) + "_" + name;
   std::ofstream(path) << text;
   return path;
 }
 
 TEST(Cli, EvalPrintsJsonWithBoundsForThePaperScenario) {
-  const Result r = run("eval --controller pi --scenario paper-500w --json --model averaged --integrator rk4");
+  const Result r =
+      run("eval --controller pi --scenario paper-500w --json --model averaged --integrator rk4");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["scenario"]["name"], "paper-500w");
@@ -50,10 +55,11 @@ TEST(Cli, EvalPrintsJsonWithBoundsForThePaperScenario) {
 }
 
 TEST(Cli, EvalWritesPlotsAndCsv) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "cli_plot";
+  const fs::path dir = fs::path(::testing::TempDir()) / ("cli_plot_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const Result r = run("eval -c pi -c duty:0.5 -s paper-900w --model averaged --integrator rk4 --plot " +
-                       (dir / "p.png").string() + " --csv " + (dir / "t.csv").string());
+  const Result r =
+      run("eval -c pi -c duty:0.5 -s paper-900w --model averaged --integrator rk4 --plot " +
+          (dir / "p.png").string() + " --csv " + (dir / "t.csv").string());
   EXPECT_EQ(r.code, 3) << "the open-loop run collapses: exit 3 says so";
   EXPECT_NE(r.out.find("collapsed"), std::string::npos);
   const std::string png = slurp(dir / "p.png");
@@ -63,7 +69,8 @@ TEST(Cli, EvalWritesPlotsAndCsv) {
   EXPECT_EQ(csv.substr(0, 9), "t_s,vo_v,");
   EXPECT_EQ(csv.find("nan"), std::string::npos);
   EXPECT_EQ(slurp(dir / "t-duty_0.5.csv").find("nan"), std::string::npos);
-  const Result svg = run("eval -s paper-startup --model averaged --integrator rk4 --plot " + (dir / "p.svg").string());
+  const Result svg = run("eval -s paper-startup --model averaged --integrator rk4 --plot " +
+                         (dir / "p.svg").string());
   ASSERT_EQ(svg.code, 0) << svg.err;
   EXPECT_NE(slurp(dir / "p.svg").find("<svg"), std::string::npos);
 }
@@ -73,6 +80,8 @@ struct Bad {
   std::string args;
   std::string expect;  // in stderr
 };
+
+void PrintTo(const Bad& b, std::ostream* os) { *os << b.name; }
 
 class CliBadInput : public ::testing::TestWithParam<Bad> {};
 
@@ -84,16 +93,19 @@ TEST_P(CliBadInput, ExitsTwoNamingTheProblem) {
 
 INSTANTIATE_TEST_SUITE_P(
     Cases, CliBadInput,
-    ::testing::Values(
-        Bad{"unknown_controller", "eval --controller lqr", "unknown controller"},
-        Bad{"duty_range", "eval --controller duty:1.5", "duty must be"},
-        Bad{"model", "eval --model spice", "--model spice"},
-        Bad{"integrator", "eval --integrator euler", "--integrator euler"},
-        Bad{"set_value", "eval --set inductance_h=abc", "not a number"},
-        Bad{"set_physical", "eval --set capacitance_f=-1", "plant.capacitance_f"},
-        Bad{"unknown_scenario", "eval --scenario nope", "unknown scenario"},
-        Bad{"scenario_key", "eval --scenario " + write("k.toml", "t_end_s = 0.1\nfoo = 1\n[[load]]\nt_s = 0.0\np_w = 1.0\n"), "foo: unknown key"},
-        Bad{"unknown_flag", "eval --frobnicate", "frobnicate"}),
+    ::testing::Values(Bad{"unknown_controller", "eval --controller lqr", "unknown controller"},
+                      Bad{"duty_range", "eval --controller duty:1.5", "duty must be"},
+                      Bad{"model", "eval --model spice", "--model spice"},
+                      Bad{"integrator", "eval --integrator euler", "--integrator euler"},
+                      Bad{"set_value", "eval --set inductance_h=abc", "not a number"},
+                      Bad{"set_physical", "eval --set capacitance_f=-1", "plant.capacitance_f"},
+                      Bad{"unknown_scenario", "eval --scenario nope", "unknown scenario"},
+                      Bad{"scenario_key",
+                          "eval --scenario " +
+                              write("k.toml",
+                                    "t_end_s = 0.1\nfoo = 1\n[[load]]\nt_s = 0.0\np_w = 1.0\n"),
+                          "foo: unknown key"},
+                      Bad{"unknown_flag", "eval --frobnicate", "frobnicate"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace

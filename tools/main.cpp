@@ -1,22 +1,24 @@
-// buckrl: the user-facing command. Subcommands: eval, scenarios, train.
-#include <CLI/CLI.hpp>
+// buckrl: the user-facing command. Subcommands: eval, scenarios, plants, train.
 #include <fmt/format.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
 
-#include "control/pi.hpp"
+#include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
+#include "control/pi.hpp"
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
+#include "sim/plant_sampler.hpp"
 
 namespace {
 
 using namespace buckrl;
 
-constexpr int kExitUsage = 2;  // bad input of any kind
+constexpr int kExitUsage = 2;      // bad input of any kind
 constexpr int kExitRunFailed = 3;  // a run collapsed, diverged or the solver failed
 
 struct EvalArgs {
@@ -38,7 +40,8 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
     char* end = nullptr;
     const double d = std::strtod(v.c_str(), &end);
     if (v.empty() || end != v.c_str() + v.size() || !(d >= 0.0 && d <= 1.0))
-      throw config::ConfigError(fmt::format("--controller {}: duty must be a number in [0, 1]", spec));
+      throw config::ConfigError(
+          fmt::format("--controller {}: duty must be a number in [0, 1]", spec));
     return std::make_unique<control::ConstantDuty>(d);
   }
   throw config::ConfigError(
@@ -58,7 +61,8 @@ int run_eval(const EvalArgs& a) {
   if (!sim::parse_fidelity(a.model, opt.fidelity))
     throw config::ConfigError(fmt::format("--model {}: expected switched or averaged", a.model));
   if (!sim::parse_integrator_kind(a.integrator, opt.integrator))
-    throw config::ConfigError(fmt::format("--integrator {}: expected cvode, erk or rk4", a.integrator));
+    throw config::ConfigError(
+        fmt::format("--integrator {}: expected cvode, erk or rk4", a.integrator));
   if (a.rk4_substeps < 1) throw config::ConfigError("--rk4-substeps: must be >= 1");
   opt.integrator_options.rk4_substeps = a.rk4_substeps;
 
@@ -94,10 +98,63 @@ int run_eval(const EvalArgs& a) {
     fmt::print(f, "{}\n", j.dump(2));
     std::fclose(f);
   }
-  if (a.json) fmt::print("{}\n", j.dump(2));
-  else fmt::print("{}", eval::format_table(s, results));
+  if (a.json)
+    fmt::print("{}\n", j.dump(2));
+  else
+    fmt::print("{}", eval::format_table(s, results));
   for (const auto& r : results)
     if (r.run.status != eval::RunStatus::kOk) return kExitRunFailed;
+  return 0;
+}
+
+struct PlantsArgs {
+  std::string config;
+  int count = 8;
+  int env_id = 0;
+  bool json = false;
+};
+
+int run_plants(const PlantsArgs& a) {
+  const config::RunConfig c =
+      config::load_run_config(a.config.empty() ? config::default_config_path() : a.config);
+  if (a.count < 1) throw config::ConfigError("--count: must be >= 1");
+  if (a.env_id < 0) throw config::ConfigError("--env-id: must be >= 0");
+  const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
+  sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
+  nlohmann::json out = nlohmann::json::array();
+  if (!a.json)
+    fmt::print(
+        "{} (seed {} = base {} + env {})\n{:>4} {:>8} {:>8} {:>7} {:>8} {:>7} {:>6} {:>11} "
+        "{:>11}\n",
+        c.file, seed, c.seed, a.env_id, "draw", "L[mH]", "C[uF]", "Vin[V]", "R[ohm]", "P[W]",
+        "duty", "d1[A/ms]", "d2[V/ms]");
+  for (int i = 0; i < a.count; ++i) {
+    const sim::PlantDraw d = sampler.sample();
+    // The nominal model's error at this plant's own steady state (vo = Vref).
+    const double duty = c.vref_v / d.plant.vin_v;
+    const sim::PlantState x{d.p_cpl_w / c.vref_v + c.vref_v / d.plant.load_resistance_ohm, c.vref_v,
+                            false};
+    const sim::Uncertainty u = sim::lumped_uncertainty(
+        d.plant, {duty, d.plant.vin_v, d.p_cpl_w}, c.plant, {duty, c.plant.vin_v, c.p_cpl_w}, x);
+    const double r = d.plant.load_resistance_ohm;
+    if (a.json) {
+      out.push_back(
+          {{"inductance_h", d.plant.inductance_h},
+           {"capacitance_f", d.plant.capacitance_f},
+           {"vin_v", d.plant.vin_v},
+           {"load_resistance_ohm", std::isfinite(r) ? nlohmann::json(r) : nlohmann::json(nullptr)},
+           {"p_cpl_w", d.p_cpl_w},
+           {"steady_duty", duty},
+           {"d1_a_per_s", u.d1_a_per_s},
+           {"d2_v_per_s", u.d2_v_per_s}});
+    } else {
+      fmt::print("{:>4} {:>8.3f} {:>8.1f} {:>7.1f} {:>8} {:>7.1f} {:>6.3f} {:>11.2f} {:>11.2f}\n",
+                 i, d.plant.inductance_h * 1e3, d.plant.capacitance_f * 1e6, d.plant.vin_v,
+                 std::isfinite(r) ? fmt::format("{:.1f}", r) : "none", d.p_cpl_w, duty,
+                 u.d1_a_per_s * 1e-3, u.d2_v_per_s * 1e-3);
+    }
+  }
+  if (a.json) fmt::print("{}\n", out.dump(2));
   return 0;
 }
 
@@ -109,9 +166,12 @@ int main(int argc, char** argv) {
   app.set_help_all_flag("--help-all", "help for every subcommand");
 
   EvalArgs ea;
-  CLI::App* ev = app.add_subcommand("eval", "score controllers on a scenario (metrics, bound ratios, plots)");
-  ev->add_option("-c,--controller", ea.controllers, "pi | duty:D (repeat to overlay several)")->capture_default_str();
-  ev->add_option("-s,--scenario", ea.scenario, "scenario name or path to a .toml file")->capture_default_str();
+  CLI::App* ev =
+      app.add_subcommand("eval", "score controllers on a scenario (metrics, bound ratios, plots)");
+  ev->add_option("-c,--controller", ea.controllers, "pi | duty:D (repeat to overlay several)")
+      ->capture_default_str();
+  ev->add_option("-s,--scenario", ea.scenario, "scenario name or path to a .toml file")
+      ->capture_default_str();
   ev->add_option("--model", ea.model, "switched | averaged")->capture_default_str();
   ev->add_option("--integrator", ea.integrator, "cvode | erk | rk4")->capture_default_str();
   ev->add_option("--rk4-substeps", ea.rk4_substeps, "RK4 steps per segment")->capture_default_str();
@@ -122,6 +182,14 @@ int main(int argc, char** argv) {
   ev->add_flag("--json", ea.json, "print the JSON report on stdout instead of the table");
 
   CLI::App* sc = app.add_subcommand("scenarios", "list the scenarios");
+  PlantsArgs pa;
+  CLI::App* pl = app.add_subcommand("plants", "draw plants from a config's randomized plant space");
+  pl->add_option("--config", pa.config, "run configuration (default: deploy/configs/default.toml)");
+  pl->add_option("-n,--count", pa.count, "number of draws")->capture_default_str();
+  pl->add_option("--env-id", pa.env_id, "environment id (seed = run.seed + env id)")
+      ->capture_default_str();
+  pl->add_flag("--json", pa.json, "JSON on stdout");
+
   CLI::App* tr = app.add_subcommand("train", "train a DQN controller");
   tr->allow_extras();
 
@@ -133,6 +201,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (*ev) return run_eval(ea);
+    if (*pl) return run_plants(pa);
     if (*sc) {
       fmt::print("scenarios in {}:\n", eval::scenario_dir());
       for (const auto& n : eval::list_scenarios()) {

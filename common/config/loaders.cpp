@@ -16,11 +16,14 @@ sim::PlantParams read_plant(TableReader& t, const sim::PlantParams& defaults) {
   p.inductor_resistance_ohm = t.number("inductor_resistance_ohm", p.inductor_resistance_ohm);
   p.cpl_vmin_v = t.number("cpl_vmin_v", p.cpl_vmin_v);
   p.switching_frequency_hz = t.number("switching_frequency_hz", p.switching_frequency_hz);
-  const std::string topo = t.string(
-      "topology", p.topology == sim::Topology::kDiode ? "diode" : "synchronous");
-  if (topo == "synchronous") p.topology = sim::Topology::kSynchronous;
-  else if (topo == "diode") p.topology = sim::Topology::kDiode;
-  else t.fail("topology", "expected \"synchronous\" or \"diode\", got \"" + topo + "\"");
+  const std::string topo =
+      t.string("topology", p.topology == sim::Topology::kDiode ? "diode" : "synchronous");
+  if (topo == "synchronous")
+    p.topology = sim::Topology::kSynchronous;
+  else if (topo == "diode")
+    p.topology = sim::Topology::kDiode;
+  else
+    t.fail("topology", "expected \"synchronous\" or \"diode\", got \"" + topo + "\"");
   if (auto e = sim::validate(p); !e.empty()) {
     const std::string key = e.substr(0, e.find(' '));
     t.fail(key, e.substr(key.size() + 1));

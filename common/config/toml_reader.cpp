@@ -49,9 +49,12 @@ double TableReader::number(std::string_view key, double fallback) {
   const toml::node* n = get(key);
   if (!n) return fallback;
   double v;
-  if (auto f = n->value_exact<double>()) v = *f;
-  else if (auto i = n->value_exact<std::int64_t>()) v = static_cast<double>(*i);
-  else fail(key, fmt::format("expected a number, got {}", type_name(*n)));
+  if (auto f = n->value_exact<double>())
+    v = *f;
+  else if (auto i = n->value_exact<std::int64_t>())
+    v = static_cast<double>(*i);
+  else
+    fail(key, fmt::format("expected a number, got {}", type_name(*n)));
   if (std::isnan(v)) fail(key, "is NaN");
   return v;
 }

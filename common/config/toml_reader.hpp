@@ -2,6 +2,8 @@
 /// Strict reading of TOML files into typed config structs: every key is either consumed or
 /// refused, every value type-checked, and every error names the file, the key and the reason.
 
+#include <toml++/toml.h>
+
 #include <functional>
 #include <optional>
 #include <set>
@@ -9,8 +11,6 @@
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <toml++/toml.h>
 
 namespace buckrl::config {
 

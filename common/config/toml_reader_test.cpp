@@ -46,7 +46,8 @@ TEST(TableReader, UnknownKeyNamesFileAndKey) {
 TEST(TableReader, NonNumericAndNanAreRefused) {
   const auto t = parse("a = 'ten'\nb = nan\n");
   TableReader r(t, "f.toml", "");
-  EXPECT_NE(error_of([&] { r.number("a", 0); }).find("f.toml: a: expected a number"), std::string::npos);
+  EXPECT_NE(error_of([&] { r.number("a", 0); }).find("f.toml: a: expected a number"),
+            std::string::npos);
   EXPECT_NE(error_of([&] { r.number("b", 0); }).find("b: is NaN"), std::string::npos);
 }
 

@@ -10,7 +10,8 @@ namespace buckrl::control {
 
 std::string validate(const PiConfig& c) {
   for (auto [name, v] : {std::pair{"kvp", c.kvp}, {"kvi", c.kvi}, {"kcp", c.kcp}, {"kci", c.kci}})
-    if (!std::isfinite(v) || v < 0.0) return fmt::format("{} must be >= 0 and finite (got {})", name, v);
+    if (!std::isfinite(v) || v < 0.0)
+      return fmt::format("{} must be >= 0 and finite (got {})", name, v);
   if (!std::isfinite(c.vref_v) || c.vref_v <= 0.0)
     return fmt::format("vref_v must be > 0 (got {})", c.vref_v);
   if (!std::isfinite(c.current_max_a) || !std::isfinite(c.current_min_a) ||

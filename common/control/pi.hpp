@@ -9,13 +9,13 @@
 namespace buckrl::control {
 
 struct PiConfig {
-  double kvp = 0.33;          ///< Voltage loop proportional gain (A/V).
-  double kvi = 40.0;          ///< Voltage loop integral gain (A/(V s)).
-  double kcp = 0.09;          ///< Current loop proportional gain (1/A), unit carrier.
-  double kci = 35.0;          ///< Current loop integral gain (1/(A s)).
-  double vref_v = 100.0;      ///< Voltage reference (V).
-  double current_max_a = 20.0;  ///< Upper limit of the current reference (A).
-  double current_min_a = 0.0;   ///< Lower limit of the current reference (A).
+  double kvp = 0.33;               ///< Voltage loop proportional gain (A/V).
+  double kvi = 40.0;               ///< Voltage loop integral gain (A/(V s)).
+  double kcp = 0.09;               ///< Current loop proportional gain (1/A), unit carrier.
+  double kci = 35.0;               ///< Current loop integral gain (1/(A s)).
+  double vref_v = 100.0;           ///< Voltage reference (V).
+  double current_max_a = 20.0;     ///< Upper limit of the current reference (A).
+  double current_min_a = 0.0;      ///< Lower limit of the current reference (A).
   double sample_period_s = 50e-6;  ///< Integration step of the discrete integrators (s).
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace buckrl::eval {
 
@@ -13,6 +14,48 @@ double time_optimal_deviation_v(double di_a, double inductance_h, double capacit
 
 double sampling_delay_deviation_v(double di_a, double capacitance_f, double period_s) {
   return std::abs(di_a) * period_s / capacitance_f;
+}
+
+double time_optimal_rise_s(const sim::PlantParams& p, double vref_v, double p_cpl_w) {
+  const double h = 0.25e-6;
+  auto rk4 = [&](sim::PlantState& x, double mu) {
+    const sim::SegmentInput u{mu, p.vin_v, p_cpl_w};
+    double k1i, k1v, k2i, k2v, k3i, k3v, k4i, k4v;
+    sim::plant_rhs(p, u, x, k1i, k1v);
+    sim::plant_rhs(p, u, {x.il_a + 0.5 * h * k1i, x.vo_v + 0.5 * h * k1v}, k2i, k2v);
+    sim::plant_rhs(p, u, {x.il_a + 0.5 * h * k2i, x.vo_v + 0.5 * h * k2v}, k3i, k3v);
+    sim::plant_rhs(p, u, {x.il_a + h * k3i, x.vo_v + h * k3v}, k4i, k4v);
+    x.il_a += h / 6 * (k1i + 2 * k2i + 2 * k3i + k4i);
+    x.vo_v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    if (p.topology == sim::Topology::kDiode) x.il_a = std::max(x.il_a, 0.0);
+  };
+  // Peak vo, and when it is reached, if the switch opens after `on_steps` steps.
+  auto peak_after = [&](long on_steps, double& t_peak) {
+    sim::PlantState x;
+    for (long k = 0; k < on_steps; ++k) rk4(x, 1.0);
+    long k = on_steps;
+    double prev = x.vo_v;
+    for (; k < on_steps + 400000; ++k) {
+      rk4(x, 0.0);
+      if (x.vo_v < prev) break;
+      prev = x.vo_v;
+    }
+    t_peak = k * h;
+    return prev;
+  };
+  long lo = 0, hi = 1;
+  double t_peak = 0.0;
+  while (peak_after(hi, t_peak) < vref_v) {
+    lo = hi;
+    hi *= 2;
+    if (hi > 4'000'000) return std::numeric_limits<double>::infinity();  // never reaches Vref
+  }
+  while (hi - lo > 1) {
+    const long mid = (lo + hi) / 2;
+    (peak_after(mid, t_peak) < vref_v ? lo : hi) = mid;
+  }
+  peak_after(hi, t_peak);
+  return t_peak;
 }
 
 namespace {
@@ -65,7 +108,8 @@ Metrics compute_metrics(const Scenario& s, const RunResult& run) {
     for (auto it = first; it != last; ++it) {
       const double err = it->vo_v - vref;
       peak = std::max(peak, startup ? err : std::abs(err));
-      if (startup && !em.rise_time_s && std::abs(err) <= 0.01 * vref) em.rise_time_s = it->t_s - em.t_s;
+      if (startup && !em.rise_time_s && std::abs(err) <= 0.01 * vref)
+        em.rise_time_s = it->t_s - em.t_s;
       if (std::abs(err) > 0.01 * vref) last_out_1 = it->t_s;
       if (std::abs(err) > 0.002 * vref) last_out_02 = it->t_s;
       if (it != first) {
@@ -101,10 +145,16 @@ Metrics compute_metrics(const Scenario& s, const RunResult& run) {
       em.ss_mean_error_v = sum / n;
       em.ss_ripple_pp_v = vmax - vmin;
     }
+    if (startup) {
+      em.rise_bound_s = time_optimal_rise_s(s.plant, vref, s.load_w.value_at(0.0));
+      if (em.rise_time_s && *em.rise_bound_s > 0.0)
+        em.bound_ratio = *em.rise_time_s / *em.rise_bound_s;
+    }
     if (em.kind == "load") {
       const double di = (em.after - em.before) / vref;
       const double vin = s.vin_v.value_at(em.t_s);
-      em.bound_v = time_optimal_deviation_v(di, s.plant.inductance_h, s.plant.capacitance_f, vin, vref);
+      em.bound_v =
+          time_optimal_deviation_v(di, s.plant.inductance_h, s.plant.capacitance_f, vin, vref);
       em.bound_sampled_v =
           *em.bound_v + sampling_delay_deviation_v(di, s.plant.capacitance_f, s.plant.period_s());
       if (*em.bound_v > 0.0) em.bound_ratio = em.peak_deviation_v / *em.bound_v;

@@ -19,6 +19,12 @@ double time_optimal_deviation_v(double di_a, double inductance_h, double capacit
 /// What a controller that sees the step one period late adds: |dI| T / C (V).
 double sampling_delay_deviation_v(double di_a, double capacitance_f, double period_s);
 
+/// Least time (s) to raise vo from rest to `vref_v` and hold it there: the bang-bang input
+/// (switch on, then off so that iL has fallen to the load current exactly as vo reaches Vref),
+/// found by bisection on the switching instant with the averaged model of `p` at CPL `p_cpl_w`.
+/// No current limit: a real controller with one is slower still.
+double time_optimal_rise_s(const sim::PlantParams& p, double vref_v, double p_cpl_w);
+
 struct EventMetrics {
   std::string kind;      ///< "startup", "load" or "vin".
   double t_s = 0.0;      ///< Event time (s).
@@ -27,15 +33,16 @@ struct EventMetrics {
   double after = 0.0;
   double peak_deviation_v = 0.0;  ///< max |vo - Vref| in the window; startup: overshoot >= 0.
   double peak_deviation_pct = 0.0;
-  std::optional<double> rise_time_s;       ///< Startup: first entry into +-1 % of Vref.
-  std::optional<double> settling_1pct_s;   ///< Time after the event of the last exit from +-1 %.
-  std::optional<double> settling_0p2pct_s; ///< Same for +-0.2 %; unset if never settled.
-  double ss_mean_error_v = 0.0;   ///< Mean of vo - Vref over the window's steady tail.
-  double ss_ripple_pp_v = 0.0;    ///< max - min of vo over the steady tail.
-  double iae_v_s = 0.0;           ///< Integral of |vo - Vref| over the window (V s).
-  std::optional<double> bound_v;          ///< Time-optimal least peak deviation (load events).
-  std::optional<double> bound_sampled_v;  ///< Bound plus one period of sampling delay.
-  std::optional<double> bound_ratio;      ///< peak_deviation_v / bound_v.
+  std::optional<double> rise_time_s;        ///< Startup: first entry into +-1 % of Vref.
+  std::optional<double> rise_bound_s;       ///< Startup: time-optimal rise time.
+  std::optional<double> settling_1pct_s;    ///< Time after the event of the last exit from +-1 %.
+  std::optional<double> settling_0p2pct_s;  ///< Same for +-0.2 %; unset if never settled.
+  double ss_mean_error_v = 0.0;             ///< Mean of vo - Vref over the window's steady tail.
+  double ss_ripple_pp_v = 0.0;              ///< max - min of vo over the steady tail.
+  double iae_v_s = 0.0;                     ///< Integral of |vo - Vref| over the window (V s).
+  std::optional<double> bound_v;            ///< Time-optimal least peak deviation (load events).
+  std::optional<double> bound_sampled_v;    ///< Bound plus one period of sampling delay.
+  std::optional<double> bound_ratio;  ///< peak_deviation_v / bound_v; startup: rise / rise bound.
 };
 
 struct Metrics {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace buckrl::eval {
 namespace {
 
@@ -15,6 +17,19 @@ TEST(TimeOptimalBound, MatchesHandComputedValues) {
   EXPECT_NEAR(time_optimal_deviation_v(6.0, 2e-3, 150e-6, 300.0, 100.0), 1.2, 1e-12);
   // One 50 us period of delay with 6 A into 150 uF: 2 V.
   EXPECT_NEAR(sampling_delay_deviation_v(6.0, 150e-6, 50e-6), 2.0, 1e-12);
+}
+
+TEST(TimeOptimalRise, MatchesTheLosslessLcPhasePlane) {
+  // No load: switch on for angle theta of the LC oscillation, then off; the off arc ends at
+  // (vo = Vref, iL = 0) when 2 Vin^2 (1 - cos theta) = Vref^2.
+  sim::PlantParams p;
+  const double vin = p.vin_v, vref = 100.0;
+  const double w = 1.0 / std::sqrt(p.inductance_h * p.capacitance_f);
+  const double theta = std::acos(1.0 - vref * vref / (2.0 * vin * vin));
+  const double phi = std::atan2(vin * std::sin(theta), vin * (1.0 - std::cos(theta)));
+  EXPECT_NEAR(time_optimal_rise_s(p, vref, 0.0), (theta + phi) / w, 1e-6);  // about 1.0 ms
+  // A load can only slow it.
+  EXPECT_GT(time_optimal_rise_s(p, vref, 900.0), time_optimal_rise_s(p, vref, 0.0));
 }
 
 // A hand-made trajectory: at 100 V until the step at 0.1 s, a triangular dip to 97 V at

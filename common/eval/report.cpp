@@ -30,18 +30,21 @@ std::string event_label(const EventMetrics& e) {
 }  // namespace
 
 std::string format_table(const Scenario& s, const std::vector<Evaluated>& results) {
-  std::string out = fmt::format("scenario {} ({}), Vref {:g} V, {:g} s\n", s.name, s.file,
-                                s.vref_v, s.t_end_s);
-  out += fmt::format("{:<12} {:<22} {:>9} {:>7} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>7}\n",
+  std::string out =
+      fmt::format("scenario {} ({}), Vref {:g} V, {:g} s\n", s.name, s.file, s.vref_v, s.t_end_s);
+  out += fmt::format("{:<12} {:<22} {:>9} {:>7} {:>8} {:>8} {:>9} {:>9} {:>8} {:>9} {:>7}\n",
                      "controller", "event", "peak[V]", "peak%", "ts1%[ms]", "ts.2%[ms]",
-                     "ss_err[V]", "ripple[V]", "IAE[mVs]", "bound[V]", "ratio");
+                     "ss_err[V]", "ripple[V]", "IAE[mVs]", "bound", "ratio");
   for (const auto& r : results) {
     for (const auto& e : r.metrics.events) {
-      out += fmt::format("{:<12} {:<22} {:>9.3f} {:>7.2f} {:>8} {:>8} {:>9.3f} {:>9.3f} {:>8.2f} {:>8} {:>7}\n",
-                         r.run.controller, event_label(e), e.peak_deviation_v,
-                         e.peak_deviation_pct, opt_ms(e.settling_1pct_s),
-                         opt_ms(e.settling_0p2pct_s), e.ss_mean_error_v, e.ss_ripple_pp_v,
-                         e.iae_v_s * 1e3, opt_v(e.bound_v, "{:.3f}"), opt_v(e.bound_ratio, "{:.1f}"));
+      // Load events: least peak deviation (V). Startup: least rise time (ms).
+      const std::string bound =
+          e.rise_bound_s ? opt_ms(e.rise_bound_s) + "ms" : opt_v(e.bound_v, "{:.3f}V");
+      out += fmt::format(
+          "{:<12} {:<22} {:>9.3f} {:>7.2f} {:>8} {:>8} {:>9.3f} {:>9.3f} {:>8.2f} {:>9} {:>7}\n",
+          r.run.controller, event_label(e), e.peak_deviation_v, e.peak_deviation_pct,
+          opt_ms(e.settling_1pct_s), opt_ms(e.settling_0p2pct_s), e.ss_mean_error_v,
+          e.ss_ripple_pp_v, e.iae_v_s * 1e3, bound, opt_v(e.bound_ratio, "{:.1f}"));
     }
     if (r.run.status != RunStatus::kOk)
       out += fmt::format("{:<12} status {}: {}\n", r.run.controller, to_string(r.run.status),
@@ -52,18 +55,22 @@ std::string format_table(const Scenario& s, const std::vector<Evaluated>& result
 
 nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results) {
   nlohmann::json j;
-  j["scenario"] = {{"name", s.name}, {"file", s.file}, {"t_end_s", s.t_end_s}, {"vref_v", s.vref_v},
-                   {"plant",
-                    {{"vin_v", s.plant.vin_v},
-                     {"inductance_h", s.plant.inductance_h},
-                     {"capacitance_f", s.plant.capacitance_f},
-                     {"load_resistance_ohm", std::isfinite(s.plant.load_resistance_ohm)
-                                                 ? nlohmann::json(s.plant.load_resistance_ohm)
-                                                 : nlohmann::json(nullptr)},
-                     {"inductor_resistance_ohm", s.plant.inductor_resistance_ohm},
-                     {"cpl_vmin_v", s.plant.cpl_vmin_v},
-                     {"switching_frequency_hz", s.plant.switching_frequency_hz},
-                     {"topology", s.plant.topology == sim::Topology::kDiode ? "diode" : "synchronous"}}}};
+  j["scenario"] = {
+      {"name", s.name},
+      {"file", s.file},
+      {"t_end_s", s.t_end_s},
+      {"vref_v", s.vref_v},
+      {"plant",
+       {{"vin_v", s.plant.vin_v},
+        {"inductance_h", s.plant.inductance_h},
+        {"capacitance_f", s.plant.capacitance_f},
+        {"load_resistance_ohm", std::isfinite(s.plant.load_resistance_ohm)
+                                    ? nlohmann::json(s.plant.load_resistance_ohm)
+                                    : nlohmann::json(nullptr)},
+        {"inductor_resistance_ohm", s.plant.inductor_resistance_ohm},
+        {"cpl_vmin_v", s.plant.cpl_vmin_v},
+        {"switching_frequency_hz", s.plant.switching_frequency_hz},
+        {"topology", s.plant.topology == sim::Topology::kDiode ? "diode" : "synchronous"}}}};
   j["results"] = nlohmann::json::array();
   for (const auto& r : results) {
     nlohmann::json ev = nlohmann::json::array();
@@ -76,6 +83,7 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
                     {"peak_deviation_v", e.peak_deviation_v},
                     {"peak_deviation_pct", e.peak_deviation_pct},
                     {"rise_time_s", opt_json(e.rise_time_s)},
+                    {"rise_bound_s", opt_json(e.rise_bound_s)},
                     {"settling_1pct_s", opt_json(e.settling_1pct_s)},
                     {"settling_0p2pct_s", opt_json(e.settling_0p2pct_s)},
                     {"ss_mean_error_v", e.ss_mean_error_v},
@@ -103,7 +111,8 @@ void write_trace_csv(const std::string& path, const RunResult& run) {
     fmt::print(f, "{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", p.t_s, p.vo_v,
                p.il_a, p.duty, p.p_cpl_w, p.vin_v, p.d1_a_per_s, p.d2_v_per_s);
   const bool failed = std::ferror(f) != 0;
-  if (std::fclose(f) != 0 || failed) throw std::runtime_error(fmt::format("error writing {}", path));
+  if (std::fclose(f) != 0 || failed)
+    throw std::runtime_error(fmt::format("error writing {}", path));
 }
 
 void plot_runs(const std::string& path, const Scenario& s, const std::vector<Evaluated>& results,
@@ -111,8 +120,8 @@ void plot_runs(const std::string& path, const Scenario& s, const std::vector<Eva
   const bool svg = path.ends_with(".svg");
   if (!svg && !path.ends_with(".png"))
     throw std::runtime_error(fmt::format("plot {}: the name must end in .png or .svg", path));
-  const fs::path dir = fs::temp_directory_path() /
-                       fmt::format("buckrl-plot-{}-{}", ::getpid(), std::rand());
+  const fs::path dir =
+      fs::temp_directory_path() / fmt::format("buckrl-plot-{}-{}", ::getpid(), std::rand());
   fs::create_directories(dir);
   std::vector<std::string> csv;
   for (size_t i = 0; i < results.size(); ++i) {
@@ -120,7 +129,8 @@ void plot_runs(const std::string& path, const Scenario& s, const std::vector<Eva
     write_trace_csv(csv.back(), results[i].run);
   }
   std::vector<double> load_events;
-  for (size_t i = 1; i < s.load_w.steps().size(); ++i) load_events.push_back(s.load_w.steps()[i].t_s);
+  for (size_t i = 1; i < s.load_w.steps().size(); ++i)
+    load_events.push_back(s.load_w.steps()[i].t_s);
   const int zooms = static_cast<int>(load_events.size());
   const int rows = zooms > 0 ? 3 : 2;
 
@@ -136,8 +146,8 @@ void plot_runs(const std::string& path, const Scenario& s, const std::vector<Eva
   auto plot_cmd = [&](const char* column, const char* extra) {
     std::string c = "plot ";
     for (size_t i = 0; i < csv.size(); ++i)
-      c += fmt::format("{}'{}' using 1:{} with lines ls {} title '{}'", i ? ", " : "", csv[i], column,
-                       i % 4 + 1, results[i].run.controller);
+      c += fmt::format("{}'{}' using 1:{} with lines ls {} title '{}'", i ? ", " : "", csv[i],
+                       column, i % 4 + 1, results[i].run.controller);
     return c + extra + "\n";
   };
   const double h = 1.0 / rows;
@@ -145,8 +155,10 @@ void plot_runs(const std::string& path, const Scenario& s, const std::vector<Eva
   gp += fmt::format("set size 1,{0}\nset origin 0,{1}\n", h, 1.0 - h);
   gp += "set ylabel 'v_o [V]'\nset xlabel 't [s]'\n";
   gp += fmt::format("set xrange [0:{}]\nset yrange [*:*]\n", s.t_end_s);
-  gp += plot_cmd("2", fmt::format(", {0} with lines dt 2 lc rgb '#888888' title '±1 %', {1} with lines dt 2 lc rgb '#888888' notitle",
-                                  s.vref_v * 1.01, s.vref_v * 0.99).c_str());
+  gp += plot_cmd("2", fmt::format(", {0} with lines dt 2 lc rgb '#888888' title '±1 %', {1} with "
+                                  "lines dt 2 lc rgb '#888888' notitle",
+                                  s.vref_v * 1.01, s.vref_v * 0.99)
+                          .c_str());
   // Row 2: one zoom per load event, with the time-optimal bound as dashed limits.
   for (int z = 0; z < zooms; ++z) {
     const double t0 = load_events[z];
@@ -155,12 +167,16 @@ void plot_runs(const std::string& path, const Scenario& s, const std::vector<Eva
     const double bound = time_optimal_deviation_v(di, s.plant.inductance_h, s.plant.capacitance_f,
                                                   s.vin_v.value_at(t0), s.vref_v);
     const double bound_v = di > 0 ? s.vref_v - bound : s.vref_v + bound;
-    gp += fmt::format("set size {0},{1}\nset origin {2},{3}\n", 1.0 / zooms, h, z * 1.0 / zooms, h * (rows - 2));
-    gp += fmt::format("set xrange [{}:{}]\nset yrange [*:*]\n", t0 - 0.2 * options.zoom_half_width_s,
-                      t0 + options.zoom_half_width_s);
+    gp += fmt::format("set size {0},{1}\nset origin {2},{3}\n", 1.0 / zooms, h, z * 1.0 / zooms,
+                      h * (rows - 2));
+    gp += fmt::format("set xrange [{}:{}]\nset yrange [*:*]\n",
+                      t0 - 0.2 * options.zoom_half_width_s, t0 + options.zoom_half_width_s);
     gp += fmt::format("set title '{:g} -> {:g} W at {:g} s'\n", before, after, t0);
-    gp += plot_cmd("2", fmt::format(", {} with lines dt 3 lw 2 lc rgb '#ff7f0e' title 'time-optimal bound {:.2f} V'",
-                                    bound_v, bound).c_str());
+    gp += plot_cmd(
+        "2", fmt::format(
+                 ", {} with lines dt 3 lw 2 lc rgb '#ff7f0e' title 'time-optimal bound {:.2f} V'",
+                 bound_v, bound)
+                 .c_str());
     gp += "unset title\n";
   }
   // Last row: inductor current.
@@ -175,7 +191,8 @@ void plot_runs(const std::string& path, const Scenario& s, const std::vector<Eva
     f << gp;
     if (!f) throw std::runtime_error(fmt::format("cannot write {}", script));
   }
-  const int rc = std::system(fmt::format("gnuplot '{}' 2>'{}/gnuplot.err'", script, dir.string()).c_str());
+  const int rc =
+      std::system(fmt::format("gnuplot '{}' 2>'{}/gnuplot.err'", script, dir.string()).c_str());
   std::string err;
   {
     std::ifstream e(dir / "gnuplot.err");
@@ -184,7 +201,8 @@ void plot_runs(const std::string& path, const Scenario& s, const std::vector<Eva
   std::error_code ec;
   fs::remove_all(dir, ec);
   if (rc != 0)
-    throw std::runtime_error(fmt::format("gnuplot failed for {} (install gnuplot-nox): {}", path, err));
+    throw std::runtime_error(
+        fmt::format("gnuplot failed for {} (install gnuplot-nox): {}", path, err));
 }
 
 }  // namespace buckrl::eval

@@ -1,10 +1,9 @@
 #pragma once
 /// Human and machine outputs of an evaluation: a terminal table, JSON, CSV traces, plots.
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "eval/metrics.hpp"
 #include "eval/runner.hpp"

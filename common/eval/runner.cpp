@@ -9,10 +9,14 @@ namespace buckrl::eval {
 
 std::string_view to_string(RunStatus s) {
   switch (s) {
-    case RunStatus::kOk: return "ok";
-    case RunStatus::kCollapsed: return "collapsed";
-    case RunStatus::kDiverged: return "diverged";
-    case RunStatus::kSolverFailed: return "solver_failed";
+    case RunStatus::kOk:
+      return "ok";
+    case RunStatus::kCollapsed:
+      return "collapsed";
+    case RunStatus::kDiverged:
+      return "diverged";
+    case RunStatus::kSolverFailed:
+      return "solver_failed";
   }
   return "?";
 }

@@ -27,9 +27,9 @@ std::string_view to_string(RunStatus s);
 struct RunResult {
   std::string controller;
   RunStatus status = RunStatus::kOk;
-  std::string message;  ///< Why the run ended early, empty when it did not.
+  std::string message;            ///< Why the run ended early, empty when it did not.
   std::vector<TracePoint> trace;  ///< Only finite values; ends where the run stopped.
-  double wall_s = 0.0;  ///< Wall-clock time of the simulation (s).
+  double wall_s = 0.0;            ///< Wall-clock time of the simulation (s).
 };
 
 /// Runs `controller` (reset first) from rest (iL = vo = 0) to the scenario's end. The controller

@@ -45,6 +45,10 @@ struct Combo {
   double tol_v;
 };
 
+void PrintTo(const Combo& c, std::ostream* os) {
+  *os << sim::to_string(c.fidelity) << "/" << sim::to_string(c.kind);
+}
+
 class ClosedLoopAgreement : public ::testing::TestWithParam<Combo> {};
 
 TEST_P(ClosedLoopAgreement, MatchesCvodeOnPaper900w) {

@@ -8,11 +8,8 @@
 #include <filesystem>
 
 #include "config/loaders.hpp"
+#include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
-
-#ifndef BUCKRL_DATA_DIR
-#define BUCKRL_DATA_DIR "deploy"
-#endif
 
 namespace buckrl::eval {
 
@@ -32,10 +29,7 @@ std::string parse_override(std::string_view text, std::pair<std::string, double>
   return {};
 }
 
-std::string scenario_dir() {
-  if (const char* d = std::getenv("BUCKRL_DATA_DIR"); d && *d) return std::string(d) + "/scenarios";
-  return std::string(BUCKRL_DATA_DIR) + "/scenarios";
-}
+std::string scenario_dir() { return config::data_dir() + "/scenarios"; }
 
 std::vector<std::string> list_scenarios() {
   std::vector<std::string> names;
@@ -56,11 +50,14 @@ sim::StepSchedule read_steps(TableReader& root, const char* key, const char* val
     const double t = s.required_number("t_s");
     const double v = s.required_number(value_key);
     if (!std::isfinite(t) || t < 0.0) s.fail("t_s", "must be >= 0 and finite");
-    if (t > t_end_s) s.fail("t_s", fmt::format("step at {} s is after the end t_end_s = {} s", t, t_end_s));
+    if (t > t_end_s)
+      s.fail("t_s", fmt::format("step at {} s is after the end t_end_s = {} s", t, t_end_s));
     if (!std::isfinite(v)) s.fail(value_key, "must be finite");
     s.finish();
-    if (initial && t == 0.0) steps.front().value = v;
-    else steps.push_back({t, v});
+    if (initial && t == 0.0)
+      steps.front().value = v;
+    else
+      steps.push_back({t, v});
   }
   if (auto e = sim::StepSchedule::validate(steps); !e.empty()) root.fail(key, e);
   return sim::StepSchedule(std::move(steps));
@@ -103,20 +100,21 @@ Scenario load_scenario(const std::string& name_or_path, const Overrides& overrid
   if (s.plant.vin_v <= s.vref_v)
     root.fail("plant.vin_v", fmt::format("Vin = {} V must exceed vref_v = {} V for a buck",
                                          s.plant.vin_v, s.vref_v));
-  if (s.plant.cpl_vmin_v >= s.vref_v)
-    root.fail("plant.cpl_vmin_v", "must be below vref_v");
+  if (s.plant.cpl_vmin_v >= s.vref_v) root.fail("plant.cpl_vmin_v", "must be below vref_v");
   TableReader nominal = root.table("nominal");
   if (nominal.has("p_cpl_w")) s.nominal_p_cpl_w = nominal.number("p_cpl_w", 0.0);
   s.nominal = config::read_plant(nominal, sim::PlantParams{});
 
   s.load_w = read_steps(root, "load", "p_w", s.t_end_s, std::nullopt);
   for (const auto& st : s.load_w.steps())
-    if (st.value < 0.0) root.fail("load", fmt::format("power {} W at {} s is negative", st.value, st.t_s));
+    if (st.value < 0.0)
+      root.fail("load", fmt::format("power {} W at {} s is negative", st.value, st.t_s));
   if (s.load_w.steps().front().t_s != 0.0) root.fail("load", "the first step must be at t_s = 0");
   s.vin_v = read_steps(root, "vin", "vin_v", s.t_end_s, s.plant.vin_v);
   for (const auto& st : s.vin_v.steps())
     if (st.value <= s.vref_v)
-      root.fail("vin", fmt::format("Vin = {} V at {} s must exceed vref_v for a buck", st.value, st.t_s));
+      root.fail("vin",
+                fmt::format("Vin = {} V at {} s must exceed vref_v for a buck", st.value, st.t_s));
 
   TableReader pi = root.table("pi");
   control::PiConfig pi_defaults;

@@ -17,14 +17,14 @@ struct Scenario {
   std::string name;
   std::string description;
   std::string file;
-  double t_end_s = 0.2;  ///< Horizon (s).
-  double vref_v = 100.0;  ///< Voltage reference (V).
-  sim::PlantParams plant;   ///< The plant that runs.
-  sim::PlantParams nominal; ///< The model the controller was designed for (d1, d2 reference).
+  double t_end_s = 0.2;      ///< Horizon (s).
+  double vref_v = 100.0;     ///< Voltage reference (V).
+  sim::PlantParams plant;    ///< The plant that runs.
+  sim::PlantParams nominal;  ///< The model the controller was designed for (d1, d2 reference).
   std::optional<double> nominal_p_cpl_w;  ///< Nominal CPL (W); unset = the scheduled power.
-  sim::StepSchedule load_w;  ///< CPL power (W) over time.
-  sim::StepSchedule vin_v;   ///< Input voltage (V) over time.
-  control::PiConfig pi;      ///< PI gains for this scenario ([pi] overrides Table II).
+  sim::StepSchedule load_w;               ///< CPL power (W) over time.
+  sim::StepSchedule vin_v;                ///< Input voltage (V) over time.
+  control::PiConfig pi;                   ///< PI gains for this scenario ([pi] overrides Table II).
 };
 
 /// `KEY=VALUE` overrides of [plant] keys, applied before validation.

@@ -24,7 +24,8 @@ std::string error_of(const std::string& path, const Overrides& o = {}) {
   return "";
 }
 
-const char* kGood = "t_end_s = 0.2\n[[load]]\nt_s = 0.0\np_w = 300.0\n[[load]]\nt_s = 0.08\np_w = 900.0\n";
+const char* kGood =
+    "t_end_s = 0.2\n[[load]]\nt_s = 0.0\np_w = 300.0\n[[load]]\nt_s = 0.08\np_w = 900.0\n";
 
 TEST(Scenario, EveryShippedScenarioLoads) {
   const auto names = list_scenarios();
@@ -67,6 +68,8 @@ struct BadCase {
   const char* reason;
 };
 
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
+
 class BadScenario : public ::testing::TestWithParam<BadCase> {};
 
 TEST_P(BadScenario, IsRefusedNamingFileKeyAndReason) {
@@ -90,11 +93,14 @@ INSTANTIATE_TEST_SUITE_P(
                 "plant.capacitance_f", "NaN"},
         BadCase{"vin_low", std::string(kGood) + "[plant]\nvin_v = 90.0\n", "plant.vin_v",
                 "must exceed vref_v"},
-        BadCase{"late_step", "t_end_s = 0.1\n[[load]]\nt_s = 0.0\np_w = 1.0\n[[load]]\nt_s = 0.5\np_w = 2.0\n",
+        BadCase{"late_step",
+                "t_end_s = 0.1\n[[load]]\nt_s = 0.0\np_w = 1.0\n[[load]]\nt_s = 0.5\np_w = 2.0\n",
                 "load[1].t_s", "after the end"},
         BadCase{"neg_power", "t_end_s = 0.1\n[[load]]\nt_s = 0.0\np_w = -300.0\n", "load",
                 "negative"},
-        BadCase{"unordered", "t_end_s = 0.1\n[[load]]\nt_s = 0.0\np_w = 1.0\n[[load]]\nt_s = 0.05\np_w = 2.0\n[[load]]\nt_s = 0.02\np_w = 2.0\n",
+        BadCase{"unordered",
+                "t_end_s = 0.1\n[[load]]\nt_s = 0.0\np_w = 1.0\n[[load]]\nt_s = 0.05\np_w = "
+                "2.0\n[[load]]\nt_s = 0.02\np_w = 2.0\n",
                 "load", "not after"},
         BadCase{"bad_gain", std::string(kGood) + "[pi]\nkvp = -1.0\n", "pi.kvp", ">= 0"},
         BadCase{"syntax", std::string("t_end_s = = 1\n"), ":1:", "parsing"}),

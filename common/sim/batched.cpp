@@ -5,9 +5,9 @@ namespace buckrl::sim {
 BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps)
     : fidelity_(fidelity), substeps_(substeps) {
   const Eigen::Index n = num_envs;
-  for (Array* a : {&il_, &vo_, &vin_v_, &p_cpl_w_, &inv_l_, &inv_c_, &inv_r_, &r_l_, &vmin_v_,
-                   &d_, &drive_, &zero_, &h_, &k1i_, &k1v_, &k2i_, &k2v_, &k3i_, &k3v_, &k4i_,
-                   &k4v_, &ti_, &tv_})
+  for (Array* a : {&il_,     &vo_,  &vin_v_, &p_cpl_w_, &inv_l_, &inv_c_, &inv_r_, &r_l_,
+                   &vmin_v_, &d_,   &drive_, &zero_,    &h_,     &k1i_,   &k1v_,   &k2i_,
+                   &k2v_,    &k3i_, &k3v_,   &k4i_,     &k4v_,   &ti_,    &tv_})
     a->setZero(n);
   diode_.setConstant(n, false);
   const PlantParams nominal;

@@ -51,11 +51,11 @@ class BatchedBuck {
   Fidelity fidelity_;
   int substeps_;
   double period_s_ = 50e-6;
-  Array il_, vo_;                                   // state
-  Array vin_v_, p_cpl_w_;                           // inputs
-  Array inv_l_, inv_c_, inv_r_, r_l_, vmin_v_;      // plant
-  Eigen::Array<bool, Eigen::Dynamic, 1> diode_;     // topology per lane
-  Array d_, drive_, zero_, h_;                      // per-period scratch
+  Array il_, vo_;                                                  // state
+  Array vin_v_, p_cpl_w_;                                          // inputs
+  Array inv_l_, inv_c_, inv_r_, r_l_, vmin_v_;                     // plant
+  Eigen::Array<bool, Eigen::Dynamic, 1> diode_;                    // topology per lane
+  Array d_, drive_, zero_, h_;                                     // per-period scratch
   Array k1i_, k1v_, k2i_, k2v_, k3i_, k3v_, k4i_, k4v_, ti_, tv_;  // RK4 scratch
   bool any_diode_ = false;
 };

@@ -5,6 +5,9 @@
 #include "sim/integrator.hpp"
 
 namespace buckrl::sim {
+
+void PrintTo(Fidelity f, std::ostream* os) { *os << to_string(f); }
+
 namespace {
 
 PlantParams lane_plant(int i) {
@@ -19,7 +22,8 @@ PlantParams lane_plant(int i) {
 double lane_duty(int k, int i) { return 0.5 + 0.08 * std::sin(0.05 * k + i); }
 
 // Reference: each lane on its own scalar integrator, PWM segments of the same duty sequence.
-void run_scalar(IntegratorKind kind, Fidelity f, int lanes, int periods, std::vector<PlantState>& out) {
+void run_scalar(IntegratorKind kind, Fidelity f, int lanes, int periods,
+                std::vector<PlantState>& out) {
   IntegratorOptions o;
   o.rk4_substeps = 2;
   auto integ = make_integrator(kind, o);

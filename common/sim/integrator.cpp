@@ -12,18 +12,25 @@
 namespace buckrl::sim {
 
 bool parse_integrator_kind(std::string_view text, IntegratorKind& out) {
-  if (text == "cvode") out = IntegratorKind::kCvode;
-  else if (text == "erk") out = IntegratorKind::kErk;
-  else if (text == "rk4") out = IntegratorKind::kRk4;
-  else return false;
+  if (text == "cvode")
+    out = IntegratorKind::kCvode;
+  else if (text == "erk")
+    out = IntegratorKind::kErk;
+  else if (text == "rk4")
+    out = IntegratorKind::kRk4;
+  else
+    return false;
   return true;
 }
 
 std::string_view to_string(IntegratorKind kind) {
   switch (kind) {
-    case IntegratorKind::kCvode: return "cvode";
-    case IntegratorKind::kErk: return "erk";
-    case IntegratorKind::kRk4: return "rk4";
+    case IntegratorKind::kCvode:
+      return "cvode";
+    case IntegratorKind::kErk:
+      return "erk";
+    case IntegratorKind::kRk4:
+      return "rk4";
   }
   return "?";
 }
@@ -76,7 +83,8 @@ int sundials_root(sunrealtype /*t*/, N_Vector y, sunrealtype* g, void* user) {
 class SundialsBase : public Integrator {
  protected:
   SundialsBase() {
-    if (SUNContext_Create(nullptr, &ctx_) != 0) throw std::runtime_error("SUNContext_Create failed");
+    if (SUNContext_Create(nullptr, &ctx_) != 0)
+      throw std::runtime_error("SUNContext_Create failed");
     y_ = N_VNew_Serial(2, ctx_);
     atol_ = N_VNew_Serial(2, ctx_);
     if (y_ == nullptr || atol_ == nullptr) throw std::runtime_error("N_VNew_Serial failed");
@@ -281,9 +289,12 @@ class Rk4Integrator final : public Integrator {
 
 std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const IntegratorOptions& options) {
   switch (kind) {
-    case IntegratorKind::kCvode: return std::make_unique<CvodeIntegrator>(options);
-    case IntegratorKind::kErk: return std::make_unique<ErkIntegrator>(options);
-    case IntegratorKind::kRk4: return std::make_unique<Rk4Integrator>(options);
+    case IntegratorKind::kCvode:
+      return std::make_unique<CvodeIntegrator>(options);
+    case IntegratorKind::kErk:
+      return std::make_unique<ErkIntegrator>(options);
+    case IntegratorKind::kRk4:
+      return std::make_unique<Rk4Integrator>(options);
   }
   throw std::invalid_argument("unknown integrator kind");
 }

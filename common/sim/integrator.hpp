@@ -25,10 +25,10 @@ bool parse_integrator_kind(std::string_view text, IntegratorKind& out);
 std::string_view to_string(IntegratorKind kind);
 
 struct IntegratorOptions {
-  double rtol = 1e-10;        ///< Relative tolerance (CVODE, ERK).
-  double atol_il_a = 1e-9;    ///< Absolute tolerance on iL (A).
-  double atol_vo_v = 1e-8;    ///< Absolute tolerance on vo (V).
-  int rk4_substeps = 2;       ///< RK4 steps per segment.
+  double rtol = 1e-10;      ///< Relative tolerance (CVODE, ERK).
+  double atol_il_a = 1e-9;  ///< Absolute tolerance on iL (A).
+  double atol_vo_v = 1e-8;  ///< Absolute tolerance on vo (V).
+  int rk4_substeps = 2;     ///< RK4 steps per segment.
 };
 
 /// Result of one `advance`; `ok == false` carries the solver's message.

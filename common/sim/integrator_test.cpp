@@ -5,6 +5,9 @@
 #include <cmath>
 
 namespace buckrl::sim {
+
+void PrintTo(IntegratorKind k, std::ostream* os) { *os << to_string(k); }
+
 namespace {
 
 class EachIntegrator : public ::testing::TestWithParam<IntegratorKind> {};

@@ -9,7 +9,8 @@ bool positive_finite(double x) { return std::isfinite(x) && x > 0.0; }
 }  // namespace
 
 std::string validate(const PlantParams& p) {
-  if (!positive_finite(p.vin_v)) return fmt::format("vin_v must be > 0 and finite (got {})", p.vin_v);
+  if (!positive_finite(p.vin_v))
+    return fmt::format("vin_v must be > 0 and finite (got {})", p.vin_v);
   if (!positive_finite(p.inductance_h))
     return fmt::format("inductance_h must be > 0 and finite (got {})", p.inductance_h);
   if (!positive_finite(p.capacitance_f))

@@ -6,11 +6,10 @@
 /// (`PlantState`) is kept apart. The right-hand side is written once as a template so that the
 /// scalar integrators (CVODE, ARKODE, RK4) and the batched Eigen kernel share it.
 
+#include <Eigen/Core>
 #include <cmath>
 #include <limits>
 #include <string>
-
-#include <Eigen/Core>
 
 namespace buckrl::sim {
 
@@ -21,9 +20,9 @@ enum class Topology {
 
 /// Physical parameters of one converter. All SI units.
 struct PlantParams {
-  double vin_v = 200.0;                  ///< Input voltage (V), nominal; schedules may step it.
-  double inductance_h = 2e-3;            ///< L (H).
-  double capacitance_f = 150e-6;         ///< C (F).
+  double vin_v = 200.0;           ///< Input voltage (V), nominal; schedules may step it.
+  double inductance_h = 2e-3;     ///< L (H).
+  double capacitance_f = 150e-6;  ///< C (F).
   double load_resistance_ohm = std::numeric_limits<double>::infinity();  ///< R (ohm); inf = none.
   double inductor_resistance_ohm = 0.0;  ///< Series resistance of L (ohm).
   /// Below this voltage the CPL acts as the resistor Vmin^2/P (continuous at Vmin), as
@@ -87,8 +86,8 @@ void buck_rhs(const T& il_a, const T& vo_v, const D& drive_v, const W& p_cpl_w, 
 }
 
 /// Scalar convenience over `PlantParams`; in DCM the inductor current derivative is 0.
-inline void plant_rhs(const PlantParams& p, const SegmentInput& u, const PlantState& x,
-                      double& dil, double& dvo) {
+inline void plant_rhs(const PlantParams& p, const SegmentInput& u, const PlantState& x, double& dil,
+                      double& dvo) {
   buck_rhs(x.il_a, x.vo_v, u.mu * u.vin_v, u.p_cpl_w, 1.0 / p.inductance_h, 1.0 / p.capacitance_f,
            1.0 / p.load_resistance_ohm, p.inductor_resistance_ohm, p.cpl_vmin_v, dil, dvo);
   if (x.dcm) dil = 0.0;

@@ -11,7 +11,8 @@ namespace {
 std::string check_range(const char* name, const Range& r, bool positive) {
   if (!std::isfinite(r.lo) || !std::isfinite(r.hi))
     return fmt::format("{}: bounds must be finite", name);
-  if (r.lo > r.hi) return fmt::format("{}: lower bound {} exceeds upper bound {}", name, r.lo, r.hi);
+  if (r.lo > r.hi)
+    return fmt::format("{}: lower bound {} exceeds upper bound {}", name, r.lo, r.hi);
   if (positive && r.lo <= 0.0) return fmt::format("{}: must be > 0 (got {})", name, r.lo);
   return {};
 }
@@ -22,7 +23,8 @@ std::string validate(const PlantRanges& r) {
   if (!(e = check_range("vin_v", r.vin_v, true)).empty()) return e;
   if (!(e = check_range("inductance_h", r.inductance_h, true)).empty()) return e;
   if (!(e = check_range("capacitance_f", r.capacitance_f, true)).empty()) return e;
-  if (r.resistive_load && !(e = check_range("load_resistance_ohm", r.load_resistance_ohm, true)).empty())
+  if (r.resistive_load &&
+      !(e = check_range("load_resistance_ohm", r.load_resistance_ohm, true)).empty())
     return e;
   if (!(e = check_range("p_cpl_w", r.p_cpl_w, false)).empty()) return e;
   if (r.p_cpl_w.lo < 0.0) return fmt::format("p_cpl_w: must be >= 0 (got {})", r.p_cpl_w.lo);

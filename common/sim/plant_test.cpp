@@ -59,8 +59,8 @@ TEST(LumpedUncertainty, MatchesEquationFourOffNominal) {
   actual.vin_v = 190.0;
   actual.load_resistance_ohm = 40.0;
   const double mu = 0.55, il = 6.0, vo = 97.0, p = 700.0, p0 = 300.0;
-  const Uncertainty d = lumped_uncertainty(actual, {mu, 190.0, p}, nominal, {mu, 200.0, p0},
-                                           {il, vo, false});
+  const Uncertainty d =
+      lumped_uncertainty(actual, {mu, 190.0, p}, nominal, {mu, 200.0, p0}, {il, vo, false});
   const double L = 1.5e-3, L0 = 2e-3, C = 120e-6, C0 = 150e-6, R = 40.0, R0 = 50.0;
   // eq. (4), with the v_o factor the printed equation drops from its second d1 term.
   const double d1 = (190.0 / L - 200.0 / L0) * mu + (1.0 / L0 - 1.0 / L) * vo;

@@ -5,9 +5,12 @@
 namespace buckrl::sim {
 
 bool parse_fidelity(std::string_view text, Fidelity& out) {
-  if (text == "switched") out = Fidelity::kSwitched;
-  else if (text == "averaged") out = Fidelity::kAveraged;
-  else return false;
+  if (text == "switched")
+    out = Fidelity::kSwitched;
+  else if (text == "averaged")
+    out = Fidelity::kAveraged;
+  else
+    return false;
   return true;
 }
 

@@ -55,14 +55,14 @@ TEST(Simulator, DiodeBuckEntersDcmAtLightLoadAndSynchronousDoesNot) {
   p.topology = Topology::kDiode;
   // Start at the CCM steady state: this lightly damped LC (2RC = 0.3 s) rings for long from rest.
   const PlantState start{0.1, 100.0, false};
-  const Extremes diode = run_constant(p, 0.0, 0.5, 2000, 4, Fidelity::kSwitched,
-                                      IntegratorKind::kCvode, start);
+  const Extremes diode =
+      run_constant(p, 0.0, 0.5, 2000, 4, Fidelity::kSwitched, IntegratorKind::kCvode, start);
   EXPECT_TRUE(diode.saw_dcm);
   EXPECT_EQ(diode.il_min, 0.0);
   EXPECT_GT(diode.vo_mean, 110.0);  // DCM lifts the output above D Vin
   p.topology = Topology::kSynchronous;
-  const Extremes sync = run_constant(p, 0.0, 0.5, 2000, 4, Fidelity::kSwitched,
-                                     IntegratorKind::kCvode, start);
+  const Extremes sync =
+      run_constant(p, 0.0, 0.5, 2000, 4, Fidelity::kSwitched, IntegratorKind::kCvode, start);
   EXPECT_FALSE(sync.saw_dcm);
   EXPECT_LT(sync.il_min, 0.0);
   EXPECT_NEAR(sync.vo_mean, 100.0, 0.5);

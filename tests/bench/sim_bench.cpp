@@ -42,9 +42,7 @@ void BM_Scalar(benchmark::State& state) {
   state.SetItemsProcessed(k);
   state.SetLabel(fmt::format("{}/{}", sim::to_string(o.integrator), sim::to_string(o.fidelity)));
 }
-BENCHMARK(BM_Scalar)
-    ->ArgNames({"integrator", "fidelity"})
-    ->ArgsProduct({{0, 1, 2}, {0, 1}});
+BENCHMARK(BM_Scalar)->ArgNames({"integrator", "fidelity"})->ArgsProduct({{0, 1, 2}, {0, 1}});
 
 void BM_Batched(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
@@ -110,12 +108,15 @@ int main(int argc, char** argv) {
   const double big = get("BM_Batched/envs:4096/fidelity:0");
   fmt::print("\nsummary (one core)\n");
   if (big > 0)
-    fmt::print("  batched switched, 4096 envs: {:.2f} M env-periods/s = {:.2f} x the 10 M/s target, "
-               "{:.1f} x scalar RK4\n", big / 1e6, big / 10e6, rk4 > 0 ? big / rk4 : 0.0);
+    fmt::print(
+        "  batched switched, 4096 envs: {:.2f} M env-periods/s = {:.2f} x the 10 M/s target, "
+        "{:.1f} x scalar RK4\n",
+        big / 1e6, big / 10e6, rk4 > 0 ? big / rk4 : 0.0);
   for (const char* n : {"BM_Scalar/integrator:0/fidelity:0", "BM_Scalar/integrator:1/fidelity:0",
                         "BM_Scalar/integrator:2/fidelity:0", "BM_Scalar/integrator:2/fidelity:1"})
-    if (get(n) > 0) fmt::print("  {:<36} {:>10.3f} us/period, {:.1f} x slower than batched\n", n,
-                               1e6 / get(n), big > 0 ? big / get(n) : 0.0);
+    if (get(n) > 0)
+      fmt::print("  {:<36} {:>10.3f} us/period, {:.1f} x slower than batched\n", n, 1e6 / get(n),
+                 big > 0 ? big / get(n) : 0.0);
   if (c.seconds.count("BM_CvodePaper900w/iterations:3"))
     fmt::print("  CVODE reference, paper-900w: {:.3f} s per run (target: well under 1 s)\n",
                c.seconds["BM_CvodePaper900w/iterations:3"]);

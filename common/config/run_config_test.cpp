@@ -1,0 +1,50 @@
+#include "config/run_config.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+
+#include "config/toml_reader.hpp"
+
+namespace buckrl::config {
+namespace {
+
+std::string write(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + std::to_string(::getpid()) + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(RunConfig, DefaultConfigLoads) {
+  const RunConfig c = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/default.toml");
+  EXPECT_EQ(c.plant.inductance_h, 2e-3);
+  EXPECT_EQ(c.randomize.inductance_h.lo, 1.6e-3);
+  EXPECT_EQ(c.randomize.p_cpl_w.hi, 900.0);
+  EXPECT_FALSE(c.randomize.resistive_load);
+}
+
+TEST(RunConfig, EmptyFileGivesNominalWithoutRandomization) {
+  const RunConfig c = load_run_config(write("empty.toml", ""));
+  EXPECT_TRUE(c.randomize.inductance_h.fixed());
+  EXPECT_EQ(c.randomize.p_cpl_w.lo, 300.0);
+}
+
+TEST(RunConfig, RefusesUnknownSectionsAndBadValues) {
+  auto err = [](const std::string& text) {
+    try {
+      load_run_config(write("bad.toml", text));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(err("[learner]\nlr = 1\n").find("learner: unknown key"), std::string::npos);
+  EXPECT_NE(err("[run]\nseed = -3\n").find("run.seed"), std::string::npos);
+  EXPECT_NE(err("[randomize]\ncapacitance_f = [0.0, 1e-4]\n").find("randomize.capacitance_f"),
+            std::string::npos);
+  EXPECT_NE(err("[plant]\nvin_v = 80.0\n").find("plant.vin_v"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace buckrl::config
