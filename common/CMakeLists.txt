@@ -1,4 +1,5 @@
 add_subdirectory(sim)
 add_subdirectory(control)
+add_subdirectory(rl)
 add_subdirectory(config)
 add_subdirectory(eval)

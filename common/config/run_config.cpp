@@ -1,7 +1,11 @@
 #include "config/run_config.hpp"
 
+#include <fmt/format.h>
+
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
+#include <sstream>
 
 #include "config/loaders.hpp"
 #include "config/toml_reader.hpp"
@@ -19,16 +23,177 @@ std::string data_dir() {
 
 std::string default_config_path() { return data_dir() + "/configs/default.toml"; }
 
+namespace {
+
+/// Turns a component's validate() message "key ..." into a ConfigError on that key.
+void refuse_if(TableReader& t, const std::string& err) {
+  if (err.empty()) return;
+  const std::string key = err.substr(0, err.find_first_of(" :"));
+  t.fail(key, err);
+}
+
+std::uint64_t count(TableReader& t, const char* key, std::uint64_t fallback) {
+  const std::int64_t v = t.integer(key, static_cast<std::int64_t>(fallback));
+  if (v < 0) t.fail(key, "must be >= 0");
+  return static_cast<std::uint64_t>(v);
+}
+
+int small_int(TableReader& t, const char* key, int fallback) {
+  const std::int64_t v = t.integer(key, fallback);
+  if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+    t.fail(key, "out of range");
+  return static_cast<int>(v);
+}
+
+void read_env(TableReader& t, rl::EnvConfig& e) {
+  e.num_envs = small_int(t, "num_envs", e.num_envs);
+  e.periods_per_step = small_int(t, "periods_per_step", e.periods_per_step);
+  e.episode_s = t.number("episode_s", e.episode_s);
+  e.load_steps_per_episode = small_int(t, "load_steps_per_episode", e.load_steps_per_episode);
+  e.start_rest_prob = t.number("start_rest_prob", e.start_rest_prob);
+  const std::string f = t.string("model", std::string(sim::to_string(e.fidelity)));
+  if (!sim::parse_fidelity(f, e.fidelity)) t.fail("model", "expected \"switched\" or \"averaged\"");
+  e.substeps = small_int(t, "substeps", e.substeps);
+  refuse_if(t, rl::validate(e));
+  t.finish();
+}
+
+void read_observation(TableReader& t, rl::ObservationConfig& o, double vref_v) {
+  std::vector<std::string> names;
+  for (auto f : o.features) names.push_back(rl::to_string(f));
+  names = t.string_list("features", names);
+  o.features.clear();
+  for (const auto& n : names) {
+    rl::Feature f;
+    if (!rl::parse_feature(n, f))
+      t.fail("features", fmt::format("unknown feature \"{}\" (known: vo, vo_delay, dvo_dt, e, e_delay, de_dt, il, e_integral, prev_duty)", n));
+    o.features.push_back(f);
+  }
+  o.vref_v = vref_v;
+  o.vo_scale_v = t.number("vo_scale_v", o.vo_scale_v);
+  o.e_scale_v = t.number("e_scale_v", o.e_scale_v);
+  o.e_clip = t.number("e_clip", o.e_clip);
+  o.dvdt_scale_v_per_s = t.number("dvdt_scale_v_per_s", o.dvdt_scale_v_per_s);
+  o.il_scale_a = t.number("il_scale_a", o.il_scale_a);
+  o.e_int_scale_v_s = t.number("e_int_scale_v_s", o.e_int_scale_v_s);
+  refuse_if(t, rl::validate(o));
+  t.finish();
+}
+
+void read_actions(TableReader& t, rl::ActionConfig& a) {
+  const std::string mode = t.string("mode", a.mode == rl::ActionConfig::Mode::kDuty ? "duty" : "carrier");
+  if (mode == "duty") {
+    if (a.mode != rl::ActionConfig::Mode::kDuty) a = rl::ActionConfig::authors_duties();
+  } else if (mode == "carrier") {
+    if (a.mode != rl::ActionConfig::Mode::kCarrier) a = rl::ActionConfig::paper_carrier();
+  } else {
+    t.fail("mode", "expected \"carrier\" or \"duty\"");
+  }
+  if (a.mode == rl::ActionConfig::Mode::kDuty) {
+    a.duties = t.number_list("duties", a.duties);
+  } else {
+    a.xi = t.number_list("xi", a.xi);
+    a.zeta = t.number_list("zeta", a.zeta);
+    a.modulation = t.number("modulation", a.modulation);
+  }
+  const std::string e = rl::validate(a);
+  if (!e.empty()) t.fail(e.substr(0, e.find_first_of(" :")), e);
+  t.finish();
+}
+
+void read_reward(TableReader& t, rl::RewardConfig& r) {
+  r.alpha = t.number("alpha", r.alpha);
+  r.beta = t.number("beta", r.beta);
+  r.eps_v = t.number("eps_v", r.eps_v);
+  r.e_floor_v = t.number("e_floor_v", r.e_floor_v);
+  r.v_low_v = t.number("v_low_v", r.v_low_v);
+  r.v_high_v = t.number("v_high_v", r.v_high_v);
+  r.termination_penalty = t.number("termination_penalty", r.termination_penalty);
+  refuse_if(t, rl::validate(r));
+  t.finish();
+}
+
+void read_network(TableReader& t, NetworkConfig& n) {
+  const std::string kind = t.string("kind", n.kind == rl::CriticKind::kMlp ? "mlp" : "paper");
+  if (kind == "paper") n.kind = rl::CriticKind::kPaper;
+  else if (kind == "mlp") n.kind = rl::CriticKind::kMlp;
+  else t.fail("kind", "expected \"paper\" or \"mlp\"");
+  std::vector<double> fallback;
+  if (!t.has("hidden")) n.hidden = n.kind == rl::CriticKind::kMlp ? std::vector<int>{64, 64} : std::vector<int>{4, 8};
+  for (int h : n.hidden) fallback.push_back(h);
+  n.hidden.clear();
+  for (double h : t.number_list("hidden", fallback)) {
+    if (h != std::floor(h) || h < 1 || h > 4096) t.fail("hidden", "widths must be integers in [1, 4096]");
+    n.hidden.push_back(static_cast<int>(h));
+  }
+  if (n.kind == rl::CriticKind::kPaper && n.hidden.size() != 2)
+    t.fail("hidden", "the paper critic takes [M, N] (its action path has P = N units)");
+  t.finish();
+}
+
+void read_dqn(TableReader& t, rl::DqnConfig& d) {
+  d.lr = t.number("lr", d.lr);
+  d.gamma = t.number("gamma", d.gamma);
+  d.n_step = small_int(t, "n_step", d.n_step);
+  d.double_dqn = t.boolean("double_dqn", d.double_dqn);
+  const std::string loss = t.string("loss", d.loss == rl::DqnConfig::Loss::kMse ? "mse" : "huber");
+  if (loss == "huber") d.loss = rl::DqnConfig::Loss::kHuber;
+  else if (loss == "mse") d.loss = rl::DqnConfig::Loss::kMse;
+  else t.fail("loss", "expected \"huber\" or \"mse\"");
+  d.huber_delta = t.number("huber_delta", d.huber_delta);
+  d.grad_clip_norm = t.number("grad_clip_norm", d.grad_clip_norm);
+  d.target_update_every = small_int(t, "target_update_every", d.target_update_every);
+  d.tau = t.number("tau", d.tau);
+  refuse_if(t, rl::validate(d));
+  t.finish();
+}
+
+void read_replay(TableReader& t, rl::ReplayConfig& r) {
+  r.capacity = count(t, "capacity", r.capacity);
+  if (r.capacity > 100'000'000) t.fail("capacity", "at most 1e8");
+  r.prioritized = t.boolean("prioritized", r.prioritized);
+  r.alpha = t.number("alpha", r.alpha);
+  r.beta0 = t.number("beta0", r.beta0);
+  r.beta_steps = count(t, "beta_steps", r.beta_steps);
+  r.priority_eps = t.number("priority_eps", r.priority_eps);
+  refuse_if(t, rl::validate(r));
+  t.finish();
+}
+
+void read_train(TableReader& t, TrainConfig& c) {
+  c.total_env_steps = count(t, "total_env_steps", c.total_env_steps);
+  c.time_limit_s = t.number("time_limit_s", c.time_limit_s);
+  if (!(c.time_limit_s >= 0.0)) t.fail("time_limit_s", "must be >= 0");
+  c.min_replay = count(t, "min_replay", c.min_replay);
+  c.batch_size = small_int(t, "batch_size", c.batch_size);
+  if (c.batch_size < 1 || c.batch_size > 65536) t.fail("batch_size", "must be in [1, 65536]");
+  c.updates_per_insert = t.number("updates_per_insert", c.updates_per_insert);
+  if (!(c.updates_per_insert > 0.0) || c.updates_per_insert > 64) t.fail("updates_per_insert", "must be in (0, 64]");
+  c.epsilon_start = t.number("epsilon_start", c.epsilon_start);
+  c.epsilon_end = t.number("epsilon_end", c.epsilon_end);
+  for (auto [k, v] : {std::pair{"epsilon_start", c.epsilon_start}, {"epsilon_end", c.epsilon_end}})
+    if (!(v >= 0.0 && v <= 1.0)) t.fail(k, "must be in [0, 1]");
+  c.epsilon_decay_steps = count(t, "epsilon_decay_steps", c.epsilon_decay_steps);
+  c.log_every_steps = count(t, "log_every_steps", c.log_every_steps);
+  if (c.log_every_steps == 0) t.fail("log_every_steps", "must be > 0");
+  c.checkpoint_every_updates = count(t, "checkpoint_every_updates", c.checkpoint_every_updates);
+  c.checkpoint_replay = t.boolean("checkpoint_replay", c.checkpoint_replay);
+  t.finish();
+}
+
+}  // namespace
+
 RunConfig load_run_config(const std::string& path) {
   if (!std::filesystem::exists(path)) throw ConfigError(path + ": no such file");
-  const toml::table doc = parse_file(path);
+  return parse_run_config(parse_file(path), path);
+}
+
+RunConfig parse_run_config(const toml::table& doc, const std::string& path) {
   TableReader root(doc, path, "");
   RunConfig c;
   c.file = path;
   TableReader run = root.table("run");
-  const std::int64_t seed = run.integer("seed", 1);
-  if (seed < 0) run.fail("seed", "must be >= 0");
-  c.seed = static_cast<std::uint64_t>(seed);
+  c.seed = count(run, "seed", c.seed);
   c.vref_v = run.number("vref_v", c.vref_v);
   if (!(c.vref_v > 0.0) || !std::isfinite(c.vref_v)) run.fail("vref_v", "must be > 0");
   c.p_cpl_w = run.number("p_cpl_w", c.p_cpl_w);
@@ -39,8 +204,128 @@ RunConfig load_run_config(const std::string& path) {
   if (c.plant.vin_v <= c.vref_v) plant.fail("vin_v", "must exceed run.vref_v for a buck");
   TableReader randomize = root.table("randomize");
   c.randomize = read_ranges(randomize, c.plant, c.p_cpl_w);
+  TableReader env = root.table("env");
+  read_env(env, c.env);
+  TableReader obs = root.table("observation");
+  read_observation(obs, c.observation, c.vref_v);
+  TableReader actions = root.table("actions");
+  read_actions(actions, c.actions);
+  TableReader reward = root.table("reward");
+  read_reward(reward, c.reward);
+  TableReader network = root.table("network");
+  read_network(network, c.network);
+  TableReader dqn = root.table("dqn");
+  read_dqn(dqn, c.dqn);
+  TableReader replay = root.table("replay");
+  read_replay(replay, c.replay);
+  TableReader train = root.table("train");
+  read_train(train, c.train);
   root.finish();
+  if (auto e = architecture(c).validate(); !e.empty()) root.fail("network", e);
   return c;
+}
+
+rl::Architecture architecture(const RunConfig& c) {
+  rl::Architecture a;
+  a.kind = c.network.kind;
+  a.obs_dim = static_cast<int>(c.observation.features.size());
+  const rl::ActionSpace space(c.actions);
+  a.num_actions = space.size();
+  a.action_dim = space.feature_dim();
+  a.hidden = c.network.hidden;
+  return a;
+}
+
+namespace {
+toml::array to_array(const std::vector<double>& v) {
+  toml::array a;
+  for (double x : v) a.push_back(x);
+  return a;
+}
+toml::array range_array(const sim::Range& r) { return toml::array{r.lo, r.hi}; }
+}  // namespace
+
+std::string to_toml(const RunConfig& c) {
+  toml::table t;
+  t.insert("run", toml::table{{"seed", static_cast<std::int64_t>(c.seed)}, {"vref_v", c.vref_v}, {"p_cpl_w", c.p_cpl_w}});
+  toml::table plant{{"vin_v", c.plant.vin_v},
+                    {"inductance_h", c.plant.inductance_h},
+                    {"capacitance_f", c.plant.capacitance_f},
+                    {"load_resistance_ohm", std::isfinite(c.plant.load_resistance_ohm) ? c.plant.load_resistance_ohm : 0.0},
+                    {"inductor_resistance_ohm", c.plant.inductor_resistance_ohm},
+                    {"cpl_vmin_v", c.plant.cpl_vmin_v},
+                    {"switching_frequency_hz", c.plant.switching_frequency_hz},
+                    {"topology", c.plant.topology == sim::Topology::kDiode ? "diode" : "synchronous"}};
+  t.insert("plant", plant);
+  toml::table rnd{{"vin_v", range_array(c.randomize.vin_v)},
+                  {"inductance_h", range_array(c.randomize.inductance_h)},
+                  {"capacitance_f", range_array(c.randomize.capacitance_f)},
+                  {"p_cpl_w", range_array(c.randomize.p_cpl_w)},
+                  {"max_steady_duty", c.randomize.max_steady_duty}};
+  if (c.randomize.resistive_load) rnd.insert("load_resistance_ohm", range_array(c.randomize.load_resistance_ohm));
+  t.insert("randomize", rnd);
+  t.insert("env", toml::table{{"num_envs", c.env.num_envs},
+                              {"periods_per_step", c.env.periods_per_step},
+                              {"episode_s", c.env.episode_s},
+                              {"load_steps_per_episode", c.env.load_steps_per_episode},
+                              {"start_rest_prob", c.env.start_rest_prob},
+                              {"model", std::string(sim::to_string(c.env.fidelity))},
+                              {"substeps", c.env.substeps}});
+  toml::array feats;
+  for (auto f : c.observation.features) feats.push_back(rl::to_string(f));
+  t.insert("observation", toml::table{{"features", feats},
+                                      {"vo_scale_v", c.observation.vo_scale_v},
+                                      {"e_scale_v", c.observation.e_scale_v},
+                                      {"e_clip", c.observation.e_clip},
+                                      {"dvdt_scale_v_per_s", c.observation.dvdt_scale_v_per_s},
+                                      {"il_scale_a", c.observation.il_scale_a},
+                                      {"e_int_scale_v_s", c.observation.e_int_scale_v_s}});
+  if (c.actions.mode == rl::ActionConfig::Mode::kDuty)
+    t.insert("actions", toml::table{{"mode", "duty"}, {"duties", to_array(c.actions.duties)}});
+  else
+    t.insert("actions", toml::table{{"mode", "carrier"},
+                                    {"xi", to_array(c.actions.xi)},
+                                    {"zeta", to_array(c.actions.zeta)},
+                                    {"modulation", c.actions.modulation}});
+  t.insert("reward", toml::table{{"alpha", c.reward.alpha},
+                                 {"beta", c.reward.beta},
+                                 {"eps_v", c.reward.eps_v},
+                                 {"e_floor_v", c.reward.e_floor_v},
+                                 {"v_low_v", c.reward.v_low_v},
+                                 {"v_high_v", c.reward.v_high_v},
+                                 {"termination_penalty", c.reward.termination_penalty}});
+  toml::array hidden;
+  for (int h : c.network.hidden) hidden.push_back(h);
+  t.insert("network", toml::table{{"kind", c.network.kind == rl::CriticKind::kMlp ? "mlp" : "paper"}, {"hidden", hidden}});
+  t.insert("dqn", toml::table{{"lr", c.dqn.lr},
+                              {"gamma", c.dqn.gamma},
+                              {"n_step", c.dqn.n_step},
+                              {"double_dqn", c.dqn.double_dqn},
+                              {"loss", c.dqn.loss == rl::DqnConfig::Loss::kMse ? "mse" : "huber"},
+                              {"huber_delta", c.dqn.huber_delta},
+                              {"grad_clip_norm", c.dqn.grad_clip_norm},
+                              {"target_update_every", c.dqn.target_update_every},
+                              {"tau", c.dqn.tau}});
+  t.insert("replay", toml::table{{"capacity", static_cast<std::int64_t>(c.replay.capacity)},
+                                 {"prioritized", c.replay.prioritized},
+                                 {"alpha", c.replay.alpha},
+                                 {"beta0", c.replay.beta0},
+                                 {"beta_steps", static_cast<std::int64_t>(c.replay.beta_steps)},
+                                 {"priority_eps", c.replay.priority_eps}});
+  t.insert("train", toml::table{{"total_env_steps", static_cast<std::int64_t>(c.train.total_env_steps)},
+                                {"time_limit_s", c.train.time_limit_s},
+                                {"min_replay", static_cast<std::int64_t>(c.train.min_replay)},
+                                {"batch_size", c.train.batch_size},
+                                {"updates_per_insert", c.train.updates_per_insert},
+                                {"epsilon_start", c.train.epsilon_start},
+                                {"epsilon_end", c.train.epsilon_end},
+                                {"epsilon_decay_steps", static_cast<std::int64_t>(c.train.epsilon_decay_steps)},
+                                {"log_every_steps", static_cast<std::int64_t>(c.train.log_every_steps)},
+                                {"checkpoint_every_updates", static_cast<std::int64_t>(c.train.checkpoint_every_updates)},
+                                {"checkpoint_replay", c.train.checkpoint_replay}});
+  std::ostringstream os;
+  os << "# resolved buckrl run configuration (every key, defaults filled in)\n" << t << "\n";
+  return os.str();
 }
 
 }  // namespace buckrl::config

@@ -4,11 +4,42 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
+#include <toml++/toml.h>
+
+#include "rl/converter_env.hpp"
+#include "rl/critic.hpp"
+#include "rl/dqn.hpp"
+#include "rl/mdp.hpp"
+#include "rl/replay.hpp"
 #include "sim/plant.hpp"
 #include "sim/plant_sampler.hpp"
 
 namespace buckrl::config {
+
+/// Network section: the critic architecture before the MDP fixes its input and output sizes.
+struct NetworkConfig {
+  rl::CriticKind kind = rl::CriticKind::kPaper;
+  std::vector<int> hidden{4, 8};  ///< Paper: [M, N] (P = N), Table II's M=4, N=8, P=8.
+};
+
+/// The training loop ([train]).
+struct TrainConfig {
+  std::uint64_t total_env_steps = 2'000'000;  ///< Stop after this many agent steps (all lanes).
+  double time_limit_s = 0.0;                  ///< Wall-clock stop; 0 = none.
+  std::uint64_t min_replay = 10'000;          ///< No updates before the replay holds this many.
+  int batch_size = 256;                       ///< Table II.
+  /// Rate limiter: gradient updates per inserted transition (Reverb's samples per insert is
+  /// this times batch_size).
+  double updates_per_insert = 0.0625;
+  double epsilon_start = 1.0;
+  double epsilon_end = 0.1;                   ///< Table II's epsilon.
+  std::uint64_t epsilon_decay_steps = 500'000;
+  std::uint64_t log_every_steps = 50'000;
+  std::uint64_t checkpoint_every_updates = 20'000;
+  bool checkpoint_replay = false;             ///< Keep the replay in checkpoints (large).
+};
 
 struct RunConfig {
   std::string file;
@@ -17,10 +48,25 @@ struct RunConfig {
   double p_cpl_w = 300.0;      ///< Nominal CPL power (W).
   sim::PlantParams plant;      ///< Nominal plant (Table I by default).
   sim::PlantRanges randomize;  ///< Ranges sampled per episode.
+  rl::EnvConfig env;
+  rl::ObservationConfig observation;
+  rl::ActionConfig actions = rl::ActionConfig::paper_carrier();
+  rl::RewardConfig reward;
+  NetworkConfig network;
+  rl::DqnConfig dqn;
+  rl::ReplayConfig replay;
+  TrainConfig train;
 };
 
-/// Sections: [run] seed, vref_v, p_cpl_w; [plant]; [randomize]. Throws ConfigError naming the
+/// The resolved config as TOML: every key with its value, loadable by load_run_config.
+std::string to_toml(const RunConfig& c);
+/// The critic architecture that `c` implies (observation size, action count).
+rl::Architecture architecture(const RunConfig& c);
+
+/// Sections: [run] seed, vref_v, p_cpl_w; [plant]; [randomize]; [env]; [observation];
+/// [actions]; [reward]; [network]; [dqn]; [replay]; [train]. Throws ConfigError naming the
 /// file, key and reason for any unknown key or bad value.
+RunConfig parse_run_config(const toml::table& doc, const std::string& file);
 RunConfig load_run_config(const std::string& path);
 
 /// The data directory (scenarios/, configs/): $BUCKRL_DATA_DIR if set, else the source tree's

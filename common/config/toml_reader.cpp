@@ -132,6 +132,37 @@ std::pair<double, double> TableReader::range(std::string_view key,
   return {v, v};
 }
 
+std::vector<double> TableReader::number_list(std::string_view key, std::vector<double> fallback) {
+  const toml::node* n = get(key);
+  if (!n) return fallback;
+  const toml::array* a = n->as_array();
+  if (!a) fail(key, "expected an array of numbers");
+  std::vector<double> out;
+  for (size_t i = 0; i < a->size(); ++i) {
+    const toml::node& e = (*a)[i];
+    if (auto f = e.value_exact<double>()) out.push_back(*f);
+    else if (auto v = e.value_exact<std::int64_t>()) out.push_back(static_cast<double>(*v));
+    else fail(key, fmt::format("element {} is not a number", i));
+    if (!std::isfinite(out.back())) fail(key, fmt::format("element {} is not finite", i));
+  }
+  return out;
+}
+
+std::vector<std::string> TableReader::string_list(std::string_view key,
+                                                  std::vector<std::string> fallback) {
+  const toml::node* n = get(key);
+  if (!n) return fallback;
+  const toml::array* a = n->as_array();
+  if (!a) fail(key, "expected an array of strings");
+  std::vector<std::string> out;
+  for (size_t i = 0; i < a->size(); ++i) {
+    auto v = (*a)[i].value_exact<std::string>();
+    if (!v) fail(key, fmt::format("element {} is not a string", i));
+    out.push_back(*v);
+  }
+  return out;
+}
+
 void TableReader::finish() const {
   for (auto&& [k, v] : *table_) {
     if (!used_.contains(k.str())) fail(k.str(), "unknown key");

@@ -40,6 +40,10 @@ class TableReader {
   TableReader table(std::string_view key);
   /// Array of tables (`[[key]]`); absent yields none.
   std::vector<TableReader> tables(std::string_view key);
+  /// Array of numbers; absent yields `fallback`.
+  std::vector<double> number_list(std::string_view key, std::vector<double> fallback);
+  /// Array of strings; absent yields `fallback`.
+  std::vector<std::string> string_list(std::string_view key, std::vector<std::string> fallback);
   /// [lo, hi] pair or single number (fixed value).
   std::pair<double, double> range(std::string_view key, std::pair<double, double> fallback);
 

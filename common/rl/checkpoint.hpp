@@ -1,0 +1,48 @@
+#pragma once
+/// Versioned binary checkpoints of a DQN run.
+///
+/// Layout (little-endian): magic "BUCKRLCK", u32 format version, u32 header bytes, header
+/// (architecture, counters, flags), the resolved config as text, online and target parameters,
+/// Adam moments, optionally the replay buffer, then a FNV-1a 64-bit checksum of all preceding
+/// bytes. Written to "PATH.tmp", flushed and renamed over PATH, so a crash never leaves a
+/// half-written checkpoint under the real name. Loading checks magic, version, length,
+/// checksum and architecture before touching anything, and reports which failed.
+
+#include <cstdint>
+#include <string>
+
+#include "rl/critic.hpp"
+#include "rl/dqn.hpp"
+#include "rl/replay.hpp"
+
+namespace buckrl::rl {
+
+inline constexpr std::uint32_t kCheckpointVersion = 1;
+
+struct CheckpointMeta {
+  Architecture arch;
+  std::uint64_t updates = 0;
+  std::uint64_t target_version = 0;
+  std::uint64_t env_steps = 0;
+  std::string config_toml;  ///< The resolved run config that produced the weights.
+  bool has_replay = false;
+};
+
+/// Writes `dqn` (and `replay` if non-null). Throws std::runtime_error naming the path on I/O
+/// failure; the previous file under `path` is left intact.
+void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMeta& meta,
+                     const PrioritizedReplay* replay);
+
+/// Reads only the metadata (architecture, counters, config) after verifying the whole file.
+/// Throws std::runtime_error with the path and the reason.
+CheckpointMeta read_checkpoint_meta(const std::string& path);
+
+/// Loads weights, Adam state and counters into `dqn` (whose architecture must match) and, if
+/// `replay` is non-null and the file holds one, the replay. Throws std::runtime_error with the
+/// path and the reason; on failure `dqn` and `replay` are unchanged.
+CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedReplay* replay);
+
+/// FNV-1a 64-bit, exposed for tests.
+std::uint64_t fnv1a64(const void* data, std::size_t n);
+
+}  // namespace buckrl::rl

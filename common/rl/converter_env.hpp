@@ -1,0 +1,92 @@
+#pragma once
+/// A vector of buck-converter environments on the batched simulator (EnvPool style).
+///
+/// Each lane runs episodes of a randomized plant (PlantSampler, seed = base seed + lane id)
+/// with random CPL steps on the period grid. `step` advances every lane by one agent step
+/// (`periods_per_step` switching periods at the chosen duty) and auto-resets lanes whose
+/// episode ended, returning the final observation of the ended episode separately so a
+/// truncated episode can be bootstrapped. Buffers are preallocated; `step` does not allocate.
+/// Not thread-safe.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "rl/mdp.hpp"
+#include "sim/batched.hpp"
+#include "sim/plant_sampler.hpp"
+
+namespace buckrl::rl {
+
+struct EnvConfig {
+  int num_envs = 16;
+  int periods_per_step = 1;         ///< Agent sample time in switching periods.
+  double episode_s = 0.4;           ///< Time limit (a truncation, not a termination).
+  int load_steps_per_episode = 2;   ///< CPL steps at uniform random times in the episode.
+  double start_rest_prob = 0.25;    ///< Chance of starting from 0 V (start-up); else at Vref.
+  sim::Fidelity fidelity = sim::Fidelity::kSwitched;
+  int substeps = 2;                 ///< RK4 steps per on / off interval.
+};
+std::string validate(const EnvConfig& c);
+
+/// Per-step outputs, one entry per lane, valid until the next `step`.
+struct EnvStep {
+  Eigen::MatrixXf obs;          ///< obs_dim x N: observation to act on next (after auto-reset).
+  Eigen::MatrixXf final_obs;    ///< obs_dim x N: observation after this step, before any reset.
+  Eigen::VectorXf reward;
+  std::vector<std::uint8_t> terminated;  ///< Under/over-voltage: do not bootstrap.
+  std::vector<std::uint8_t> truncated;   ///< Time limit: bootstrap from final_obs.
+};
+
+/// Episode summary for logging.
+struct EpisodeEnd {
+  int lane;
+  double return_sum;
+  int length;
+  bool terminated;
+};
+
+class ConverterEnv {
+ public:
+  ConverterEnv(const EnvConfig& env, const ObservationConfig& obs, const RewardConfig& reward,
+               const ActionSpace& actions, const sim::PlantParams& nominal,
+               const sim::PlantRanges& ranges, double vref_v, std::uint64_t seed);
+
+  int num_envs() const { return env_.num_envs; }
+  int obs_dim() const { return obs_dim_; }
+  double agent_dt_s() const { return env_.periods_per_step * sim_.period_s(); }
+  const EnvStep& last() const { return out_; }
+  /// Resets every lane; fills last().obs.
+  void reset_all();
+  /// Applies action `actions[i]` to lane i. Fills last(); appends finished episodes to `ended`.
+  void step(const std::vector<std::int32_t>& actions, std::vector<EpisodeEnd>* ended);
+  /// The plant of lane `i`'s current episode and its initial CPL power.
+  const sim::PlantDraw& plant(int i) const { return draws_[i]; }
+
+ private:
+  void reset_lane(int i);
+  void observe_lane(int i, float* out);
+
+  EnvConfig env_;
+  RewardConfig reward_cfg_;
+  const ActionSpace& actions_;
+  double vref_v_;
+  int obs_dim_;
+  int steps_per_episode_;
+  sim::BatchedBuck sim_;
+  std::vector<sim::PlantSampler> samplers_;
+  std::vector<std::mt19937_64> rngs_;
+  std::vector<ObservationBuilder> builders_;
+  std::vector<sim::PlantDraw> draws_;
+  std::vector<std::vector<std::pair<int, double>>> load_steps_;  // (step index, W) per lane
+  std::vector<int> t_;          // agent steps into the episode
+  std::vector<double> ret_;
+  std::vector<double> prev_duty_;
+  std::vector<std::uint8_t> was_up_;
+  Eigen::ArrayXd duty_;
+  sim::PlantRanges ranges_;
+  EnvStep out_;
+};
+
+}  // namespace buckrl::rl

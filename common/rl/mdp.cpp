@@ -1,0 +1,151 @@
+#include "rl/mdp.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+namespace buckrl::rl {
+
+namespace {
+const std::map<std::string, Feature>& feature_names() {
+  static const std::map<std::string, Feature> m{
+      {"vo", Feature::kVo},           {"vo_delay", Feature::kVoDelay},
+      {"dvo_dt", Feature::kDvoDt},    {"e", Feature::kE},
+      {"e_delay", Feature::kEDelay},  {"de_dt", Feature::kDeDt},
+      {"il", Feature::kIl},           {"e_integral", Feature::kEIntegral},
+      {"prev_duty", Feature::kPrevDuty}};
+  return m;
+}
+}  // namespace
+
+bool parse_feature(const std::string& name, Feature& out) {
+  auto it = feature_names().find(name);
+  if (it == feature_names().end()) return false;
+  out = it->second;
+  return true;
+}
+
+std::string to_string(Feature f) {
+  for (const auto& [n, v] : feature_names())
+    if (v == f) return n;
+  return "?";
+}
+
+std::string validate(const ObservationConfig& c) {
+  if (c.features.empty()) return "features: at least one feature";
+  for (auto [n, v] : {std::pair{"vo_scale_v", c.vo_scale_v}, {"e_scale_v", c.e_scale_v},
+                      {"e_clip", c.e_clip}, {"dvdt_scale_v_per_s", c.dvdt_scale_v_per_s},
+                      {"il_scale_a", c.il_scale_a}, {"e_int_scale_v_s", c.e_int_scale_v_s}})
+    if (!(v > 0.0) || !std::isfinite(v)) return fmt::format("{} must be > 0 (got {})", n, v);
+  return {};
+}
+
+void ObservationBuilder::reset(const control::Measurement& first) {
+  vo_prev_ = first.vo_v;
+  e_int_ = 0.0;
+  first_ = true;
+}
+
+void ObservationBuilder::observe(const control::Measurement& m, double dt_s, double prev_duty,
+                                 float* out) {
+  const double e = m.vo_v - c_.vref_v;
+  const double e_prev = vo_prev_ - c_.vref_v;
+  const double dvdt = first_ ? 0.0 : (m.vo_v - vo_prev_) / dt_s;
+  e_int_ = std::clamp(e_int_ + e * dt_s, -c_.e_clip * c_.e_int_scale_v_s, c_.e_clip * c_.e_int_scale_v_s);
+  auto clip = [&](double x) { return std::clamp(x, -c_.e_clip, c_.e_clip); };
+  for (std::size_t i = 0; i < c_.features.size(); ++i) {
+    double v = 0.0;
+    switch (c_.features[i]) {
+      case Feature::kVo: v = m.vo_v / c_.vo_scale_v; break;
+      case Feature::kVoDelay: v = vo_prev_ / c_.vo_scale_v; break;
+      case Feature::kDvoDt:
+      case Feature::kDeDt: v = clip(dvdt / c_.dvdt_scale_v_per_s); break;
+      case Feature::kE: v = clip(e / c_.e_scale_v); break;
+      case Feature::kEDelay: v = clip(e_prev / c_.e_scale_v); break;
+      case Feature::kIl: v = m.il_a / c_.il_scale_a; break;
+      case Feature::kEIntegral: v = e_int_ / c_.e_int_scale_v_s; break;
+      case Feature::kPrevDuty: v = prev_duty; break;
+    }
+    out[i] = static_cast<float>(v);
+  }
+  vo_prev_ = m.vo_v;
+  first_ = false;
+}
+
+ActionConfig ActionConfig::paper_carrier() {
+  // Levels around the operating point m - xi ~ 0 give fine duty steps at the large amplitude,
+  // the extreme levels reach saturation (d = 0 and d = 1) at the unit amplitude.
+  ActionConfig c;
+  c.mode = Mode::kCarrier;
+  // zeta = 1: duties 1, 0.8, 0.6, 0.55, 0.5, 0.45, 0.4, 0.2, 0; zeta = 5: 0.8, 0.56, 0.52,
+  // 0.51, 0.5, 0.49, 0.48, 0.44, 0.2 (steady duty Vref/Vin is 0.45-0.56 for Vin 180-220 V).
+  c.xi = {-1.0, 0.2, 0.4, 0.45, 0.5, 0.55, 0.6, 0.8, 2.0};
+  c.zeta = {1.0, 5.0};
+  c.modulation = 0.5;
+  return c;
+}
+
+ActionConfig ActionConfig::authors_duties() {
+  ActionConfig c;
+  c.mode = Mode::kDuty;
+  for (int i = 44; i <= 55; ++i) c.duties.push_back(i / 100.0);
+  return c;
+}
+
+std::string validate(const ActionConfig& c) {
+  if (c.mode == ActionConfig::Mode::kDuty) {
+    if (c.duties.size() < 2) return "duties: at least two duty levels";
+    for (double d : c.duties)
+      if (!(d >= 0.0 && d <= 1.0)) return fmt::format("duties: {} is outside [0, 1]", d);
+    return {};
+  }
+  if (c.xi.empty() || c.zeta.empty()) return "carrier mode needs xi and zeta lists";
+  if (c.xi.size() * c.zeta.size() < 2) return "carrier grid needs at least two actions";
+  for (double z : c.zeta)
+    if (!(z > 0.0) || !std::isfinite(z)) return fmt::format("zeta: {} must be > 0", z);
+  for (double x : c.xi)
+    if (!std::isfinite(x)) return "xi: values must be finite";
+  if (!std::isfinite(c.modulation)) return "modulation must be finite";
+  return {};
+}
+
+ActionSpace::ActionSpace(const ActionConfig& c) {
+  if (auto e = validate(c); !e.empty()) throw std::invalid_argument("actions: " + e);
+  if (c.mode == ActionConfig::Mode::kDuty) {
+    duty_ = c.duties;
+    features_.resize(size(), 1);
+    for (int a = 0; a < size(); ++a) features_(a, 0) = static_cast<float>(duty_[a]);
+    return;
+  }
+  features_.resize(static_cast<Eigen::Index>(c.xi.size() * c.zeta.size()), 2);
+  int a = 0;
+  for (double z : c.zeta)
+    for (double x : c.xi) {
+      const double c_lo = x - 0.5 * z, c_hi = x + 0.5 * z;
+      duty_.push_back(std::clamp((c.modulation - c_lo) / (c_hi - c_lo), 0.0, 1.0));
+      features_(a, 0) = static_cast<float>(x);
+      features_(a, 1) = static_cast<float>(z);
+      ++a;
+    }
+}
+
+int ActionSpace::nearest(double d) const {
+  int best = 0;
+  for (int a = 1; a < size(); ++a)
+    if (std::abs(duty_[a] - d) < std::abs(duty_[best] - d)) best = a;
+  return best;
+}
+
+std::string validate(const RewardConfig& c) {
+  if (!(c.alpha >= 0.0) || !(c.beta >= 0.0)) return "alpha and beta must be >= 0";
+  if (!(c.eps_v > 0.0)) return "eps_v must be > 0";
+  if (!(c.e_floor_v > 0.0)) return "e_floor_v must be > 0 (beta/|e| is unbounded at e = 0)";
+  if (!(c.v_low_v < c.v_high_v)) return "v_low_v must be below v_high_v";
+  if (!(c.termination_penalty >= 0.0)) return "termination_penalty must be >= 0";
+  return {};
+}
+
+}  // namespace buckrl::rl

@@ -1,0 +1,49 @@
+#pragma once
+/// n-step return accumulation per environment lane.
+///
+/// Feeding (obs, action, reward, next_obs, terminated, truncated) per step, it emits for each
+/// step t the transition (s_t, a_t, R = sum_{k<m} gamma^k r_{t+k}, discount, s_{t+m}) with
+/// m = n, or fewer at an episode end. discount = gamma^m if the bootstrap state is not terminal,
+/// 0 if the episode terminated inside the window; truncation (time limit) bootstraps from the
+/// last observation. Contract: O(n) per step, no allocation after construction, not
+/// thread-safe.
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+namespace buckrl::rl {
+
+struct NStepTransition {
+  const float* obs;
+  std::int32_t action;
+  float reward;
+  float discount;
+  const float* next_obs;
+};
+
+class NStepAccumulator {
+ public:
+  NStepAccumulator(int n, double gamma, int obs_dim);
+
+  /// Adds one step; calls `emit` for every transition that is complete.
+  void add(const float* obs, std::int32_t action, float reward, const float* next_obs,
+           bool terminated, bool truncated, const std::function<void(const NStepTransition&)>& emit);
+  /// Drops pending steps (e.g. after an actor restart).
+  void clear() { count_ = 0; }
+
+ private:
+  void emit_front(const float* bootstrap_obs, bool terminal,
+                  const std::function<void(const NStepTransition&)>& emit);
+
+  int n_;
+  double gamma_;
+  int dim_;
+  // Ring of the last n steps.
+  std::vector<float> obs_;
+  std::vector<std::int32_t> action_;
+  std::vector<float> reward_;
+  int head_ = 0, count_ = 0;
+};
+
+}  // namespace buckrl::rl

@@ -1,0 +1,175 @@
+#include "rl/replay.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace buckrl::rl {
+
+std::string validate(const ReplayConfig& c) {
+  if (c.capacity == 0) return "capacity must be > 0";
+  if (!(c.alpha >= 0.0 && c.alpha <= 1.0)) return fmt::format("alpha must be in [0, 1] (got {})", c.alpha);
+  if (!(c.beta0 >= 0.0 && c.beta0 <= 1.0)) return fmt::format("beta0 must be in [0, 1] (got {})", c.beta0);
+  if (!(c.priority_eps > 0.0) || !std::isfinite(c.priority_eps)) return "priority_eps must be > 0";
+  return {};
+}
+
+void Batch::resize(std::size_t n, int dim) {
+  size = n;
+  obs_dim = dim;
+  obs.resize(n * dim);
+  next_obs.resize(n * dim);
+  action.resize(n);
+  reward.resize(n);
+  discount.resize(n);
+  weight.resize(n);
+  index.resize(n);
+}
+
+PrioritizedReplay::PrioritizedReplay(const ReplayConfig& config, int obs_dim, std::uint64_t seed)
+    : config_(config),
+      obs_dim_(obs_dim),
+      obs_(config.capacity * obs_dim),
+      next_obs_(config.capacity * obs_dim),
+      reward_(config.capacity),
+      discount_(config.capacity),
+      action_(config.capacity),
+      priority_(config.capacity, 0.0),
+      tree_(config.capacity),
+      rng_(seed) {
+  if (auto e = validate(config); !e.empty()) throw std::invalid_argument("replay: " + e);
+  if (obs_dim <= 0) throw std::invalid_argument("replay: obs_dim must be > 0");
+}
+
+double PrioritizedReplay::scaled(double p) const {
+  if (!config_.prioritized) return 1.0;
+  return config_.alpha == 1.0 ? p : std::pow(p, config_.alpha);
+}
+
+double PrioritizedReplay::leaf_priority(std::size_t slot) const { return priority_[slot]; }
+
+Status PrioritizedReplay::insert(const TransitionView& t, std::optional<double> priority) {
+  if (t.obs.size() != static_cast<std::size_t>(obs_dim_) ||
+      t.next_obs.size() != static_cast<std::size_t>(obs_dim_))
+    return Status::error(fmt::format("observation size {} / {} != {}", t.obs.size(),
+                                     t.next_obs.size(), obs_dim_));
+  for (int i = 0; i < obs_dim_; ++i)
+    if (!std::isfinite(t.obs[i]) || !std::isfinite(t.next_obs[i]))
+      return Status::error("non-finite observation");
+  if (!std::isfinite(t.reward) || !std::isfinite(t.discount) || t.discount < 0.0f || t.discount > 1.0f)
+    return Status::error("non-finite reward or discount outside [0, 1]");
+  if (priority && (!std::isfinite(*priority) || *priority < 0.0))
+    return Status::error(fmt::format("priority {} is NaN, infinite or negative", *priority));
+  if (t.action < 0) return Status::error("negative action index");
+  const double p = priority ? *priority + config_.priority_eps : max_priority_;
+  const std::size_t slot = next_;
+  std::memcpy(&obs_[slot * obs_dim_], t.obs.data(), sizeof(float) * obs_dim_);
+  std::memcpy(&next_obs_[slot * obs_dim_], t.next_obs.data(), sizeof(float) * obs_dim_);
+  action_[slot] = t.action;
+  reward_[slot] = t.reward;
+  discount_[slot] = t.discount;
+  priority_[slot] = p;
+  tree_.set(slot, scaled(p));
+  max_priority_ = std::max(max_priority_, p);
+  next_ = (next_ + 1) % config_.capacity;
+  size_ = std::min(size_ + 1, config_.capacity);
+  ++inserted_;
+  return {};
+}
+
+Status PrioritizedReplay::sample(std::size_t n, double beta, Batch& out) {
+  if (size_ == 0) return Status::error("sample from an empty replay");
+  if (out.size != n || out.obs_dim != obs_dim_) out.resize(n, obs_dim_);
+  const double total = tree_.total();
+  const double segment = total / static_cast<double>(n);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double max_w = 0.0;
+  for (std::size_t b = 0; b < n; ++b) {
+    std::size_t slot;
+    if (config_.prioritized) {
+      const double mass = std::min((b + u(rng_)) * segment, std::nextafter(total, 0.0));
+      slot = tree_.find(mass);
+    } else {
+      slot = std::uniform_int_distribution<std::size_t>(0, size_ - 1)(rng_);
+    }
+    double w = 1.0;
+    if (config_.prioritized) {
+      const double prob = tree_.get(slot) / total;
+      w = std::pow(static_cast<double>(size_) * prob, -beta);
+    }
+    max_w = std::max(max_w, w);
+    out.index[b] = slot;
+    out.weight[b] = static_cast<float>(w);
+    std::memcpy(&out.obs[b * obs_dim_], &obs_[slot * obs_dim_], sizeof(float) * obs_dim_);
+    std::memcpy(&out.next_obs[b * obs_dim_], &next_obs_[slot * obs_dim_], sizeof(float) * obs_dim_);
+    out.action[b] = action_[slot];
+    out.reward[b] = reward_[slot];
+    out.discount[b] = discount_[slot];
+  }
+  for (std::size_t b = 0; b < n; ++b) out.weight[b] = static_cast<float>(out.weight[b] / max_w);
+  return {};
+}
+
+Status PrioritizedReplay::update_priorities(std::span<const std::uint64_t> index,
+                                            std::span<const float> td_abs) {
+  if (index.size() != td_abs.size()) return Status::error("index and priority counts differ");
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    if (index[i] >= size_) return Status::error(fmt::format("slot {} is not in the replay", index[i]));
+    if (!std::isfinite(td_abs[i]) || td_abs[i] < 0.0f)
+      return Status::error(fmt::format("priority {} for slot {} is NaN, infinite or negative",
+                                       td_abs[i], index[i]));
+  }
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    const double p = static_cast<double>(td_abs[i]) + config_.priority_eps;
+    priority_[index[i]] = p;
+    tree_.set(index[i], scaled(p));
+    max_priority_ = std::max(max_priority_, p);
+  }
+  return {};
+}
+
+double PrioritizedReplay::beta(std::uint64_t update) const {
+  if (config_.beta_steps == 0) return 1.0;
+  const double f = std::min(1.0, static_cast<double>(update) / static_cast<double>(config_.beta_steps));
+  return config_.beta0 + f * (1.0 - config_.beta0);
+}
+
+double PrioritizedReplay::check_and_rebuild() {
+  const double exact = tree_.leaf_sum();
+  const double drift = std::abs(tree_.total() - exact);
+  if (drift > 1e-9 * std::max(1.0, exact)) tree_.rebuild();
+  return drift;
+}
+
+Status PrioritizedReplay::restore(std::size_t size, std::size_t next, std::uint64_t inserted,
+                                  double max_priority, std::span<const float> obs,
+                                  std::span<const float> next_obs,
+                                  std::span<const std::int32_t> action,
+                                  std::span<const float> reward, std::span<const float> discount,
+                                  std::span<const double> priority) {
+  const std::size_t d = obs_dim_;
+  if (size > config_.capacity || next >= config_.capacity || obs.size() != size * d ||
+      next_obs.size() != size * d || action.size() != size || reward.size() != size ||
+      discount.size() != size || priority.size() != size)
+    return Status::error("replay restore: sizes do not match this replay's capacity and shape");
+  for (double p : priority)
+    if (!std::isfinite(p) || p < 0.0) return Status::error("replay restore: bad priority");
+  std::copy(obs.begin(), obs.end(), obs_.begin());
+  std::copy(next_obs.begin(), next_obs.end(), next_obs_.begin());
+  std::copy(action.begin(), action.end(), action_.begin());
+  std::copy(reward.begin(), reward.end(), reward_.begin());
+  std::copy(discount.begin(), discount.end(), discount_.begin());
+  for (std::size_t i = 0; i < config_.capacity; ++i) {
+    priority_[i] = i < size ? priority[i] : 0.0;
+    tree_.set(i, i < size ? scaled(priority[i]) : 0.0);
+  }
+  size_ = size;
+  next_ = next;
+  inserted_ = inserted;
+  max_priority_ = max_priority;
+  return {};
+}
+
+}  // namespace buckrl::rl
