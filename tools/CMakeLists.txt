@@ -1,2 +1,2 @@
 add_executable(buckrl main.cpp)
-target_link_libraries(buckrl PRIVATE buckrl_eval CLI11::CLI11 fmt::fmt)
+target_link_libraries(buckrl PRIVATE buckrl_train buckrl_eval CLI11::CLI11 fmt::fmt)

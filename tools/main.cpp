@@ -2,7 +2,11 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
 #include <cstdio>
+#include <ctime>
+#include <filesystem>
 #include <memory>
 
 #include "config/run_config.hpp"
@@ -13,6 +17,8 @@
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
 #include "sim/plant_sampler.hpp"
+#include "train/policy_io.hpp"
+#include "train/trainer.hpp"
 
 namespace {
 
@@ -22,7 +28,8 @@ constexpr int kExitUsage = 2;      // bad input of any kind
 constexpr int kExitRunFailed = 3;  // a run collapsed, diverged or the solver failed
 
 struct EvalArgs {
-  std::vector<std::string> controllers{"pi"};
+  std::vector<std::string> controllers;
+  std::string policy;
   std::string scenario = "paper-900w";
   std::string model = "switched";
   std::string integrator = "cvode";
@@ -35,6 +42,7 @@ struct EvalArgs {
 std::unique_ptr<control::Controller> make_controller(const std::string& spec,
                                                      const eval::Scenario& s) {
   if (spec == "pi") return std::make_unique<control::DoubleLoopPi>(s.pi);
+  if (spec.starts_with("dqn:")) return train::load_policy(spec.substr(4));
   if (spec.starts_with("duty:")) {
     const std::string v = spec.substr(5);
     char* end = nullptr;
@@ -45,7 +53,7 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
     return std::make_unique<control::ConstantDuty>(d);
   }
   throw config::ConfigError(
-      fmt::format("--controller {}: unknown controller (expected pi or duty:D)", spec));
+      fmt::format("--controller {}: unknown controller (expected pi, duty:D or dqn:CHECKPOINT)", spec));
 }
 
 int run_eval(const EvalArgs& a) {
@@ -66,8 +74,12 @@ int run_eval(const EvalArgs& a) {
   if (a.rk4_substeps < 1) throw config::ConfigError("--rk4-substeps: must be >= 1");
   opt.integrator_options.rk4_substeps = a.rk4_substeps;
 
+  // A policy is scored beside the PI unless controllers are named explicitly.
+  std::vector<std::string> specs = a.controllers;
+  if (!a.policy.empty()) specs.insert(specs.begin(), "dqn:" + a.policy);
+  if (a.controllers.empty()) specs.push_back("pi");
   std::vector<std::unique_ptr<control::Controller>> controllers;
-  for (const auto& c : a.controllers) controllers.push_back(make_controller(c, s));
+  for (const auto& c : specs) controllers.push_back(make_controller(c, s));
 
   std::vector<eval::Evaluated> results;
   for (auto& c : controllers) {
@@ -104,6 +116,75 @@ int run_eval(const EvalArgs& a) {
     fmt::print("{}", eval::format_table(s, results));
   for (const auto& r : results)
     if (r.run.status != eval::RunStatus::kOk) return kExitRunFailed;
+  return 0;
+}
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+/// Applies SECTION.KEY=VALUE to a parsed config document (number, true/false, or string).
+void apply_config_override(toml::table& doc, const std::string& kv) {
+  const auto eq = kv.find('=');
+  const auto dot = kv.find('.');
+  if (eq == std::string::npos || dot == std::string::npos || dot > eq)
+    throw config::ConfigError(fmt::format("--set {}: expected SECTION.KEY=VALUE", kv));
+  const std::string section = kv.substr(0, dot), key = kv.substr(dot + 1, eq - dot - 1),
+                    value = kv.substr(eq + 1);
+  if (!doc.contains(section)) doc.insert(section, toml::table{});
+  toml::table* t = doc[section].as_table();
+  if (!t) throw config::ConfigError(fmt::format("--set {}: {} is not a table", kv, section));
+  char* end = nullptr;
+  const double num = std::strtod(value.c_str(), &end);
+  const bool is_int = !value.empty() && value.find_first_not_of("-0123456789") == std::string::npos;
+  if (is_int) t->insert_or_assign(key, static_cast<std::int64_t>(std::stoll(value)));
+  else if (!value.empty() && end == value.c_str() + value.size()) t->insert_or_assign(key, num);
+  else if (value == "true" || value == "false") t->insert_or_assign(key, value == "true");
+  else if (!value.empty() && value.front() == '[') {
+    try {
+      toml::table tmp = toml::parse("v = " + value);
+      t->insert_or_assign(key, *tmp["v"].as_array());
+    } catch (const toml::parse_error& e) {
+      throw config::ConfigError(fmt::format("--set {}: bad array: {}", kv, e.description()));
+    }
+  } else t->insert_or_assign(key, value);
+}
+
+struct TrainArgs {
+  bool local = false;
+  std::string config;
+  std::string run_dir;
+  std::vector<std::string> sets;
+  std::string resume;
+  bool no_eval = false;
+  bool quiet = false;
+};
+
+int run_train(const TrainArgs& a) {
+  const std::string path = a.config.empty() ? config::default_config_path() : a.config;
+  if (!std::filesystem::exists(path)) throw config::ConfigError(path + ": no such file");
+  toml::table doc = config::parse_file(path);
+  for (const auto& kv : a.sets) apply_config_override(doc, kv);
+  const config::RunConfig c = config::parse_run_config(doc, path);
+  std::string run_dir = a.run_dir;
+  if (run_dir.empty()) {
+    const std::time_t now = std::time(nullptr);
+    char stamp[32];
+    std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
+    run_dir = std::string("runs/") + stamp;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  train::TrainOptions o;
+  o.run_dir = run_dir;
+  o.stop = &g_stop;
+  o.resume = a.resume;
+  o.evaluate = !a.no_eval;
+  o.quiet = a.quiet;
+  fmt::print(stderr, "buckrl train: config {}, run folder {}\n", path, run_dir);
+  const train::TrainSummary s = train::train_local(c, o);
+  fmt::print("trained {} env steps, {} updates in {:.1f} s ({:.0f} steps/s, {:.0f} updates/s); "
+             "checkpoint {}\n",
+             s.env_steps, s.updates, s.wall_s, s.env_steps_per_s, s.updates_per_s, s.checkpoint);
   return 0;
 }
 
@@ -190,8 +271,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   pl->add_flag("--json", pa.json, "JSON on stdout");
 
-  CLI::App* tr = app.add_subcommand("train", "train a DQN controller");
-  tr->allow_extras();
+  TrainArgs ta;
+  CLI::App* tr = app.add_subcommand("train", "train a DQN controller and score it against the PI");
+  tr->add_flag("--local", ta.local, "simulator and learner in one process");
+  tr->add_option("--config", ta.config, "run configuration (default: deploy/configs/default.toml)");
+  tr->add_option("--run-dir", ta.run_dir, "output folder (default: runs/DATE-TIME)");
+  tr->add_option("--set", ta.sets, "override a config key, e.g. --set dqn.lr=1e-4 --set train.total_env_steps=100000");
+  tr->add_option("--resume", ta.resume, "resume from a checkpoint");
+  tr->add_flag("--no-eval", ta.no_eval, "skip the final evaluation against the PI");
+  tr->add_flag("-q,--quiet", ta.quiet, "no progress lines");
 
   try {
     app.parse(argc, argv);
@@ -210,10 +298,7 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    if (*tr) {
-      fmt::print(stderr, "buckrl train: not available yet (the learner is the next milestone)\n");
-      return kExitUsage;
-    }
+    if (*tr) return run_train(ta);
   } catch (const config::ConfigError& e) {
     fmt::print(stderr, "buckrl: {}\n", e.what());
     return kExitUsage;

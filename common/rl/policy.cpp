@@ -1,0 +1,51 @@
+#include "rl/policy.hpp"
+
+#include <stdexcept>
+
+namespace buckrl::rl {
+
+DqnPolicy::DqnPolicy(const ObservationConfig& obs, const ActionConfig& actions,
+                     int periods_per_step, double period_s, std::unique_ptr<Critic> critic,
+                     std::string name)
+    : builder_(obs),
+      actions_(actions),
+      periods_per_step_(periods_per_step),
+      agent_dt_s_(periods_per_step * period_s),
+      critic_(std::move(critic)),
+      name_(std::move(name)) {
+  if (periods_per_step < 1) throw std::invalid_argument("policy: periods_per_step must be >= 1");
+  if (critic_->arch().obs_dim != builder_.dim() || critic_->arch().num_actions != actions_.size())
+    throw std::invalid_argument("policy: critic does not match the observation and action sizes");
+  obs_.resize(builder_.dim(), 1);
+}
+
+void DqnPolicy::reset() {
+  calls_ = 0;
+  duty_ = 0.0;
+}
+
+void DqnPolicy::set_epsilon(double epsilon, std::uint64_t seed) {
+  epsilon_ = epsilon;
+  rng_.seed(seed);
+}
+
+double DqnPolicy::update(const control::Measurement& m) {
+  if (calls_ == 0) builder_.reset(m);
+  if (calls_ % periods_per_step_ == 0) {
+    builder_.observe(m, agent_dt_s_, duty_, obs_.data());
+    int a;
+    if (epsilon_ > 0.0 && std::uniform_real_distribution<double>(0, 1)(rng_) < epsilon_) {
+      a = std::uniform_int_distribution<int>(0, actions_.size() - 1)(rng_);
+    } else {
+      critic_->q_all(obs_, q_);
+      Eigen::Index best;
+      q_.col(0).maxCoeff(&best);
+      a = static_cast<int>(best);
+    }
+    duty_ = actions_.duty(a);
+  }
+  ++calls_;
+  return duty_;
+}
+
+}  // namespace buckrl::rl

@@ -1,0 +1,43 @@
+#pragma once
+/// A trained DQN as a voltage controller: the same `control::Controller` interface as the PI,
+/// so `buckrl eval` scores both identically. Greedy (epsilon 0) by default.
+
+#include <memory>
+#include <random>
+#include <string>
+
+#include "control/controller.hpp"
+#include "rl/critic.hpp"
+#include "rl/mdp.hpp"
+
+namespace buckrl::rl {
+
+/// Contract: acts every `periods_per_step` calls of `update` (the agent sample time) and holds
+/// its duty in between; `update` does not allocate after the first call. Not thread-safe.
+class DqnPolicy final : public control::Controller {
+ public:
+  DqnPolicy(const ObservationConfig& obs, const ActionConfig& actions, int periods_per_step,
+            double period_s, std::unique_ptr<Critic> critic, std::string name = "dqn");
+  void reset() override;
+  double update(const control::Measurement& m) override;
+  std::string name() const override { return name_; }
+  const ActionSpace& actions() const { return actions_; }
+  Critic& critic() { return *critic_; }
+  /// Explore with probability `epsilon` (uniform random action), seeded.
+  void set_epsilon(double epsilon, std::uint64_t seed);
+
+ private:
+  ObservationBuilder builder_;
+  ActionSpace actions_;
+  int periods_per_step_;
+  double agent_dt_s_;
+  std::unique_ptr<Critic> critic_;
+  std::string name_;
+  Matrix obs_, q_;
+  int calls_ = 0;
+  double duty_ = 0.0;
+  double epsilon_ = 0.0;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace buckrl::rl

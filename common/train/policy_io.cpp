@@ -1,0 +1,30 @@
+#include "train/policy_io.hpp"
+
+#include <fmt/format.h>
+
+#include "rl/checkpoint.hpp"
+
+namespace buckrl::train {
+
+config::RunConfig checkpoint_config(const std::string& path) {
+  const rl::CheckpointMeta meta = rl::read_checkpoint_meta(path);
+  toml::table doc;
+  try {
+    doc = toml::parse(meta.config_toml);
+  } catch (const toml::parse_error& e) {
+    throw std::runtime_error(fmt::format("{}: embedded config does not parse: {}", path, e.description()));
+  }
+  return config::parse_run_config(doc, path + " (embedded config)");
+}
+
+std::unique_ptr<rl::DqnPolicy> load_policy(const std::string& path, std::string name) {
+  const config::RunConfig c = checkpoint_config(path);
+  const rl::ActionSpace actions(c.actions);
+  auto critic = rl::make_critic(config::architecture(c), actions.features(), c.seed);
+  rl::Dqn dqn(c.dqn, std::move(critic));
+  rl::load_checkpoint(path, dqn, nullptr);
+  return std::make_unique<rl::DqnPolicy>(c.observation, c.actions, c.env.periods_per_step,
+                                         c.plant.period_s(), dqn.online().clone(), std::move(name));
+}
+
+}  // namespace buckrl::train

@@ -1,0 +1,234 @@
+#include "train/trainer.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "control/pi.hpp"
+#include "eval/metrics.hpp"
+#include "eval/report.hpp"
+#include "eval/runner.hpp"
+#include "rl/checkpoint.hpp"
+#include "rl/converter_env.hpp"
+#include "rl/dqn.hpp"
+#include "rl/nstep.hpp"
+#include "rl/replay.hpp"
+#include "train/policy_io.hpp"
+
+namespace buckrl::train {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream f(p);
+  f << text;
+  if (!f) throw std::runtime_error(fmt::format("cannot write {}", p.string()));
+}
+
+void plot_curves(const fs::path& csv, const fs::path& png) {
+  const std::string gp = fmt::format(
+      "set terminal pngcairo size 1200,800 font 'Sans,10'\nset output '{1}'\n"
+      "set datafile separator ','\nset key autotitle columnhead\nset grid\n"
+      "set multiplot layout 2,2 title 'buckrl training curves'\n"
+      "set xlabel 'env steps'\n"
+      "plot '{0}' using 1:9 with lines lw 2 title 'mean episode return'\n"
+      "set logscale y\nplot '{0}' using 1:6 with lines lw 2 title 'TD loss'\nunset logscale y\n"
+      "plot '{0}' using 1:7 with lines lw 2 title 'mean Q'\n"
+      "plot '{0}' using 1:10 with lines lw 2 title 'epsilon', '{0}' using 1:($11/1e6) with lines lw 2 title 'replay size (M)'\n"
+      "unset multiplot\n",
+      csv.string(), png.string());
+  const fs::path script = png.string() + ".gp";
+  write_text(script, gp);
+  const int rc = std::system(fmt::format("gnuplot '{}' 2>/dev/null", script.string()).c_str());
+  fs::remove(script);
+  if (rc != 0) fmt::print(stderr, "buckrl: warning: gnuplot could not draw {}\n", png.string());
+}
+
+}  // namespace
+
+TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  const fs::path run(o.run_dir);
+  fs::create_directories(run);
+  const std::string resolved = config::to_toml(c);
+  write_text(run / "config.toml", resolved);
+
+  const rl::ActionSpace actions(c.actions);
+  const rl::Architecture arch = config::architecture(c);
+  rl::Dqn dqn(c.dqn, rl::make_critic(arch, actions.features(), c.seed));
+  rl::PrioritizedReplay replay(c.replay, arch.obs_dim, c.seed + 7777);
+  std::uint64_t env_steps = 0;
+  if (!o.resume.empty()) {
+    const rl::CheckpointMeta m = rl::load_checkpoint(o.resume, dqn, &replay);
+    env_steps = m.env_steps;
+    if (!o.quiet)
+      fmt::print(stderr, "resumed {}: {} updates, {} env steps, replay {}\n", o.resume, m.updates,
+                 m.env_steps, replay.size());
+  }
+  rl::ConverterEnv env(c.env, c.observation, c.reward, actions, c.plant, c.randomize, c.vref_v,
+                       c.seed + (env_steps > 0 ? env_steps : 0));
+  const int n_env = env.num_envs(), dim = env.obs_dim();
+  std::vector<rl::NStepAccumulator> nstep;
+  for (int i = 0; i < n_env; ++i) nstep.emplace_back(c.dqn.n_step, c.dqn.gamma, dim);
+  std::mt19937_64 rng(c.seed ^ 0xabcdefULL);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::uniform_int_distribution<int> any_action(0, actions.size() - 1);
+
+  const fs::path ckpt = run / "policy.ckpt";
+  auto save = [&] {
+    rl::CheckpointMeta meta;
+    meta.env_steps = env_steps;
+    meta.config_toml = resolved;
+    rl::save_checkpoint(ckpt.string(), dqn, meta, c.train.checkpoint_replay ? &replay : nullptr);
+  };
+
+  std::ofstream curves(run / "curves.csv");
+  curves << "env_steps,updates,wall_s,env_steps_per_s,updates_per_s,loss,mean_q,episodes,"
+            "mean_return,epsilon,replay_size,grad_norm\n";
+
+  env.reset_all();
+  Eigen::MatrixXf prev_obs(dim, n_env);
+  std::vector<std::int32_t> act(n_env), greedy;
+  std::vector<rl::EpisodeEnd> ended;
+  ended.reserve(n_env);
+  std::deque<double> recent_returns;
+  rl::Batch batch;
+  rl::Vector td;
+  double owed = 0.0, loss_sum = 0.0, q_sum = 0.0, gn_sum = 0.0;
+  long loss_n = 0;
+  std::uint64_t episodes = 0, last_log = env_steps, last_ckpt_update = dqn.updates();
+  double last_log_t = 0.0;
+  std::uint64_t last_log_updates = dqn.updates();
+  TrainSummary sum;
+
+  auto epsilon = [&] {
+    if (c.train.epsilon_decay_steps == 0) return c.train.epsilon_end;
+    const double f = std::min(1.0, static_cast<double>(env_steps) / c.train.epsilon_decay_steps);
+    return c.train.epsilon_start + f * (c.train.epsilon_end - c.train.epsilon_start);
+  };
+  auto emit = [&](const rl::NStepTransition& t) {
+    rl::TransitionView v{{t.obs, static_cast<std::size_t>(dim)}, t.action, t.reward, t.discount,
+                         {t.next_obs, static_cast<std::size_t>(dim)}};
+    const rl::Status s = replay.insert(v);
+    if (!s.ok) throw std::runtime_error("replay insert: " + s.message);
+    owed += c.train.updates_per_insert;
+  };
+
+  while (env_steps < c.train.total_env_steps) {
+    if (o.stop && o.stop->load()) break;
+    if (c.train.time_limit_s > 0.0 && elapsed() > c.train.time_limit_s) break;
+    const double eps = epsilon();
+    prev_obs = env.last().obs;
+    dqn.greedy(prev_obs, greedy);
+    for (int i = 0; i < n_env; ++i) act[i] = unit(rng) < eps ? any_action(rng) : greedy[i];
+    ended.clear();
+    env.step(act, &ended);
+    const rl::EnvStep& s = env.last();
+    for (int i = 0; i < n_env; ++i)
+      nstep[i].add(prev_obs.col(i).data(), act[i], s.reward[i], s.final_obs.col(i).data(),
+                   s.terminated[i], s.truncated[i], emit);
+    env_steps += n_env;
+    for (const auto& e : ended) {
+      recent_returns.push_back(e.return_sum);
+      if (recent_returns.size() > 100) recent_returns.pop_front();
+      ++episodes;
+    }
+    // Rate limiter: train only as much as the inserts pay for, once the replay is warm.
+    while (owed >= 1.0 && replay.size() >= std::max<std::uint64_t>(c.train.min_replay, 1)) {
+      owed -= 1.0;
+      const rl::Status st = replay.sample(c.train.batch_size, replay.beta(dqn.updates()), batch);
+      if (!st.ok) throw std::runtime_error("replay sample: " + st.message);
+      const rl::UpdateStats u = dqn.update(batch, td);
+      const rl::Status pu = replay.update_priorities(batch.index, {td.data(), static_cast<std::size_t>(td.size())});
+      if (!pu.ok) throw std::runtime_error("priority update: " + pu.message);
+      loss_sum += u.loss;
+      q_sum += u.mean_q;
+      gn_sum += u.grad_norm;
+      ++loss_n;
+      if (c.train.checkpoint_every_updates > 0 &&
+          dqn.updates() - last_ckpt_update >= c.train.checkpoint_every_updates) {
+        save();
+        last_ckpt_update = dqn.updates();
+        replay.check_and_rebuild();
+      }
+    }
+    if (replay.size() < c.train.min_replay) owed = 0.0;  // no debt while warming up
+
+    if (env_steps - last_log >= c.train.log_every_steps || env_steps >= c.train.total_env_steps) {
+      const double now = elapsed();
+      const double dt = std::max(now - last_log_t, 1e-9);
+      double mean_ret = 0.0;
+      for (double r : recent_returns) mean_ret += r;
+      if (!recent_returns.empty()) mean_ret /= static_cast<double>(recent_returns.size());
+      const double sps = (env_steps - last_log) / dt;
+      const double ups = (dqn.updates() - last_log_updates) / dt;
+      const double loss = loss_n ? loss_sum / loss_n : 0.0, mq = loss_n ? q_sum / loss_n : 0.0;
+      curves << fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},{:.6g}\n",
+                            env_steps, dqn.updates(), now, sps, ups, loss, mq, episodes, mean_ret,
+                            eps, replay.size(), loss_n ? gn_sum / loss_n : 0.0);
+      curves.flush();
+      if (!o.quiet)
+        fmt::print(stderr,
+                   "[{:7.1f}s] steps {:>9}  {:>8.0f} steps/s  updates {:>7} ({:>6.0f}/s)  loss {:9.3g}  "
+                   "Q {:8.3f}  return {:9.2f}  eps {:.3f}  replay {}\n",
+                   now, env_steps, sps, dqn.updates(), ups, loss, mq, mean_ret, eps, replay.size());
+      sum.last_mean_return = mean_ret;
+      last_log = env_steps;
+      last_log_t = now;
+      last_log_updates = dqn.updates();
+      loss_sum = q_sum = gn_sum = 0.0;
+      loss_n = 0;
+    }
+  }
+  curves.close();
+  save();
+  plot_curves(run / "curves.csv", run / "curves.png");
+  sum.env_steps = env_steps;
+  sum.updates = dqn.updates();
+  sum.wall_s = elapsed();
+  sum.env_steps_per_s = env_steps / std::max(sum.wall_s, 1e-9);
+  sum.updates_per_s = dqn.updates() / std::max(sum.wall_s, 1e-9);
+  sum.episodes = episodes;
+  sum.checkpoint = ckpt.string();
+  if (o.evaluate && !o.eval_scenarios.empty()) {
+    const std::string table = evaluate_against_pi(ckpt.string(), o.eval_scenarios, (run / "eval").string());
+    if (!o.quiet) fmt::print("{}", table);
+  }
+  return sum;
+}
+
+std::string evaluate_against_pi(const std::string& policy_ckpt,
+                                const std::vector<std::string>& scenarios,
+                                const std::string& out_dir) {
+  fs::create_directories(out_dir);
+  std::string table;
+  for (const auto& name : scenarios) {
+    const eval::Scenario s = eval::load_scenario(name);
+    auto policy = load_policy(policy_ckpt);
+    control::DoubleLoopPi pi(s.pi);
+    std::vector<eval::Evaluated> results;
+    for (control::Controller* ctl : {static_cast<control::Controller*>(policy.get()),
+                                     static_cast<control::Controller*>(&pi)}) {
+      eval::Evaluated e;
+      e.run = eval::run_scenario(s, *ctl, {});
+      e.metrics = eval::compute_metrics(s, e.run);
+      results.push_back(std::move(e));
+    }
+    const fs::path base = fs::path(out_dir) / name;
+    eval::plot_runs(base.string() + ".png", s, results, {});
+    write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");
+    table += eval::format_table(s, results);
+  }
+  write_text(fs::path(out_dir) / "summary.txt", table);
+  return table;
+}
+
+}  // namespace buckrl::train

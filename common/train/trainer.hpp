@@ -1,0 +1,47 @@
+#pragma once
+/// `buckrl train --local`: simulator and learner in one process.
+///
+/// The loop: act epsilon-greedily on every lane of the vector env, accumulate n-step
+/// transitions, insert them into the prioritized replay, and train under a rate limiter
+/// (updates per inserted transition, after a minimum replay size). Writes into the run folder:
+/// config.toml (resolved), curves.csv and curves.png, policy.ckpt (periodic and final), and at
+/// the end the evaluation against the PI. Deterministic for a fixed seed.
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "config/run_config.hpp"
+
+namespace buckrl::train {
+
+struct TrainOptions {
+  std::string run_dir;
+  bool quiet = false;
+  const std::atomic<bool>* stop = nullptr;  ///< Set by a signal handler to end cleanly.
+  std::vector<std::string> eval_scenarios{"paper-startup", "paper-500w", "paper-900w"};
+  bool evaluate = true;
+  std::string resume;  ///< Checkpoint to resume from (weights, Adam, counters, replay if any).
+};
+
+struct TrainSummary {
+  std::uint64_t env_steps = 0;
+  std::uint64_t updates = 0;
+  double wall_s = 0.0;
+  double env_steps_per_s = 0.0;
+  double updates_per_s = 0.0;
+  double last_mean_return = 0.0;
+  std::uint64_t episodes = 0;
+  std::string checkpoint;
+};
+
+TrainSummary train_local(const config::RunConfig& config, const TrainOptions& options);
+
+/// Scores `policy_ckpt` and the PI on each scenario; writes SCENARIO.png, SCENARIO.json and a
+/// summary table (returned) into `out_dir`.
+std::string evaluate_against_pi(const std::string& policy_ckpt,
+                                const std::vector<std::string>& scenarios,
+                                const std::string& out_dir);
+
+}  // namespace buckrl::train
