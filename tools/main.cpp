@@ -52,8 +52,8 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
           fmt::format("--controller {}: duty must be a number in [0, 1]", spec));
     return std::make_unique<control::ConstantDuty>(d);
   }
-  throw config::ConfigError(
-      fmt::format("--controller {}: unknown controller (expected pi, duty:D or dqn:CHECKPOINT)", spec));
+  throw config::ConfigError(fmt::format(
+      "--controller {}: unknown controller (expected pi, duty:D or dqn:CHECKPOINT)", spec));
 }
 
 int run_eval(const EvalArgs& a) {
@@ -136,9 +136,12 @@ void apply_config_override(toml::table& doc, const std::string& kv) {
   char* end = nullptr;
   const double num = std::strtod(value.c_str(), &end);
   const bool is_int = !value.empty() && value.find_first_not_of("-0123456789") == std::string::npos;
-  if (is_int) t->insert_or_assign(key, static_cast<std::int64_t>(std::stoll(value)));
-  else if (!value.empty() && end == value.c_str() + value.size()) t->insert_or_assign(key, num);
-  else if (value == "true" || value == "false") t->insert_or_assign(key, value == "true");
+  if (is_int)
+    t->insert_or_assign(key, static_cast<std::int64_t>(std::stoll(value)));
+  else if (!value.empty() && end == value.c_str() + value.size())
+    t->insert_or_assign(key, num);
+  else if (value == "true" || value == "false")
+    t->insert_or_assign(key, value == "true");
   else if (!value.empty() && value.front() == '[') {
     try {
       toml::table tmp = toml::parse("v = " + value);
@@ -146,7 +149,8 @@ void apply_config_override(toml::table& doc, const std::string& kv) {
     } catch (const toml::parse_error& e) {
       throw config::ConfigError(fmt::format("--set {}: bad array: {}", kv, e.description()));
     }
-  } else t->insert_or_assign(key, value);
+  } else
+    t->insert_or_assign(key, value);
 }
 
 struct TrainArgs {
@@ -182,9 +186,10 @@ int run_train(const TrainArgs& a) {
   o.quiet = a.quiet;
   fmt::print(stderr, "buckrl train: config {}, run folder {}\n", path, run_dir);
   const train::TrainSummary s = train::train_local(c, o);
-  fmt::print("trained {} env steps, {} updates in {:.1f} s ({:.0f} steps/s, {:.0f} updates/s); "
-             "checkpoint {}\n",
-             s.env_steps, s.updates, s.wall_s, s.env_steps_per_s, s.updates_per_s, s.checkpoint);
+  fmt::print(
+      "trained {} env steps, {} updates in {:.1f} s ({:.0f} steps/s, {:.0f} updates/s); "
+      "checkpoint {}\n",
+      s.env_steps, s.updates, s.wall_s, s.env_steps_per_s, s.updates_per_s, s.checkpoint);
   return 0;
 }
 
@@ -276,7 +281,9 @@ int main(int argc, char** argv) {
   tr->add_flag("--local", ta.local, "simulator and learner in one process");
   tr->add_option("--config", ta.config, "run configuration (default: deploy/configs/default.toml)");
   tr->add_option("--run-dir", ta.run_dir, "output folder (default: runs/DATE-TIME)");
-  tr->add_option("--set", ta.sets, "override a config key, e.g. --set dqn.lr=1e-4 --set train.total_env_steps=100000");
+  tr->add_option(
+      "--set", ta.sets,
+      "override a config key, e.g. --set dqn.lr=1e-4 --set train.total_env_steps=100000");
   tr->add_option("--resume", ta.resume, "resume from a checkpoint");
   tr->add_flag("--no-eval", ta.no_eval, "skip the final evaluation against the PI");
   tr->add_flag("-q,--quiet", ta.quiet, "no progress lines");

@@ -66,7 +66,9 @@ void read_observation(TableReader& t, rl::ObservationConfig& o, double vref_v) {
   for (const auto& n : names) {
     rl::Feature f;
     if (!rl::parse_feature(n, f))
-      t.fail("features", fmt::format("unknown feature \"{}\" (known: vo, vo_delay, dvo_dt, e, e_delay, de_dt, il, e_integral, prev_duty)", n));
+      t.fail("features", fmt::format("unknown feature \"{}\" (known: vo, vo_delay, dvo_dt, e, "
+                                     "e_delay, de_dt, il, e_integral, prev_duty)",
+                                     n));
     o.features.push_back(f);
   }
   o.vref_v = vref_v;
@@ -81,7 +83,8 @@ void read_observation(TableReader& t, rl::ObservationConfig& o, double vref_v) {
 }
 
 void read_actions(TableReader& t, rl::ActionConfig& a) {
-  const std::string mode = t.string("mode", a.mode == rl::ActionConfig::Mode::kDuty ? "duty" : "carrier");
+  const std::string mode =
+      t.string("mode", a.mode == rl::ActionConfig::Mode::kDuty ? "duty" : "carrier");
   if (mode == "duty") {
     if (a.mode != rl::ActionConfig::Mode::kDuty) a = rl::ActionConfig::authors_duties();
   } else if (mode == "carrier") {
@@ -115,15 +118,20 @@ void read_reward(TableReader& t, rl::RewardConfig& r) {
 
 void read_network(TableReader& t, NetworkConfig& n) {
   const std::string kind = t.string("kind", n.kind == rl::CriticKind::kMlp ? "mlp" : "paper");
-  if (kind == "paper") n.kind = rl::CriticKind::kPaper;
-  else if (kind == "mlp") n.kind = rl::CriticKind::kMlp;
-  else t.fail("kind", "expected \"paper\" or \"mlp\"");
+  if (kind == "paper")
+    n.kind = rl::CriticKind::kPaper;
+  else if (kind == "mlp")
+    n.kind = rl::CriticKind::kMlp;
+  else
+    t.fail("kind", "expected \"paper\" or \"mlp\"");
   std::vector<double> fallback;
-  if (!t.has("hidden")) n.hidden = n.kind == rl::CriticKind::kMlp ? std::vector<int>{64, 64} : std::vector<int>{4, 8};
+  if (!t.has("hidden"))
+    n.hidden = n.kind == rl::CriticKind::kMlp ? std::vector<int>{64, 64} : std::vector<int>{4, 8};
   for (int h : n.hidden) fallback.push_back(h);
   n.hidden.clear();
   for (double h : t.number_list("hidden", fallback)) {
-    if (h != std::floor(h) || h < 1 || h > 4096) t.fail("hidden", "widths must be integers in [1, 4096]");
+    if (h != std::floor(h) || h < 1 || h > 4096)
+      t.fail("hidden", "widths must be integers in [1, 4096]");
     n.hidden.push_back(static_cast<int>(h));
   }
   if (n.kind == rl::CriticKind::kPaper && n.hidden.size() != 2)
@@ -137,9 +145,12 @@ void read_dqn(TableReader& t, rl::DqnConfig& d) {
   d.n_step = small_int(t, "n_step", d.n_step);
   d.double_dqn = t.boolean("double_dqn", d.double_dqn);
   const std::string loss = t.string("loss", d.loss == rl::DqnConfig::Loss::kMse ? "mse" : "huber");
-  if (loss == "huber") d.loss = rl::DqnConfig::Loss::kHuber;
-  else if (loss == "mse") d.loss = rl::DqnConfig::Loss::kMse;
-  else t.fail("loss", "expected \"huber\" or \"mse\"");
+  if (loss == "huber")
+    d.loss = rl::DqnConfig::Loss::kHuber;
+  else if (loss == "mse")
+    d.loss = rl::DqnConfig::Loss::kMse;
+  else
+    t.fail("loss", "expected \"huber\" or \"mse\"");
   d.huber_delta = t.number("huber_delta", d.huber_delta);
   d.grad_clip_norm = t.number("grad_clip_norm", d.grad_clip_norm);
   d.target_update_every = small_int(t, "target_update_every", d.target_update_every);
@@ -168,7 +179,8 @@ void read_train(TableReader& t, TrainConfig& c) {
   c.batch_size = small_int(t, "batch_size", c.batch_size);
   if (c.batch_size < 1 || c.batch_size > 65536) t.fail("batch_size", "must be in [1, 65536]");
   c.updates_per_insert = t.number("updates_per_insert", c.updates_per_insert);
-  if (!(c.updates_per_insert > 0.0) || c.updates_per_insert > 64) t.fail("updates_per_insert", "must be in (0, 64]");
+  if (!(c.updates_per_insert > 0.0) || c.updates_per_insert > 64)
+    t.fail("updates_per_insert", "must be in (0, 64]");
   c.epsilon_start = t.number("epsilon_start", c.epsilon_start);
   c.epsilon_end = t.number("epsilon_end", c.epsilon_end);
   for (auto [k, v] : {std::pair{"epsilon_start", c.epsilon_start}, {"epsilon_end", c.epsilon_end}})
@@ -247,22 +259,27 @@ toml::array range_array(const sim::Range& r) { return toml::array{r.lo, r.hi}; }
 
 std::string to_toml(const RunConfig& c) {
   toml::table t;
-  t.insert("run", toml::table{{"seed", static_cast<std::int64_t>(c.seed)}, {"vref_v", c.vref_v}, {"p_cpl_w", c.p_cpl_w}});
-  toml::table plant{{"vin_v", c.plant.vin_v},
-                    {"inductance_h", c.plant.inductance_h},
-                    {"capacitance_f", c.plant.capacitance_f},
-                    {"load_resistance_ohm", std::isfinite(c.plant.load_resistance_ohm) ? c.plant.load_resistance_ohm : 0.0},
-                    {"inductor_resistance_ohm", c.plant.inductor_resistance_ohm},
-                    {"cpl_vmin_v", c.plant.cpl_vmin_v},
-                    {"switching_frequency_hz", c.plant.switching_frequency_hz},
-                    {"topology", c.plant.topology == sim::Topology::kDiode ? "diode" : "synchronous"}};
+  t.insert("run", toml::table{{"seed", static_cast<std::int64_t>(c.seed)},
+                              {"vref_v", c.vref_v},
+                              {"p_cpl_w", c.p_cpl_w}});
+  toml::table plant{
+      {"vin_v", c.plant.vin_v},
+      {"inductance_h", c.plant.inductance_h},
+      {"capacitance_f", c.plant.capacitance_f},
+      {"load_resistance_ohm",
+       std::isfinite(c.plant.load_resistance_ohm) ? c.plant.load_resistance_ohm : 0.0},
+      {"inductor_resistance_ohm", c.plant.inductor_resistance_ohm},
+      {"cpl_vmin_v", c.plant.cpl_vmin_v},
+      {"switching_frequency_hz", c.plant.switching_frequency_hz},
+      {"topology", c.plant.topology == sim::Topology::kDiode ? "diode" : "synchronous"}};
   t.insert("plant", plant);
   toml::table rnd{{"vin_v", range_array(c.randomize.vin_v)},
                   {"inductance_h", range_array(c.randomize.inductance_h)},
                   {"capacitance_f", range_array(c.randomize.capacitance_f)},
                   {"p_cpl_w", range_array(c.randomize.p_cpl_w)},
                   {"max_steady_duty", c.randomize.max_steady_duty}};
-  if (c.randomize.resistive_load) rnd.insert("load_resistance_ohm", range_array(c.randomize.load_resistance_ohm));
+  if (c.randomize.resistive_load)
+    rnd.insert("load_resistance_ohm", range_array(c.randomize.load_resistance_ohm));
   t.insert("randomize", rnd);
   t.insert("env", toml::table{{"num_envs", c.env.num_envs},
                               {"periods_per_step", c.env.periods_per_step},
@@ -296,7 +313,9 @@ std::string to_toml(const RunConfig& c) {
                                  {"termination_penalty", c.reward.termination_penalty}});
   toml::array hidden;
   for (int h : c.network.hidden) hidden.push_back(h);
-  t.insert("network", toml::table{{"kind", c.network.kind == rl::CriticKind::kMlp ? "mlp" : "paper"}, {"hidden", hidden}});
+  t.insert("network",
+           toml::table{{"kind", c.network.kind == rl::CriticKind::kMlp ? "mlp" : "paper"},
+                       {"hidden", hidden}});
   t.insert("dqn", toml::table{{"lr", c.dqn.lr},
                               {"gamma", c.dqn.gamma},
                               {"n_step", c.dqn.n_step},
@@ -312,17 +331,20 @@ std::string to_toml(const RunConfig& c) {
                                  {"beta0", c.replay.beta0},
                                  {"beta_steps", static_cast<std::int64_t>(c.replay.beta_steps)},
                                  {"priority_eps", c.replay.priority_eps}});
-  t.insert("train", toml::table{{"total_env_steps", static_cast<std::int64_t>(c.train.total_env_steps)},
-                                {"time_limit_s", c.train.time_limit_s},
-                                {"min_replay", static_cast<std::int64_t>(c.train.min_replay)},
-                                {"batch_size", c.train.batch_size},
-                                {"updates_per_insert", c.train.updates_per_insert},
-                                {"epsilon_start", c.train.epsilon_start},
-                                {"epsilon_end", c.train.epsilon_end},
-                                {"epsilon_decay_steps", static_cast<std::int64_t>(c.train.epsilon_decay_steps)},
-                                {"log_every_steps", static_cast<std::int64_t>(c.train.log_every_steps)},
-                                {"checkpoint_every_updates", static_cast<std::int64_t>(c.train.checkpoint_every_updates)},
-                                {"checkpoint_replay", c.train.checkpoint_replay}});
+  t.insert(
+      "train",
+      toml::table{
+          {"total_env_steps", static_cast<std::int64_t>(c.train.total_env_steps)},
+          {"time_limit_s", c.train.time_limit_s},
+          {"min_replay", static_cast<std::int64_t>(c.train.min_replay)},
+          {"batch_size", c.train.batch_size},
+          {"updates_per_insert", c.train.updates_per_insert},
+          {"epsilon_start", c.train.epsilon_start},
+          {"epsilon_end", c.train.epsilon_end},
+          {"epsilon_decay_steps", static_cast<std::int64_t>(c.train.epsilon_decay_steps)},
+          {"log_every_steps", static_cast<std::int64_t>(c.train.log_every_steps)},
+          {"checkpoint_every_updates", static_cast<std::int64_t>(c.train.checkpoint_every_updates)},
+          {"checkpoint_replay", c.train.checkpoint_replay}});
   std::ostringstream os;
   os << "# resolved buckrl run configuration (every key, defaults filled in)\n" << t << "\n";
   return os.str();

@@ -2,11 +2,11 @@
 /// The run configuration file (`deploy/configs/*.toml`): nominal plant, randomized plant space
 /// and seeds. Validated once at load; later sections (learning, transport) extend it.
 
+#include <toml++/toml.h>
+
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <toml++/toml.h>
 
 #include "rl/converter_env.hpp"
 #include "rl/critic.hpp"
@@ -34,11 +34,11 @@ struct TrainConfig {
   /// this times batch_size).
   double updates_per_insert = 0.0625;
   double epsilon_start = 1.0;
-  double epsilon_end = 0.1;                   ///< Table II's epsilon.
+  double epsilon_end = 0.1;  ///< Table II's epsilon.
   std::uint64_t epsilon_decay_steps = 500'000;
   std::uint64_t log_every_steps = 50'000;
   std::uint64_t checkpoint_every_updates = 20'000;
-  bool checkpoint_replay = false;             ///< Keep the replay in checkpoints (large).
+  bool checkpoint_replay = false;  ///< Keep the replay in checkpoints (large).
 };
 
 struct RunConfig {

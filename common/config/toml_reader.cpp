@@ -140,9 +140,12 @@ std::vector<double> TableReader::number_list(std::string_view key, std::vector<d
   std::vector<double> out;
   for (size_t i = 0; i < a->size(); ++i) {
     const toml::node& e = (*a)[i];
-    if (auto f = e.value_exact<double>()) out.push_back(*f);
-    else if (auto v = e.value_exact<std::int64_t>()) out.push_back(static_cast<double>(*v));
-    else fail(key, fmt::format("element {} is not a number", i));
+    if (auto f = e.value_exact<double>())
+      out.push_back(*f);
+    else if (auto v = e.value_exact<std::int64_t>())
+      out.push_back(static_cast<double>(*v));
+    else
+      fail(key, fmt::format("element {} is not a number", i));
     if (!std::isfinite(out.back())) fail(key, fmt::format("element {} is not finite", i));
   }
   return out;

@@ -65,7 +65,8 @@ class Reader {
   std::vector<T> array(std::size_t expected, const char* what) {
     const auto n = get<std::uint64_t>();
     if (expected != std::string::npos && n != expected)
-      throw std::runtime_error(fmt::format("{}: {} holds {} values, expected {}", path_, what, n, expected));
+      throw std::runtime_error(
+          fmt::format("{}: {} holds {} values, expected {}", path_, what, n, expected));
     if (n > (end_ - pos_) / sizeof(T)) fail(fmt::format("{} is cut short", what));
     std::vector<T> v(n);
     std::memcpy(v.data(), &b_[pos_], n * sizeof(T));
@@ -117,18 +118,21 @@ std::vector<std::uint8_t> read_verified(const std::string& path) {
   if (!f) throw std::runtime_error(fmt::format("{}: cannot open checkpoint", path));
   std::vector<std::uint8_t> b((std::istreambuf_iterator<char>(f)), {});
   if (b.size() < sizeof(kMagic) + 8 + 8)
-    throw std::runtime_error(fmt::format("{}: corrupt checkpoint: truncated ({} bytes)", path, b.size()));
+    throw std::runtime_error(
+        fmt::format("{}: corrupt checkpoint: truncated ({} bytes)", path, b.size()));
   if (std::memcmp(b.data(), kMagic, sizeof(kMagic)) != 0)
     throw std::runtime_error(fmt::format("{}: not a buckrl checkpoint (bad magic)", path));
   std::uint32_t version;
   std::memcpy(&version, &b[8], 4);
   if (version != kCheckpointVersion)
-    throw std::runtime_error(fmt::format("{}: checkpoint format version {} is not supported (this build reads {})",
-                                         path, version, kCheckpointVersion));
+    throw std::runtime_error(
+        fmt::format("{}: checkpoint format version {} is not supported (this build reads {})", path,
+                    version, kCheckpointVersion));
   std::uint64_t stored;
   std::memcpy(&stored, &b[b.size() - 8], 8);
   if (fnv1a64(b.data(), b.size() - 8) != stored)
-    throw std::runtime_error(fmt::format("{}: corrupt checkpoint: checksum mismatch (truncated or damaged)", path));
+    throw std::runtime_error(
+        fmt::format("{}: corrupt checkpoint: checksum mismatch (truncated or damaged)", path));
   return b;
 }
 
@@ -149,7 +153,7 @@ CheckpointMeta parse_meta(Reader& r) {
 
 std::uint64_t fnv1a64(const void* data, std::size_t n) {
   const auto* p = static_cast<const std::uint8_t*>(data);
-  std::uint64_t h = 1469598103934665603ULL;
+  std::uint64_t h = 14695981039346656037ULL;  // FNV-1a 64 offset basis
   for (std::size_t i = 0; i < n; ++i) {
     h ^= p[i];
     h *= 1099511628211ULL;
@@ -189,6 +193,7 @@ void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMe
     std::vector<double> pr(n);
     for (std::size_t i = 0; i < n; ++i) pr[i] = replay->leaf_priority(i);
     w.array(pr.data(), n);
+    w.string(replay->rng_state());
   }
   const std::uint64_t sum = fnv1a64(w.buf().data(), w.buf().size());
   w.put(sum);
@@ -196,15 +201,16 @@ void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMe
   const std::string tmp = path + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) throw std::runtime_error(fmt::format("{}: cannot write checkpoint", tmp));
-  const bool ok = std::fwrite(w.buf().data(), 1, w.buf().size(), f) == w.buf().size() &&
-                  std::fflush(f) == 0;
+  const bool ok =
+      std::fwrite(w.buf().data(), 1, w.buf().size(), f) == w.buf().size() && std::fflush(f) == 0;
   if (std::fclose(f) != 0 || !ok) {
     std::remove(tmp.c_str());
     throw std::runtime_error(fmt::format("{}: error writing checkpoint", tmp));
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error(fmt::format("{}: cannot rename to {}: {}", tmp, path, ec.message()));
+  if (ec)
+    throw std::runtime_error(fmt::format("{}: cannot rename to {}: {}", tmp, path, ec.message()));
 }
 
 CheckpointMeta read_checkpoint_meta(const std::string& path) {
@@ -218,8 +224,9 @@ CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedRep
   Reader r(b, b.size() - 8, path);
   CheckpointMeta m = parse_meta(r);
   if (!(m.arch == dqn.online().arch()))
-    throw std::runtime_error(fmt::format("{}: architecture mismatch: file has [{}], this run has [{}]",
-                                         path, m.arch.describe(), dqn.online().arch().describe()));
+    throw std::runtime_error(
+        fmt::format("{}: architecture mismatch: file has [{}], this run has [{}]", path,
+                    m.arch.describe(), dqn.online().arch().describe()));
   const std::size_t np = dqn.online().num_params();
   auto online = r.array<float>(np, "online parameters");
   auto target = r.array<float>(np, "target parameters");
@@ -231,6 +238,7 @@ CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedRep
     std::vector<float> obs, next_obs, reward, discount;
     std::vector<std::int32_t> action;
     std::vector<double> priority;
+    std::string rng;
   } rd{};
   if (m.has_replay) {
     rd.capacity = r.get<std::uint64_t>();
@@ -245,15 +253,18 @@ CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedRep
     rd.reward = r.array<float>(rd.size, "replay rewards");
     rd.discount = r.array<float>(rd.size, "replay discounts");
     rd.priority = r.array<double>(rd.size, "replay priorities");
-    if (replay && (rd.capacity != replay->capacity() || dim != static_cast<std::size_t>(replay->obs_dim())))
-      throw std::runtime_error(fmt::format("{}: replay of capacity {} x {} does not fit this run's {} x {}",
-                                           path, rd.capacity, dim, replay->capacity(), replay->obs_dim()));
+    rd.rng = r.string();
+    if (replay &&
+        (rd.capacity != replay->capacity() || dim != static_cast<std::size_t>(replay->obs_dim())))
+      throw std::runtime_error(
+          fmt::format("{}: replay of capacity {} x {} does not fit this run's {} x {}", path,
+                      rd.capacity, dim, replay->capacity(), replay->obs_dim()));
   }
   if (r.pos() != b.size() - 8) r.fail("trailing bytes");
   // Everything parsed: only now change the caller's objects.
   if (replay && m.has_replay) {
     Status s = replay->restore(rd.size, rd.next, rd.inserted, rd.max_priority, rd.obs, rd.next_obs,
-                               rd.action, rd.reward, rd.discount, rd.priority);
+                               rd.action, rd.reward, rd.discount, rd.priority, rd.rng);
     if (!s.ok) throw std::runtime_error(fmt::format("{}: {}", path, s.message));
   }
   dqn.online().params() = Eigen::Map<const Vector>(online.data(), static_cast<Eigen::Index>(np));

@@ -8,11 +8,13 @@
 namespace buckrl::rl {
 
 std::string validate(const EnvConfig& c) {
-  if (c.num_envs < 1 || c.num_envs > 1 << 16) return fmt::format("num_envs {} out of [1, 65536]", c.num_envs);
+  if (c.num_envs < 1 || c.num_envs > 1 << 16)
+    return fmt::format("num_envs {} out of [1, 65536]", c.num_envs);
   if (c.periods_per_step < 1) return "periods_per_step must be >= 1";
   if (!(c.episode_s > 0.0) || !std::isfinite(c.episode_s)) return "episode_s must be > 0";
   if (c.load_steps_per_episode < 0) return "load_steps_per_episode must be >= 0";
-  if (!(c.start_rest_prob >= 0.0 && c.start_rest_prob <= 1.0)) return "start_rest_prob must be in [0, 1]";
+  if (!(c.start_rest_prob >= 0.0 && c.start_rest_prob <= 1.0))
+    return "start_rest_prob must be in [0, 1]";
   if (c.substeps < 1) return "substeps must be >= 1";
   return {};
 }
@@ -53,7 +55,8 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
 }
 
 void ConverterEnv::observe_lane(int i, float* out) {
-  const control::Measurement m{t_[i] * agent_dt_s(), sim_.vo_v()[i], sim_.il_a()[i], sim_.vin_v()[i]};
+  const control::Measurement m{t_[i] * agent_dt_s(), sim_.vo_v()[i], sim_.il_a()[i],
+                               sim_.vin_v()[i]};
   builders_[i].observe(m, agent_dt_s(), prev_duty_[i], out);
 }
 
@@ -64,8 +67,10 @@ void ConverterEnv::reset_lane(int i) {
   std::mt19937_64& rng = rngs_[i];
   const bool rest = std::uniform_real_distribution<double>(0.0, 1.0)(rng) < env_.start_rest_prob;
   const double i_load = draws_[i].p_cpl_w / vref_v_ + vref_v_ / draws_[i].plant.load_resistance_ohm;
-  if (rest) sim_.set_state(i, 0.0, 0.0);
-  else sim_.set_state(i, i_load, vref_v_);
+  if (rest)
+    sim_.set_state(i, 0.0, 0.0);
+  else
+    sim_.set_state(i, i_load, vref_v_);
   load_steps_[i].clear();
   std::uniform_int_distribution<int> when(1, steps_per_episode_ - 1);
   for (int k = 0; k < env_.load_steps_per_episode && steps_per_episode_ > 1; ++k) {
@@ -100,8 +105,8 @@ void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<Ep
     float* fin = out_.final_obs.col(i).data();
     observe_lane(i, fin);
     if (vo > reward_cfg_.v_low_v) was_up_[i] = 1;
-    const bool bad = !std::isfinite(vo) || vo > reward_cfg_.v_high_v ||
-                     (was_up_[i] && vo < reward_cfg_.v_low_v);
+    const bool bad =
+        !std::isfinite(vo) || vo > reward_cfg_.v_high_v || (was_up_[i] && vo < reward_cfg_.v_low_v);
     double r = bad ? -reward_cfg_.termination_penalty : reward(reward_cfg_, vo - vref_v_);
     if (!std::isfinite(r)) r = -reward_cfg_.termination_penalty;
     if (bad) {

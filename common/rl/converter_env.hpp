@@ -21,19 +21,19 @@ namespace buckrl::rl {
 
 struct EnvConfig {
   int num_envs = 16;
-  int periods_per_step = 1;         ///< Agent sample time in switching periods.
-  double episode_s = 0.4;           ///< Time limit (a truncation, not a termination).
-  int load_steps_per_episode = 2;   ///< CPL steps at uniform random times in the episode.
-  double start_rest_prob = 0.25;    ///< Chance of starting from 0 V (start-up); else at Vref.
+  int periods_per_step = 1;        ///< Agent sample time in switching periods.
+  double episode_s = 0.4;          ///< Time limit (a truncation, not a termination).
+  int load_steps_per_episode = 2;  ///< CPL steps at uniform random times in the episode.
+  double start_rest_prob = 0.25;   ///< Chance of starting from 0 V (start-up); else at Vref.
   sim::Fidelity fidelity = sim::Fidelity::kSwitched;
-  int substeps = 2;                 ///< RK4 steps per on / off interval.
+  int substeps = 2;  ///< RK4 steps per on / off interval.
 };
 std::string validate(const EnvConfig& c);
 
 /// Per-step outputs, one entry per lane, valid until the next `step`.
 struct EnvStep {
-  Eigen::MatrixXf obs;          ///< obs_dim x N: observation to act on next (after auto-reset).
-  Eigen::MatrixXf final_obs;    ///< obs_dim x N: observation after this step, before any reset.
+  Eigen::MatrixXf obs;        ///< obs_dim x N: observation to act on next (after auto-reset).
+  Eigen::MatrixXf final_obs;  ///< obs_dim x N: observation after this step, before any reset.
   Eigen::VectorXf reward;
   std::vector<std::uint8_t> terminated;  ///< Under/over-voltage: do not bootstrap.
   std::vector<std::uint8_t> truncated;   ///< Time limit: bootstrap from final_obs.
@@ -80,7 +80,7 @@ class ConverterEnv {
   std::vector<ObservationBuilder> builders_;
   std::vector<sim::PlantDraw> draws_;
   std::vector<std::vector<std::pair<int, double>>> load_steps_;  // (step index, W) per lane
-  std::vector<int> t_;          // agent steps into the episode
+  std::vector<int> t_;                                           // agent steps into the episode
   std::vector<double> ret_;
   std::vector<double> prev_duty_;
   std::vector<std::uint8_t> was_up_;

@@ -12,13 +12,14 @@ std::string Architecture::describe() const {
   std::string h;
   for (int x : hidden) h += (h.empty() ? "" : "-") + std::to_string(x);
   return fmt::format("{} obs={} actions={} action_dim={} hidden={}",
-                     kind == CriticKind::kPaper ? "paper" : "mlp", obs_dim, num_actions,
-                     action_dim, h);
+                     kind == CriticKind::kPaper ? "paper" : "mlp", obs_dim, num_actions, action_dim,
+                     h);
 }
 
 std::string Architecture::validate() const {
   if (obs_dim < 1 || obs_dim > 64) return fmt::format("obs_dim {} out of [1, 64]", obs_dim);
-  if (num_actions < 2 || num_actions > 4096) return fmt::format("num_actions {} out of [2, 4096]", num_actions);
+  if (num_actions < 2 || num_actions > 4096)
+    return fmt::format("num_actions {} out of [2, 4096]", num_actions);
   for (int x : hidden)
     if (x < 1 || x > 4096) return fmt::format("hidden width {} out of [1, 4096]", x);
   if (kind == CriticKind::kPaper) {
@@ -70,10 +71,10 @@ class PaperCritic final : public Critic {
   PaperCritic(const Architecture& a, const Matrix& action_features, std::uint64_t seed)
       : Critic(a), features_(action_features) {
     const int m = a.hidden[0], n = a.hidden[1];
-    layout_.add(a.obs_dim, m);       // 0: state FC(M)
-    layout_.add(m, n);               // 1: state FC(N)
-    layout_.add(a.action_dim, n);    // 2: action FC(P = N)
-    layout_.add(n, 1);               // 3: output FC(1)
+    layout_.add(a.obs_dim, m);     // 0: state FC(M)
+    layout_.add(m, n);             // 1: state FC(N)
+    layout_.add(a.action_dim, n);  // 2: action FC(P = N)
+    layout_.add(n, 1);             // 3: output FC(1)
     init(params_, layout_, seed);
   }
   std::unique_ptr<Critic> clone() const override { return std::make_unique<PaperCritic>(*this); }
@@ -93,7 +94,8 @@ class PaperCritic final : public Critic {
     }
   }
 
-  void q_taken(const Eigen::Ref<const Matrix>& obs, const IndexVector& actions, Vector& q) override {
+  void q_taken(const Eigen::Ref<const Matrix>& obs, const IndexVector& actions,
+               Vector& q) override {
     state_path(obs);
     action_path();
     const Eigen::Index batch = obs.cols();
@@ -174,7 +176,8 @@ class MlpCritic final : public Critic {
     out = act_.back();
   }
 
-  void q_taken(const Eigen::Ref<const Matrix>& obs, const IndexVector& actions, Vector& q) override {
+  void q_taken(const Eigen::Ref<const Matrix>& obs, const IndexVector& actions,
+               Vector& q) override {
     forward(obs);
     const Matrix& o = act_.back();
     q.resize(obs.cols());

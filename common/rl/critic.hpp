@@ -30,8 +30,8 @@ struct Architecture {
   CriticKind kind = CriticKind::kPaper;
   int obs_dim = 6;
   int num_actions = 12;
-  int action_dim = 1;        ///< Features per action fed to the paper critic's action path.
-  std::vector<int> hidden;   ///< Paper: {M, N} (P = N). MLP: hidden layer widths.
+  int action_dim = 1;       ///< Features per action fed to the paper critic's action path.
+  std::vector<int> hidden;  ///< Paper: {M, N} (P = N). MLP: hidden layer widths.
   bool operator==(const Architecture&) const = default;
   std::string describe() const;
   /// Empty if usable, else the reason.

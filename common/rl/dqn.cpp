@@ -9,7 +9,8 @@ namespace buckrl::rl {
 
 std::string validate(const DqnConfig& c) {
   if (!(c.lr > 0.0) || !std::isfinite(c.lr)) return fmt::format("lr must be > 0 (got {})", c.lr);
-  if (!(c.gamma >= 0.0 && c.gamma < 1.0)) return fmt::format("gamma must be in [0, 1) (got {})", c.gamma);
+  if (!(c.gamma >= 0.0 && c.gamma < 1.0))
+    return fmt::format("gamma must be in [0, 1) (got {})", c.gamma);
   if (c.n_step < 1 || c.n_step > 64) return "n_step must be in [1, 64]";
   if (!(c.huber_delta > 0.0)) return "huber_delta must be > 0";
   if (!(c.grad_clip_norm >= 0.0)) return "grad_clip_norm must be >= 0";
@@ -82,14 +83,16 @@ UpdateStats Dqn::update(const Batch& batch, Vector& td_abs) {
 
   // Adam.
   ++updates_;
-  const float b1 = static_cast<float>(config_.adam_beta1), b2 = static_cast<float>(config_.adam_beta2);
+  const float b1 = static_cast<float>(config_.adam_beta1),
+              b2 = static_cast<float>(config_.adam_beta2);
   m_ = b1 * m_ + (1.0f - b1) * grad_;
   v_ = b2 * v_ + (1.0f - b2) * grad_.cwiseProduct(grad_);
   const double c1 = 1.0 - std::pow(config_.adam_beta1, static_cast<double>(updates_));
   const double c2 = 1.0 - std::pow(config_.adam_beta2, static_cast<double>(updates_));
   const float step = static_cast<float>(config_.lr * std::sqrt(c2) / c1);
   online_->params().array() -=
-      step * m_.array() / (v_.array().sqrt() + static_cast<float>(config_.adam_eps * std::sqrt(c2)));
+      step * m_.array() /
+      (v_.array().sqrt() + static_cast<float>(config_.adam_eps * std::sqrt(c2)));
 
   if (config_.target_update_every > 0) {
     if (updates_ % static_cast<std::uint64_t>(config_.target_update_every) == 0) {

@@ -15,8 +15,8 @@
 namespace buckrl::rl {
 
 struct DqnConfig {
-  double lr = 1e-3;           ///< Adam learning rate (Table II).
-  double gamma = 0.9;         ///< Discount (Table II).
+  double lr = 1e-3;    ///< Adam learning rate (Table II).
+  double gamma = 0.9;  ///< Discount (Table II).
   int n_step = 1;
   bool double_dqn = true;
   enum class Loss { kHuber, kMse } loss = Loss::kHuber;

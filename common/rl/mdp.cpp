@@ -12,11 +12,9 @@ namespace buckrl::rl {
 namespace {
 const std::map<std::string, Feature>& feature_names() {
   static const std::map<std::string, Feature> m{
-      {"vo", Feature::kVo},           {"vo_delay", Feature::kVoDelay},
-      {"dvo_dt", Feature::kDvoDt},    {"e", Feature::kE},
-      {"e_delay", Feature::kEDelay},  {"de_dt", Feature::kDeDt},
-      {"il", Feature::kIl},           {"e_integral", Feature::kEIntegral},
-      {"prev_duty", Feature::kPrevDuty}};
+      {"vo", Feature::kVo}, {"vo_delay", Feature::kVoDelay},     {"dvo_dt", Feature::kDvoDt},
+      {"e", Feature::kE},   {"e_delay", Feature::kEDelay},       {"de_dt", Feature::kDeDt},
+      {"il", Feature::kIl}, {"e_integral", Feature::kEIntegral}, {"prev_duty", Feature::kPrevDuty}};
   return m;
 }
 }  // namespace
@@ -36,9 +34,12 @@ std::string to_string(Feature f) {
 
 std::string validate(const ObservationConfig& c) {
   if (c.features.empty()) return "features: at least one feature";
-  for (auto [n, v] : {std::pair{"vo_scale_v", c.vo_scale_v}, {"e_scale_v", c.e_scale_v},
-                      {"e_clip", c.e_clip}, {"dvdt_scale_v_per_s", c.dvdt_scale_v_per_s},
-                      {"il_scale_a", c.il_scale_a}, {"e_int_scale_v_s", c.e_int_scale_v_s}})
+  for (auto [n, v] : {std::pair{"vo_scale_v", c.vo_scale_v},
+                      {"e_scale_v", c.e_scale_v},
+                      {"e_clip", c.e_clip},
+                      {"dvdt_scale_v_per_s", c.dvdt_scale_v_per_s},
+                      {"il_scale_a", c.il_scale_a},
+                      {"e_int_scale_v_s", c.e_int_scale_v_s}})
     if (!(v > 0.0) || !std::isfinite(v)) return fmt::format("{} must be > 0 (got {})", n, v);
   return {};
 }
@@ -54,20 +55,37 @@ void ObservationBuilder::observe(const control::Measurement& m, double dt_s, dou
   const double e = m.vo_v - c_.vref_v;
   const double e_prev = vo_prev_ - c_.vref_v;
   const double dvdt = first_ ? 0.0 : (m.vo_v - vo_prev_) / dt_s;
-  e_int_ = std::clamp(e_int_ + e * dt_s, -c_.e_clip * c_.e_int_scale_v_s, c_.e_clip * c_.e_int_scale_v_s);
+  e_int_ = std::clamp(e_int_ + e * dt_s, -c_.e_clip * c_.e_int_scale_v_s,
+                      c_.e_clip * c_.e_int_scale_v_s);
   auto clip = [&](double x) { return std::clamp(x, -c_.e_clip, c_.e_clip); };
   for (std::size_t i = 0; i < c_.features.size(); ++i) {
     double v = 0.0;
     switch (c_.features[i]) {
-      case Feature::kVo: v = m.vo_v / c_.vo_scale_v; break;
-      case Feature::kVoDelay: v = vo_prev_ / c_.vo_scale_v; break;
+      case Feature::kVo:
+        v = m.vo_v / c_.vo_scale_v;
+        break;
+      case Feature::kVoDelay:
+        v = vo_prev_ / c_.vo_scale_v;
+        break;
       case Feature::kDvoDt:
-      case Feature::kDeDt: v = clip(dvdt / c_.dvdt_scale_v_per_s); break;
-      case Feature::kE: v = clip(e / c_.e_scale_v); break;
-      case Feature::kEDelay: v = clip(e_prev / c_.e_scale_v); break;
-      case Feature::kIl: v = m.il_a / c_.il_scale_a; break;
-      case Feature::kEIntegral: v = e_int_ / c_.e_int_scale_v_s; break;
-      case Feature::kPrevDuty: v = prev_duty; break;
+      case Feature::kDeDt:
+        v = clip(dvdt / c_.dvdt_scale_v_per_s);
+        break;
+      case Feature::kE:
+        v = clip(e / c_.e_scale_v);
+        break;
+      case Feature::kEDelay:
+        v = clip(e_prev / c_.e_scale_v);
+        break;
+      case Feature::kIl:
+        v = m.il_a / c_.il_scale_a;
+        break;
+      case Feature::kEIntegral:
+        v = e_int_ / c_.e_int_scale_v_s;
+        break;
+      case Feature::kPrevDuty:
+        v = prev_duty;
+        break;
     }
     out[i] = static_cast<float>(v);
   }

@@ -27,12 +27,12 @@ bool parse_feature(const std::string& name, Feature& out);
 std::string to_string(Feature f);
 
 struct ObservationConfig {
-  std::vector<Feature> features{Feature::kVo,     Feature::kVoDelay, Feature::kDvoDt,
-                                Feature::kE,      Feature::kEDelay,  Feature::kDeDt};
+  std::vector<Feature> features{Feature::kVo, Feature::kVoDelay, Feature::kDvoDt,
+                                Feature::kE,  Feature::kEDelay,  Feature::kDeDt};
   double vref_v = 100.0;
   double vo_scale_v = 100.0;
   double e_scale_v = 5.0;
-  double e_clip = 10.0;          ///< Clip of scaled e and its integral.
+  double e_clip = 10.0;  ///< Clip of scaled e and its integral.
   double dvdt_scale_v_per_s = 2e4;
   double il_scale_a = 10.0;
   double e_int_scale_v_s = 1e-3;

@@ -7,10 +7,15 @@
 namespace buckrl::rl {
 
 NStepAccumulator::NStepAccumulator(int n, double gamma, int obs_dim)
-    : n_(n), gamma_(gamma), dim_(obs_dim), obs_(static_cast<std::size_t>(n) * obs_dim),
-      action_(n), reward_(n) {
+    : n_(n),
+      gamma_(gamma),
+      dim_(obs_dim),
+      obs_(static_cast<std::size_t>(n) * obs_dim),
+      action_(n),
+      reward_(n) {
   if (n < 1) throw std::invalid_argument("n-step: n must be >= 1");
-  if (!(gamma >= 0.0 && gamma <= 1.0)) throw std::invalid_argument("n-step: gamma must be in [0, 1]");
+  if (!(gamma >= 0.0 && gamma <= 1.0))
+    throw std::invalid_argument("n-step: gamma must be in [0, 1]");
 }
 
 void NStepAccumulator::emit_front(const float* bootstrap_obs, bool terminal,

@@ -28,7 +28,8 @@ class NStepAccumulator {
 
   /// Adds one step; calls `emit` for every transition that is complete.
   void add(const float* obs, std::int32_t action, float reward, const float* next_obs,
-           bool terminated, bool truncated, const std::function<void(const NStepTransition&)>& emit);
+           bool terminated, bool truncated,
+           const std::function<void(const NStepTransition&)>& emit);
   /// Drops pending steps (e.g. after an actor restart).
   void clear() { count_ = 0; }
 

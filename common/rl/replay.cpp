@@ -5,13 +5,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <sstream>
 
 namespace buckrl::rl {
 
 std::string validate(const ReplayConfig& c) {
   if (c.capacity == 0) return "capacity must be > 0";
-  if (!(c.alpha >= 0.0 && c.alpha <= 1.0)) return fmt::format("alpha must be in [0, 1] (got {})", c.alpha);
-  if (!(c.beta0 >= 0.0 && c.beta0 <= 1.0)) return fmt::format("beta0 must be in [0, 1] (got {})", c.beta0);
+  if (!(c.alpha >= 0.0 && c.alpha <= 1.0))
+    return fmt::format("alpha must be in [0, 1] (got {})", c.alpha);
+  if (!(c.beta0 >= 0.0 && c.beta0 <= 1.0))
+    return fmt::format("beta0 must be in [0, 1] (got {})", c.beta0);
   if (!(c.priority_eps > 0.0) || !std::isfinite(c.priority_eps)) return "priority_eps must be > 0";
   return {};
 }
@@ -53,12 +56,13 @@ double PrioritizedReplay::leaf_priority(std::size_t slot) const { return priorit
 Status PrioritizedReplay::insert(const TransitionView& t, std::optional<double> priority) {
   if (t.obs.size() != static_cast<std::size_t>(obs_dim_) ||
       t.next_obs.size() != static_cast<std::size_t>(obs_dim_))
-    return Status::error(fmt::format("observation size {} / {} != {}", t.obs.size(),
-                                     t.next_obs.size(), obs_dim_));
+    return Status::error(
+        fmt::format("observation size {} / {} != {}", t.obs.size(), t.next_obs.size(), obs_dim_));
   for (int i = 0; i < obs_dim_; ++i)
     if (!std::isfinite(t.obs[i]) || !std::isfinite(t.next_obs[i]))
       return Status::error("non-finite observation");
-  if (!std::isfinite(t.reward) || !std::isfinite(t.discount) || t.discount < 0.0f || t.discount > 1.0f)
+  if (!std::isfinite(t.reward) || !std::isfinite(t.discount) || t.discount < 0.0f ||
+      t.discount > 1.0f)
     return Status::error("non-finite reward or discount outside [0, 1]");
   if (priority && (!std::isfinite(*priority) || *priority < 0.0))
     return Status::error(fmt::format("priority {} is NaN, infinite or negative", *priority));
@@ -116,10 +120,11 @@ Status PrioritizedReplay::update_priorities(std::span<const std::uint64_t> index
                                             std::span<const float> td_abs) {
   if (index.size() != td_abs.size()) return Status::error("index and priority counts differ");
   for (std::size_t i = 0; i < index.size(); ++i) {
-    if (index[i] >= size_) return Status::error(fmt::format("slot {} is not in the replay", index[i]));
+    if (index[i] >= size_)
+      return Status::error(fmt::format("slot {} is not in the replay", index[i]));
     if (!std::isfinite(td_abs[i]) || td_abs[i] < 0.0f)
-      return Status::error(fmt::format("priority {} for slot {} is NaN, infinite or negative",
-                                       td_abs[i], index[i]));
+      return Status::error(
+          fmt::format("priority {} for slot {} is NaN, infinite or negative", td_abs[i], index[i]));
   }
   for (std::size_t i = 0; i < index.size(); ++i) {
     const double p = static_cast<double>(td_abs[i]) + config_.priority_eps;
@@ -132,7 +137,8 @@ Status PrioritizedReplay::update_priorities(std::span<const std::uint64_t> index
 
 double PrioritizedReplay::beta(std::uint64_t update) const {
   if (config_.beta_steps == 0) return 1.0;
-  const double f = std::min(1.0, static_cast<double>(update) / static_cast<double>(config_.beta_steps));
+  const double f =
+      std::min(1.0, static_cast<double>(update) / static_cast<double>(config_.beta_steps));
   return config_.beta0 + f * (1.0 - config_.beta0);
 }
 
@@ -148,7 +154,7 @@ Status PrioritizedReplay::restore(std::size_t size, std::size_t next, std::uint6
                                   std::span<const float> next_obs,
                                   std::span<const std::int32_t> action,
                                   std::span<const float> reward, std::span<const float> discount,
-                                  std::span<const double> priority) {
+                                  std::span<const double> priority, const std::string& rng_state) {
   const std::size_t d = obs_dim_;
   if (size > config_.capacity || next >= config_.capacity || obs.size() != size * d ||
       next_obs.size() != size * d || action.size() != size || reward.size() != size ||
@@ -156,6 +162,10 @@ Status PrioritizedReplay::restore(std::size_t size, std::size_t next, std::uint6
     return Status::error("replay restore: sizes do not match this replay's capacity and shape");
   for (double p : priority)
     if (!std::isfinite(p) || p < 0.0) return Status::error("replay restore: bad priority");
+  std::mt19937_64 rng;
+  std::istringstream is(rng_state);
+  is >> rng;
+  if (!is) return Status::error("replay restore: bad random state");
   std::copy(obs.begin(), obs.end(), obs_.begin());
   std::copy(next_obs.begin(), next_obs.end(), next_obs_.begin());
   std::copy(action.begin(), action.end(), action_.begin());
@@ -169,7 +179,14 @@ Status PrioritizedReplay::restore(std::size_t size, std::size_t next, std::uint6
   next_ = next;
   inserted_ = inserted;
   max_priority_ = max_priority;
+  rng_ = rng;
   return {};
+}
+
+std::string PrioritizedReplay::rng_state() const {
+  std::ostringstream os;
+  os << rng_;
+  return os.str();
 }
 
 }  // namespace buckrl::rl

@@ -23,10 +23,10 @@ namespace buckrl::rl {
 struct ReplayConfig {
   std::size_t capacity = 1'000'000;
   bool prioritized = true;
-  double alpha = 0.6;         ///< Priority exponent.
-  double beta0 = 0.4;         ///< Importance exponent at the start, annealed to 1.
+  double alpha = 0.6;                  ///< Priority exponent.
+  double beta0 = 0.4;                  ///< Importance exponent at the start, annealed to 1.
   std::uint64_t beta_steps = 200'000;  ///< Updates over which beta goes from beta0 to 1.
-  double priority_eps = 1e-6; ///< Added to |TD error| so no item becomes unsampleable.
+  double priority_eps = 1e-6;          ///< Added to |TD error| so no item becomes unsampleable.
 };
 std::string validate(const ReplayConfig& c);
 
@@ -43,10 +43,10 @@ struct TransitionView {
 struct Batch {
   std::size_t size = 0;
   int obs_dim = 0;
-  std::vector<float> obs, next_obs;       // size * obs_dim
+  std::vector<float> obs, next_obs;  // size * obs_dim
   std::vector<std::int32_t> action;
   std::vector<float> reward, discount, weight;
-  std::vector<std::uint64_t> index;       // slot ids for update_priorities
+  std::vector<std::uint64_t> index;  // slot ids for update_priorities
   void resize(std::size_t n, int dim);
 };
 
@@ -89,11 +89,14 @@ class PrioritizedReplay {
   const std::vector<float>& discount_block() const { return discount_; }
   double leaf_priority(std::size_t slot) const;  ///< Raw priority p (before ^alpha).
   std::size_t next_slot() const { return next_; }
+  /// The sampler's random state as text, so a resumed run samples as the original would.
+  std::string rng_state() const;
   /// Restores state written from the accessors above (checkpoint load). Sizes must match.
   Status restore(std::size_t size, std::size_t next, std::uint64_t inserted, double max_priority,
                  std::span<const float> obs, std::span<const float> next_obs,
                  std::span<const std::int32_t> action, std::span<const float> reward,
-                 std::span<const float> discount, std::span<const double> priority);
+                 std::span<const float> discount, std::span<const double> priority,
+                 const std::string& rng_state);
 
  private:
   double scaled(double p) const;  // p^alpha (or 1 when uniform)

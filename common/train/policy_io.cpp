@@ -12,7 +12,8 @@ config::RunConfig checkpoint_config(const std::string& path) {
   try {
     doc = toml::parse(meta.config_toml);
   } catch (const toml::parse_error& e) {
-    throw std::runtime_error(fmt::format("{}: embedded config does not parse: {}", path, e.description()));
+    throw std::runtime_error(
+        fmt::format("{}: embedded config does not parse: {}", path, e.description()));
   }
   return config::parse_run_config(doc, path + " (embedded config)");
 }

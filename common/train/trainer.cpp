@@ -41,7 +41,8 @@ void plot_curves(const fs::path& csv, const fs::path& png) {
       "plot '{0}' using 1:9 with lines lw 2 title 'mean episode return'\n"
       "set logscale y\nplot '{0}' using 1:6 with lines lw 2 title 'TD loss'\nunset logscale y\n"
       "plot '{0}' using 1:7 with lines lw 2 title 'mean Q'\n"
-      "plot '{0}' using 1:10 with lines lw 2 title 'epsilon', '{0}' using 1:($11/1e6) with lines lw 2 title 'replay size (M)'\n"
+      "plot '{0}' using 1:10 with lines lw 2 title 'epsilon', '{0}' using 1:($11/1e6) with lines "
+      "lw 2 title 'replay size (M)'\n"
       "unset multiplot\n",
       csv.string(), png.string());
   const fs::path script = png.string() + ".gp";
@@ -55,7 +56,9 @@ void plot_curves(const fs::path& csv, const fs::path& png) {
 
 TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   const fs::path run(o.run_dir);
   fs::create_directories(run);
   const std::string resolved = config::to_toml(c);
@@ -115,7 +118,10 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
     return c.train.epsilon_start + f * (c.train.epsilon_end - c.train.epsilon_start);
   };
   auto emit = [&](const rl::NStepTransition& t) {
-    rl::TransitionView v{{t.obs, static_cast<std::size_t>(dim)}, t.action, t.reward, t.discount,
+    rl::TransitionView v{{t.obs, static_cast<std::size_t>(dim)},
+                         t.action,
+                         t.reward,
+                         t.discount,
                          {t.next_obs, static_cast<std::size_t>(dim)}};
     const rl::Status s = replay.insert(v);
     if (!s.ok) throw std::runtime_error("replay insert: " + s.message);
@@ -147,7 +153,8 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
       const rl::Status st = replay.sample(c.train.batch_size, replay.beta(dqn.updates()), batch);
       if (!st.ok) throw std::runtime_error("replay sample: " + st.message);
       const rl::UpdateStats u = dqn.update(batch, td);
-      const rl::Status pu = replay.update_priorities(batch.index, {td.data(), static_cast<std::size_t>(td.size())});
+      const rl::Status pu =
+          replay.update_priorities(batch.index, {td.data(), static_cast<std::size_t>(td.size())});
       if (!pu.ok) throw std::runtime_error("priority update: " + pu.message);
       loss_sum += u.loss;
       q_sum += u.mean_q;
@@ -176,10 +183,11 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
                             eps, replay.size(), loss_n ? gn_sum / loss_n : 0.0);
       curves.flush();
       if (!o.quiet)
-        fmt::print(stderr,
-                   "[{:7.1f}s] steps {:>9}  {:>8.0f} steps/s  updates {:>7} ({:>6.0f}/s)  loss {:9.3g}  "
-                   "Q {:8.3f}  return {:9.2f}  eps {:.3f}  replay {}\n",
-                   now, env_steps, sps, dqn.updates(), ups, loss, mq, mean_ret, eps, replay.size());
+        fmt::print(
+            stderr,
+            "[{:7.1f}s] steps {:>9}  {:>8.0f} steps/s  updates {:>7} ({:>6.0f}/s)  loss {:9.3g}  "
+            "Q {:8.3f}  return {:9.2f}  eps {:.3f}  replay {}\n",
+            now, env_steps, sps, dqn.updates(), ups, loss, mq, mean_ret, eps, replay.size());
       sum.last_mean_return = mean_ret;
       last_log = env_steps;
       last_log_t = now;
@@ -199,7 +207,8 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   sum.episodes = episodes;
   sum.checkpoint = ckpt.string();
   if (o.evaluate && !o.eval_scenarios.empty()) {
-    const std::string table = evaluate_against_pi(ckpt.string(), o.eval_scenarios, (run / "eval").string());
+    const std::string table =
+        evaluate_against_pi(ckpt.string(), o.eval_scenarios, (run / "eval").string());
     if (!o.quiet) fmt::print("{}", table);
   }
   return sum;
