@@ -99,6 +99,7 @@ Metrics compute_metrics(const Scenario& s, const RunResult& run) {
     auto last = std::upper_bound(tr.begin(), tr.end(), em.t_end_s,
                                  [](double t, const TracePoint& p) { return t < p.t_s; });
     if (first == last) {
+      em.reached = false;
       m.events.push_back(em);
       continue;
     }
@@ -121,6 +122,7 @@ Metrics compute_metrics(const Scenario& s, const RunResult& run) {
     em.peak_deviation_pct = 100.0 * em.peak_deviation_v / vref;
     const double t_last = (last - 1)->t_s;
     const bool reached_end = t_last >= em.t_end_s - 1e-9;
+    em.window_complete = reached_end;
     auto settle = [&](const std::optional<double>& out) -> std::optional<double> {
       if (!reached_end) return std::nullopt;
       if (!out) return 0.0;

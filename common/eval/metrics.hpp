@@ -31,6 +31,8 @@ struct EventMetrics {
   double t_end_s = 0.0;  ///< End of the window the metrics cover (next event or horizon).
   double before = 0.0;   ///< Previous value (W for load, V for vin and startup).
   double after = 0.0;
+  bool reached = true;          ///< False when the run stopped before this event: no metrics.
+  bool window_complete = true;  ///< False when the run stopped inside the window: no steady state.
   double peak_deviation_v = 0.0;  ///< max |vo - Vref| in the window; startup: overshoot >= 0.
   double peak_deviation_pct = 0.0;
   std::optional<double> rise_time_s;        ///< Startup: first entry into +-1 % of Vref.

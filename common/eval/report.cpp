@@ -37,14 +37,22 @@ std::string format_table(const Scenario& s, const std::vector<Evaluated>& result
                      "ss_err[V]", "ripple[V]", "IAE[mVs]", "bound", "ratio");
   for (const auto& r : results) {
     for (const auto& e : r.metrics.events) {
+      if (!e.reached) {
+        out += fmt::format("{:<12} {:<22} not reached: the run stopped before this event\n",
+                           r.run.controller, event_label(e));
+        continue;
+      }
       // Load events: least peak deviation (V). Startup: least rise time (ms).
       const std::string bound =
           e.rise_bound_s ? opt_ms(e.rise_bound_s) + "ms" : opt_v(e.bound_v, "{:.3f}V");
+      const auto ss = [&](double v) {
+        return e.window_complete ? fmt::format("{:.3f}", v) : std::string("-");
+      };
       out += fmt::format(
-          "{:<12} {:<22} {:>9.3f} {:>7.2f} {:>8} {:>8} {:>9.3f} {:>9.3f} {:>8.2f} {:>9} {:>7}\n",
+          "{:<12} {:<22} {:>9.3f} {:>7.2f} {:>8} {:>8} {:>9} {:>9} {:>8.2f} {:>9} {:>7}\n",
           r.run.controller, event_label(e), e.peak_deviation_v, e.peak_deviation_pct,
-          opt_ms(e.settling_1pct_s), opt_ms(e.settling_0p2pct_s), e.ss_mean_error_v,
-          e.ss_ripple_pp_v, e.iae_v_s * 1e3, bound, opt_v(e.bound_ratio, "{:.1f}"));
+          opt_ms(e.settling_1pct_s), opt_ms(e.settling_0p2pct_s), ss(e.ss_mean_error_v),
+          ss(e.ss_ripple_pp_v), e.iae_v_s * 1e3, bound, opt_v(e.bound_ratio, "{:.1f}"));
     }
     if (r.run.status != RunStatus::kOk)
       out += fmt::format("{:<12} status {}: {}\n", r.run.controller, to_string(r.run.status),
@@ -75,7 +83,16 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
   for (const auto& r : results) {
     nlohmann::json ev = nlohmann::json::array();
     for (const auto& e : r.metrics.events) {
+      if (!e.reached) {
+        ev.push_back({{"kind", e.kind},
+                      {"t_s", e.t_s},
+                      {"before", e.before},
+                      {"after", e.after},
+                      {"reached", false}});
+        continue;
+      }
       ev.push_back({{"kind", e.kind},
+                    {"reached", true},
                     {"t_s", e.t_s},
                     {"t_end_s", e.t_end_s},
                     {"before", e.before},
@@ -86,8 +103,11 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
                     {"rise_bound_s", opt_json(e.rise_bound_s)},
                     {"settling_1pct_s", opt_json(e.settling_1pct_s)},
                     {"settling_0p2pct_s", opt_json(e.settling_0p2pct_s)},
-                    {"ss_mean_error_v", e.ss_mean_error_v},
-                    {"ss_ripple_pp_v", e.ss_ripple_pp_v},
+                    {"window_complete", e.window_complete},
+                    {"ss_mean_error_v", e.window_complete ? nlohmann::json(e.ss_mean_error_v)
+                                                          : nlohmann::json(nullptr)},
+                    {"ss_ripple_pp_v", e.window_complete ? nlohmann::json(e.ss_ripple_pp_v)
+                                                         : nlohmann::json(nullptr)},
                     {"iae_v_s", e.iae_v_s},
                     {"bound_v", opt_json(e.bound_v)},
                     {"bound_sampled_v", opt_json(e.bound_sampled_v)},
