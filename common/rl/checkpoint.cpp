@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -185,13 +186,23 @@ void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMe
     w.put<std::uint64_t>(replay->inserted());
     w.put<double>(replay->max_priority());
     w.put<std::int32_t>(replay->obs_dim());
-    w.array(replay->obs_block().data(), n * dim);
-    w.array(replay->next_obs_block().data(), n * dim);
-    w.array(replay->action_block().data(), n);
-    w.array(replay->reward_block().data(), n);
-    w.array(replay->discount_block().data(), n);
+    std::vector<float> obs(n * dim), next(n * dim), reward(n), discount(n);
+    std::vector<std::int32_t> action(n);
     std::vector<double> pr(n);
-    for (std::size_t i = 0; i < n; ++i) pr[i] = replay->leaf_priority(i);
+    for (std::size_t i = 0; i < n; ++i) {
+      const TransitionView t = replay->row(i);
+      std::copy(t.obs.begin(), t.obs.end(), obs.begin() + i * dim);
+      std::copy(t.next_obs.begin(), t.next_obs.end(), next.begin() + i * dim);
+      reward[i] = t.reward;
+      discount[i] = t.discount;
+      action[i] = t.action;
+      pr[i] = replay->leaf_priority(i);
+    }
+    w.array(obs.data(), n * dim);
+    w.array(next.data(), n * dim);
+    w.array(action.data(), n);
+    w.array(reward.data(), n);
+    w.array(discount.data(), n);
     w.array(pr.data(), n);
     w.string(replay->rng_state());
   }

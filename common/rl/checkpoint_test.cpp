@@ -79,7 +79,14 @@ TEST(Checkpoint, RoundTripRestoresWeightsAdamCountersAndReplay) {
   EXPECT_EQ(b.replay->next_slot(), a.replay->next_slot());
   for (std::size_t i = 0; i < a.replay->size(); ++i)
     EXPECT_EQ(b.replay->leaf_priority(i), a.replay->leaf_priority(i));
-  EXPECT_EQ(b.replay->obs_block(), a.replay->obs_block());
+  for (std::size_t i = 0; i < a.replay->size(); ++i) {
+    const TransitionView x = a.replay->row(i), y = b.replay->row(i);
+    EXPECT_TRUE(std::equal(x.obs.begin(), x.obs.end(), y.obs.begin()));
+    EXPECT_TRUE(std::equal(x.next_obs.begin(), x.next_obs.end(), y.next_obs.begin()));
+    EXPECT_EQ(x.action, y.action);
+    EXPECT_EQ(x.reward, y.reward);
+    EXPECT_EQ(x.discount, y.discount);
+  }
   // Both continue identically.
   a.train(5);
   b.train(5);

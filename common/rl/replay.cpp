@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <sstream>
 
@@ -34,16 +35,17 @@ void Batch::resize(std::size_t n, int dim) {
 PrioritizedReplay::PrioritizedReplay(const ReplayConfig& config, int obs_dim, std::uint64_t seed)
     : config_(config),
       obs_dim_(obs_dim),
-      obs_(config.capacity * obs_dim),
-      next_obs_(config.capacity * obs_dim),
-      reward_(config.capacity),
-      discount_(config.capacity),
-      action_(config.capacity),
+      stride_((2 * static_cast<std::size_t>(std::max(obs_dim, 0)) + 3 + 15) / 16 * 16),
+      block_(nullptr, std::free),
       priority_(config.capacity, 0.0),
       tree_(config.capacity),
       rng_(seed) {
   if (auto e = validate(config); !e.empty()) throw std::invalid_argument("replay: " + e);
   if (obs_dim <= 0) throw std::invalid_argument("replay: obs_dim must be > 0");
+  const std::size_t bytes = config.capacity * stride_ * sizeof(float);
+  block_.reset(static_cast<float*>(std::aligned_alloc(64, bytes)));
+  if (!block_) throw std::bad_alloc();
+  std::memset(block_.get(), 0, bytes);
 }
 
 double PrioritizedReplay::scaled(double p) const {
@@ -69,11 +71,12 @@ Status PrioritizedReplay::insert(const TransitionView& t, std::optional<double> 
   if (t.action < 0) return Status::error("negative action index");
   const double p = priority ? *priority + config_.priority_eps : max_priority_;
   const std::size_t slot = next_;
-  std::memcpy(&obs_[slot * obs_dim_], t.obs.data(), sizeof(float) * obs_dim_);
-  std::memcpy(&next_obs_[slot * obs_dim_], t.next_obs.data(), sizeof(float) * obs_dim_);
-  action_[slot] = t.action;
-  reward_[slot] = t.reward;
-  discount_[slot] = t.discount;
+  float* r = row_ptr(slot);
+  std::memcpy(r, t.obs.data(), sizeof(float) * obs_dim_);
+  std::memcpy(r + obs_dim_, t.next_obs.data(), sizeof(float) * obs_dim_);
+  r[2 * obs_dim_] = t.reward;
+  r[2 * obs_dim_ + 1] = t.discount;
+  std::memcpy(r + 2 * obs_dim_ + 2, &t.action, sizeof(std::int32_t));
   priority_[slot] = p;
   tree_.set(slot, scaled(p));
   max_priority_ = std::max(max_priority_, p);
@@ -85,32 +88,42 @@ Status PrioritizedReplay::insert(const TransitionView& t, std::optional<double> 
 
 Status PrioritizedReplay::sample(std::size_t n, double beta, Batch& out) {
   if (size_ == 0) return Status::error("sample from an empty replay");
+  if (!std::isfinite(beta) || beta < 0.0) return Status::error("beta must be >= 0");
   if (out.size != n || out.obs_dim != obs_dim_) out.resize(n, obs_dim_);
-  const double total = tree_.total();
-  const double segment = total / static_cast<double>(n);
+  if (slot_.size() < n) {  // grows once per new batch size, never in steady state
+    mass_.resize(n);
+    node_.resize(n);
+    slot_.resize(n);
+  }
   std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double total = tree_.total();
+  if (config_.prioritized) {
+    // Stratified: one draw in each of n equal slices of the priority mass.
+    const double segment = total / static_cast<double>(n);
+    const double top = std::nextafter(total, 0.0);
+    for (std::size_t b = 0; b < n; ++b) mass_[b] = std::min((b + u(rng_)) * segment, top);
+    tree_.find_batch(mass_.data(), n, node_.data(), slot_.data());
+  } else {
+    std::uniform_int_distribution<std::size_t> pick(0, size_ - 1);
+    for (std::size_t b = 0; b < n; ++b) slot_[b] = pick(rng_);
+  }
+  for (std::size_t b = 0; b < n; ++b) __builtin_prefetch(row_ptr(slot_[b]));
   double max_w = 0.0;
+  const double inv_total = 1.0 / total;
   for (std::size_t b = 0; b < n; ++b) {
-    std::size_t slot;
-    if (config_.prioritized) {
-      const double mass = std::min((b + u(rng_)) * segment, std::nextafter(total, 0.0));
-      slot = tree_.find(mass);
-    } else {
-      slot = std::uniform_int_distribution<std::size_t>(0, size_ - 1)(rng_);
-    }
+    const std::size_t slot = slot_[b];
     double w = 1.0;
-    if (config_.prioritized) {
-      const double prob = tree_.get(slot) / total;
-      w = std::pow(static_cast<double>(size_) * prob, -beta);
-    }
+    if (config_.prioritized)
+      w = std::pow(static_cast<double>(size_) * tree_.get(slot) * inv_total, -beta);
     max_w = std::max(max_w, w);
     out.index[b] = slot;
     out.weight[b] = static_cast<float>(w);
-    std::memcpy(&out.obs[b * obs_dim_], &obs_[slot * obs_dim_], sizeof(float) * obs_dim_);
-    std::memcpy(&out.next_obs[b * obs_dim_], &next_obs_[slot * obs_dim_], sizeof(float) * obs_dim_);
-    out.action[b] = action_[slot];
-    out.reward[b] = reward_[slot];
-    out.discount[b] = discount_[slot];
+    const float* r = row_ptr(slot);
+    std::memcpy(&out.obs[b * obs_dim_], r, sizeof(float) * obs_dim_);
+    std::memcpy(&out.next_obs[b * obs_dim_], r + obs_dim_, sizeof(float) * obs_dim_);
+    out.reward[b] = r[2 * obs_dim_];
+    out.discount[b] = r[2 * obs_dim_ + 1];
+    std::memcpy(&out.action[b], r + 2 * obs_dim_ + 2, sizeof(std::int32_t));
   }
   for (std::size_t b = 0; b < n; ++b) out.weight[b] = static_cast<float>(out.weight[b] / max_w);
   return {};
@@ -166,11 +179,14 @@ Status PrioritizedReplay::restore(std::size_t size, std::size_t next, std::uint6
   std::istringstream is(rng_state);
   is >> rng;
   if (!is) return Status::error("replay restore: bad random state");
-  std::copy(obs.begin(), obs.end(), obs_.begin());
-  std::copy(next_obs.begin(), next_obs.end(), next_obs_.begin());
-  std::copy(action.begin(), action.end(), action_.begin());
-  std::copy(reward.begin(), reward.end(), reward_.begin());
-  std::copy(discount.begin(), discount.end(), discount_.begin());
+  for (std::size_t i = 0; i < size; ++i) {
+    float* r = row_ptr(i);
+    std::memcpy(r, &obs[i * d], sizeof(float) * d);
+    std::memcpy(r + d, &next_obs[i * d], sizeof(float) * d);
+    r[2 * d] = reward[i];
+    r[2 * d + 1] = discount[i];
+    std::memcpy(r + 2 * d + 2, &action[i], sizeof(std::int32_t));
+  }
   for (std::size_t i = 0; i < config_.capacity; ++i) {
     priority_[i] = i < size ? priority[i] : 0.0;
     tree_.set(i, i < size ? scaled(priority[i]) : 0.0);
@@ -181,6 +197,17 @@ Status PrioritizedReplay::restore(std::size_t size, std::size_t next, std::uint6
   max_priority_ = max_priority;
   rng_ = rng;
   return {};
+}
+
+TransitionView PrioritizedReplay::row(std::size_t slot) const {
+  const float* r = row_ptr(slot);
+  TransitionView v;
+  v.obs = {r, static_cast<std::size_t>(obs_dim_)};
+  v.next_obs = {r + obs_dim_, static_cast<std::size_t>(obs_dim_)};
+  v.reward = r[2 * obs_dim_];
+  v.discount = r[2 * obs_dim_ + 1];
+  std::memcpy(&v.action, r + 2 * obs_dim_ + 2, sizeof(std::int32_t));
+  return v;
 }
 
 std::string PrioritizedReplay::rng_state() const {

@@ -1,5 +1,7 @@
 #pragma once
-/// Prioritized experience replay in one preallocated block.
+/// Prioritized experience replay in one preallocated block: one 64-byte-aligned row per slot
+/// holding obs, next_obs, reward, discount and action, so a sampled item costs one memory
+/// access rather than one per field.
 ///
 /// Contract: capacity and row sizes are fixed at construction; `insert`, `sample` and
 /// `update_priorities` never allocate; FIFO eviction at capacity; not thread-safe (the learner
@@ -10,6 +12,7 @@
 /// made explicit by `ReplayConfig::prioritized = false`.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <random>
 #include <span>
@@ -81,12 +84,8 @@ class PrioritizedReplay {
   /// Checks the tree's root against an exact re-summation; rebuilds and returns the drift.
   double check_and_rebuild();
 
-  /// Raw access for checkpoints: the used rows in slot order, and the ring position.
-  const std::vector<float>& obs_block() const { return obs_; }
-  const std::vector<float>& next_obs_block() const { return next_obs_; }
-  const std::vector<std::int32_t>& action_block() const { return action_; }
-  const std::vector<float>& reward_block() const { return reward_; }
-  const std::vector<float>& discount_block() const { return discount_; }
+  /// The transition in `slot` (< size()), viewing the block; for checkpoints and tests.
+  TransitionView row(std::size_t slot) const;
   double leaf_priority(std::size_t slot) const;  ///< Raw priority p (before ^alpha).
   std::size_t next_slot() const { return next_; }
   /// The sampler's random state as text, so a resumed run samples as the original would.
@@ -103,14 +102,18 @@ class PrioritizedReplay {
 
   ReplayConfig config_;
   int obs_dim_;
-  std::vector<float> obs_, next_obs_, reward_, discount_;
-  std::vector<std::int32_t> action_;
+  float* row_ptr(std::size_t slot) const { return block_.get() + slot * stride_; }
+
+  std::size_t stride_;  // floats per row, a multiple of 16 (64 bytes)
+  std::unique_ptr<float[], void (*)(void*)> block_;
   std::vector<double> priority_;  // raw p per slot
   SumTree tree_;
   std::size_t size_ = 0, next_ = 0;
   std::uint64_t inserted_ = 0;
   double max_priority_ = 1.0;
   std::mt19937_64 rng_;
+  std::vector<double> mass_;  // sample scratch
+  std::vector<std::size_t> node_, slot_;
 };
 
 }  // namespace buckrl::rl

@@ -140,7 +140,10 @@ TEST(PrioritizedReplay, FifoEvictionAtCapacityKeepsSumsExact) {
   EXPECT_EQ(r.size(), 5u);
   EXPECT_EQ(r.inserted(), 12u);
   // Slots hold the newest five (7..11) in ring order: slot = i % 5.
-  for (int i = 7; i < 12; ++i) EXPECT_EQ(r.reward_block()[i % 5], float(i));
+  for (int i = 7; i < 12; ++i) {
+    EXPECT_EQ(r.row(i % 5).reward, float(i));
+    EXPECT_EQ(r.row(i % 5).next_obs[1], float(i) + 0.5f);
+  }
   EXPECT_EQ(r.check_and_rebuild(), 0.0);
 }
 

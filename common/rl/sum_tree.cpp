@@ -1,52 +1,118 @@
 #include "rl/sum_tree.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <new>
 #include <stdexcept>
 
 namespace buckrl::rl {
 
-SumTree::SumTree(std::size_t capacity) : capacity_(capacity) {
+// Layout: level l occupies [level_start_[l], level_start_[l] + 8^l); node i at level l has its
+// children at level_start_[l+1] + 8 (i - level_start_[l]). The +7 padding before level 1 puts
+// every group of 8 siblings on a 64-byte boundary.
+SumTree::SumTree(std::size_t capacity) : capacity_(capacity), nodes_(nullptr, std::free) {
   if (capacity == 0) throw std::invalid_argument("SumTree capacity must be > 0");
-  base_ = 1;
-  while (base_ < capacity) base_ <<= 1;
-  nodes_.assign(2 * base_, 0.0);
+  std::size_t width = 1;
+  while (width < capacity) {
+    width *= kFanout;
+    ++levels_;
+  }
+  std::size_t pos = 0, w = 1;
+  for (std::size_t l = 0; l <= levels_; ++l) {
+    level_start_.push_back(pos);
+    pos += w;
+    if (l == 0) pos += kFanout - 1;  // align the sibling groups below the root
+    w *= kFanout;
+  }
+  num_nodes_ = pos;
+  leaf_base_ = level_start_.back();
+  nodes_.reset(
+      static_cast<double*>(std::aligned_alloc(64, ((num_nodes_ * sizeof(double) + 63) / 64) * 64)));
+  if (!nodes_) throw std::bad_alloc();
+  std::memset(nodes_.get(), 0, num_nodes_ * sizeof(double));
 }
 
 bool SumTree::set(std::size_t index, double priority) {
   if (index >= capacity_ || !std::isfinite(priority) || priority < 0.0) return false;
-  std::size_t i = base_ + index;
-  nodes_[i] = priority;
-  // Re-sum each parent from its children rather than adding a delta: no drift accumulates.
-  for (i >>= 1; i >= 1; i >>= 1) nodes_[i] = nodes_[2 * i] + nodes_[2 * i + 1];
+  nodes_[leaf_base_ + index] = priority;
+  std::size_t offset = index;  // position within its level
+  for (std::size_t l = levels_; l > 0; --l) {
+    const std::size_t group = offset / kFanout * kFanout;
+    const double* c = &nodes_[level_start_[l] + group];
+    double s = 0.0;
+    for (std::size_t k = 0; k < kFanout; ++k) s += c[k];
+    offset /= kFanout;
+    nodes_[level_start_[l - 1] + offset] = s;
+  }
   return true;
 }
 
 std::size_t SumTree::find(double mass) const {
-  std::size_t i = 1;
-  while (i < base_) {
-    const std::size_t left = 2 * i;
-    if (mass < nodes_[left] || nodes_[left + 1] <= 0.0) {
-      i = left;
-    } else {
-      mass -= nodes_[left];
-      i = left + 1;
+  std::size_t out, node;
+  find_batch(&mass, 1, &node, &out);
+  return out;
+}
+
+void SumTree::find_batch(const double* mass, std::size_t n, std::size_t* offset,
+                         std::size_t* out) const {
+  constexpr std::size_t kStripe = 64;
+  double rest[kStripe];
+  for (std::size_t s0 = 0; s0 < n; s0 += kStripe) {
+    const std::size_t m = std::min(kStripe, n - s0);
+    for (std::size_t k = 0; k < m; ++k) {
+      offset[s0 + k] = 0;
+      rest[k] = mass[s0 + k];
+    }
+    for (std::size_t l = 1; l <= levels_; ++l) {
+      for (std::size_t k = 0; k < m; ++k) {
+        const std::size_t first = offset[s0 + k] * kFanout;
+        const double* c = &nodes_[level_start_[l] + first];
+        // Branch-free choice: j = how many of the first 7 prefix sums r has passed (random
+        // data makes a branchy scan mispredict at every level).
+        double r = rest[k], acc = 0.0, below = 0.0;
+        std::size_t j = 0;
+        for (std::size_t q = 0; q + 1 < kFanout; ++q) {
+          acc += c[q];
+          const bool past = r >= acc;
+          j += past;
+          below = past ? acc : below;
+        }
+        r -= below;
+        // Rounding can walk past the last child with mass: step back to one that has some.
+        while (j > 0 && c[j] <= 0.0) r = c[--j];
+        rest[k] = r;
+        offset[s0 + k] = first + j;
+      }
+    }
+    for (std::size_t k = 0; k < m; ++k) {
+      std::size_t leaf = std::min(offset[s0 + k], capacity_ - 1);
+      while (leaf > 0 && nodes_[leaf_base_ + leaf] <= 0.0) --leaf;
+      out[s0 + k] = leaf;
     }
   }
-  std::size_t leaf = i - base_;
-  // Rounding can land on a zero leaf at the far edge: step back to one with mass.
-  while (leaf > 0 && nodes_[base_ + leaf] <= 0.0) --leaf;
-  return leaf;
 }
 
 double SumTree::rebuild() {
-  const double old_root = nodes_[1];
-  for (std::size_t i = base_ - 1; i >= 1; --i) nodes_[i] = nodes_[2 * i] + nodes_[2 * i + 1];
-  return std::abs(old_root - nodes_[1]);
+  const double old_root = nodes_[0];
+  std::size_t width = 1;
+  for (std::size_t l = 0; l < levels_; ++l) width *= kFanout;  // leaves at the bottom level
+  for (std::size_t l = levels_; l > 0; --l) {
+    const std::size_t parents = width / kFanout;
+    for (std::size_t p = 0; p < parents; ++p) {
+      double s = 0.0;
+      for (std::size_t k = 0; k < kFanout; ++k) s += nodes_[level_start_[l] + p * kFanout + k];
+      nodes_[level_start_[l - 1] + p] = s;
+    }
+    width = parents;
+  }
+  return std::abs(old_root - nodes_[0]);
 }
 
 double SumTree::leaf_sum() const {
   double s = 0.0;
-  for (std::size_t i = 0; i < capacity_; ++i) s += nodes_[base_ + i];
+  for (std::size_t i = 0; i < capacity_; ++i) s += nodes_[leaf_base_ + i];
   return s;
 }
 

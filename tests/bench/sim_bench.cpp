@@ -5,8 +5,6 @@
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
-#include <map>
-
 #include "control/pi.hpp"
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
@@ -82,44 +80,4 @@ void BM_CvodePaper900w(benchmark::State& state) {
 }
 BENCHMARK(BM_CvodePaper900w)->Unit(benchmark::kMillisecond)->Iterations(3);
 
-/// Keeps each run's rate for the summary.
-class Collector : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& r : runs) {
-      const auto it = r.counters.find("items_per_second");
-      rate[r.benchmark_name()] = it != r.counters.end() ? double(it->second) : 0.0;
-      seconds[r.benchmark_name()] = r.GetAdjustedRealTime() / 1e3;  // ms -> s for kMillisecond
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  std::map<std::string, double> rate, seconds;
-};
-
 }  // namespace
-
-int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  Collector c;
-  benchmark::RunSpecifiedBenchmarks(&c);
-  auto get = [&](const std::string& n) { return c.rate.count(n) ? c.rate[n] : 0.0; };
-  const double rk4 = get("BM_Scalar/integrator:2/fidelity:0");
-  const double big = get("BM_Batched/envs:4096/fidelity:0");
-  fmt::print("\nsummary (one core)\n");
-  if (big > 0)
-    fmt::print(
-        "  batched switched, 4096 envs: {:.2f} M env-periods/s = {:.2f} x the 10 M/s target, "
-        "{:.1f} x scalar RK4\n",
-        big / 1e6, big / 10e6, rk4 > 0 ? big / rk4 : 0.0);
-  for (const char* n : {"BM_Scalar/integrator:0/fidelity:0", "BM_Scalar/integrator:1/fidelity:0",
-                        "BM_Scalar/integrator:2/fidelity:0", "BM_Scalar/integrator:2/fidelity:1"})
-    if (get(n) > 0)
-      fmt::print("  {:<36} {:>10.3f} us/period, {:.1f} x slower than batched\n", n, 1e6 / get(n),
-                 big > 0 ? big / get(n) : 0.0);
-  if (c.seconds.count("BM_CvodePaper900w/iterations:3"))
-    fmt::print("  CVODE reference, paper-900w: {:.3f} s per run (target: well under 1 s)\n",
-               c.seconds["BM_CvodePaper900w/iterations:3"]);
-  benchmark::Shutdown();
-  return 0;
-}
