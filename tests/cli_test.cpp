@@ -75,6 +75,31 @@ TEST(Cli, EvalWritesPlotsAndCsv) {
   EXPECT_NE(slurp(dir / "p.svg").find("<svg"), std::string::npos);
 }
 
+TEST(Cli, TrainLocalThenEvalPolicyBesideThePi) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("cli_train_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const Result t =
+      run("train --local -q --no-eval --run-dir " + dir.string() +
+          " --set env.num_envs=4 --set train.total_env_steps=4000 --set train.min_replay=500"
+          " --set train.batch_size=32 --set replay.capacity=4000 --set train.log_every_steps=2000");
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.out.find("trained 4000 env steps"), std::string::npos) << t.out;
+  for (const char* f : {"config.toml", "curves.csv", "curves.png", "policy.ckpt"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  const Result e = run("eval --policy " + (dir / "policy.ckpt").string() +
+                       " -s paper-500w --model averaged --integrator rk4 --json");
+  ASSERT_TRUE(e.code == 0 || e.code == 3) << e.err;  // an untrained policy may collapse
+  const auto j = nlohmann::json::parse(e.out);
+  ASSERT_EQ(j["results"].size(), 2u);
+  EXPECT_EQ(j["results"][0]["controller"], "dqn");
+  EXPECT_EQ(j["results"][1]["controller"], "pi");
+  // The resolved config is a valid config: training from it is accepted.
+  const Result again =
+      run("train --local -q --no-eval --config " + (dir / "config.toml").string() + " --run-dir " +
+          (dir / "again").string() + " --set train.total_env_steps=8");
+  EXPECT_EQ(again.code, 0) << again.err;
+}
+
 struct Bad {
   const char* name;
   std::string args;
@@ -93,19 +118,30 @@ TEST_P(CliBadInput, ExitsTwoNamingTheProblem) {
 
 INSTANTIATE_TEST_SUITE_P(
     Cases, CliBadInput,
-    ::testing::Values(Bad{"unknown_controller", "eval --controller lqr", "unknown controller"},
-                      Bad{"duty_range", "eval --controller duty:1.5", "duty must be"},
-                      Bad{"model", "eval --model spice", "--model spice"},
-                      Bad{"integrator", "eval --integrator euler", "--integrator euler"},
-                      Bad{"set_value", "eval --set inductance_h=abc", "not a number"},
-                      Bad{"set_physical", "eval --set capacitance_f=-1", "plant.capacitance_f"},
-                      Bad{"unknown_scenario", "eval --scenario nope", "unknown scenario"},
-                      Bad{"scenario_key",
-                          "eval --scenario " +
-                              write("k.toml",
-                                    "t_end_s = 0.1\nfoo = 1\n[[load]]\nt_s = 0.0\np_w = 1.0\n"),
-                          "foo: unknown key"},
-                      Bad{"unknown_flag", "eval --frobnicate", "frobnicate"}),
+    ::testing::Values(
+        Bad{"unknown_controller", "eval --controller lqr", "unknown controller"},
+        Bad{"duty_range", "eval --controller duty:1.5", "duty must be"},
+        Bad{"model", "eval --model spice", "--model spice"},
+        Bad{"integrator", "eval --integrator euler", "--integrator euler"},
+        Bad{"set_value", "eval --set inductance_h=abc", "not a number"},
+        Bad{"set_physical", "eval --set capacitance_f=-1", "plant.capacitance_f"},
+        Bad{"unknown_scenario", "eval --scenario nope", "unknown scenario"},
+        Bad{"scenario_key",
+            "eval --scenario " +
+                write("k.toml", "t_end_s = 0.1\nfoo = 1\n[[load]]\nt_s = 0.0\np_w = 1.0\n"),
+            "foo: unknown key"},
+        Bad{"unknown_flag", "eval --frobnicate", "frobnicate"},
+        Bad{"train_unknown_key", "train --local --set dqn.learning_rate=1e-3",
+            "dqn.learning_rate: unknown key"},
+        Bad{"train_bad_value", "train --local --set dqn.gamma=1.5", "dqn.gamma"},
+        Bad{"train_bad_type", "train --local --set train.batch_size=big", "train.batch_size"},
+        Bad{"train_no_config", "train --local --config /nonexistent.toml", "no such file"},
+        Bad{"train_bad_set", "train --local --set nodot", "SECTION.KEY=VALUE"},
+        Bad{"policy_corrupt",
+            "eval --policy " + write("junk.ckpt", "this file is not a buckrl checkpoint at all"),
+            "bad magic"},
+        Bad{"train_bad_feature", "train --local --set observation.features=[\\\"voltage\\\"]",
+            "unknown feature"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace

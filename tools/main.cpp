@@ -16,6 +16,7 @@
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
+#include "rl/checkpoint.hpp"
 #include "sim/plant_sampler.hpp"
 #include "train/policy_io.hpp"
 #include "train/trainer.hpp"
@@ -254,8 +255,9 @@ int main(int argc, char** argv) {
   EvalArgs ea;
   CLI::App* ev =
       app.add_subcommand("eval", "score controllers on a scenario (metrics, bound ratios, plots)");
-  ev->add_option("-c,--controller", ea.controllers, "pi | duty:D (repeat to overlay several)")
-      ->capture_default_str();
+  ev->add_option("-c,--controller", ea.controllers,
+                 "pi | duty:D | dqn:CHECKPOINT (repeat to overlay; default pi)");
+  ev->add_option("--policy", ea.policy, "a trained policy checkpoint, scored beside the PI");
   ev->add_option("-s,--scenario", ea.scenario, "scenario name or path to a .toml file")
       ->capture_default_str();
   ev->add_option("--model", ea.model, "switched | averaged")->capture_default_str();
@@ -307,6 +309,9 @@ int main(int argc, char** argv) {
     }
     if (*tr) return run_train(ta);
   } catch (const config::ConfigError& e) {
+    fmt::print(stderr, "buckrl: {}\n", e.what());
+    return kExitUsage;
+  } catch (const rl::CheckpointError& e) {
     fmt::print(stderr, "buckrl: {}\n", e.what());
     return kExitUsage;
   } catch (const std::exception& e) {

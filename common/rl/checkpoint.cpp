@@ -66,7 +66,7 @@ class Reader {
   std::vector<T> array(std::size_t expected, const char* what) {
     const auto n = get<std::uint64_t>();
     if (expected != std::string::npos && n != expected)
-      throw std::runtime_error(
+      throw CheckpointError(
           fmt::format("{}: {} holds {} values, expected {}", path_, what, n, expected));
     if (n > (end_ - pos_) / sizeof(T)) fail(fmt::format("{} is cut short", what));
     std::vector<T> v(n);
@@ -75,7 +75,7 @@ class Reader {
     return v;
   }
   [[noreturn]] void fail(const std::string& why) const {
-    throw std::runtime_error(fmt::format("{}: corrupt checkpoint: {}", path_, why));
+    throw CheckpointError(fmt::format("{}: corrupt checkpoint: {}", path_, why));
   }
   std::size_t pos() const { return pos_; }
 
@@ -116,23 +116,23 @@ Architecture get_arch(Reader& r) {
 /// fixed header.
 std::vector<std::uint8_t> read_verified(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error(fmt::format("{}: cannot open checkpoint", path));
+  if (!f) throw CheckpointError(fmt::format("{}: cannot open checkpoint", path));
   std::vector<std::uint8_t> b((std::istreambuf_iterator<char>(f)), {});
   if (b.size() < sizeof(kMagic) + 8 + 8)
-    throw std::runtime_error(
+    throw CheckpointError(
         fmt::format("{}: corrupt checkpoint: truncated ({} bytes)", path, b.size()));
   if (std::memcmp(b.data(), kMagic, sizeof(kMagic)) != 0)
-    throw std::runtime_error(fmt::format("{}: not a buckrl checkpoint (bad magic)", path));
+    throw CheckpointError(fmt::format("{}: not a buckrl checkpoint (bad magic)", path));
   std::uint32_t version;
   std::memcpy(&version, &b[8], 4);
   if (version != kCheckpointVersion)
-    throw std::runtime_error(
+    throw CheckpointError(
         fmt::format("{}: checkpoint format version {} is not supported (this build reads {})", path,
                     version, kCheckpointVersion));
   std::uint64_t stored;
   std::memcpy(&stored, &b[b.size() - 8], 8);
   if (fnv1a64(b.data(), b.size() - 8) != stored)
-    throw std::runtime_error(
+    throw CheckpointError(
         fmt::format("{}: corrupt checkpoint: checksum mismatch (truncated or damaged)", path));
   return b;
 }
@@ -235,9 +235,8 @@ CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedRep
   Reader r(b, b.size() - 8, path);
   CheckpointMeta m = parse_meta(r);
   if (!(m.arch == dqn.online().arch()))
-    throw std::runtime_error(
-        fmt::format("{}: architecture mismatch: file has [{}], this run has [{}]", path,
-                    m.arch.describe(), dqn.online().arch().describe()));
+    throw CheckpointError(fmt::format("{}: architecture mismatch: file has [{}], this run has [{}]",
+                                      path, m.arch.describe(), dqn.online().arch().describe()));
   const std::size_t np = dqn.online().num_params();
   auto online = r.array<float>(np, "online parameters");
   auto target = r.array<float>(np, "target parameters");
@@ -267,7 +266,7 @@ CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedRep
     rd.rng = r.string();
     if (replay &&
         (rd.capacity != replay->capacity() || dim != static_cast<std::size_t>(replay->obs_dim())))
-      throw std::runtime_error(
+      throw CheckpointError(
           fmt::format("{}: replay of capacity {} x {} does not fit this run's {} x {}", path,
                       rd.capacity, dim, replay->capacity(), replay->obs_dim()));
   }
@@ -276,7 +275,7 @@ CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedRep
   if (replay && m.has_replay) {
     Status s = replay->restore(rd.size, rd.next, rd.inserted, rd.max_priority, rd.obs, rd.next_obs,
                                rd.action, rd.reward, rd.discount, rd.priority, rd.rng);
-    if (!s.ok) throw std::runtime_error(fmt::format("{}: {}", path, s.message));
+    if (!s.ok) throw CheckpointError(fmt::format("{}: {}", path, s.message));
   }
   dqn.online().params() = Eigen::Map<const Vector>(online.data(), static_cast<Eigen::Index>(np));
   dqn.target().params() = Eigen::Map<const Vector>(target.data(), static_cast<Eigen::Index>(np));

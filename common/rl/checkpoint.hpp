@@ -9,6 +9,7 @@
 /// checksum and architecture before touching anything, and reports which failed.
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 
 #include "rl/critic.hpp"
@@ -18,6 +19,13 @@
 namespace buckrl::rl {
 
 inline constexpr std::uint32_t kCheckpointVersion = 1;
+
+/// A checkpoint that cannot be used (missing, corrupt, truncated, foreign or mismatched); the
+/// message names the file and the reason. Bad input: the CLI exits with 2.
+class CheckpointError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct CheckpointMeta {
   Architecture arch;
@@ -34,12 +42,12 @@ void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMe
                      const PrioritizedReplay* replay);
 
 /// Reads only the metadata (architecture, counters, config) after verifying the whole file.
-/// Throws std::runtime_error with the path and the reason.
+/// Throws CheckpointError with the path and the reason.
 CheckpointMeta read_checkpoint_meta(const std::string& path);
 
 /// Loads weights, Adam state and counters into `dqn` (whose architecture must match) and, if
 /// `replay` is non-null and the file holds one, the replay. Throws std::runtime_error with the
-/// path and the reason; on failure `dqn` and `replay` are unchanged.
+/// path and the reason (CheckpointError); on failure `dqn` and `replay` are unchanged.
 CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedReplay* replay);
 
 /// FNV-1a 64-bit, exposed for tests.

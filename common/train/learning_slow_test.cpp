@@ -1,0 +1,57 @@
+// The bounded-budget learning test, apart from the fast trainer tests: CTest label "slow".
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "control/pi.hpp"
+#include "eval/metrics.hpp"
+#include "eval/runner.hpp"
+#include "train/policy_io.hpp"
+#include "train/trainer.hpp"
+
+namespace buckrl::train {
+namespace {
+
+std::string temp_dir(const std::string& name) {
+  const auto p =
+      std::filesystem::path(::testing::TempDir()) / (std::to_string(::getpid()) + "_" + name);
+  std::filesystem::remove_all(p);
+  return p.string();
+}
+
+// Bounded-budget learning on the converter: the trained policy must beat a fixed duty on a
+// paper scenario (the fixed duty collapses under the CPL; the policy must ride through both
+// load steps and settle into +-1 % after each). About a minute on one core.
+TEST(TrainLocalSlow, BeatsAFixedDutyOnPaper900w) {
+  config::RunConfig c = config::load_run_config(config::default_config_path());
+  c.train.total_env_steps = 3'000'000;
+  c.train.log_every_steps = 500'000;
+  const std::string dir = temp_dir("learn");
+  TrainOptions o;
+  o.run_dir = dir;
+  o.quiet = true;
+  o.evaluate = false;
+  const TrainSummary s = train_local(c, o);
+  const eval::Scenario sc = eval::load_scenario("paper-900w");
+  auto policy = load_policy(s.checkpoint);
+  control::ConstantDuty fixed(0.5);
+  const eval::RunResult rp = eval::run_scenario(sc, *policy, {});
+  const eval::RunResult rf = eval::run_scenario(sc, fixed, {});
+  const eval::Metrics mp = eval::compute_metrics(sc, rp), mf = eval::compute_metrics(sc, rf);
+  ASSERT_EQ(rp.status, eval::RunStatus::kOk) << rp.message;
+  EXPECT_NE(rf.status, eval::RunStatus::kOk);
+  double iae_p = 0, iae_f = 0;
+  for (const auto& e : mp.events) iae_p += e.iae_v_s;
+  for (const auto& e : mf.events) iae_f += e.iae_v_s;
+  EXPECT_LT(iae_p, iae_f);
+  for (const auto& e : mp.events) {
+    if (e.kind != "load") continue;
+    ASSERT_TRUE(e.settling_1pct_s.has_value()) << "load step at " << e.t_s;
+    EXPECT_LT(*e.settling_1pct_s, 0.02);
+    EXPECT_LT(std::abs(e.ss_mean_error_v), 1.0);
+  }
+}
+
+}  // namespace
+}  // namespace buckrl::train

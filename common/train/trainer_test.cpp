@@ -1,0 +1,106 @@
+#include "train/trainer.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "control/pi.hpp"
+#include "eval/metrics.hpp"
+#include "eval/runner.hpp"
+#include "rl/checkpoint.hpp"
+#include "train/policy_io.hpp"
+
+namespace buckrl::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string temp_dir(const std::string& name) {
+  const fs::path p = fs::path(::testing::TempDir()) / (std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(p);
+  return p.string();
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), {}};
+}
+
+config::RunConfig tiny(std::uint64_t seed) {
+  config::RunConfig c = config::load_run_config(config::default_config_path());
+  c.seed = seed;
+  c.env.num_envs = 4;
+  c.replay.capacity = 5000;
+  c.train.total_env_steps = 6000;
+  c.train.min_replay = 500;
+  c.train.batch_size = 32;
+  c.train.updates_per_insert = 0.25;
+  c.train.epsilon_decay_steps = 3000;
+  c.train.log_every_steps = 2000;
+  c.train.checkpoint_every_updates = 0;
+  return c;
+}
+
+TrainOptions quiet(const std::string& dir) {
+  TrainOptions o;
+  o.run_dir = dir;
+  o.quiet = true;
+  o.evaluate = false;
+  return o;
+}
+
+TEST(TrainLocal, SameSeedGivesTheSameRunBitForBit) {
+  const std::string a = temp_dir("det_a"), b = temp_dir("det_b"), c = temp_dir("det_c");
+  const TrainSummary sa = train_local(tiny(5), quiet(a));
+  train_local(tiny(5), quiet(b));
+  train_local(tiny(6), quiet(c));
+  EXPECT_GT(sa.updates, 0u);
+  EXPECT_EQ(sa.env_steps, 6000u);
+  EXPECT_EQ(slurp(fs::path(a) / "policy.ckpt"), slurp(fs::path(b) / "policy.ckpt"));
+  EXPECT_NE(slurp(fs::path(a) / "policy.ckpt"), slurp(fs::path(c) / "policy.ckpt"));
+}
+
+TEST(TrainLocal, WritesTheRunFolderAndResumes) {
+  const std::string dir = temp_dir("run");
+  config::RunConfig c = tiny(1);
+  c.train.checkpoint_replay = true;
+  const TrainSummary s = train_local(c, quiet(dir));
+  for (const char* f : {"config.toml", "curves.csv", "curves.png", "policy.ckpt"})
+    EXPECT_TRUE(fs::exists(fs::path(dir) / f)) << f;
+  // The resolved config round-trips: the checkpoint's embedded config parses to the same run.
+  const config::RunConfig back = checkpoint_config(s.checkpoint);
+  EXPECT_EQ(back.env.num_envs, 4);
+  EXPECT_EQ(back.train.batch_size, 32);
+  EXPECT_EQ(config::to_toml(back), config::to_toml(c));
+  const std::string csv = slurp(fs::path(dir) / "curves.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 3);  // header + a row every 2000 steps
+  // Resume: counters continue from the checkpoint, the replay comes back with it.
+  const rl::CheckpointMeta before = rl::read_checkpoint_meta(s.checkpoint);
+  EXPECT_TRUE(before.has_replay);
+  c.train.total_env_steps = 10000;
+  TrainOptions o = quiet(temp_dir("resumed"));
+  o.resume = s.checkpoint;
+  const TrainSummary r = train_local(c, o);
+  EXPECT_EQ(r.env_steps, 10000u);
+  EXPECT_GT(r.updates, s.updates);
+}
+
+TEST(TrainLocal, StopFlagEndsCleanlyWithACheckpoint) {
+  std::atomic<bool> stop{true};
+  TrainOptions o = quiet(temp_dir("stop"));
+  o.stop = &stop;
+  const TrainSummary s = train_local(tiny(1), o);
+  EXPECT_EQ(s.env_steps, 0u);
+  EXPECT_NO_THROW(rl::read_checkpoint_meta(s.checkpoint));
+}
+
+TEST(LoadPolicy, RefusesAFileThatIsNotACheckpoint) {
+  const std::string p = temp_dir("junk.ckpt");
+  std::ofstream(p) << "junk";
+  EXPECT_THROW(load_policy(p), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace buckrl::train
