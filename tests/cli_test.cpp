@@ -84,6 +84,7 @@ TEST(Cli, TrainLocalThenEvalPolicyBesideThePi) {
           " --set train.batch_size=32 --set replay.capacity=4000 --set train.log_every_steps=2000");
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_NE(t.out.find("trained 4000 env steps"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("best.ckpt"), std::string::npos) << t.out;
   for (const char* f : {"config.toml", "curves.csv", "curves.png", "policy.ckpt"})
     EXPECT_TRUE(fs::exists(dir / f)) << f;
   const Result e = run("eval --policy " + (dir / "policy.ckpt").string() +

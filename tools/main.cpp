@@ -189,8 +189,8 @@ int run_train(const TrainArgs& a) {
   const train::TrainSummary s = train::train_local(c, o);
   fmt::print(
       "trained {} env steps, {} updates in {:.1f} s ({:.0f} steps/s, {:.0f} updates/s); "
-      "checkpoint {}\n",
-      s.env_steps, s.updates, s.wall_s, s.env_steps_per_s, s.updates_per_s, s.checkpoint);
+      "best checkpoint {}\n",
+      s.env_steps, s.updates, s.wall_s, s.env_steps_per_s, s.updates_per_s, s.best_checkpoint);
   return 0;
 }
 

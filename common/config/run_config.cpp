@@ -190,6 +190,8 @@ void read_train(TableReader& t, TrainConfig& c) {
   if (c.log_every_steps == 0) t.fail("log_every_steps", "must be > 0");
   c.checkpoint_every_updates = count(t, "checkpoint_every_updates", c.checkpoint_every_updates);
   c.checkpoint_replay = t.boolean("checkpoint_replay", c.checkpoint_replay);
+  c.validate_every_updates = count(t, "validate_every_updates", c.validate_every_updates);
+  c.validation_scenarios = t.string_list("validation_scenarios", c.validation_scenarios);
   t.finish();
 }
 
@@ -255,6 +257,11 @@ toml::array to_array(const std::vector<double>& v) {
   return a;
 }
 toml::array range_array(const sim::Range& r) { return toml::array{r.lo, r.hi}; }
+toml::array strings(const std::vector<std::string>& v) {
+  toml::array a;
+  for (const auto& x : v) a.push_back(x);
+  return a;
+}
 }  // namespace
 
 std::string to_toml(const RunConfig& c) {
@@ -344,7 +351,9 @@ std::string to_toml(const RunConfig& c) {
           {"epsilon_decay_steps", static_cast<std::int64_t>(c.train.epsilon_decay_steps)},
           {"log_every_steps", static_cast<std::int64_t>(c.train.log_every_steps)},
           {"checkpoint_every_updates", static_cast<std::int64_t>(c.train.checkpoint_every_updates)},
-          {"checkpoint_replay", c.train.checkpoint_replay}});
+          {"checkpoint_replay", c.train.checkpoint_replay},
+          {"validate_every_updates", static_cast<std::int64_t>(c.train.validate_every_updates)},
+          {"validation_scenarios", strings(c.train.validation_scenarios)}});
   std::ostringstream os;
   os << "# resolved buckrl run configuration (every key, defaults filled in)\n" << t << "\n";
   return os.str();

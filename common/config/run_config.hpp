@@ -39,6 +39,10 @@ struct TrainConfig {
   std::uint64_t log_every_steps = 50'000;
   std::uint64_t checkpoint_every_updates = 20'000;
   bool checkpoint_replay = false;  ///< Keep the replay in checkpoints (large).
+  /// Checkpoint selection: every this many updates the greedy policy runs the validation
+  /// scenarios (switched model, RK4) and the best so far is kept as best.ckpt. 0 = off.
+  std::uint64_t validate_every_updates = 10'000;
+  std::vector<std::string> validation_scenarios{"val-mixed-a", "val-mixed-b"};
 };
 
 struct RunConfig {

@@ -7,6 +7,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "control/pi.hpp"
@@ -17,12 +18,29 @@
 #include "rl/converter_env.hpp"
 #include "rl/dqn.hpp"
 #include "rl/nstep.hpp"
+#include "rl/policy.hpp"
 #include "rl/replay.hpp"
 #include "train/policy_io.hpp"
 
 namespace buckrl::train {
 
 namespace fs = std::filesystem;
+
+double validation_score(const std::vector<eval::Scenario>& scenarios, control::Controller& policy) {
+  sim::SimulatorOptions opt;
+  opt.integrator = sim::IntegratorKind::kRk4;  // fast; agrees with CVODE to ~1e-3 V
+  opt.observe_per_segment = 1;
+  double score = 0.0;
+  for (const auto& s : scenarios) {
+    const eval::RunResult r = eval::run_scenario(s, policy, opt);
+    const eval::Metrics m = eval::compute_metrics(s, r);
+    for (const auto& e : m.events) score += e.reached ? e.iae_v_s : 0.0;
+    // A collapse costs as if the output sat 100 V off for the rest of the scenario.
+    if (r.status != eval::RunStatus::kOk && !r.trace.empty())
+      score += s.vref_v * (s.t_end_s - r.trace.back().t_s);
+  }
+  return score;
+}
 
 namespace {
 
@@ -85,12 +103,35 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::uniform_int_distribution<int> any_action(0, actions.size() - 1);
 
-  const fs::path ckpt = run / "policy.ckpt";
+  const fs::path ckpt = run / "policy.ckpt", best_ckpt = run / "best.ckpt";
   auto save = [&] {
     rl::CheckpointMeta meta;
     meta.env_steps = env_steps;
     meta.config_toml = resolved;
     rl::save_checkpoint(ckpt.string(), dqn, meta, c.train.checkpoint_replay ? &replay : nullptr);
+  };
+  // Checkpoint selection on validation scenarios apart from the paper's (no test-set tuning).
+  std::vector<eval::Scenario> validation;
+  for (const auto& name : c.train.validation_scenarios)
+    validation.push_back(eval::load_scenario(name));
+  double best_score = std::numeric_limits<double>::infinity();
+  std::uint64_t last_validate = dqn.updates();
+  std::ofstream val_log(run / "validation.csv");
+  val_log << "updates,env_steps,score,best\n";
+  auto validate = [&] {
+    rl::DqnPolicy policy(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
+                         dqn.online().clone());
+    const double score = validation_score(validation, policy);
+    const bool better = score < best_score;
+    if (better) {
+      best_score = score;
+      rl::CheckpointMeta meta;
+      meta.env_steps = env_steps;
+      meta.config_toml = resolved;
+      rl::save_checkpoint(best_ckpt.string(), dqn, meta, nullptr);
+    }
+    val_log << fmt::format("{},{},{:.6g},{}\n", dqn.updates(), env_steps, score, better ? 1 : 0);
+    val_log.flush();
   };
 
   std::ofstream curves(run / "curves.csv");
@@ -160,6 +201,11 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
       q_sum += u.mean_q;
       gn_sum += u.grad_norm;
       ++loss_n;
+      if (c.train.validate_every_updates > 0 && !validation.empty() &&
+          dqn.updates() - last_validate >= c.train.validate_every_updates) {
+        validate();
+        last_validate = dqn.updates();
+      }
       if (c.train.checkpoint_every_updates > 0 &&
           dqn.updates() - last_ckpt_update >= c.train.checkpoint_every_updates) {
         save();
@@ -198,6 +244,8 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   }
   curves.close();
   save();
+  if (!validation.empty() && c.train.validate_every_updates > 0 && dqn.updates() > 0) validate();
+  const bool have_best = fs::exists(best_ckpt);
   plot_curves(run / "curves.csv", run / "curves.png");
   sum.env_steps = env_steps;
   sum.updates = dqn.updates();

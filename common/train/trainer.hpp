@@ -4,8 +4,9 @@
 /// The loop: act epsilon-greedily on every lane of the vector env, accumulate n-step
 /// transitions, insert them into the prioritized replay, and train under a rate limiter
 /// (updates per inserted transition, after a minimum replay size). Writes into the run folder:
-/// config.toml (resolved), curves.csv and curves.png, policy.ckpt (periodic and final), and at
-/// the end the evaluation against the PI. Deterministic for a fixed seed.
+/// config.toml (resolved), curves.csv and curves.png, policy.ckpt (periodic and final),
+/// validation.csv and best.ckpt (the best greedy policy on the validation scenarios), and at the
+/// end the evaluation of best.ckpt against the PI in eval/. Deterministic for a fixed seed.
 
 #include <atomic>
 #include <functional>
@@ -13,6 +14,8 @@
 #include <vector>
 
 #include "config/run_config.hpp"
+#include "control/controller.hpp"
+#include "eval/scenario.hpp"
 
 namespace buckrl::train {
 
@@ -33,8 +36,14 @@ struct TrainSummary {
   double updates_per_s = 0.0;
   double last_mean_return = 0.0;
   std::uint64_t episodes = 0;
-  std::string checkpoint;
+  std::string checkpoint;       ///< The last weights (policy.ckpt).
+  std::string best_checkpoint;  ///< The best on validation (best.ckpt), else the last.
+  double best_validation_score = 0.0;
 };
+
+/// Checkpoint-selection score of `policy` on `scenarios` (lower is better): the sum of IAE over
+/// every event (V s), plus 100 V for the remaining time of any run that collapses.
+double validation_score(const std::vector<eval::Scenario>& scenarios, control::Controller& policy);
 
 TrainSummary train_local(const config::RunConfig& config, const TrainOptions& options);
 
