@@ -45,6 +45,7 @@ function(buckrl_test name)
                        PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
 endfunction()
 
+add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(tools)
 add_subdirectory(tests)

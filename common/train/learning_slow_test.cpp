@@ -34,7 +34,7 @@ TEST(TrainLocalSlow, BeatsAFixedDutyOnPaper900w) {
   o.evaluate = false;
   const TrainSummary s = train_local(c, o);
   const eval::Scenario sc = eval::load_scenario("paper-900w");
-  auto policy = load_policy(s.checkpoint);
+  auto policy = load_policy(s.best_checkpoint);
   control::ConstantDuty fixed(0.5);
   const eval::RunResult rp = eval::run_scenario(sc, *policy, {});
   const eval::RunResult rf = eval::run_scenario(sc, fixed, {});

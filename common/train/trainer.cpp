@@ -254,9 +254,11 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   sum.updates_per_s = dqn.updates() / std::max(sum.wall_s, 1e-9);
   sum.episodes = episodes;
   sum.checkpoint = ckpt.string();
+  sum.best_checkpoint = have_best ? best_ckpt.string() : ckpt.string();
+  sum.best_validation_score = best_score;
   if (o.evaluate && !o.eval_scenarios.empty()) {
     const std::string table =
-        evaluate_against_pi(ckpt.string(), o.eval_scenarios, (run / "eval").string());
+        evaluate_against_pi(sum.best_checkpoint, o.eval_scenarios, (run / "eval").string());
     if (!o.quiet) fmt::print("{}", table);
   }
   return sum;

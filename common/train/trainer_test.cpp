@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -40,6 +41,7 @@ config::RunConfig tiny(std::uint64_t seed) {
   c.train.epsilon_decay_steps = 3000;
   c.train.log_every_steps = 2000;
   c.train.checkpoint_every_updates = 0;
+  c.train.validate_every_updates = 100;
   return c;
 }
 
@@ -67,8 +69,11 @@ TEST(TrainLocal, WritesTheRunFolderAndResumes) {
   config::RunConfig c = tiny(1);
   c.train.checkpoint_replay = true;
   const TrainSummary s = train_local(c, quiet(dir));
-  for (const char* f : {"config.toml", "curves.csv", "curves.png", "policy.ckpt"})
+  for (const char* f :
+       {"config.toml", "curves.csv", "curves.png", "policy.ckpt", "best.ckpt", "validation.csv"})
     EXPECT_TRUE(fs::exists(fs::path(dir) / f)) << f;
+  EXPECT_EQ(s.best_checkpoint, (fs::path(dir) / "best.ckpt").string());
+  EXPECT_TRUE(std::isfinite(s.best_validation_score));
   // The resolved config round-trips: the checkpoint's embedded config parses to the same run.
   const config::RunConfig back = checkpoint_config(s.checkpoint);
   EXPECT_EQ(back.env.num_envs, 4);

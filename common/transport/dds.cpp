@@ -1,0 +1,200 @@
+#include "transport/dds.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <cstring>
+
+namespace buckrl::transport {
+
+DdsError::DdsError(const std::string& what, dds_return_t rc)
+    : std::runtime_error(fmt::format("DDS: {} failed: {}", what, dds_strretcode(rc))), rc_(rc) {}
+
+dds_return_t check(dds_return_t rc, const char* what) {
+  if (rc < 0) throw DdsError(what, rc);
+  return rc;
+}
+
+Qos::Qos() : qos_(dds_create_qos()) {
+  if (!qos_) throw std::runtime_error("DDS: dds_create_qos returned null");
+}
+Qos::~Qos() { dds_delete_qos(qos_); }
+Qos& Qos::reliable(std::chrono::nanoseconds max_blocking) {
+  dds_qset_reliability(qos_, DDS_RELIABILITY_RELIABLE, to_dds(max_blocking));
+  return *this;
+}
+Qos& Qos::best_effort() {
+  dds_qset_reliability(qos_, DDS_RELIABILITY_BEST_EFFORT, 0);
+  return *this;
+}
+Qos& Qos::keep_last(int depth) {
+  dds_qset_history(qos_, DDS_HISTORY_KEEP_LAST, depth);
+  return *this;
+}
+Qos& Qos::keep_all() {
+  dds_qset_history(qos_, DDS_HISTORY_KEEP_ALL, DDS_LENGTH_UNLIMITED);
+  return *this;
+}
+Qos& Qos::volatile_durability() {
+  dds_qset_durability(qos_, DDS_DURABILITY_VOLATILE);
+  return *this;
+}
+Qos& Qos::transient_local() {
+  dds_qset_durability(qos_, DDS_DURABILITY_TRANSIENT_LOCAL);
+  return *this;
+}
+Qos& Qos::partition(const std::string& name) {
+  dds_qset_partition1(qos_, name.c_str());
+  return *this;
+}
+Qos& Qos::liveliness_automatic(std::chrono::nanoseconds lease) {
+  dds_qset_liveliness(qos_, DDS_LIVELINESS_AUTOMATIC, to_dds(lease));
+  return *this;
+}
+Qos& Qos::resource_limits(int max_samples, int max_instances, int max_per_instance) {
+  dds_qset_resource_limits(qos_, max_samples, max_instances, max_per_instance);
+  return *this;
+}
+Qos& Qos::userdata(const std::string& text) {
+  dds_qset_userdata(qos_, text.data(), text.size());
+  return *this;
+}
+
+std::string cyclone_config_xml(const NetworkConfig& net) {
+  if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri && *uri) return {};
+  std::string peers;
+  std::string iface = net.interface;
+  if (net.peers.empty() && iface.empty()) {
+    if (!net.loopback_default) return {};
+    iface = "lo";
+    peers = "<Peer address=\"127.0.0.1\"/>";
+  }
+  for (const auto& p : net.peers) peers += fmt::format("<Peer address=\"{}\"/>", p);
+  // Larger messages and socket buffers for 16-300 KB samples (REFERENCE section 4); the
+  // buffer `min` stays default so a low net.core.rmem_max only warns.
+  return fmt::format(
+      "<CycloneDDS><Domain id=\"any\"><General>{}<AllowMulticast>false</AllowMulticast>"
+      "<MaxMessageSize>65500B</MaxMessageSize></General>"
+      "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+      "<MaxAutoParticipantIndex>{}</MaxAutoParticipantIndex><Peers>{}</Peers></Discovery>"
+      "<Internal><SocketReceiveBufferSize max=\"8MB\"/><SocketSendBufferSize max=\"2MB\"/></Internal>"
+      "</Domain></CycloneDDS>",
+      iface.empty() ? "" : fmt::format("<Interfaces><NetworkInterface name=\"{}\"/></Interfaces>", iface),
+      net.max_participant_index, peers);
+}
+
+Participant::Participant(std::uint32_t domain_id, const NetworkConfig& net, const std::string& process_name)
+    : domain_(domain_id) {
+  const std::string xml = cyclone_config_xml(net);
+  if (!xml.empty()) domain_entity_ = check(dds_create_domain(domain_id, xml.c_str()), "dds_create_domain");
+  Qos q;
+  q.userdata(process_name);
+  pp_ = dds_create_participant(domain_id, q.get(), nullptr);
+  if (pp_ < 0) {
+    if (domain_entity_ > 0) dds_delete(domain_entity_);
+    throw DdsError("dds_create_participant", pp_);
+  }
+}
+
+Participant::~Participant() {
+  dds_delete(pp_);  // deletes every child: topics, publishers, writers, readers, waitsets
+  if (domain_entity_ > 0) dds_delete(domain_entity_);
+}
+
+TopicBase::TopicBase(Participant& p, const std::string& name, const dds_topic_descriptor_t* desc,
+                     const Qos& qos)
+    : topic_(check(dds_create_topic(p.handle(), desc, name.c_str(), qos.get(), nullptr),
+                   "dds_create_topic")),
+      name_(name) {}
+
+WriterBase::WriterBase(Participant& p, TopicBase& t, const Qos& publisher_qos, const Qos& writer_qos)
+    : pub_(check(dds_create_publisher(p.handle(), publisher_qos.get(), nullptr), "dds_create_publisher")),
+      writer_(check(dds_create_writer(pub_, t.handle(), writer_qos.get(), nullptr), "dds_create_writer")) {}
+
+bool WriterBase::write_raw(const void* sample) {
+  last_rc_ = dds_write(writer_, sample);
+  if (last_rc_ == DDS_RETCODE_TIMEOUT) return false;
+  check(last_rc_, "dds_write");
+  return true;
+}
+
+std::uint32_t WriterBase::matched_readers() const {
+  dds_publication_matched_status_t s;
+  check(dds_get_publication_matched_status(writer_, &s), "dds_get_publication_matched_status");
+  return s.current_count;
+}
+
+dds_instance_handle_t WriterBase::instance_handle() const {
+  dds_instance_handle_t h = 0;
+  check(dds_get_instance_handle(writer_, &h), "dds_get_instance_handle");
+  return h;
+}
+
+ReaderBase::ReaderBase(Participant& p, TopicBase& t, const Qos& subscriber_qos, const Qos& reader_qos)
+    : sub_(check(dds_create_subscriber(p.handle(), subscriber_qos.get(), nullptr), "dds_create_subscriber")),
+      reader_(check(dds_create_reader(sub_, t.handle(), reader_qos.get(), nullptr), "dds_create_reader")),
+      waitset_(check(dds_create_waitset(p.handle()), "dds_create_waitset")),
+      readcond_(check(dds_create_readcondition(reader_, DDS_ANY_STATE), "dds_create_readcondition")) {
+  check(dds_waitset_attach(waitset_, readcond_, reader_), "dds_waitset_attach");
+  check(dds_set_status_mask(reader_, DDS_LIVELINESS_CHANGED_STATUS | DDS_SUBSCRIPTION_MATCHED_STATUS |
+                                         DDS_SAMPLE_LOST_STATUS | DDS_SAMPLE_REJECTED_STATUS |
+                                         DDS_DATA_AVAILABLE_STATUS),
+        "dds_set_status_mask");
+}
+
+ReaderBase::~ReaderBase() {
+  // Children of the participant: deleting here only matters when the reader dies first.
+  dds_waitset_detach(waitset_, readcond_);
+  dds_delete(readcond_);
+  dds_delete(waitset_);
+  dds_delete(reader_);
+  dds_delete(sub_);
+}
+
+bool ReaderBase::wait(std::chrono::nanoseconds timeout) {
+  const dds_return_t n = dds_waitset_wait(waitset_, nullptr, 0, to_dds(timeout));
+  check(n, "dds_waitset_wait");
+  return n > 0;
+}
+
+int ReaderBase::take_raw(int max, const std::function<void(const void*, const SampleMeta&)>& fn) {
+  if (static_cast<int>(buffers_.size()) < max) {
+    buffers_.assign(max, nullptr);
+    infos_.resize(max);
+  }
+  std::fill(buffers_.begin(), buffers_.begin() + max, nullptr);  // null: Cyclone lends buffers
+  const dds_return_t n = dds_take(reader_, buffers_.data(), infos_.data(), max, max);
+  check(n, "dds_take");
+  int valid = 0;
+  for (dds_return_t i = 0; i < n; ++i) {
+    SampleMeta m;
+    m.valid = infos_[i].valid_data;
+    m.source_timestamp_ns = infos_[i].source_timestamp;
+    m.publication_handle = infos_[i].publication_handle;
+    m.instance_state = infos_[i].instance_state;
+    if (m.valid) ++valid;
+    fn(buffers_[i], m);
+  }
+  if (n > 0) check(dds_return_loan(reader_, buffers_.data(), n), "dds_return_loan");
+  return valid;
+}
+
+ReaderStatus ReaderBase::status() {
+  ReaderStatus s;
+  dds_liveliness_changed_status_t l;
+  check(dds_get_liveliness_changed_status(reader_, &l), "dds_get_liveliness_changed_status");
+  s.alive_writers = l.alive_count;
+  s.not_alive_writers = l.not_alive_count;
+  dds_subscription_matched_status_t m;
+  check(dds_get_subscription_matched_status(reader_, &m), "dds_get_subscription_matched_status");
+  s.matched_writers = m.current_count;
+  dds_sample_lost_status_t lost;
+  check(dds_get_sample_lost_status(reader_, &lost), "dds_get_sample_lost_status");
+  s.lost_samples = lost.total_count;
+  dds_sample_rejected_status_t rej;
+  check(dds_get_sample_rejected_status(reader_, &rej), "dds_get_sample_rejected_status");
+  s.rejected_samples = rej.total_count;
+  return s;
+}
+
+}  // namespace buckrl::transport

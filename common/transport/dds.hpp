@@ -1,0 +1,166 @@
+#pragma once
+/// The one RAII layer over the Cyclone DDS C API. Learning code sees typed writers and readers
+/// of idlc-generated structs; no dds_entity_t leaves this header's classes.
+///
+/// Every DDS return code is checked; failures throw DdsError with dds_strretcode's text and
+/// what was being done. QoS objects are spelled out per topic (see topics.hpp) and freed by
+/// their owner. Deleting a Participant deletes all its children, so the wrappers below only
+/// delete their own entity when destroyed before it. Thread-safety: Cyclone's entities are
+/// thread-safe; these wrappers add no state that breaks that, except Reader's loan buffer
+/// (one thread per Reader).
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace buckrl::transport {
+
+class DdsError : public std::runtime_error {
+ public:
+  DdsError(const std::string& what, dds_return_t rc);
+  dds_return_t code() const { return rc_; }
+
+ private:
+  dds_return_t rc_;
+};
+
+/// Throws DdsError naming `what` when rc < 0; returns rc otherwise.
+dds_return_t check(dds_return_t rc, const char* what);
+
+inline dds_duration_t to_dds(std::chrono::nanoseconds d) { return static_cast<dds_duration_t>(d.count()); }
+
+/// A QoS under construction; owns its dds_qos_t.
+class Qos {
+ public:
+  Qos();
+  ~Qos();
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  Qos& reliable(std::chrono::nanoseconds max_blocking);
+  Qos& best_effort();
+  Qos& keep_last(int depth);
+  Qos& keep_all();
+  Qos& volatile_durability();
+  Qos& transient_local();
+  Qos& partition(const std::string& name);
+  Qos& liveliness_automatic(std::chrono::nanoseconds lease);
+  Qos& resource_limits(int max_samples, int max_instances, int max_samples_per_instance);
+  Qos& userdata(const std::string& text);
+  const dds_qos_t* get() const { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+/// Network settings for a participant. With none set and CYCLONEDDS_URI unset, buckrl runs on
+/// loopback with unicast discovery (no multicast needed). With CYCLONEDDS_URI set, that file
+/// wins and nothing is generated.
+struct NetworkConfig {
+  std::vector<std::string> peers;  ///< Unicast discovery peers (host names or addresses).
+  std::string interface;           ///< Network interface name or address; empty = loopback.
+  int max_participant_index = 120; ///< Raised from Cyclone's 9: >10 processes per host.
+  bool loopback_default = true;    ///< With no peers/interface: lo + peer 127.0.0.1.
+};
+
+/// The Cyclone XML config that `net` implies (empty when CYCLONEDDS_URI decides).
+std::string cyclone_config_xml(const NetworkConfig& net);
+
+class Participant {
+ public:
+  Participant(std::uint32_t domain_id, const NetworkConfig& net, const std::string& process_name);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+  dds_entity_t handle() const { return pp_; }  // for the wrappers below; not for learning code
+  std::uint32_t domain_id() const { return domain_; }
+
+ private:
+  std::uint32_t domain_;
+  dds_entity_t domain_entity_ = 0;
+  dds_entity_t pp_ = 0;
+};
+
+/// A topic of an idlc-generated type T; `desc` is T's descriptor (T_desc).
+class TopicBase {
+ public:
+  TopicBase(Participant& p, const std::string& name, const dds_topic_descriptor_t* desc, const Qos& qos);
+  dds_entity_t handle() const { return topic_; }
+  const std::string& name() const { return name_; }
+
+ private:
+  dds_entity_t topic_;
+  std::string name_;
+};
+
+struct SampleMeta {
+  bool valid = false;
+  std::int64_t source_timestamp_ns = 0;
+  dds_instance_handle_t publication_handle = 0;
+  dds_instance_state_t instance_state = DDS_IST_ALIVE;
+};
+
+/// Counts from the reader's liveliness and matching statuses.
+struct ReaderStatus {
+  std::uint32_t alive_writers = 0;
+  std::uint32_t not_alive_writers = 0;
+  std::uint32_t matched_writers = 0;
+  std::uint32_t lost_samples = 0;
+  std::uint32_t rejected_samples = 0;
+};
+
+class WriterBase {
+ public:
+  WriterBase(Participant& p, TopicBase& t, const Qos& publisher_qos, const Qos& writer_qos);
+  /// Writes one sample; returns false (and keeps the rc) on DDS_RETCODE_TIMEOUT, throws on
+  /// other errors.
+  bool write_raw(const void* sample);
+  dds_return_t last_rc() const { return last_rc_; }
+  std::uint32_t matched_readers() const;
+  dds_instance_handle_t instance_handle() const;
+
+ private:
+  dds_entity_t pub_, writer_;
+  dds_return_t last_rc_ = 0;
+};
+
+template <class T>
+class Writer : public WriterBase {
+ public:
+  using WriterBase::WriterBase;
+  bool write(const T& sample) { return write_raw(&sample); }
+};
+
+class ReaderBase {
+ public:
+  ReaderBase(Participant& p, TopicBase& t, const Qos& subscriber_qos, const Qos& reader_qos);
+  ~ReaderBase();
+  /// Waits until data is available or `timeout` passes; true if data may be there.
+  bool wait(std::chrono::nanoseconds timeout);
+  /// Takes up to `max` samples with loans, calls `fn` for each valid one, returns the loan.
+  /// Returns the number of valid samples taken.
+  int take_raw(int max, const std::function<void(const void*, const SampleMeta&)>& fn);
+  ReaderStatus status();
+
+ private:
+  dds_entity_t sub_, reader_, waitset_, readcond_;
+  std::vector<void*> buffers_;
+  std::vector<dds_sample_info_t> infos_;
+};
+
+template <class T>
+class Reader : public ReaderBase {
+ public:
+  using ReaderBase::ReaderBase;
+  int take(int max, const std::function<void(const T&, const SampleMeta&)>& fn) {
+    return take_raw(max, [&](const void* p, const SampleMeta& m) { fn(*static_cast<const T*>(p), m); });
+  }
+};
+
+}  // namespace buckrl::transport
