@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "config/toml_reader.hpp"
@@ -22,6 +23,21 @@ TEST(RunConfig, DefaultConfigLoads) {
   EXPECT_EQ(c.randomize.inductance_h.lo, 1.6e-3);
   EXPECT_EQ(c.randomize.p_cpl_w.hi, 900.0);
   EXPECT_FALSE(c.randomize.resistive_load);
+}
+
+TEST(RunConfig, EveryShippedConfigLoadsAndRoundTrips) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(BUCKRL_DATA_DIR) + "/configs")) {
+    const RunConfig c = load_run_config(e.path().string());
+    // The resolved TOML is itself a config that resolves to the same text.
+    const RunConfig again = parse_run_config(toml::parse(to_toml(c)), "resolved");
+    EXPECT_EQ(to_toml(again), to_toml(c)) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 3);
+  EXPECT_EQ(load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/authors.toml").network.kind,
+            rl::CriticKind::kMlp);
+  EXPECT_EQ(load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/best.toml").dqn.n_step, 3);
 }
 
 TEST(RunConfig, EmptyFileGivesNominalWithoutRandomization) {
