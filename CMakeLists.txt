@@ -47,5 +47,7 @@ endfunction()
 
 add_subdirectory(idl)
 add_subdirectory(common)
+add_subdirectory(actor)
+add_subdirectory(learner)
 add_subdirectory(tools)
 add_subdirectory(tests)

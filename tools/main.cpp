@@ -17,9 +17,12 @@
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
 #include "rl/checkpoint.hpp"
+#include "service/config_io.hpp"
 #include "sim/plant_sampler.hpp"
+#include "tools/launcher.hpp"
 #include "train/policy_io.hpp"
 #include "train/trainer.hpp"
+#include "transport/dds.hpp"
 
 namespace {
 
@@ -123,39 +126,10 @@ int run_eval(const EvalArgs& a) {
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop.store(true); }
 
-/// Applies SECTION.KEY=VALUE to a parsed config document (number, true/false, or string).
-void apply_config_override(toml::table& doc, const std::string& kv) {
-  const auto eq = kv.find('=');
-  const auto dot = kv.find('.');
-  if (eq == std::string::npos || dot == std::string::npos || dot > eq)
-    throw config::ConfigError(fmt::format("--set {}: expected SECTION.KEY=VALUE", kv));
-  const std::string section = kv.substr(0, dot), key = kv.substr(dot + 1, eq - dot - 1),
-                    value = kv.substr(eq + 1);
-  if (!doc.contains(section)) doc.insert(section, toml::table{});
-  toml::table* t = doc[section].as_table();
-  if (!t) throw config::ConfigError(fmt::format("--set {}: {} is not a table", kv, section));
-  char* end = nullptr;
-  const double num = std::strtod(value.c_str(), &end);
-  const bool is_int = !value.empty() && value.find_first_not_of("-0123456789") == std::string::npos;
-  if (is_int)
-    t->insert_or_assign(key, static_cast<std::int64_t>(std::stoll(value)));
-  else if (!value.empty() && end == value.c_str() + value.size())
-    t->insert_or_assign(key, num);
-  else if (value == "true" || value == "false")
-    t->insert_or_assign(key, value == "true");
-  else if (!value.empty() && value.front() == '[') {
-    try {
-      toml::table tmp = toml::parse("v = " + value);
-      t->insert_or_assign(key, *tmp["v"].as_array());
-    } catch (const toml::parse_error& e) {
-      throw config::ConfigError(fmt::format("--set {}: bad array: {}", kv, e.description()));
-    }
-  } else
-    t->insert_or_assign(key, value);
-}
-
 struct TrainArgs {
   bool local = false;
+  int actors = 2;
+  service::ServiceOptions service;
   std::string config;
   std::string run_dir;
   std::vector<std::string> sets;
@@ -166,16 +140,27 @@ struct TrainArgs {
 
 int run_train(const TrainArgs& a) {
   const std::string path = a.config.empty() ? config::default_config_path() : a.config;
-  if (!std::filesystem::exists(path)) throw config::ConfigError(path + ": no such file");
-  toml::table doc = config::parse_file(path);
-  for (const auto& kv : a.sets) apply_config_override(doc, kv);
-  const config::RunConfig c = config::parse_run_config(doc, path);
-  std::string run_dir = a.run_dir;
-  if (run_dir.empty()) {
+  const config::RunConfig c = service::load_config(path, a.sets);
+  std::string run_dir = a.run_dir, stamp_id;
+  {
     const std::time_t now = std::time(nullptr);
     char stamp[32];
     std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
-    run_dir = std::string("runs/") + stamp;
+    stamp_id = stamp;
+  }
+  if (run_dir.empty()) run_dir = "runs/" + stamp_id;
+  if (!a.local) {
+    tools::LaunchOptions lo;
+    lo.service = a.service;
+    lo.service.config = path;
+    lo.service.sets = a.sets;
+    if (lo.service.run_id.empty()) lo.service.run_id = "run-" + stamp_id;
+    lo.num_actors = a.actors;
+    lo.run_dir = run_dir;
+    lo.evaluate = !a.no_eval;
+    lo.quiet = a.quiet;
+    service::install_signal_handlers();
+    return tools::launch_training(lo);
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -280,7 +265,16 @@ int main(int argc, char** argv) {
 
   TrainArgs ta;
   CLI::App* tr = app.add_subcommand("train", "train a DQN controller and score it against the PI");
-  tr->add_flag("--local", ta.local, "simulator and learner in one process");
+  tr->add_flag("--local", ta.local,
+               "simulator and learner in one process (default: learner + actors over DDS)");
+  tr->add_option("--actors", ta.actors, "actor processes")->capture_default_str();
+  ta.service.run_id.clear();
+  tr->add_option("--run-id", ta.service.run_id, "run id (default: run-DATE-TIME)");
+  tr->add_option("--domain", ta.service.domain, "DDS domain id")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 232));
+  tr->add_option("--peers", ta.service.net.peers, "unicast discovery peers")->delimiter(',');
+  tr->add_option("--interface", ta.service.net.interface, "network interface for DDS");
   tr->add_option("--config", ta.config, "run configuration (default: deploy/configs/default.toml)");
   tr->add_option("--run-dir", ta.run_dir, "output folder (default: runs/DATE-TIME)");
   tr->add_option(
@@ -311,6 +305,9 @@ int main(int argc, char** argv) {
   } catch (const config::ConfigError& e) {
     fmt::print(stderr, "buckrl: {}\n", e.what());
     return kExitUsage;
+  } catch (const transport::DdsError& e) {
+    fmt::print(stderr, "buckrl: {}\n", e.what());
+    return 1;
   } catch (const rl::CheckpointError& e) {
     fmt::print(stderr, "buckrl: {}\n", e.what());
     return kExitUsage;

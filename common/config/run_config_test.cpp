@@ -27,7 +27,8 @@ TEST(RunConfig, DefaultConfigLoads) {
 
 TEST(RunConfig, EveryShippedConfigLoadsAndRoundTrips) {
   int n = 0;
-  for (const auto& e : std::filesystem::directory_iterator(std::string(BUCKRL_DATA_DIR) + "/configs")) {
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(BUCKRL_DATA_DIR) + "/configs")) {
     const RunConfig c = load_run_config(e.path().string());
     // The resolved TOML is itself a config that resolves to the same text.
     const RunConfig again = parse_run_config(toml::parse(to_toml(c)), "resolved");

@@ -77,16 +77,21 @@ std::string cyclone_config_xml(const NetworkConfig& net) {
       "<MaxMessageSize>65500B</MaxMessageSize></General>"
       "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
       "<MaxAutoParticipantIndex>{}</MaxAutoParticipantIndex><Peers>{}</Peers></Discovery>"
-      "<Internal><SocketReceiveBufferSize max=\"8MB\"/><SocketSendBufferSize max=\"2MB\"/></Internal>"
+      "<Internal><SocketReceiveBufferSize max=\"8MB\"/><SocketSendBufferSize "
+      "max=\"2MB\"/></Internal>"
       "</Domain></CycloneDDS>",
-      iface.empty() ? "" : fmt::format("<Interfaces><NetworkInterface name=\"{}\"/></Interfaces>", iface),
+      iface.empty()
+          ? ""
+          : fmt::format("<Interfaces><NetworkInterface name=\"{}\"/></Interfaces>", iface),
       net.max_participant_index, peers);
 }
 
-Participant::Participant(std::uint32_t domain_id, const NetworkConfig& net, const std::string& process_name)
+Participant::Participant(std::uint32_t domain_id, const NetworkConfig& net,
+                         const std::string& process_name)
     : domain_(domain_id) {
   const std::string xml = cyclone_config_xml(net);
-  if (!xml.empty()) domain_entity_ = check(dds_create_domain(domain_id, xml.c_str()), "dds_create_domain");
+  if (!xml.empty())
+    domain_entity_ = check(dds_create_domain(domain_id, xml.c_str()), "dds_create_domain");
   Qos q;
   q.userdata(process_name);
   pp_ = dds_create_participant(domain_id, q.get(), nullptr);
@@ -107,9 +112,12 @@ TopicBase::TopicBase(Participant& p, const std::string& name, const dds_topic_de
                    "dds_create_topic")),
       name_(name) {}
 
-WriterBase::WriterBase(Participant& p, TopicBase& t, const Qos& publisher_qos, const Qos& writer_qos)
-    : pub_(check(dds_create_publisher(p.handle(), publisher_qos.get(), nullptr), "dds_create_publisher")),
-      writer_(check(dds_create_writer(pub_, t.handle(), writer_qos.get(), nullptr), "dds_create_writer")) {}
+WriterBase::WriterBase(Participant& p, TopicBase& t, const Qos& publisher_qos,
+                       const Qos& writer_qos)
+    : pub_(check(dds_create_publisher(p.handle(), publisher_qos.get(), nullptr),
+                 "dds_create_publisher")),
+      writer_(check(dds_create_writer(pub_, t.handle(), writer_qos.get(), nullptr),
+                    "dds_create_writer")) {}
 
 bool WriterBase::write_raw(const void* sample) {
   last_rc_ = dds_write(writer_, sample);
@@ -130,15 +138,19 @@ dds_instance_handle_t WriterBase::instance_handle() const {
   return h;
 }
 
-ReaderBase::ReaderBase(Participant& p, TopicBase& t, const Qos& subscriber_qos, const Qos& reader_qos)
-    : sub_(check(dds_create_subscriber(p.handle(), subscriber_qos.get(), nullptr), "dds_create_subscriber")),
-      reader_(check(dds_create_reader(sub_, t.handle(), reader_qos.get(), nullptr), "dds_create_reader")),
+ReaderBase::ReaderBase(Participant& p, TopicBase& t, const Qos& subscriber_qos,
+                       const Qos& reader_qos)
+    : sub_(check(dds_create_subscriber(p.handle(), subscriber_qos.get(), nullptr),
+                 "dds_create_subscriber")),
+      reader_(check(dds_create_reader(sub_, t.handle(), reader_qos.get(), nullptr),
+                    "dds_create_reader")),
       waitset_(check(dds_create_waitset(p.handle()), "dds_create_waitset")),
-      readcond_(check(dds_create_readcondition(reader_, DDS_ANY_STATE), "dds_create_readcondition")) {
+      readcond_(
+          check(dds_create_readcondition(reader_, DDS_ANY_STATE), "dds_create_readcondition")) {
   check(dds_waitset_attach(waitset_, readcond_, reader_), "dds_waitset_attach");
-  check(dds_set_status_mask(reader_, DDS_LIVELINESS_CHANGED_STATUS | DDS_SUBSCRIPTION_MATCHED_STATUS |
-                                         DDS_SAMPLE_LOST_STATUS | DDS_SAMPLE_REJECTED_STATUS |
-                                         DDS_DATA_AVAILABLE_STATUS),
+  check(dds_set_status_mask(reader_, DDS_LIVELINESS_CHANGED_STATUS |
+                                         DDS_SUBSCRIPTION_MATCHED_STATUS | DDS_SAMPLE_LOST_STATUS |
+                                         DDS_SAMPLE_REJECTED_STATUS | DDS_DATA_AVAILABLE_STATUS),
         "dds_set_status_mask");
 }
 

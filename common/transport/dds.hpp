@@ -34,7 +34,9 @@ class DdsError : public std::runtime_error {
 /// Throws DdsError naming `what` when rc < 0; returns rc otherwise.
 dds_return_t check(dds_return_t rc, const char* what);
 
-inline dds_duration_t to_dds(std::chrono::nanoseconds d) { return static_cast<dds_duration_t>(d.count()); }
+inline dds_duration_t to_dds(std::chrono::nanoseconds d) {
+  return static_cast<dds_duration_t>(d.count());
+}
 
 /// A QoS under construction; owns its dds_qos_t.
 class Qos {
@@ -63,10 +65,10 @@ class Qos {
 /// loopback with unicast discovery (no multicast needed). With CYCLONEDDS_URI set, that file
 /// wins and nothing is generated.
 struct NetworkConfig {
-  std::vector<std::string> peers;  ///< Unicast discovery peers (host names or addresses).
-  std::string interface;           ///< Network interface name or address; empty = loopback.
-  int max_participant_index = 120; ///< Raised from Cyclone's 9: >10 processes per host.
-  bool loopback_default = true;    ///< With no peers/interface: lo + peer 127.0.0.1.
+  std::vector<std::string> peers;   ///< Unicast discovery peers (host names or addresses).
+  std::string interface;            ///< Network interface name or address; empty = loopback.
+  int max_participant_index = 120;  ///< Raised from Cyclone's 9: >10 processes per host.
+  bool loopback_default = true;     ///< With no peers/interface: lo + peer 127.0.0.1.
 };
 
 /// The Cyclone XML config that `net` implies (empty when CYCLONEDDS_URI decides).
@@ -90,7 +92,8 @@ class Participant {
 /// A topic of an idlc-generated type T; `desc` is T's descriptor (T_desc).
 class TopicBase {
  public:
-  TopicBase(Participant& p, const std::string& name, const dds_topic_descriptor_t* desc, const Qos& qos);
+  TopicBase(Participant& p, const std::string& name, const dds_topic_descriptor_t* desc,
+            const Qos& qos);
   dds_entity_t handle() const { return topic_; }
   const std::string& name() const { return name_; }
 
@@ -159,7 +162,8 @@ class Reader : public ReaderBase {
  public:
   using ReaderBase::ReaderBase;
   int take(int max, const std::function<void(const T&, const SampleMeta&)>& fn) {
-    return take_raw(max, [&](const void* p, const SampleMeta& m) { fn(*static_cast<const T*>(p), m); });
+    return take_raw(max,
+                    [&](const void* p, const SampleMeta& m) { fn(*static_cast<const T*>(p), m); });
   }
 };
 

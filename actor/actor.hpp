@@ -1,0 +1,33 @@
+#pragma once
+/// buckrl-actor: K converter environments on the batched simulator, acting epsilon-greedily
+/// with the newest weights from the learner, streaming n-step transitions with initial
+/// priorities from its own network copy, and publishing its statistics.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "service/process.hpp"
+
+namespace buckrl::actor {
+
+struct ActorOptions {
+  service::ServiceOptions service;
+  int actor_index = 0;  ///< i in [0, num_actors): its epsilon and seeds depend on it.
+  int num_actors = 1;
+  std::optional<double> epsilon;  ///< Fixed epsilon; else Ape-X base^(1 + 7 i / (N - 1)).
+  double epsilon_base = 0.4;
+  std::optional<int> num_envs;      ///< Override of env.num_envs.
+  int batch_transitions = 256;      ///< Transitions per published batch.
+  std::uint64_t max_env_steps = 0;  ///< Stop after this many steps (0 = until stopped).
+  double stats_period_s = 0.5;
+  bool quiet = false;
+};
+
+/// Ape-X per-actor exploration: base^(1 + 7 i / (N - 1)), base^1 for a single actor.
+double apex_epsilon(double base, int index, int count);
+
+/// Runs until stopped (SIGINT/SIGTERM) or max_env_steps; returns the exit code.
+int run_actor(const ActorOptions& options);
+
+}  // namespace buckrl::actor

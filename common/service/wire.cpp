@@ -1,0 +1,190 @@
+#include "service/wire.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstring>
+
+namespace buckrl::service {
+
+void copy_string(char* dst, std::size_t cap, const std::string& s) {
+  const std::size_t n = std::min(cap - 1, s.size());
+  std::memcpy(dst, s.data(), n);
+  dst[n] = '\0';
+}
+
+namespace {
+template <class Seq, class T>
+void point(Seq& seq, std::vector<T>& v) {
+  seq._buffer = v.empty() ? nullptr : reinterpret_cast<decltype(seq._buffer)>(v.data());
+  seq._length = static_cast<uint32_t>(v.size());
+  seq._maximum = static_cast<uint32_t>(v.size());
+  seq._release = false;
+}
+template <class Seq>
+bool all_finite(const Seq& s) {
+  for (uint32_t i = 0; i < s._length; ++i)
+    if (!std::isfinite(s._buffer[i])) return false;
+  return true;
+}
+}  // namespace
+
+void to_msg(const rl::Architecture& a, buckrl_msg_Architecture& m, std::vector<int32_t>& hidden) {
+  m.kind = static_cast<uint32_t>(a.kind);
+  m.obs_dim = a.obs_dim;
+  m.num_actions = a.num_actions;
+  m.action_dim = a.action_dim;
+  hidden.assign(a.hidden.begin(), a.hidden.end());
+  point(m.hidden, hidden);
+}
+
+rl::Architecture from_msg(const buckrl_msg_Architecture& m) {
+  rl::Architecture a;
+  a.kind = static_cast<rl::CriticKind>(m.kind);
+  a.obs_dim = m.obs_dim;
+  a.num_actions = m.num_actions;
+  a.action_dim = m.action_dim;
+  a.hidden.assign(m.hidden._buffer, m.hidden._buffer + m.hidden._length);
+  return a;
+}
+
+BatchBuilder::BatchBuilder(int obs_dim, std::size_t capacity) : dim_(obs_dim), capacity_(capacity) {
+  obs_.reserve(capacity * obs_dim);
+  next_.reserve(capacity * obs_dim);
+  for (auto* v : {&reward_, &discount_, &priority_}) v->reserve(capacity);
+  action_.reserve(capacity);
+  flags_.reserve(capacity);
+  plant_index_.reserve(capacity);
+  plants_.reserve(capacity);
+}
+
+void BatchBuilder::clear() {
+  obs_.clear();
+  next_.clear();
+  reward_.clear();
+  discount_.clear();
+  priority_.clear();
+  action_.clear();
+  flags_.clear();
+  plant_index_.clear();
+  plants_.clear();
+}
+
+std::uint16_t BatchBuilder::add_plant(const sim::PlantDraw& d) {
+  const double r = d.plant.load_resistance_ohm;
+  plants_.push_back({d.plant.vin_v, d.plant.inductance_h, d.plant.capacitance_f,
+                     std::isfinite(r) ? r : 0.0, d.p_cpl_w});
+  return static_cast<std::uint16_t>(plants_.size() - 1);
+}
+
+void BatchBuilder::add(const rl::NStepTransition& t, float priority, bool terminated,
+                       bool truncated, std::uint16_t plant_slot) {
+  obs_.insert(obs_.end(), t.obs, t.obs + dim_);
+  next_.insert(next_.end(), t.next_obs, t.next_obs + dim_);
+  action_.push_back(t.action);
+  reward_.push_back(t.reward);
+  discount_.push_back(t.discount);
+  priority_.push_back(priority);
+  flags_.push_back(static_cast<std::uint8_t>((terminated ? 1 : 0) | (truncated ? 2 : 0)));
+  plant_index_.push_back(plant_slot);
+}
+
+void BatchBuilder::view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id,
+                        const std::string& run_id, std::uint64_t seq,
+                        std::uint64_t weights_version) {
+  m.actor_id = actor_id;
+  copy_string(m.run_id, sizeof m.run_id, run_id);
+  m.seq = seq;
+  m.weights_version = weights_version;
+  m.obs_dim = static_cast<uint32_t>(dim_);
+  point(m.obs, obs_);
+  point(m.next_obs, next_);
+  point(m.action, action_);
+  point(m.reward, reward_);
+  point(m.discount, discount_);
+  point(m.flags, flags_);
+  point(m.priority, priority_);
+  point(m.plant_index, plant_index_);
+  point(m.plants, plants_);
+}
+
+std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
+                           int obs_dim, int num_actions, std::size_t max_count) {
+  if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
+  if (m.obs_dim != static_cast<uint32_t>(obs_dim))
+    return fmt::format("obs_dim {} differs from the learner's {}", m.obs_dim, obs_dim);
+  const std::size_t n = m.action._length;
+  if (n == 0) return "empty batch";
+  if (n > max_count) return fmt::format("{} transitions exceed the limit {}", n, max_count);
+  const std::size_t d = obs_dim;
+  if (m.obs._length != n * d || m.next_obs._length != n * d || m.reward._length != n ||
+      m.discount._length != n || m.flags._length != n || m.priority._length != n ||
+      m.plant_index._length != n)
+    return "field lengths disagree with the transition count";
+  if (!all_finite(m.obs) || !all_finite(m.next_obs) || !all_finite(m.reward))
+    return "non-finite observation or reward";
+  for (std::size_t i = 0; i < n; ++i) {
+    if (m.action._buffer[i] < 0 || m.action._buffer[i] >= num_actions)
+      return fmt::format("action {} out of range [0, {})", m.action._buffer[i], num_actions);
+    const float g = m.discount._buffer[i];
+    if (!(g >= 0.0f && g <= 1.0f)) return fmt::format("discount {} outside [0, 1]", g);
+    const float p = m.priority._buffer[i];
+    if (!std::isfinite(p) || p < 0.0f)
+      return fmt::format("priority {} is NaN, infinite or negative", p);
+    if (m.plant_index._buffer[i] >= m.plants._length) return "plant index out of range";
+  }
+  return {};
+}
+
+std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, rl::PrioritizedReplay& replay) {
+  const std::size_t n = m.action._length, d = m.obs_dim;
+  std::size_t inserted = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    rl::TransitionView t{{m.obs._buffer + i * d, d},
+                         m.action._buffer[i],
+                         m.reward._buffer[i],
+                         m.discount._buffer[i],
+                         {m.next_obs._buffer + i * d, d}};
+    if (replay.insert(t, m.priority._buffer[i]).ok) ++inserted;
+  }
+  return inserted;
+}
+
+void WeightsView::view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t version,
+                       buckrl_msg_Weights& m) {
+  copy_string(m.run_id, sizeof m.run_id, run_id);
+  m.version = version;
+  m.target_version = dqn.target_version();
+  m.updates = dqn.updates();
+  to_msg(dqn.online().arch(), m.arch, hidden_);
+  auto& on = const_cast<rl::Vector&>(dqn.online().params());
+  auto& tg = const_cast<rl::Vector&>(dqn.target().params());
+  m.online._buffer = on.data();
+  m.online._length = m.online._maximum = static_cast<uint32_t>(on.size());
+  m.online._release = false;
+  m.target._buffer = tg.data();
+  m.target._length = m.target._maximum = static_cast<uint32_t>(tg.size());
+  m.target._release = false;
+}
+
+std::string validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
+                             const rl::Architecture& arch) {
+  if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
+  const rl::Architecture got = from_msg(m.arch);
+  if (!(got == arch))
+    return fmt::format("architecture [{}] differs from this process's [{}]", got.describe(),
+                       arch.describe());
+  if (m.online._length != m.target._length) return "online and target sizes differ";
+  if (!all_finite(m.online) || !all_finite(m.target)) return "non-finite weights";
+  return {};
+}
+
+void load_weights(const buckrl_msg_Weights& m, rl::Critic& online, rl::Critic* target) {
+  if (m.online._length != online.num_params())
+    throw std::runtime_error(fmt::format("weights hold {} parameters, the critic {}",
+                                         m.online._length, online.num_params()));
+  online.params() = Eigen::Map<const rl::Vector>(m.online._buffer, m.online._length);
+  if (target) target->params() = Eigen::Map<const rl::Vector>(m.target._buffer, m.target._length);
+}
+
+}  // namespace buckrl::service

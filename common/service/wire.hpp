@@ -1,0 +1,75 @@
+#pragma once
+/// Between the learning core and the DDS messages: building batches and weights samples that
+/// view buckrl's own buffers (no copy before serialization), and validating what arrives.
+/// Everything that comes off the wire is checked before it touches the replay or a network:
+/// sizes, NaN/inf, action range, discount range, priorities, run id and architecture.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "buckrl.h"
+#include "rl/critic.hpp"
+#include "rl/dqn.hpp"
+#include "rl/nstep.hpp"
+#include "rl/replay.hpp"
+#include "sim/plant_sampler.hpp"
+
+namespace buckrl::service {
+
+void to_msg(const rl::Architecture& a, buckrl_msg_Architecture& m,
+            std::vector<int32_t>& hidden_storage);
+rl::Architecture from_msg(const buckrl_msg_Architecture& m);
+
+/// Accumulates an actor's transitions; `view()` fills a TransitionBatch whose sequences point
+/// into this builder (valid until the next add/clear). Capacity is reserved up front.
+class BatchBuilder {
+ public:
+  BatchBuilder(int obs_dim, std::size_t capacity);
+  std::size_t size() const { return action_.size(); }
+  bool full() const { return size() >= capacity_; }
+  void clear();
+  /// `plant_slot` indexes plants added with add_plant.
+  void add(const rl::NStepTransition& t, float priority, bool terminated, bool truncated,
+           std::uint16_t plant_slot);
+  std::uint16_t add_plant(const sim::PlantDraw& d);
+  void view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id, const std::string& run_id,
+            std::uint64_t seq, std::uint64_t weights_version);
+
+ private:
+  int dim_;
+  std::size_t capacity_;
+  std::vector<float> obs_, next_, reward_, discount_, priority_;
+  std::vector<std::int32_t> action_;
+  std::vector<std::uint8_t> flags_;
+  std::vector<std::uint16_t> plant_index_;
+  std::vector<buckrl_msg_PlantDraw> plants_;
+};
+
+/// Why `m` must be refused, or empty. `num_actions`/`obs_dim` are the learner's.
+std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
+                           int obs_dim, int num_actions, std::size_t max_count = 1 << 16);
+
+/// Inserts every transition of a validated batch; returns how many were inserted.
+std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, rl::PrioritizedReplay& replay);
+
+/// A Weights sample viewing `dqn`'s parameters.
+class WeightsView {
+ public:
+  void view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t version,
+            buckrl_msg_Weights& m);
+
+ private:
+  std::vector<int32_t> hidden_;
+};
+
+/// Why weights `m` cannot be used by a critic of `arch` on run `run_id`, or empty.
+std::string validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
+                             const rl::Architecture& arch);
+
+/// Copies validated weights into `online` (and `target` if non-null).
+void load_weights(const buckrl_msg_Weights& m, rl::Critic& online, rl::Critic* target);
+
+void copy_string(char* dst, std::size_t cap, const std::string& s);
+
+}  // namespace buckrl::service

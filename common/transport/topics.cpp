@@ -1,0 +1,40 @@
+#include "transport/topics.hpp"
+
+#include <chrono>
+
+namespace buckrl::transport {
+
+using namespace std::chrono_literals;
+
+std::string run_partition(const std::string& run_id) { return "buckrl." + run_id; }
+
+std::string validate_run_id(const std::string& run_id) {
+  if (run_id.empty() || run_id.size() > 63) return "run id must have 1 to 63 characters";
+  for (char c : run_id)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
+      return "run id may hold only letters, digits, '_', '-' and '.'";
+  return {};
+}
+
+template <>
+void topic_qos<buckrl_msg_Weights>(Qos& q) {
+  q.reliable(1s).transient_local().keep_last(1);
+}
+template <>
+void topic_qos<buckrl_msg_TransitionBatch>(Qos& q) {
+  q.reliable(100ms).volatile_durability().keep_last(32);
+}
+template <>
+void topic_qos<buckrl_msg_ActorStats>(Qos& q) {
+  q.reliable(100ms).volatile_durability().keep_last(1).liveliness_automatic(1s);
+}
+template <>
+void topic_qos<buckrl_msg_LearnerStats>(Qos& q) {
+  q.reliable(100ms).volatile_durability().keep_last(1).liveliness_automatic(1s);
+}
+template <>
+void topic_qos<buckrl_msg_EvalResult>(Qos& q) {
+  q.reliable(1s).transient_local().keep_last(8);
+}
+
+}  // namespace buckrl::transport

@@ -1,0 +1,301 @@
+#include "learner/learner.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+
+#include "config/run_config.hpp"
+#include "config/toml_reader.hpp"
+#include "control/pi.hpp"
+#include "eval/metrics.hpp"
+#include "eval/report.hpp"
+#include "eval/runner.hpp"
+#include "rl/checkpoint.hpp"
+#include "rl/dqn.hpp"
+#include "rl/policy.hpp"
+#include "rl/replay.hpp"
+#include "service/config_io.hpp"
+#include "service/wire.hpp"
+#include "train/trainer.hpp"
+#include "transport/topics.hpp"
+
+namespace buckrl::learner {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct ActorInfo {
+  std::string host;
+  std::int32_t pid = 0;
+  bool alive = false;
+  std::uint64_t next_seq = 0;
+  std::uint64_t dropped = 0;
+  std::uint64_t rejected = 0;
+  std::uint64_t batches = 0;
+  std::uint64_t acting_version = 0;
+  dds_instance_handle_t stats_writer = 0;
+};
+
+}  // namespace
+
+int run_learner(const LearnerOptions& o) {
+  const config::RunConfig c = service::load_config(o.service.config, o.service.sets);
+  const std::string& run_id = o.service.run_id;
+  if (auto e = transport::validate_run_id(run_id); !e.empty())
+    throw config::ConfigError("--run-id: " + e);
+  const std::uint64_t max_inserted = o.max_inserted ? o.max_inserted : c.train.total_env_steps;
+  const double time_limit = o.time_limit_s >= 0 ? o.time_limit_s : c.train.time_limit_s;
+  fs::create_directories(o.run_dir);
+  const std::string resolved = config::to_toml(c);
+  { std::ofstream(fs::path(o.run_dir) / "config.toml") << resolved; }
+
+  const rl::ActionSpace actions(c.actions);
+  const rl::Architecture arch = config::architecture(c);
+  rl::Dqn dqn(c.dqn, rl::make_critic(arch, actions.features(), c.seed));
+  rl::PrioritizedReplay replay(c.replay, arch.obs_dim, c.seed + 7777);
+  std::uint64_t resumed_steps = 0;
+  if (!o.resume.empty()) resumed_steps = rl::load_checkpoint(o.resume, dqn, &replay).env_steps;
+
+  transport::Participant pp(o.service.domain, o.service.net, "buckrl-learner");
+  transport::Topic<buckrl_msg_TransitionBatch> t_batch(pp);
+  transport::Topic<buckrl_msg_Weights> t_weights(pp);
+  transport::Topic<buckrl_msg_ActorStats> t_astats(pp);
+  transport::Topic<buckrl_msg_LearnerStats> t_lstats(pp);
+  transport::Topic<buckrl_msg_EvalResult> t_eval(pp);
+  auto r_batch = transport::make_reader(pp, t_batch, run_id);
+  auto r_astats = transport::make_reader(pp, t_astats, run_id);
+  auto w_weights = transport::make_writer(pp, t_weights, run_id);
+  auto w_lstats = transport::make_writer(pp, t_lstats, run_id);
+  auto w_eval = transport::make_writer(pp, t_eval, run_id);
+
+  service::WeightsView wview;
+  buckrl_msg_Weights wmsg{};
+  std::uint64_t version = 0;
+  auto publish_weights = [&] {
+    wview.view(dqn, run_id, ++version, wmsg);
+    w_weights.write(wmsg);
+  };
+  publish_weights();
+
+  std::map<std::int32_t, ActorInfo> actors;
+  std::uint64_t inserted = 0, rejected = 0, dropped = 0;
+  double owed = 0.0, loss_sum = 0.0, q_sum = 0.0;
+  long loss_n = 0;
+  rl::Batch batch;
+  rl::Vector td;
+  const auto t0 = Clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+
+  std::vector<eval::Scenario> validation;
+  for (const auto& name : c.train.validation_scenarios)
+    validation.push_back(eval::load_scenario(name));
+  const eval::Scenario paper900 = eval::load_scenario("paper-900w");
+  double best_score = std::numeric_limits<double>::infinity();
+  std::uint64_t last_validate = 0, last_ckpt = dqn.updates();
+  const fs::path ckpt = fs::path(o.run_dir) / "policy.ckpt",
+                 best = fs::path(o.run_dir) / "best.ckpt";
+  auto meta = [&] {
+    rl::CheckpointMeta m;
+    m.env_steps = resumed_steps + inserted;
+    m.config_toml = resolved;
+    return m;
+  };
+  auto save = [&] {
+    rl::save_checkpoint(ckpt.string(), dqn, meta(), c.train.checkpoint_replay ? &replay : nullptr);
+  };
+  auto validate = [&] {
+    rl::DqnPolicy policy(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
+                         dqn.online().clone());
+    const double score = train::validation_score(validation, policy);
+    if (score < best_score) {
+      best_score = score;
+      rl::save_checkpoint(best.string(), dqn, meta(), nullptr);
+    }
+  };
+  auto evaluate = [&] {
+    rl::DqnPolicy policy(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
+                         dqn.online().clone());
+    control::DoubleLoopPi pi(paper900.pi);
+    sim::SimulatorOptions so;
+    so.integrator = sim::IntegratorKind::kRk4;
+    so.observe_per_segment = 1;
+    std::vector<eval::Evaluated> res(2);
+    res[0].run = eval::run_scenario(paper900, policy, so);
+    res[1].run = eval::run_scenario(paper900, pi, so);
+    for (auto& r : res) r.metrics = eval::compute_metrics(paper900, r.run);
+    const std::string json = eval::to_json(paper900, res).dump();
+    buckrl_msg_EvalResult e{};
+    service::copy_string(e.run_id, sizeof e.run_id, run_id);
+    e.weights_version = version;
+    e.updates = dqn.updates();
+    service::copy_string(e.scenario, sizeof e.scenario, paper900.name);
+    e.json = const_cast<char*>(json.c_str());
+    w_eval.write(e);
+    if (!o.quiet) {
+      const auto& ev = res[0].metrics.events;
+      if (ev.size() > 1 && ev[1].reached)
+        fmt::print(stderr,
+                   "buckrl-learner: eval v{} paper-900w: 300->900 W peak {:.2f} V, IAE {:.2f} mVs "
+                   "(PI {:.2f} V)\n",
+                   version, ev[1].peak_deviation_v, ev[1].iae_v_s * 1e3,
+                   res[1].metrics.events[1].peak_deviation_v);
+      else
+        fmt::print(stderr, "buckrl-learner: eval v{} paper-900w: {}\n", version,
+                   eval::to_string(res[0].run.status));
+    }
+  };
+
+  const std::string host = service::host_name();
+  auto last_stats = Clock::now(), last_eval = Clock::now();
+  std::uint64_t upd_at_stats = dqn.updates(), ins_at_stats = 0;
+  auto publish_stats = [&](double dt) {
+    buckrl_msg_LearnerStats s{};
+    service::copy_string(s.run_id, sizeof s.run_id, run_id);
+    service::copy_string(s.host, sizeof s.host, host);
+    s.pid = static_cast<int32_t>(::getpid());
+    s.updates = dqn.updates();
+    s.inserted = inserted;
+    s.replay_size = replay.size();
+    s.updates_per_s = dt > 0 ? (dqn.updates() - upd_at_stats) / dt : 0.0;
+    s.inserts_per_s = dt > 0 ? (inserted - ins_at_stats) / dt : 0.0;
+    s.loss = loss_n ? loss_sum / loss_n : 0.0;
+    s.mean_q = loss_n ? q_sum / loss_n : 0.0;
+    s.weights_version = version;
+    s.rejected = rejected;
+    s.dropped = dropped;
+    std::uint32_t alive = 0;
+    for (const auto& [id, a] : actors) alive += a.alive;
+    s.actors_alive = alive;
+    w_lstats.write(s);
+    upd_at_stats = dqn.updates();
+    ins_at_stats = inserted;
+    loss_sum = q_sum = 0.0;
+    loss_n = 0;
+  };
+
+  if (!o.quiet)
+    fmt::print(stderr,
+               "buckrl-learner: run {} domain {}, {} [{}], replay {} , stop after {} transitions, "
+               "pid {}\n",
+               run_id, o.service.domain, o.run_dir, arch.describe(), c.replay.capacity,
+               max_inserted, ::getpid());
+  while (!service::stop_flag().load()) {
+    if (inserted >= max_inserted) break;
+    if (time_limit > 0 && elapsed() > time_limit) break;
+    const bool can_train =
+        replay.size() >= std::max<std::uint64_t>(c.train.min_replay, 1) && owed >= 1.0;
+    if (!can_train) r_batch->wait(20ms);
+    // Rate limiter (Reverb's samples-per-insert with an error buffer): when training lags the
+    // inserts by more than the buffer, stop taking batches; the reader's keep-last history then
+    // drops the oldest, counted as sequence gaps, and the actors throttle on LearnerStats.
+    const bool ingest = owed < o.max_owed_updates;
+    // Ingest: validate every sample before it touches the replay.
+    if (ingest)
+      r_batch->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
+        if (!m.valid) return;
+        ActorInfo& a = actors[b.actor_id];
+        const std::string why = service::validate_batch(b, run_id, arch.obs_dim, arch.num_actions);
+        if (!why.empty()) {
+          ++rejected;
+          if (a.rejected++ == 0)
+            fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: {}\n", b.actor_id,
+                       why);
+          return;
+        }
+        if (b.seq > a.next_seq) {  // keep-last dropped batches on the way: count, carry on
+          a.dropped += b.seq - a.next_seq;
+          dropped += b.seq - a.next_seq;
+        }
+        a.next_seq = b.seq + 1;
+        a.acting_version = b.weights_version;
+        ++a.batches;
+        const std::size_t n = service::insert_batch(b, replay);
+        inserted += n;
+        owed += n * c.train.updates_per_insert;
+      });
+    if (replay.size() < c.train.min_replay) owed = 0.0;
+    // Train under the rate limiter: only what the inserts paid for.
+    for (int k = 0; k < o.max_updates_per_round && owed >= 1.0 &&
+                    replay.size() >= std::max<std::uint64_t>(c.train.min_replay, 1);
+         ++k) {
+      owed -= 1.0;
+      replay.sample(c.train.batch_size, replay.beta(dqn.updates()), batch);
+      const rl::UpdateStats u = dqn.update(batch, td);
+      replay.update_priorities(batch.index, {td.data(), static_cast<std::size_t>(td.size())});
+      loss_sum += u.loss;
+      q_sum += u.mean_q;
+      ++loss_n;
+      if (dqn.updates() % static_cast<std::uint64_t>(o.publish_every_updates) == 0)
+        publish_weights();
+      if (c.train.validate_every_updates && !validation.empty() &&
+          dqn.updates() - last_validate >= c.train.validate_every_updates) {
+        validate();
+        last_validate = dqn.updates();
+      }
+      if (c.train.checkpoint_every_updates &&
+          dqn.updates() - last_ckpt >= c.train.checkpoint_every_updates) {
+        save();
+        last_ckpt = dqn.updates();
+      }
+    }
+    // Liveness: the stats topic's automatic liveliness tells when an actor's process is gone.
+    r_astats->take(16, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
+      if (m.valid) {
+        ActorInfo& a = actors[s.actor_id];
+        if (!a.alive && !o.quiet)
+          fmt::print(stderr, "buckrl-learner: actor {} on {} (pid {}) joined\n", s.actor_id, s.host,
+                     s.pid);
+        a.alive = true;
+        a.host = s.host;
+        a.pid = s.pid;
+        a.stats_writer = m.publication_handle;
+        return;
+      }
+      if (m.instance_state == DDS_IST_ALIVE) return;
+      for (auto& [id, a] : actors)
+        if (a.alive && a.stats_writer == m.publication_handle) {
+          a.alive = false;
+          fmt::print(stderr,
+                     "buckrl-learner: actor {} on {} (pid {}) is gone (liveliness lost); training "
+                     "continues\n",
+                     id, a.host, a.pid);
+        }
+    });
+    const auto now = Clock::now();
+    const double dt = std::chrono::duration<double>(now - last_stats).count();
+    if (dt >= o.stats_period_s) {
+      publish_stats(dt);
+      last_stats = now;
+    }
+    if (o.eval_every_s > 0 &&
+        std::chrono::duration<double>(now - last_eval).count() >= o.eval_every_s) {
+      evaluate();
+      last_eval = now;
+    }
+  }
+  publish_weights();
+  save();
+  if (!validation.empty() && dqn.updates() > 0) validate();
+  if (!fs::exists(best)) fs::copy_file(ckpt, best, fs::copy_options::overwrite_existing);
+  publish_stats(std::chrono::duration<double>(Clock::now() - last_stats).count());
+  if (!o.quiet) {
+    fmt::print(stderr,
+               "buckrl-learner: stopped: {} transitions in, {} updates, {} rejected, {} dropped, "
+               "{:.1f} s; {}\n",
+               inserted, dqn.updates(), rejected, dropped, elapsed(), best.string());
+    for (const auto& [id, a] : actors)
+      fmt::print(stderr, "  actor {} on {} pid {}: {} batches, {} dropped, {} rejected, {}\n", id,
+                 a.host, a.pid, a.batches, a.dropped, a.rejected, a.alive ? "alive" : "gone");
+  }
+  return 0;
+}
+
+}  // namespace buckrl::learner

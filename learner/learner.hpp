@@ -1,0 +1,31 @@
+#pragma once
+/// buckrl-learner: holds the prioritized replay and the DQN; validates and ingests transition
+/// batches from any number of actors, trains under a samples-per-insert rate limiter, and
+/// broadcasts online and target weights; reports statistics, actor liveness, periodic
+/// evaluations; checkpoints periodically and on SIGINT/SIGTERM.
+
+#include <cstdint>
+#include <string>
+
+#include "service/process.hpp"
+
+namespace buckrl::learner {
+
+struct LearnerOptions {
+  service::ServiceOptions service;
+  std::string run_dir = "runs/learner";
+  std::uint64_t max_inserted =
+      0;                       ///< Stop after this many transitions (0 = train.total_env_steps).
+  double time_limit_s = -1.0;  ///< Wall-clock stop (< 0 = train.time_limit_s; 0 = none).
+  int publish_every_updates = 50;  ///< Online weights every K updates.
+  int max_updates_per_round = 32;  ///< Updates between two ingest rounds (keeps ingest responsive).
+  double max_owed_updates = 2000;  ///< Rate-limiter error buffer: pause ingest beyond this debt.
+  double stats_period_s = 0.5;
+  double eval_every_s = 20.0;  ///< Greedy evaluation on paper-900w beside the PI (0 = off).
+  std::string resume;
+  bool quiet = false;
+};
+
+int run_learner(const LearnerOptions& options);
+
+}  // namespace buckrl::learner

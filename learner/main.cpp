@@ -1,0 +1,35 @@
+// buckrl-learner: the learner process of a distributed training run.
+#include <CLI/CLI.hpp>
+
+#include "learner/learner.hpp"
+#include "service/cli.hpp"
+
+int main(int argc, char** argv) {
+  using namespace buckrl;
+  CLI::App app{
+      "buckrl-learner: prioritized replay and DQN; ingests actors' transitions, broadcasts "
+      "weights"};
+  learner::LearnerOptions o;
+  service::add_service_options(app, o.service);
+  app.add_option("--run-dir", o.run_dir, "checkpoints, config and logs")->capture_default_str();
+  app.add_option("--max-transitions", o.max_inserted,
+                 "stop after this many transitions (default: train.total_env_steps)");
+  app.add_option("--time-limit", o.time_limit_s,
+                 "stop after this many seconds (default: train.time_limit_s)");
+  app.add_option("--publish-every", o.publish_every_updates,
+                 "publish online weights every K updates")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--eval-every", o.eval_every_s,
+                 "seconds between evaluations on paper-900w (0 = off)")
+      ->capture_default_str();
+  app.add_option("--resume", o.resume, "resume from a checkpoint");
+  app.add_flag("-q,--quiet", o.quiet, "no log lines");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  service::install_signal_handlers();
+  return service::run_guarded("buckrl-learner", [&] { return learner::run_learner(o); });
+}

@@ -1,0 +1,26 @@
+#pragma once
+/// `buckrl train`: one learner and N actor processes on this host, one progress display from
+/// their DDS statistics, Ctrl-C forwarded, and the evaluation against the PI at the end.
+
+#include <string>
+#include <vector>
+
+#include "service/process.hpp"
+
+namespace buckrl::tools {
+
+struct LaunchOptions {
+  service::ServiceOptions service;
+  int num_actors = 2;
+  std::string run_dir;
+  bool evaluate = true;
+  bool quiet = false;
+  double time_limit_s = 0.0;  ///< 0 = train.time_limit_s / total_env_steps decide.
+};
+
+int launch_training(const LaunchOptions& o);
+
+/// Directory of the running executable (where buckrl-learner and buckrl-actor are built).
+std::string executable_dir();
+
+}  // namespace buckrl::tools
