@@ -20,6 +20,7 @@
 #include "service/config_io.hpp"
 #include "sim/plant_sampler.hpp"
 #include "tools/launcher.hpp"
+#include "tools/monitor.hpp"
 #include "train/policy_io.hpp"
 #include "train/trainer.hpp"
 #include "transport/dds.hpp"
@@ -263,6 +264,24 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   pl->add_flag("--json", pa.json, "JSON on stdout");
 
+  tools::MonitorOptions mo;
+  CLI::App* mon =
+      app.add_subcommand("monitor", "watch a running run: topics | echo TOPIC | hz TOPIC | stats");
+  mon->add_option("command", mo.command, "topics, echo, hz or stats")->required();
+  mon->add_option("topic", mo.topic,
+                  "for echo and hz: weights, transitions, actor_stats, learner_stats, eval");
+  mon->add_option("--run-id", mo.service.run_id, "the run to attach to")->required();
+  mon->add_option("--domain", mo.service.domain, "DDS domain id")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 232));
+  mon->add_option("--peers", mo.service.net.peers, "unicast discovery peers")->delimiter(',');
+  mon->add_option("--interface", mo.service.net.interface, "network interface for DDS");
+  mon->add_option("--duration", mo.duration_s,
+                  "stop after this many seconds (topics: discovery time, default 2)");
+  mon->add_option("-n,--count", mo.count, "echo: stop after this many samples");
+  mon->add_flag("--full", mo.full, "echo: whole arrays instead of summaries");
+  mon->add_flag("--json", mo.json, "topics: JSON");
+
   TrainArgs ta;
   CLI::App* tr = app.add_subcommand("train", "train a DQN controller and score it against the PI");
   tr->add_flag("--local", ta.local,
@@ -302,6 +321,10 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*tr) return run_train(ta);
+    if (*mon) {
+      service::install_signal_handlers();
+      return tools::run_monitor(mo);
+    }
   } catch (const config::ConfigError& e) {
     fmt::print(stderr, "buckrl: {}\n", e.what());
     return kExitUsage;

@@ -1,1 +1,180 @@
+#include "tools/monitor.hpp"
 
+#include <fmt/format.h>
+
+#include <chrono>
+#include <map>
+#include <set>
+
+#include "config/toml_reader.hpp"
+#include "service/msg_json.hpp"
+#include "transport/discovery.hpp"
+#include "transport/topics.hpp"
+
+namespace buckrl::tools {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+int topics(const MonitorOptions& o, transport::Participant& pp) {
+  const double settle = o.duration_s > 0 ? o.duration_s : 2.0;
+  const transport::Discovery d =
+      transport::discover(pp, std::chrono::milliseconds(static_cast<long>(settle * 1000)));
+  const std::string part = transport::run_partition(o.service.run_id);
+  // Participants that have at least one endpoint in the run's partition belong to the run.
+  std::set<std::string> in_run;
+  for (const auto& e : d.endpoints)
+    for (const auto& p : e.partitions)
+      if (p == part) in_run.insert(e.participant_guid);
+  nlohmann::json j{{"run_id", o.service.run_id},
+                   {"domain", o.service.domain},
+                   {"participants", nlohmann::json::array()}};
+  for (const auto& p : d.participants) {
+    if (!in_run.count(p.guid)) continue;
+    nlohmann::json pj{{"guid", p.guid},
+                      {"host", p.host},
+                      {"pid", p.pid},
+                      {"process", p.process},
+                      {"name", p.name},
+                      {"publications", nlohmann::json::array()},
+                      {"subscriptions", nlohmann::json::array()}};
+    for (const auto& e : d.endpoints) {
+      if (e.participant_guid != p.guid) continue;
+      nlohmann::json ej{{"topic", e.topic}, {"type", e.type}, {"partitions", e.partitions}};
+      pj[e.is_writer ? "publications" : "subscriptions"].push_back(ej);
+    }
+    j["participants"].push_back(pj);
+  }
+  if (o.json) {
+    fmt::print("{}\n", j.dump(2));
+    return 0;
+  }
+  fmt::print("run {} on domain {}: {} participants\n", o.service.run_id, o.service.domain,
+             j["participants"].size());
+  for (const auto& p : j["participants"]) {
+    fmt::print("  {} on {} pid {} ({})\n", p["name"].get<std::string>(),
+               p["host"].get<std::string>(), p["pid"].get<std::string>(),
+               p["process"].get<std::string>());
+    for (const char* kind : {"publications", "subscriptions"})
+      for (const auto& e : p[kind])
+        fmt::print("    {} {:<22} {:<32} partition {}\n", kind[0] == 'p' ? "pub" : "sub",
+                   e["topic"].get<std::string>(), e["type"].get<std::string>(),
+                   e["partitions"].dump());
+  }
+  return 0;
+}
+
+template <class T>
+int stream(const MonitorOptions& o, transport::Participant& pp, bool hz) {
+  transport::Topic<T> topic(pp);
+  auto reader = transport::make_reader(pp, topic, o.service.run_id);
+  const auto start = Clock::now();
+  auto window = Clock::now();
+  long n = 0, total = 0;
+  std::size_t bytes = 0;
+  while (!service::stop_flag().load()) {
+    if (o.duration_s > 0 &&
+        std::chrono::duration<double>(Clock::now() - start).count() > o.duration_s)
+      break;
+    reader->wait(100ms);
+    reader->take(64, [&](const T& s, const transport::SampleMeta& m) {
+      if (!m.valid) return;
+      ++n;
+      ++total;
+      bytes += service::wire_bytes(s);
+      if (!hz) fmt::print("{}\n", service::to_json(s, o.full).dump());
+    });
+    if (!hz) std::fflush(stdout);
+    if (!hz && o.count > 0 && total >= o.count) break;
+    const double dt = std::chrono::duration<double>(Clock::now() - window).count();
+    if (hz && dt >= 1.0) {
+      fmt::print("{}: {:.1f} samples/s, {:.2f} MB/s\n", transport::TopicTraits<T>::name, n / dt,
+                 bytes / dt / 1e6);
+      std::fflush(stdout);
+      n = 0;
+      bytes = 0;
+      window = Clock::now();
+    }
+  }
+  return 0;
+}
+
+int stats(const MonitorOptions& o, transport::Participant& pp) {
+  transport::Topic<buckrl_msg_LearnerStats> tl(pp);
+  transport::Topic<buckrl_msg_ActorStats> ta(pp);
+  auto rl = transport::make_reader(pp, tl, o.service.run_id);
+  auto ra = transport::make_reader(pp, ta, o.service.run_id);
+  buckrl_msg_LearnerStats l{};
+  bool have_l = false;
+  std::map<int, buckrl_msg_ActorStats> actors;
+  std::map<int, bool> alive;
+  std::map<dds_instance_handle_t, int> writer_of;
+  const auto start = Clock::now();
+  auto last = Clock::now();
+  while (!service::stop_flag().load()) {
+    if (o.duration_s > 0 &&
+        std::chrono::duration<double>(Clock::now() - start).count() > o.duration_s)
+      break;
+    rl->wait(200ms);
+    rl->take(8, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
+      if (m.valid) l = s, have_l = true;
+    });
+    ra->take(64, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
+      if (m.valid) {
+        actors[s.actor_id] = s;
+        alive[s.actor_id] = true;
+        writer_of[m.publication_handle] = s.actor_id;
+      } else if (m.instance_state != DDS_IST_ALIVE && writer_of.count(m.publication_handle)) {
+        alive[writer_of[m.publication_handle]] = false;
+      }
+    });
+    if (Clock::now() - last < 1s) continue;
+    last = Clock::now();
+    fmt::print("--- run {} ---\n", o.service.run_id);
+    if (have_l)
+      fmt::print(
+          "learner {} pid {}: updates {} ({:.0f}/s), inserted {} ({:.0f}/s), replay {}, loss "
+          "{:.3g}, Q {:.3f}, "
+          "weights v{}, rejected {}, dropped {}, actors alive {}\n",
+          l.host, l.pid, l.updates, l.updates_per_s, l.inserted, l.inserts_per_s, l.replay_size,
+          l.loss, l.mean_q, l.weights_version, l.rejected, l.dropped, l.actors_alive);
+    else
+      fmt::print("learner: not heard yet\n");
+    for (const auto& [id, a] : actors)
+      fmt::print(
+          "actor {} {} pid {}: {}  {:.0f} steps/s, {} episodes, return {:.2f}, eps {:.3f}, weights "
+          "v{} "
+          "(stale {}), sent {}, failed {}\n",
+          id, a.host, a.pid, alive[id] ? "alive" : "DEAD ", a.env_steps_per_s, a.episodes,
+          a.mean_return, a.epsilon, a.weights_version, a.staleness, a.batches_sent,
+          a.send_failures);
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int run_monitor(const MonitorOptions& o) {
+  if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
+    throw config::ConfigError("--run-id: " + e);
+  transport::Participant pp(o.service.domain, o.service.net, "buckrl-monitor");
+  if (o.command == "topics") return topics(o, pp);
+  if (o.command == "stats") return stats(o, pp);
+  const bool hz = o.command == "hz";
+  if (o.command != "echo" && !hz)
+    throw config::ConfigError(
+        fmt::format("monitor {}: expected topics, echo, hz or stats", o.command));
+  if (o.topic == "weights") return stream<buckrl_msg_Weights>(o, pp, hz);
+  if (o.topic == "transitions") return stream<buckrl_msg_TransitionBatch>(o, pp, hz);
+  if (o.topic == "actor_stats") return stream<buckrl_msg_ActorStats>(o, pp, hz);
+  if (o.topic == "learner_stats") return stream<buckrl_msg_LearnerStats>(o, pp, hz);
+  if (o.topic == "eval") return stream<buckrl_msg_EvalResult>(o, pp, hz);
+  throw config::ConfigError(fmt::format(
+      "monitor {}: unknown topic \"{}\" (weights, transitions, actor_stats, learner_stats, eval)",
+      o.command, o.topic));
+}
+
+}  // namespace buckrl::tools

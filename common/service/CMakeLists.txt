@@ -1,3 +1,3 @@
-add_library(buckrl_service wire.cpp process.cpp config_io.cpp cli.cpp)
+add_library(buckrl_service wire.cpp process.cpp config_io.cpp cli.cpp msg_json.cpp)
 target_include_directories(buckrl_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(buckrl_service PUBLIC buckrl_transport buckrl_rl buckrl_train CLI11::CLI11 fmt::fmt)
+target_link_libraries(buckrl_service PUBLIC buckrl_transport buckrl_rl buckrl_train CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)

@@ -1,3 +1,3 @@
-add_library(buckrl_transport dds.cpp topics.cpp)
+add_library(buckrl_transport dds.cpp topics.cpp discovery.cpp)
 target_include_directories(buckrl_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(buckrl_transport PUBLIC buckrl_idl CycloneDDS::ddsc fmt::fmt)

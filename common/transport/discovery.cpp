@@ -1,0 +1,98 @@
+#include "transport/discovery.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <thread>
+
+namespace buckrl::transport {
+
+namespace {
+
+std::string guid_text(const dds_guid_t& g) {
+  std::string s;
+  for (int i = 0; i < 16; ++i) s += fmt::format("{:02x}", g.v[i]);
+  return s;
+}
+
+std::string prop(const dds_qos_t* q, const char* name) {
+  char* v = nullptr;
+  if (!q || !dds_qget_prop(q, name, &v) || !v) return {};
+  std::string s(v);
+  dds_free(v);
+  return s;
+}
+
+template <class Fn>
+void take_all(dds_entity_t reader, Fn&& fn) {
+  void* buf[64];
+  dds_sample_info_t info[64];
+  for (;;) {
+    for (auto& b : buf) b = nullptr;
+    const dds_return_t n = dds_take(reader, buf, info, 64, 64);
+    check(n, "dds_take (builtin topic)");
+    for (dds_return_t i = 0; i < n; ++i)
+      if (info[i].valid_data && info[i].instance_state == DDS_IST_ALIVE) fn(buf[i]);
+    if (n > 0) check(dds_return_loan(reader, buf, n), "dds_return_loan (builtin topic)");
+    if (n < 64) break;
+  }
+}
+
+}  // namespace
+
+Discovery discover(Participant& p, std::chrono::milliseconds settle) {
+  const dds_entity_t rp =
+      check(dds_create_reader(p.handle(), DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
+            "dds_create_reader (DCPSParticipant)");
+  const dds_entity_t rw =
+      check(dds_create_reader(p.handle(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr),
+            "dds_create_reader (DCPSPublication)");
+  const dds_entity_t rr =
+      check(dds_create_reader(p.handle(), DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr),
+            "dds_create_reader (DCPSSubscription)");
+  std::this_thread::sleep_for(settle);
+  Discovery d;
+  take_all(rp, [&](void* s) {
+    const auto* x = static_cast<const dds_builtintopic_participant_t*>(s);
+    ParticipantInfo pi;
+    pi.guid = guid_text(x->key);
+    pi.host = prop(x->qos, "__Hostname");
+    pi.pid = prop(x->qos, "__Pid");
+    pi.process = prop(x->qos, "__ProcessName");
+    void* ud = nullptr;
+    size_t n = 0;
+    if (x->qos && dds_qget_userdata(x->qos, &ud, &n) && ud) {
+      pi.name.assign(static_cast<const char*>(ud), n);
+      dds_free(ud);
+    }
+    d.participants.push_back(pi);
+  });
+  auto endpoints = [&](dds_entity_t r, bool writer) {
+    take_all(r, [&](void* s) {
+      const auto* x = static_cast<const dds_builtintopic_endpoint_t*>(s);
+      EndpointInfo e;
+      e.participant_guid = guid_text(x->participant_key);
+      e.topic = x->topic_name ? x->topic_name : "";
+      e.type = x->type_name ? x->type_name : "";
+      e.is_writer = writer;
+      uint32_t n = 0;
+      char** ps = nullptr;
+      if (x->qos && dds_qget_partition(x->qos, &n, &ps)) {
+        for (uint32_t i = 0; i < n; ++i) {
+          e.partitions.emplace_back(ps[i]);
+          dds_free(ps[i]);
+        }
+        dds_free(ps);
+      }
+      d.endpoints.push_back(e);
+    });
+  };
+  endpoints(rw, true);
+  endpoints(rr, false);
+  dds_delete(rp);
+  dds_delete(rw);
+  dds_delete(rr);
+  return d;
+}
+
+}  // namespace buckrl::transport
