@@ -5,3 +5,9 @@ add_dependencies(cli_test buckrl)
 
 add_executable(buckrl-bench bench/main.cpp bench/sim_bench.cpp bench/rl_bench.cpp)
 target_link_libraries(buckrl-bench PRIVATE buckrl_eval buckrl_rl benchmark::benchmark fmt::fmt)
+
+# Real learner and actor processes over Cyclone DDS on loopback.
+buckrl_test(service_test SOURCES service_test.cpp LIBS buckrl_service buckrl_train LABELS integration TIMEOUT 900)
+target_compile_definitions(service_test PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>"
+  BUCKRL_LEARNER="$<TARGET_FILE:buckrl-learner>" BUCKRL_ACTOR="$<TARGET_FILE:buckrl-actor>")
+add_dependencies(service_test buckrl buckrl-learner buckrl-actor)

@@ -1,0 +1,272 @@
+// End-to-end tests of the distributed service: real buckrl-learner and buckrl-actor processes
+// talking Cyclone DDS on loopback, observed from this process through the same DDS topics.
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "buckrl.h"
+#include "config/run_config.hpp"
+#include "eval/scenario.hpp"
+#include "rl/policy.hpp"
+#include "train/policy_io.hpp"
+#include "train/trainer.hpp"
+#include "transport/topics.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using namespace buckrl;
+
+std::string unique(const std::string& tag) { return tag + "-" + std::to_string(::getpid()); }
+
+fs::path temp(const std::string& name) {
+  const fs::path p = fs::path(::testing::TempDir()) / unique(name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+/// A child process that is SIGKILLed if the test forgets it.
+class Child {
+ public:
+  Child(const std::vector<std::string>& args, const fs::path& log) : log_(log) {
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    EXPECT_EQ(posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ), 0) << args[0];
+    posix_spawn_file_actions_destroy(&fa);
+  }
+  ~Child() {
+    if (pid_ > 0 && !done_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  pid_t pid() const { return pid_; }
+  void signal(int s) { kill(pid_, s); }
+  /// Waits up to `timeout` for exit; returns the exit code, or -1 if still running.
+  int wait(std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      int st = 0;
+      if (waitpid(pid_, &st, WNOHANG) == pid_) {
+        done_ = true;
+        return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+    return -1;
+  }
+  std::string log() const {
+    std::ifstream f(log_);
+    return {std::istreambuf_iterator<char>(f), {}};
+  }
+
+ private:
+  pid_t pid_ = -1;
+  bool done_ = false;
+  fs::path log_;
+};
+
+std::vector<std::string> learner_args(const std::string& run, const fs::path& dir,
+                                      const std::string& extra_steps) {
+  return {BUCKRL_LEARNER,
+          "--run-id",
+          run,
+          "--run-dir",
+          dir.string(),
+          "--eval-every",
+          "0",
+          "--max-transitions",
+          extra_steps,
+          "--set",
+          "train.min_replay=2000",
+          "--set",
+          "train.validate_every_updates=2000"};
+}
+
+std::vector<std::string> actor_args(const std::string& run, int i, int n) {
+  return {BUCKRL_ACTOR,   "--run-id",        run, "--actor-index", std::to_string(i),
+          "--num-actors", std::to_string(n), "-q"};
+}
+
+/// Watches a run's statistics from this test process.
+struct Observer {
+  transport::Participant pp{0, {}, "buckrl-test"};
+  transport::Topic<buckrl_msg_LearnerStats> tl{pp};
+  std::unique_ptr<transport::Reader<buckrl_msg_LearnerStats>> rl;
+  buckrl_msg_LearnerStats last{};
+  bool heard = false;
+  explicit Observer(const std::string& run) : rl(transport::make_reader(pp, tl, run)) {}
+  /// Polls until `pred(last)` or timeout.
+  template <class P>
+  bool until(P pred, std::chrono::seconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      rl->wait(100ms);
+      rl->take(8, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
+        if (m.valid) last = s, heard = true;
+      });
+      if (heard && pred(last)) return true;
+    }
+    return false;
+  }
+};
+
+TEST(Service, LearnerAndTwoActorsTrainAndTheEvaluationImproves) {
+  const std::string run = unique("learn");
+  const fs::path dir = temp("learn");
+  Child learner(learner_args(run, dir, "1500000"), dir / "learner.log");
+  Child a0(actor_args(run, 0, 2), dir / "a0.log"), a1(actor_args(run, 1, 2), dir / "a1.log");
+  ASSERT_EQ(learner.wait(300s), 0) << learner.log();
+  a0.signal(SIGTERM);
+  a1.signal(SIGTERM);
+  EXPECT_EQ(a0.wait(10s), 0);
+  EXPECT_EQ(a1.wait(10s), 0);
+  const std::string log = learner.log();
+  EXPECT_NE(log.find("actor 0 on"), std::string::npos) << log;
+  EXPECT_NE(log.find("actor 1 on"), std::string::npos) << log;
+  EXPECT_NE(log.find(" 0 rejected"), std::string::npos) << log;
+  // The trained policy against the untrained one (the same seed's initial weights), scored on
+  // the validation scenarios exactly as the learner selects checkpoints.
+  const config::RunConfig c = train::checkpoint_config((dir / "best.ckpt").string());
+  std::vector<eval::Scenario> val;
+  for (const auto& n : c.train.validation_scenarios) val.push_back(eval::load_scenario(n));
+  auto trained = train::load_policy((dir / "best.ckpt").string());
+  const rl::ActionSpace actions(c.actions);
+  rl::DqnPolicy untrained(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
+                          rl::make_critic(config::architecture(c), actions.features(), c.seed));
+  const double s_trained = train::validation_score(val, *trained);
+  const double s_untrained = train::validation_score(val, untrained);
+  EXPECT_LT(s_trained, 0.5 * s_untrained)
+      << "trained " << s_trained << " untrained " << s_untrained;
+}
+
+TEST(Service, LateJoinerGetsTheCurrentWeightsWithinASecond) {
+  const std::string run = unique("late");
+  const fs::path dir = temp("late");
+  Child learner(learner_args(run, dir, "100000000"), dir / "learner.log");
+  Child a0(actor_args(run, 0, 1), dir / "a0.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.weights_version >= 20; }, 60s))
+      << learner.log();
+  // Join now: transient-local durability must hand over the newest version at once.
+  transport::Topic<buckrl_msg_Weights> tw(obs.pp);
+  const auto joined = std::chrono::steady_clock::now();
+  auto rw = transport::make_reader(obs.pp, tw, run);
+  std::uint64_t got = 0;
+  while (got == 0 && std::chrono::steady_clock::now() - joined < 1s) {
+    rw->wait(50ms);
+    rw->take(4, [&](const buckrl_msg_Weights& w, const transport::SampleMeta& m) {
+      if (m.valid) got = std::max<std::uint64_t>(got, w.version);
+    });
+  }
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - joined).count();
+  EXPECT_GE(got, 20u) << "took " << took << " s";
+  EXPECT_LT(took, 1.0);
+}
+
+TEST(Service, TwoRunsOnOneHostNeverSeeEachOthersTransitions) {
+  const std::string run_a = unique("iso-a"), run_b = unique("iso-b");
+  const fs::path dir = temp("iso");
+  Child learner_a(learner_args(run_a, dir / "a", "100000000"), dir / "la.log");
+  Child actor_b(actor_args(run_b, 0, 1), dir / "ab.log");  // same domain, other run
+  Observer obs(run_a);
+  ASSERT_TRUE(obs.until([](const auto&) { return true; }, 30s)) << learner_a.log();
+  // Give run b's actor time to publish plenty; run a's learner must take none of it.
+  std::this_thread::sleep_for(4s);
+  obs.until([](const auto&) { return true; }, 2s);
+  EXPECT_EQ(obs.last.inserted, 0u);
+  EXPECT_EQ(obs.last.rejected, 0u);  // not even offered: the partition keeps it away
+  EXPECT_EQ(obs.last.actors_alive, 0u);
+}
+
+TEST(Service, AKilledActorIsReportedAndTrainingContinues) {
+  const std::string run = unique("kill");
+  const fs::path dir = temp("kill");
+  Child learner(learner_args(run, dir, "100000000"), dir / "learner.log");
+  Child a0(actor_args(run, 0, 2), dir / "a0.log"), a1(actor_args(run, 1, 2), dir / "a1.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 2 && s.updates > 0; }, 60s))
+      << learner.log();
+  a1.signal(SIGKILL);
+  EXPECT_EQ(a1.wait(5s), 128 + SIGKILL);
+  const auto killed = std::chrono::steady_clock::now();
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 1; }, 15s));
+  const double detect =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  EXPECT_LT(detect, 5.0);
+  const std::uint64_t inserted = obs.last.inserted, updates = obs.last.updates;
+  ASSERT_TRUE(obs.until(
+      [&](const auto& s) { return s.inserted > inserted + 20000 && s.updates > updates; }, 30s));
+  learner.signal(SIGTERM);
+  EXPECT_EQ(learner.wait(30s), 0);
+  const std::string log = learner.log();
+  EXPECT_NE(log.find(fmt::format("actor 1 on")), std::string::npos);
+  EXPECT_NE(log.find(fmt::format("(pid {}) is gone", a1.pid())), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(dir / "policy.ckpt"));  // clean stop on SIGTERM: final checkpoint
+}
+
+TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {
+  const std::string run = unique("mon");
+  const fs::path dir = temp("mon");
+  Child learner(learner_args(run, dir, "100000000"), dir / "learner.log");
+  Child a0(actor_args(run, 0, 1), dir / "a0.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 1; }, 60s));
+  Child mon({BUCKRL_BIN, "monitor", "topics", "--run-id", run, "--json", "--duration", "2"},
+            dir / "topics.json");
+  ASSERT_EQ(mon.wait(30s), 0) << mon.log();
+  const auto j = nlohmann::json::parse(mon.log());
+  std::set<std::string> pubs, names;
+  for (const auto& p : j["participants"]) {
+    names.insert(p["name"].get<std::string>());
+    for (const auto& e : p["publications"]) pubs.insert(e["topic"].get<std::string>());
+  }
+  EXPECT_TRUE(names.count("buckrl-learner"));
+  EXPECT_TRUE(names.count("buckrl-actor-0"));
+  for (const char* t :
+       {"buckrl_weights", "buckrl_transitions", "buckrl_actor_stats", "buckrl_learner_stats"})
+    EXPECT_TRUE(pubs.count(t)) << t;
+  Child echo({BUCKRL_BIN, "monitor", "echo", "actor_stats", "--run-id", run, "-n", "1",
+              "--duration", "10"},
+             dir / "echo.json");
+  ASSERT_EQ(echo.wait(30s), 0) << echo.log();
+  const auto s = nlohmann::json::parse(echo.log().substr(0, echo.log().find('\n')));
+  EXPECT_EQ(s["actor_id"], 0);
+  EXPECT_EQ(s["run_id"], run);
+}
+
+TEST(Service, BadInputExitsTwo) {
+  const fs::path dir = temp("bad");
+  Child l1({BUCKRL_LEARNER, "--run-id", "has space", "--run-dir", dir.string()}, dir / "l1.log");
+  EXPECT_EQ(l1.wait(20s), 2);
+  EXPECT_NE(l1.log().find("run id"), std::string::npos) << l1.log();
+  Child a1({BUCKRL_ACTOR, "--actor-index", "3", "--num-actors", "2"}, dir / "a1.log");
+  EXPECT_EQ(a1.wait(20s), 2);
+  EXPECT_NE(a1.log().find("--actor-index"), std::string::npos) << a1.log();
+  Child a2({BUCKRL_ACTOR, "--set", "dqn.gamma=7"}, dir / "a2.log");
+  EXPECT_EQ(a2.wait(20s), 2);
+  EXPECT_NE(a2.log().find("dqn.gamma"), std::string::npos) << a2.log();
+}
+
+}  // namespace
