@@ -11,3 +11,6 @@ buckrl_test(service_test SOURCES service_test.cpp LIBS buckrl_service buckrl_tra
 target_compile_definitions(service_test PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>"
   BUCKRL_LEARNER="$<TARGET_FILE:buckrl-learner>" BUCKRL_ACTOR="$<TARGET_FILE:buckrl-actor>")
 add_dependencies(service_test buckrl buckrl-learner buckrl-actor)
+
+add_executable(buckrl-bench-transport bench/transport_bench.cpp)
+target_link_libraries(buckrl-bench-transport PRIVATE buckrl_service fmt::fmt)
