@@ -269,4 +269,80 @@ TEST(Service, BadInputExitsTwo) {
   EXPECT_NE(a2.log().find("dqn.gamma"), std::string::npos) << a2.log();
 }
 
+// Two hosts: the learner in one network namespace, the actors in another, joined by a veth
+// pair, unicast discovery through --peers/--interface (the generated Cyclone config).
+class TwoHosts : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (::geteuid() != 0) GTEST_SKIP() << "needs root to create network namespaces";
+    tag_ = std::to_string(::getpid() % 100000);
+    ns_a_ = "brl-a-" + tag_;
+    ns_b_ = "brl-b-" + tag_;
+    if_a_ = "brla" + tag_;
+    if_b_ = "brlb" + tag_;
+    const std::string cmd = fmt::format(
+        "ip netns add {0} && ip netns add {1} && ip link add {2} type veth peer name {3} && "
+        "ip link set {2} netns {0} && ip link set {3} netns {1} && "
+        "ip -n {0} addr add 10.213.77.1/24 dev {2} && ip -n {1} addr add 10.213.77.2/24 dev {3} && "
+        "ip -n {0} link set {2} up && ip -n {1} link set {3} up && "
+        "ip -n {0} link set lo up && ip -n {1} link set lo up",
+        ns_a_, ns_b_, if_a_, if_b_);
+    if (std::system((cmd + " 2>/dev/null").c_str()) != 0) {
+      TearDown();
+      GTEST_SKIP() << "cannot create network namespaces here (ip netns / veth refused)";
+    }
+    ready_ = true;
+  }
+  void TearDown() override {
+    std::system(
+        fmt::format("ip netns del {} 2>/dev/null; ip netns del {} 2>/dev/null", ns_a_, ns_b_)
+            .c_str());
+  }
+  std::string tag_, ns_a_, ns_b_, if_a_, if_b_;
+  bool ready_ = false;
+};
+
+TEST_F(TwoHosts, LearnerAndActorsInSeparateNamespacesTrainOverUnicast) {
+  ASSERT_TRUE(ready_);
+  const std::string run = unique("2host");
+  const fs::path dir = temp("2host");
+  std::vector<std::string> l{"/usr/sbin/ip",
+                             "netns",
+                             "exec",
+                             ns_a_,
+                             BUCKRL_LEARNER,
+                             "--run-id",
+                             run,
+                             "--run-dir",
+                             dir.string(),
+                             "--eval-every",
+                             "0",
+                             "--max-transitions",
+                             "200000",
+                             "--set",
+                             "train.min_replay=2000",
+                             "--peers",
+                             "10.213.77.2",
+                             "--interface",
+                             if_a_};
+  Child learner(l, dir / "learner.log");
+  std::vector<std::unique_ptr<Child>> actors;
+  for (int i = 0; i < 2; ++i) {
+    std::vector<std::string> a{"/usr/sbin/ip",    "netns",        "exec",        ns_b_,
+                               BUCKRL_ACTOR,      "--run-id",     run,           "--actor-index",
+                               std::to_string(i), "--num-actors", "2",           "-q",
+                               "--peers",         "10.213.77.1",  "--interface", if_b_};
+    actors.push_back(std::make_unique<Child>(a, dir / fmt::format("a{}.log", i)));
+  }
+  const int rc = learner.wait(120s);
+  for (auto& a : actors) a->signal(SIGTERM);
+  for (auto& a : actors) a->wait(10s);
+  ASSERT_EQ(rc, 0) << learner.log();
+  const std::string log = learner.log();
+  EXPECT_NE(log.find("actor 0 on"), std::string::npos) << log;
+  EXPECT_NE(log.find("actor 1 on"), std::string::npos) << log;
+  EXPECT_NE(log.find("stopped: 2"), std::string::npos)
+      << log;  // 200 000+ transitions crossed the veth
+}
+
 }  // namespace
