@@ -84,6 +84,8 @@ void SumTree::find_batch(const double* mass, std::size_t n, std::size_t* offset,
         while (j > 0 && c[j] <= 0.0) r = c[--j];
         rest[k] = r;
         offset[s0 + k] = first + j;
+        // Ask for this item's next group now: it lands while the stripe's other items descend.
+        if (l < levels_) __builtin_prefetch(&nodes_[level_start_[l + 1] + (first + j) * kFanout]);
       }
     }
     for (std::size_t k = 0; k < m; ++k) {

@@ -99,6 +99,27 @@ void BM_ReplaySample(benchmark::State& state) {
 }
 BENCHMARK(BM_ReplaySample);
 
+// The same draw without the sum tree (uniform replay): what the rows and weights alone cost.
+void BM_ReplaySampleUniform(benchmark::State& state) {
+  static rl::PrioritizedReplay* r = [] {
+    rl::ReplayConfig c;
+    c.capacity = 1'000'000;
+    c.prioritized = false;
+    auto* rep = new rl::PrioritizedReplay(c, 6, 1);
+    std::vector<float> o(6, 0.1f), x(6, 0.2f);
+    for (std::size_t i = 0; i < c.capacity; ++i) rep->insert({o, static_cast<std::int32_t>(i % 12), 0.5f, 0.9f, x});
+    return rep;
+  }();
+  rl::Batch b;
+  for (auto _ : state) {
+    r->sample(256, 0.5, b);
+    benchmark::DoNotOptimize(b.obs.data());
+  }
+  state.SetItemsProcessed(state.iterations() * 256);
+  state.SetLabel("uniform, batch 256 from 1e6");
+}
+BENCHMARK(BM_ReplaySampleUniform);
+
 void BM_ReplayUpdatePriorities(benchmark::State& state) {
   rl::PrioritizedReplay& r = full_replay();
   rl::Batch b;
