@@ -183,6 +183,21 @@ TEST(Service, LateJoinerGetsTheCurrentWeightsWithinASecond) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - joined).count();
   EXPECT_GE(got, 20u) << "took " << took << " s";
   EXPECT_LT(took, 1.0);
+  // A real late-joining actor: its first statistics must already report the current weights.
+  transport::Topic<buckrl_msg_ActorStats> ta(obs.pp);
+  auto ra = transport::make_reader(obs.pp, ta, run);
+  obs.until([](const auto&) { return true; }, 2s);
+  const std::uint64_t current = obs.last.weights_version;
+  Child late(actor_args(run, 1, 2), dir / "a1.log");
+  std::uint64_t late_version = 0;
+  const auto start = std::chrono::steady_clock::now();
+  while (late_version == 0 && std::chrono::steady_clock::now() - start < 20s) {
+    ra->wait(100ms);
+    ra->take(16, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
+      if (m.valid && s.actor_id == 1 && s.weights_version > 0) late_version = s.weights_version;
+    });
+  }
+  EXPECT_GE(late_version, current) << late.log();
 }
 
 TEST(Service, TwoRunsOnOneHostNeverSeeEachOthersTransitions) {

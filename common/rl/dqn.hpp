@@ -54,6 +54,8 @@ class Dqn {
   /// Greedy actions for a batch (obs_dim x B).
   void greedy(const Eigen::Ref<const Matrix>& obs, std::vector<std::int32_t>& out);
 
+  /// The loss gradient of the last update, after clipping (for tests and diagnostics).
+  const Vector& last_gradient() const { return grad_; }
   /// Adam state and counters, for checkpoints.
   Vector& adam_m() { return m_; }
   Vector& adam_v() { return v_; }

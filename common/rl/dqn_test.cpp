@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 namespace buckrl::rl {
 namespace {
@@ -83,6 +84,79 @@ TEST(Dqn, HuberLossGradientMatchesFiniteDifferenceOfTheLoss) {
   EXPECT_NEAR(td[0], std::abs(d), 1e-5);
   const UpdateStats s2 = dqn.update(b, td);
   EXPECT_LT(s2.loss, s.loss);
+}
+
+TEST(Dqn, LossGradientMatchesFiniteDifferences) {
+  // L(theta) = mean_b w_b huber(Q(s_b, a_b; theta) - y_b), the targets y from the target
+  // network held fixed (as DQN treats them). Checked for both critics and both losses.
+  for (CriticKind kind : {CriticKind::kPaper, CriticKind::kMlp}) {
+    for (DqnConfig::Loss loss_kind : {DqnConfig::Loss::kHuber, DqnConfig::Loss::kMse}) {
+      Architecture arch{kind, 4, 3, 1,
+                        kind == CriticKind::kPaper ? std::vector<int>{5, 6} : std::vector<int>{7}};
+      Matrix feats(3, 1);
+      feats << 0.2f, 0.5f, 0.8f;
+      ReplayConfig rc;
+      rc.capacity = 16;
+      rc.alpha = 1.0;
+      PrioritizedReplay replay(rc, 4, 2);
+      std::mt19937 rng(4);
+      std::normal_distribution<float> nd(0.0f, 1.0f);
+      for (int i = 0; i < 12; ++i) {
+        std::vector<float> o(4), x(4);
+        for (auto& v : o) v = nd(rng);
+        for (auto& v : x) v = nd(rng);
+        ASSERT_TRUE(replay.insert({o, i % 3, 3.0f * nd(rng), i % 4 ? 0.9f : 0.0f, x}, 0.1 + i).ok);
+      }
+      Batch b;
+      ASSERT_TRUE(replay.sample(8, 0.7, b).ok);  // non-uniform importance weights
+      DqnConfig c;
+      c.double_dqn = false;
+      c.grad_clip_norm = 0.0;
+      c.loss = loss_kind;
+      c.huber_delta = 1.0;
+      Dqn stepped(c, make_critic(arch, feats, 3)), probe(c, make_critic(arch, feats, 3));
+      Vector td;
+      stepped.update(b, td);  // gradient at the initial weights, before its Adam step
+      const Vector grad = stepped.last_gradient();
+      const Eigen::Map<const Matrix> obs(b.obs.data(), 4, b.size),
+          next(b.next_obs.data(), 4, b.size);
+      Matrix qn;
+      probe.target().q_all(next, qn);
+      auto loss = [&] {
+        Vector q;
+        IndexVector a = Eigen::Map<const IndexVector>(b.action.data(), b.size);
+        probe.online().q_taken(obs, a, q);
+        double l = 0;
+        for (std::size_t k = 0; k < b.size; ++k) {
+          const double d = q[k] - (b.reward[k] + b.discount[k] * qn.col(k).maxCoeff());
+          const double h = loss_kind == DqnConfig::Loss::kMse || std::abs(d) <= 1.0
+                               ? 0.5 * d * d
+                               : std::abs(d) - 0.5;
+          l += b.weight[k] * h;
+        }
+        return l / b.size;
+      };
+      int checked = 0;
+      for (Eigen::Index i = 0; i < probe.online().params().size(); ++i) {
+        float& p = probe.online().params()[i];
+        const float keep = p, h = 5e-3f;
+        p = keep + h;
+        const double up = loss();
+        p = keep - h;
+        const double down = loss();
+        p = keep + 0.5f * h;
+        const double up2 = loss();
+        p = keep - 0.5f * h;
+        const double down2 = loss();
+        p = keep;
+        const double fd = (up - down) / (2 * h), fd2 = (up2 - down2) / h;
+        if (std::abs(fd - fd2) > 1e-3 * (1 + std::abs(fd))) continue;  // a ReLU or Huber kink
+        EXPECT_NEAR(grad[i], fd, 2e-3 * (1 + std::abs(fd))) << "parameter " << i;
+        ++checked;
+      }
+      EXPECT_GT(checked, probe.online().params().size() * 0.7);
+    }
+  }
 }
 
 TEST(Dqn, HardTargetCopiesEveryKUpdatesAndPolyakBlends) {

@@ -107,7 +107,8 @@ void BM_ReplaySampleUniform(benchmark::State& state) {
     c.prioritized = false;
     auto* rep = new rl::PrioritizedReplay(c, 6, 1);
     std::vector<float> o(6, 0.1f), x(6, 0.2f);
-    for (std::size_t i = 0; i < c.capacity; ++i) rep->insert({o, static_cast<std::int32_t>(i % 12), 0.5f, 0.9f, x});
+    for (std::size_t i = 0; i < c.capacity; ++i)
+      rep->insert({o, static_cast<std::int32_t>(i % 12), 0.5f, 0.9f, x});
     return rep;
   }();
   rl::Batch b;
