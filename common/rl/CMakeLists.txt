@@ -1,4 +1,4 @@
-add_library(buckrl_rl sum_tree.cpp replay.cpp critic.cpp mdp.cpp converter_env.cpp nstep.cpp dqn.cpp checkpoint.cpp policy.cpp)
+add_library(buckrl_rl huge_alloc.cpp sum_tree.cpp replay.cpp critic.cpp mdp.cpp converter_env.cpp nstep.cpp dqn.cpp checkpoint.cpp policy.cpp)
 target_include_directories(buckrl_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(buckrl_rl PUBLIC buckrl_sim buckrl_control Eigen3::Eigen fmt::fmt)
 

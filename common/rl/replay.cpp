@@ -36,16 +36,13 @@ PrioritizedReplay::PrioritizedReplay(const ReplayConfig& config, int obs_dim, st
     : config_(config),
       obs_dim_(obs_dim),
       stride_((2 * static_cast<std::size_t>(std::max(obs_dim, 0)) + 3 + 15) / 16 * 16),
-      block_(nullptr, std::free),
+
       priority_(config.capacity, 0.0),
       tree_(config.capacity),
       rng_(seed) {
   if (auto e = validate(config); !e.empty()) throw std::invalid_argument("replay: " + e);
   if (obs_dim <= 0) throw std::invalid_argument("replay: obs_dim must be > 0");
-  const std::size_t bytes = config.capacity * stride_ * sizeof(float);
-  block_.reset(static_cast<float*>(std::aligned_alloc(64, bytes)));
-  if (!block_) throw std::bad_alloc();
-  std::memset(block_.get(), 0, bytes);
+  block_ = allocate_zeroed_huge(config.capacity * stride_ * sizeof(float));
 }
 
 double PrioritizedReplay::scaled(double p) const {
@@ -101,7 +98,10 @@ Status PrioritizedReplay::sample(std::size_t n, double beta, Batch& out) {
     // Stratified: one draw in each of n equal slices of the priority mass.
     const double segment = total / static_cast<double>(n);
     const double top = std::nextafter(total, 0.0);
-    for (std::size_t b = 0; b < n; ++b) mass_[b] = std::min((b + u(rng_)) * segment, top);
+    // 53 random bits straight to [0, 1): uniform_real_distribution's generate_canonical is
+    // slower than the draw itself.
+    for (std::size_t b = 0; b < n; ++b)
+      mass_[b] = std::min((b + static_cast<double>(rng_() >> 11) * 0x1.0p-53) * segment, top);
     tree_.find_batch(mass_.data(), n, node_.data(), slot_.data());
   } else {
     std::uniform_int_distribution<std::size_t> pick(0, size_ - 1);
@@ -114,7 +114,8 @@ Status PrioritizedReplay::sample(std::size_t n, double beta, Batch& out) {
     const std::size_t slot = slot_[b];
     double w = 1.0;
     if (config_.prioritized)
-      w = std::pow(static_cast<double>(size_) * tree_.get(slot) * inv_total, -beta);
+      w = std::pow(static_cast<float>(static_cast<double>(size_) * tree_.get(slot) * inv_total),
+                   static_cast<float>(-beta));  // float pow: half the cost of double
     max_w = std::max(max_w, w);
     out.index[b] = slot;
     out.weight[b] = static_cast<float>(w);

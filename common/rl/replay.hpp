@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "rl/huge_alloc.hpp"
 #include "rl/sum_tree.hpp"
 
 namespace buckrl::rl {
@@ -102,10 +103,12 @@ class PrioritizedReplay {
 
   ReplayConfig config_;
   int obs_dim_;
-  float* row_ptr(std::size_t slot) const { return block_.get() + slot * stride_; }
+  float* row_ptr(std::size_t slot) const {
+    return static_cast<float*>(block_.get()) + slot * stride_;
+  }
 
   std::size_t stride_;  // floats per row, a multiple of 16 (64 bytes)
-  std::unique_ptr<float[], void (*)(void*)> block_;
+  std::unique_ptr<void, FreeDeleter> block_;
   std::vector<double> priority_;  // raw p per slot
   SumTree tree_;
   std::size_t size_ = 0, next_ = 0;

@@ -24,6 +24,40 @@ TEST(SumTree, UpdatesKeepSumsExact) {
   EXPECT_EQ(t.rebuild(), 0.0);
 }
 
+TEST(SumTree, FindMatchesALinearScanAndNeverPicksAnEmptyLeaf) {
+  for (std::size_t cap : {1u, 7u, 8u, 9u, 100u, 4097u}) {
+    SumTree t(cap);
+    std::mt19937_64 rng(cap);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<double> p(cap);
+    for (std::size_t i = 0; i < cap; ++i) {
+      p[i] = (cap > 1 && i % 3 == 1) ? 0.0 : u(rng);  // every third leaf empty
+      ASSERT_TRUE(t.set(i, p[i]));
+    }
+    std::vector<double> masses;
+    for (int k = 0; k < 2000; ++k) masses.push_back(u(rng) * t.total());
+    masses.push_back(std::nextafter(t.total(), 0.0));  // the upper edge
+    masses.push_back(0.0);
+    std::vector<std::size_t> got(masses.size()), scratch(masses.size());
+    t.find_batch(masses.data(), masses.size(), scratch.data(), got.data());
+    for (std::size_t k = 0; k < masses.size(); ++k) {
+      ASSERT_LT(got[k], cap);
+      EXPECT_GT(p[got[k]], 0.0) << "capacity " << cap << " mass " << masses[k];
+      // Linear reference: the leaf whose cumulative range holds the mass (away from edges).
+      double acc = 0.0;
+      std::size_t ref = 0;
+      for (; ref < cap; ++ref) {
+        if (masses[k] < acc + p[ref]) break;
+        acc += p[ref];
+      }
+      const double margin = 1e-9 * t.total();
+      if (ref < cap && masses[k] > acc + margin && masses[k] < acc + p[ref] - margin)
+        EXPECT_EQ(got[k], ref) << "capacity " << cap;
+      EXPECT_EQ(t.find(masses[k]), got[k]);
+    }
+  }
+}
+
 TEST(SumTree, RefusesBadPriorities) {
   SumTree t(4);
   EXPECT_TRUE(t.set(0, 1.0));

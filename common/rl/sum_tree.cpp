@@ -12,7 +12,7 @@ namespace buckrl::rl {
 // Layout: level l occupies [level_start_[l], level_start_[l] + 8^l); node i at level l has its
 // children at level_start_[l+1] + 8 (i - level_start_[l]). The +7 padding before level 1 puts
 // every group of 8 siblings on a 64-byte boundary.
-SumTree::SumTree(std::size_t capacity) : capacity_(capacity), nodes_(nullptr, std::free) {
+SumTree::SumTree(std::size_t capacity) : capacity_(capacity) {
   if (capacity == 0) throw std::invalid_argument("SumTree capacity must be > 0");
   std::size_t width = 1;
   while (width < capacity) {
@@ -28,10 +28,17 @@ SumTree::SumTree(std::size_t capacity) : capacity_(capacity), nodes_(nullptr, st
   }
   num_nodes_ = pos;
   leaf_base_ = level_start_.back();
-  nodes_.reset(
-      static_cast<double*>(std::aligned_alloc(64, ((num_nodes_ * sizeof(double) + 63) / 64) * 64)));
-  if (!nodes_) throw std::bad_alloc();
-  std::memset(nodes_.get(), 0, num_nodes_ * sizeof(double));
+  memory_ = allocate_zeroed_huge(num_nodes_ * sizeof(double));
+  nodes_ = static_cast<double*>(memory_.get());
+  prefix_memory_ = allocate_zeroed_huge(num_nodes_ * sizeof(double));
+  prefix_ = static_cast<double*>(prefix_memory_.get());
+}
+
+void SumTree::refresh_prefix(std::size_t level, std::size_t group_first) {
+  const double* v = &nodes_[level_start_[level] + group_first];
+  double* p = &prefix_[level_start_[level] + group_first];
+  double acc = 0.0;
+  for (std::size_t k = 0; k < kFanout; ++k) p[k] = (acc += v[k]);
 }
 
 bool SumTree::set(std::size_t index, double priority) {
@@ -40,11 +47,10 @@ bool SumTree::set(std::size_t index, double priority) {
   std::size_t offset = index;  // position within its level
   for (std::size_t l = levels_; l > 0; --l) {
     const std::size_t group = offset / kFanout * kFanout;
-    const double* c = &nodes_[level_start_[l] + group];
-    double s = 0.0;
-    for (std::size_t k = 0; k < kFanout; ++k) s += c[k];
+    refresh_prefix(l, group);
     offset /= kFanout;
-    nodes_[level_start_[l - 1] + offset] = s;
+    // A parent is its children's sum: the group's last prefix, re-summed, not adjusted.
+    nodes_[level_start_[l - 1] + offset] = prefix_[level_start_[l] + group + kFanout - 1];
   }
   return true;
 }
@@ -68,24 +74,25 @@ void SumTree::find_batch(const double* mass, std::size_t n, std::size_t* offset,
     for (std::size_t l = 1; l <= levels_; ++l) {
       for (std::size_t k = 0; k < m; ++k) {
         const std::size_t first = offset[s0 + k] * kFanout;
-        const double* c = &nodes_[level_start_[l] + first];
-        // Branch-free choice: j = how many of the first 7 prefix sums r has passed (random
-        // data makes a branchy scan mispredict at every level).
-        double r = rest[k], acc = 0.0, below = 0.0;
+        const double* c = &prefix_[level_start_[l] + first];
+        // Branch-free choice: j = how many of the group's prefix sums r has passed; the eight
+        // comparisons are independent (the compiler vectorizes them).
+        double r = rest[k];
         std::size_t j = 0;
-        for (std::size_t q = 0; q + 1 < kFanout; ++q) {
-          acc += c[q];
-          const bool past = r >= acc;
-          j += past;
-          below = past ? acc : below;
+        for (std::size_t q = 0; q < kFanout; ++q) j += r >= c[q];
+        j = std::min(j, kFanout - 1);  // r at or past the group total: rounding at the edge
+        double below = j ? c[j - 1] : 0.0;
+        // Never a zero-mass child: step back to the nearest one with mass.
+        while (j > 0 && c[j] <= below) {
+          --j;
+          below = j ? c[j - 1] : 0.0;
+          r = c[j] - (c[j] - below) * 1e-12;  // just inside child j's range
         }
         r -= below;
-        // Rounding can walk past the last child with mass: step back to one that has some.
-        while (j > 0 && c[j] <= 0.0) r = c[--j];
         rest[k] = r;
         offset[s0 + k] = first + j;
         // Ask for this item's next group now: it lands while the stripe's other items descend.
-        if (l < levels_) __builtin_prefetch(&nodes_[level_start_[l + 1] + (first + j) * kFanout]);
+        if (l < levels_) __builtin_prefetch(&prefix_[level_start_[l + 1] + (first + j) * kFanout]);
       }
     }
     for (std::size_t k = 0; k < m; ++k) {
@@ -109,6 +116,9 @@ double SumTree::rebuild() {
     }
     width = parents;
   }
+  std::size_t groups_width = kFanout;
+  for (std::size_t l = 1; l <= levels_; ++l, groups_width *= kFanout)
+    for (std::size_t g = 0; g < groups_width; g += kFanout) refresh_prefix(l, g);
   return std::abs(old_root - nodes_[0]);
 }
 

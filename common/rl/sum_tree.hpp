@@ -3,7 +3,10 @@
 ///
 /// An 8-ary tree stored level by level: the 8 children of a node are contiguous and fill one
 /// 64-byte cache line, so a descent over 1e6 leaves touches 7 lines instead of the 20 of a
-/// binary tree. Contract (after Reverb's prioritized selector): priorities must be finite and
+/// binary tree. Beside the node values it keeps each sibling group's inclusive prefix sums, so
+/// a descent picks its child with 8 independent comparisons (vectorizable) instead of a chain
+/// of dependent additions. Contract (after Reverb's prioritized selector): priorities must be
+/// finite and
 /// >= 0 (`set` refuses others and leaves the tree unchanged); `set` and `find` are
 /// O(log_8 n); no allocation after construction; not thread-safe (the replay that owns it
 /// serializes access). Sums are kept in double and every update re-sums each parent from its
@@ -13,6 +16,8 @@
 #include <cstddef>
 #include <memory>
 #include <vector>
+
+#include "rl/huge_alloc.hpp"
 
 namespace buckrl::rl {
 
@@ -44,7 +49,11 @@ class SumTree {
   std::size_t levels_ = 0;     // edges from root to leaves
   std::size_t leaf_base_ = 0;  // index of leaf 0
   std::vector<std::size_t> level_start_;
-  std::unique_ptr<double[], void (*)(void*)> nodes_;
+  void refresh_prefix(std::size_t level, std::size_t group_first);
+
+  std::unique_ptr<void, FreeDeleter> memory_, prefix_memory_;
+  double* nodes_ = nullptr;   // node values, level by level
+  double* prefix_ = nullptr;  // same layout: inclusive prefix sums within each sibling group
   std::size_t num_nodes_ = 0;
 };
 
