@@ -41,6 +41,7 @@ struct ActorInfo {
   std::uint64_t rejected = 0;
   std::uint64_t batches = 0;
   std::uint64_t acting_version = 0;
+  std::uint64_t episodes = 0;
   dds_instance_handle_t stats_writer = 0;
 };
 
@@ -156,6 +157,10 @@ int run_learner(const LearnerOptions& o) {
   const std::string host = service::host_name();
   auto last_stats = Clock::now(), last_eval = Clock::now();
   std::uint64_t upd_at_stats = dqn.updates(), ins_at_stats = 0;
+  std::ofstream curves(fs::path(o.run_dir) / "curves.csv");
+  curves << train::kCurvesHeader << "\n";
+  std::map<std::int32_t, std::pair<double, double>> actor_return_eps;  // mean return, epsilon
+  std::uint64_t actor_episodes = 0;
   auto publish_stats = [&](double dt) {
     buckrl_msg_LearnerStats s{};
     service::copy_string(s.run_id, sizeof s.run_id, run_id);
@@ -175,6 +180,13 @@ int run_learner(const LearnerOptions& o) {
     for (const auto& [id, a] : actors) alive += a.alive;
     s.actors_alive = alive;
     w_lstats.write(s);
+    double ret = 0.0, eps = 0.0;
+    for (const auto& [id, re] : actor_return_eps) ret += re.first, eps += re.second;
+    const double na = std::max<double>(1.0, static_cast<double>(actor_return_eps.size()));
+    curves << fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},0\n",
+                          inserted, dqn.updates(), elapsed(), s.inserts_per_s, s.updates_per_s,
+                          s.loss, s.mean_q, actor_episodes, ret / na, eps / na, replay.size());
+    curves.flush();
     upd_at_stats = dqn.updates();
     ins_at_stats = inserted;
     loss_sum = q_sum = 0.0;
@@ -257,6 +269,10 @@ int run_learner(const LearnerOptions& o) {
         a.host = s.host;
         a.pid = s.pid;
         a.stats_writer = m.publication_handle;
+        actor_return_eps[s.actor_id] = {s.mean_return, s.epsilon};
+        a.episodes = s.episodes;
+        actor_episodes = 0;
+        for (const auto& [id2, a2] : actors) actor_episodes += a2.episodes;
         return;
       }
       if (m.instance_state == DDS_IST_ALIVE) return;
@@ -286,6 +302,9 @@ int run_learner(const LearnerOptions& o) {
   if (!validation.empty() && dqn.updates() > 0) validate();
   if (!fs::exists(best)) fs::copy_file(ckpt, best, fs::copy_options::overwrite_existing);
   publish_stats(std::chrono::duration<double>(Clock::now() - last_stats).count());
+  curves.close();
+  train::plot_curves((fs::path(o.run_dir) / "curves.csv").string(),
+                     (fs::path(o.run_dir) / "curves.png").string());
   if (!o.quiet) {
     fmt::print(stderr,
                "buckrl-learner: stopped: {} transitions in, {} updates, {} rejected, {} dropped, "

@@ -50,7 +50,10 @@ void write_text(const fs::path& p, const std::string& text) {
   if (!f) throw std::runtime_error(fmt::format("cannot write {}", p.string()));
 }
 
-void plot_curves(const fs::path& csv, const fs::path& png) {
+}  // namespace
+
+void plot_curves(const std::string& csv_path, const std::string& png_path) {
+  const fs::path csv(csv_path), png(png_path);
   const std::string gp = fmt::format(
       "set terminal pngcairo size 1200,800 font 'Sans,10'\nset output '{1}'\n"
       "set datafile separator ','\nset key autotitle columnhead\nset grid\n"
@@ -69,8 +72,6 @@ void plot_curves(const fs::path& csv, const fs::path& png) {
   fs::remove(script);
   if (rc != 0) fmt::print(stderr, "buckrl: warning: gnuplot could not draw {}\n", png.string());
 }
-
-}  // namespace
 
 TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -135,8 +136,7 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   };
 
   std::ofstream curves(run / "curves.csv");
-  curves << "env_steps,updates,wall_s,env_steps_per_s,updates_per_s,loss,mean_q,episodes,"
-            "mean_return,epsilon,replay_size,grad_norm\n";
+  curves << kCurvesHeader << "\n";
 
   env.reset_all();
   Eigen::MatrixXf prev_obs(dim, n_env);
@@ -246,7 +246,7 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   save();
   if (!validation.empty() && c.train.validate_every_updates > 0 && dqn.updates() > 0) validate();
   const bool have_best = fs::exists(best_ckpt);
-  plot_curves(run / "curves.csv", run / "curves.png");
+  plot_curves((run / "curves.csv").string(), (run / "curves.png").string());
   sum.env_steps = env_steps;
   sum.updates = dqn.updates();
   sum.wall_s = elapsed();

@@ -47,6 +47,14 @@ double validation_score(const std::vector<eval::Scenario>& scenarios, control::C
 
 TrainSummary train_local(const config::RunConfig& config, const TrainOptions& options);
 
+/// Header of curves.csv, the training-curve file of every run folder (local or distributed).
+inline constexpr const char* kCurvesHeader =
+    "env_steps,updates,wall_s,env_steps_per_s,updates_per_s,loss,mean_q,episodes,mean_return,"
+    "epsilon,replay_size,grad_norm";
+/// Draws curves.csv as a PNG with gnuplot (return, loss, mean Q, epsilon and replay size);
+/// warns on stderr if gnuplot fails.
+void plot_curves(const std::string& csv_path, const std::string& png_path);
+
 /// Scores `policy_ckpt` and the PI on each scenario; writes SCENARIO.png, SCENARIO.json and a
 /// summary table (returned) into `out_dir`.
 std::string evaluate_against_pi(const std::string& policy_ckpt,
