@@ -170,9 +170,9 @@ void plot_runs(const std::string& path, const Scenario& s, const std::vector<Eva
                        column, i % 4 + 1, results[i].run.controller);
     return c + extra + "\n";
   };
-  const double h = 1.0 / rows;
+  const double h = 0.96 / rows;  // the top 4 % holds the multiplot title
   // Row 1: vo over the whole run with the +-1 % band.
-  gp += fmt::format("set size 1,{0}\nset origin 0,{1}\n", h, 1.0 - h);
+  gp += fmt::format("set size 1,{0}\nset origin 0,{1}\n", h, 0.96 - h);
   gp += "set ylabel 'v_o [V]'\nset xlabel 't [s]'\n";
   gp += fmt::format("set xrange [0:{}]\nset yrange [*:*]\n", s.t_end_s);
   gp += plot_cmd("2", fmt::format(", {0} with lines dt 2 lc rgb '#888888' title '±1 %', {1} with "
