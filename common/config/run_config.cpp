@@ -112,6 +112,7 @@ void read_reward(TableReader& t, rl::RewardConfig& r) {
   r.v_low_v = t.number("v_low_v", r.v_low_v);
   r.v_high_v = t.number("v_high_v", r.v_high_v);
   r.termination_penalty = t.number("termination_penalty", r.termination_penalty);
+  r.duty_change_penalty = t.number("duty_change_penalty", r.duty_change_penalty);
   refuse_if(t, rl::validate(r));
   t.finish();
 }
@@ -317,7 +318,8 @@ std::string to_toml(const RunConfig& c) {
                                  {"e_floor_v", c.reward.e_floor_v},
                                  {"v_low_v", c.reward.v_low_v},
                                  {"v_high_v", c.reward.v_high_v},
-                                 {"termination_penalty", c.reward.termination_penalty}});
+                                 {"termination_penalty", c.reward.termination_penalty},
+                                 {"duty_change_penalty", c.reward.duty_change_penalty}});
   toml::array hidden;
   for (int h : c.network.hidden) hidden.push_back(h);
   t.insert("network",

@@ -97,6 +97,7 @@ void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<Ep
   for (int i = 0; i < env_.num_envs; ++i) duty_[i] = actions_.duty(actions[i]);
   for (int k = 0; k < env_.periods_per_step; ++k) sim_.step(duty_);
   for (int i = 0; i < env_.num_envs; ++i) {
+    const double duty_change = std::abs(duty_[i] - prev_duty_[i]);
     prev_duty_[i] = duty_[i];
     ++t_[i];
     for (const auto& [when, p] : load_steps_[i])
@@ -107,7 +108,9 @@ void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<Ep
     if (vo > reward_cfg_.v_low_v) was_up_[i] = 1;
     const bool bad =
         !std::isfinite(vo) || vo > reward_cfg_.v_high_v || (was_up_[i] && vo < reward_cfg_.v_low_v);
-    double r = bad ? -reward_cfg_.termination_penalty : reward(reward_cfg_, vo - vref_v_);
+    double r =
+        bad ? -reward_cfg_.termination_penalty
+            : reward(reward_cfg_, vo - vref_v_) - reward_cfg_.duty_change_penalty * duty_change;
     if (!std::isfinite(r)) r = -reward_cfg_.termination_penalty;
     if (bad) {
       // Keep the stored observation finite even if the state blew up.

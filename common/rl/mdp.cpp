@@ -163,6 +163,7 @@ std::string validate(const RewardConfig& c) {
   if (!(c.e_floor_v > 0.0)) return "e_floor_v must be > 0 (beta/|e| is unbounded at e = 0)";
   if (!(c.v_low_v < c.v_high_v)) return "v_low_v must be below v_high_v";
   if (!(c.termination_penalty >= 0.0)) return "termination_penalty must be >= 0";
+  if (!(c.duty_change_penalty >= 0.0)) return "duty_change_penalty must be >= 0";
   return {};
 }
 

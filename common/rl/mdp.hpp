@@ -100,6 +100,8 @@ struct RewardConfig {
   double v_low_v = 50.0;
   double v_high_v = 150.0;
   double termination_penalty = 10.0;
+  /// Not in the paper: minus this times |d_t - d_{t-1}| per step, against dithering (0 = off).
+  double duty_change_penalty = 0.0;
 };
 std::string validate(const RewardConfig& c);
 

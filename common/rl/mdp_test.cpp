@@ -54,6 +54,26 @@ TEST(Reward, EquationTwelveWithFloor) {
   EXPECT_DOUBLE_EQ(reward(c, -0.001), 0.1);
 }
 
+TEST(ConverterEnv, DutyChangePenaltyIsChargedPerUnitOfChange) {
+  EnvConfig e;
+  e.num_envs = 1;
+  e.start_rest_prob = 0.0;
+  ActionSpace actions(ActionConfig::authors_duties());  // 0.44 .. 0.55
+  RewardConfig plain, penalized;
+  penalized.duty_change_penalty = 0.5;
+  ConverterEnv a(e, {}, plain, actions, {}, {}, 100.0, 3),
+      b(e, {}, penalized, actions, {}, {}, 100.0, 3);
+  // Episodes started at Vref begin at the steady duty 0.5 (action 6); then 0.52 (action 8).
+  a.reset_all();
+  b.reset_all();
+  a.step({6}, nullptr);
+  b.step({6}, nullptr);
+  EXPECT_FLOAT_EQ(b.last().reward[0], a.last().reward[0]);  // no change, no charge
+  a.step({8}, nullptr);
+  b.step({8}, nullptr);
+  EXPECT_NEAR(b.last().reward[0], a.last().reward[0] - 0.5 * 0.02, 1e-6);
+}
+
 TEST(Observation, PaperFeaturesAreScaledDelaysAndDifferences) {
   ObservationConfig c;
   ObservationBuilder b(c);
