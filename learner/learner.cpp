@@ -98,7 +98,9 @@ int run_learner(const LearnerOptions& o) {
   std::vector<eval::Scenario> validation;
   for (const auto& name : c.train.validation_scenarios)
     validation.push_back(eval::load_scenario(name));
-  const eval::Scenario paper900 = eval::load_scenario("paper-900w");
+  std::vector<eval::Scenario> paper;
+  for (const char* name : {"paper-startup", "paper-500w", "paper-900w"})
+    paper.push_back(eval::load_scenario(name));
   double best_score = std::numeric_limits<double>::infinity();
   std::uint64_t last_validate = 0, last_ckpt = dqn.updates();
   const fs::path ckpt = fs::path(o.run_dir) / "policy.ckpt",
@@ -121,26 +123,29 @@ int run_learner(const LearnerOptions& o) {
       rl::save_checkpoint(best.string(), dqn, meta(), nullptr);
     }
   };
+  // Greedy evaluation beside the PI on the paper's scenarios (RK4 switched model: milliseconds),
+  // one EvalResult per scenario with the same JSON as `buckrl eval --json`.
   auto evaluate = [&] {
-    rl::DqnPolicy policy(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
-                         dqn.online().clone());
-    control::DoubleLoopPi pi(paper900.pi);
-    sim::SimulatorOptions so;
-    so.integrator = sim::IntegratorKind::kRk4;
-    so.observe_per_segment = 1;
-    std::vector<eval::Evaluated> res(2);
-    res[0].run = eval::run_scenario(paper900, policy, so);
-    res[1].run = eval::run_scenario(paper900, pi, so);
-    for (auto& r : res) r.metrics = eval::compute_metrics(paper900, r.run);
-    const std::string json = eval::to_json(paper900, res).dump();
-    buckrl_msg_EvalResult e{};
-    service::copy_string(e.run_id, sizeof e.run_id, run_id);
-    e.weights_version = version;
-    e.updates = dqn.updates();
-    service::copy_string(e.scenario, sizeof e.scenario, paper900.name);
-    e.json = const_cast<char*>(json.c_str());
-    w_eval.write(e);
-    if (!o.quiet) {
+    for (const eval::Scenario& sc : paper) {
+      rl::DqnPolicy policy(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
+                           dqn.online().clone());
+      control::DoubleLoopPi pi(sc.pi);
+      sim::SimulatorOptions so;
+      so.integrator = sim::IntegratorKind::kRk4;
+      so.observe_per_segment = 1;
+      std::vector<eval::Evaluated> res(2);
+      res[0].run = eval::run_scenario(sc, policy, so);
+      res[1].run = eval::run_scenario(sc, pi, so);
+      for (auto& r : res) r.metrics = eval::compute_metrics(sc, r.run);
+      const std::string json = eval::to_json(sc, res).dump();
+      buckrl_msg_EvalResult e{};
+      service::copy_string(e.run_id, sizeof e.run_id, run_id);
+      e.weights_version = version;
+      e.updates = dqn.updates();
+      service::copy_string(e.scenario, sizeof e.scenario, sc.name);
+      e.json = const_cast<char*>(json.c_str());
+      w_eval.write(e);
+      if (o.quiet || sc.name != "paper-900w") continue;
       const auto& ev = res[0].metrics.events;
       if (ev.size() > 1 && ev[1].reached)
         fmt::print(stderr,

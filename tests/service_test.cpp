@@ -8,11 +8,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "buckrl.h"
@@ -246,7 +248,9 @@ TEST(Service, AKilledActorIsReportedAndTrainingContinues) {
 TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {
   const std::string run = unique("mon");
   const fs::path dir = temp("mon");
-  Child learner(learner_args(run, dir, "100000000"), dir / "learner.log");
+  std::vector<std::string> largs = learner_args(run, dir, "100000000");
+  *(std::find(largs.begin(), largs.end(), "--eval-every") + 1) = "1";  // evaluate every second
+  Child learner(largs, dir / "learner.log");
   Child a0(actor_args(run, 0, 1), dir / "a0.log");
   Observer obs(run);
   ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 1; }, 60s));
@@ -264,6 +268,19 @@ TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {
   for (const char* t :
        {"buckrl_weights", "buckrl_transitions", "buckrl_actor_stats", "buckrl_learner_stats"})
     EXPECT_TRUE(pubs.count(t)) << t;
+  // The learner's periodic evaluation reaches a late monitor (transient-local), one per scenario.
+  Child evals(
+      {BUCKRL_BIN, "monitor", "echo", "eval", "--run-id", run, "-n", "3", "--duration", "30"},
+      dir / "eval.json");
+  ASSERT_EQ(evals.wait(60s), 0) << evals.log();
+  std::set<std::string> scenarios;
+  std::istringstream lines(evals.log());
+  for (std::string line; std::getline(lines, line);) {
+    const auto e = nlohmann::json::parse(line);
+    scenarios.insert(e["scenario"].get<std::string>());
+    EXPECT_EQ(e["report"]["results"][1]["controller"], "pi");
+  }
+  EXPECT_EQ(scenarios, (std::set<std::string>{"paper-startup", "paper-500w", "paper-900w"}));
   Child echo({BUCKRL_BIN, "monitor", "echo", "actor_stats", "--run-id", run, "-n", "1",
               "--duration", "10"},
              dir / "echo.json");
