@@ -340,32 +340,18 @@ TEST_F(TwoHosts, LearnerAndActorsInSeparateNamespacesTrainOverUnicast) {
   ASSERT_TRUE(ready_);
   const std::string run = unique("2host");
   const fs::path dir = temp("2host");
-  std::vector<std::string> l{"/usr/sbin/ip",
-                             "netns",
-                             "exec",
-                             ns_a_,
-                             BUCKRL_LEARNER,
-                             "--run-id",
-                             run,
-                             "--run-dir",
-                             dir.string(),
-                             "--eval-every",
-                             "0",
-                             "--max-transitions",
-                             "200000",
-                             "--set",
-                             "train.min_replay=2000",
-                             "--peers",
-                             "10.213.77.2",
-                             "--interface",
-                             if_a_};
+  // The same learner and actors as above, each started inside its namespace.
+  auto in_ns = [](const std::string& ns, std::vector<std::string> args) {
+    args.insert(args.begin(), {"/usr/sbin/ip", "netns", "exec", ns});
+    return args;
+  };
+  std::vector<std::string> l = in_ns(ns_a_, learner_args(run, dir, "200000"));
+  l.insert(l.end(), {"--peers", "10.213.77.2", "--interface", if_a_});
   Child learner(l, dir / "learner.log");
   std::vector<std::unique_ptr<Child>> actors;
   for (int i = 0; i < 2; ++i) {
-    std::vector<std::string> a{"/usr/sbin/ip",    "netns",        "exec",        ns_b_,
-                               BUCKRL_ACTOR,      "--run-id",     run,           "--actor-index",
-                               std::to_string(i), "--num-actors", "2",           "-q",
-                               "--peers",         "10.213.77.1",  "--interface", if_b_};
+    std::vector<std::string> a = in_ns(ns_b_, actor_args(run, i, 2));
+    a.insert(a.end(), {"--peers", "10.213.77.1", "--interface", if_b_});
     actors.push_back(std::make_unique<Child>(a, dir / fmt::format("a{}.log", i)));
   }
   const int rc = learner.wait(120s);

@@ -124,9 +124,6 @@ int run_eval(const EvalArgs& a) {
   return 0;
 }
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
-
 struct TrainArgs {
   bool local = false;
   int actors = 2;
@@ -163,11 +160,10 @@ int run_train(const TrainArgs& a) {
     service::install_signal_handlers();
     return tools::launch_training(lo);
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  service::install_signal_handlers();
   train::TrainOptions o;
   o.run_dir = run_dir;
-  o.stop = &g_stop;
+  o.stop = &service::stop_flag();
   o.resume = a.resume;
   o.evaluate = !a.no_eval;
   o.quiet = a.quiet;

@@ -38,7 +38,9 @@ TEST(RunConfig, EveryShippedConfigLoadsAndRoundTrips) {
   EXPECT_GE(n, 3);
   EXPECT_EQ(load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/authors.toml").network.kind,
             rl::CriticKind::kMlp);
-  EXPECT_EQ(load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/best.toml").reward.duty_change_penalty, 0.1);
+  EXPECT_EQ(load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/best.toml")
+                .reward.duty_change_penalty,
+            0.1);
 }
 
 TEST(RunConfig, EmptyFileGivesNominalWithoutRandomization) {
