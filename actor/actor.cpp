@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -66,7 +67,7 @@ int run_actor(const ActorOptions& o) {
   transport::Topic<buckrl_msg_LearnerStats> t_lstats(pp);
   auto r_lstats = transport::make_reader(pp, t_lstats, o.service.run_id);
   // Backpressure without blocking: once the learner trains, produce no faster than its share
-  // of what the learner consumes (updates/s / updates_per_insert), with 10 % slack.
+  // of what the learner consumes (updates/s / updates_per_insert).
   double allowed_steps_per_s = 0.0;  // 0 = unthrottled (warm-up, or no learner heard yet)
   auto poll_learner = [&] {
     r_lstats->take(4, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
@@ -75,7 +76,10 @@ int run_actor(const ActorOptions& o) {
         allowed_steps_per_s = 0.0;
         return;
       }
-      allowed_steps_per_s = 1.1 * s.updates_per_s / c.train.updates_per_insert / s.actors_alive;
+      // Proportional on the learner's debt: full share when it is even, none at the buffer edge.
+      const double debt = s.max_owed_updates > 0 ? s.owed_updates / s.max_owed_updates : 0.0;
+      const double share = std::clamp(1.2 - debt, 0.05, 1.2);
+      allowed_steps_per_s = share * s.updates_per_s / c.train.updates_per_insert / s.actors_alive;
     });
   };
 

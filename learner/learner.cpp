@@ -184,6 +184,8 @@ int run_learner(const LearnerOptions& o) {
     std::uint32_t alive = 0;
     for (const auto& [id, a] : actors) alive += a.alive;
     s.actors_alive = alive;
+    s.owed_updates = owed;
+    s.max_owed_updates = o.max_owed_updates;
     w_lstats.write(s);
     double ret = 0.0, eps = 0.0;
     for (const auto& [id, re] : actor_return_eps) ret += re.first, eps += re.second;

@@ -98,7 +98,9 @@ nlohmann::json to_json(const buckrl_msg_LearnerStats& m, bool) {
           {"weights_version", m.weights_version},
           {"rejected", m.rejected},
           {"dropped", m.dropped},
-          {"actors_alive", m.actors_alive}};
+          {"actors_alive", m.actors_alive},
+          {"owed_updates", m.owed_updates},
+          {"max_owed_updates", m.max_owed_updates}};
 }
 
 nlohmann::json to_json(const buckrl_msg_EvalResult& m, bool) {

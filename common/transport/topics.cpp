@@ -22,7 +22,7 @@ void topic_qos<buckrl_msg_Weights>(Qos& q) {
 }
 template <>
 void topic_qos<buckrl_msg_TransitionBatch>(Qos& q) {
-  q.reliable(100ms).volatile_durability().keep_last(32);
+  q.reliable(100ms).volatile_durability().keep_last(256);
 }
 template <>
 void topic_qos<buckrl_msg_ActorStats>(Qos& q) {

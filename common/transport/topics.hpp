@@ -3,7 +3,7 @@
 ///
 /// | topic | type | QoS (writer and reader) | why |
 /// | buckrl_weights | Weights | reliable, transient-local, keep-last 1 | late joiners get the
-/// newest | | buckrl_transitions | TransitionBatch | reliable, keep-last 32 per actor, volatile |
+/// newest | | buckrl_transitions | TransitionBatch | reliable, keep-last 256 per actor, volatile |
 /// an actor never blocks on a slow learner: the oldest unsent batch is dropped, visible as a gap in
 /// `seq` | | buckrl_actor_stats | ActorStats | reliable, keep-last 1 per actor, automatic
 /// liveliness 1 s | a dead actor is reported about 1 s after it dies | | buckrl_learner_stats |
