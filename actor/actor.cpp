@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <random>
 #include <thread>
 
@@ -92,7 +93,7 @@ int run_actor(const ActorOptions& o) {
 
   env.reset_all();
   Eigen::MatrixXf prev(dim, n_env);
-  rl::Matrix q_next, q_prev;
+  rl::Matrix q_next, q_prev, q_one;
   std::vector<std::int32_t> act(n_env);
   std::vector<rl::EpisodeEnd> ended;
   ended.reserve(n_env);
@@ -145,17 +146,18 @@ int run_actor(const ActorOptions& o) {
   };
 
   // Per-step scratch for the initial priority |Q(s,a) - (r + discount max Q(s'))|.
-  auto emit_for = [&](int lane, bool term, bool trunc) {
-    return [&, lane, term, trunc](const rl::NStepTransition& t) {
-      const Eigen::Map<const rl::Matrix> s(t.obs, dim, 1), s2(t.next_obs, dim, 1);
-      online->q_all(s, q_prev);
-      target->q_all(s2, q_next);
-      const float y = t.reward + t.discount * q_next.col(0).maxCoeff();
-      const float p = std::abs(q_prev(t.action, 0) - y);
-      builder.add(t, std::isfinite(p) ? p : 0.0f, term && t.discount == 0.0f, trunc,
-                  lane_plant[lane]);
-      if (builder.full()) flush();
-    };
+  // One emitter for every lane (no allocation per step); the lane it serves is set before use.
+  int emit_lane = 0;
+  bool emit_term = false, emit_trunc = false;
+  const std::function<void(const rl::NStepTransition&)> emit = [&](const rl::NStepTransition& t) {
+    const Eigen::Map<const rl::Matrix> s(t.obs, dim, 1), s2(t.next_obs, dim, 1);
+    online->q_all(s, q_one);
+    target->q_all(s2, q_next);
+    const float y = t.reward + t.discount * q_next.col(0).maxCoeff();
+    const float p = std::abs(q_one(t.action, 0) - y);
+    builder.add(t, std::isfinite(p) ? p : 0.0f, emit_term && t.discount == 0.0f, emit_trunc,
+                lane_plant[emit_lane]);
+    if (builder.full()) flush();
   };
 
   if (!o.quiet)
@@ -192,7 +194,9 @@ int run_actor(const ActorOptions& o) {
     env.step(act, &ended);
     const rl::EnvStep& st = env.last();
     for (int i = 0; i < n_env; ++i) {
-      auto emit = emit_for(i, st.terminated[i], st.truncated[i]);
+      emit_lane = i;
+      emit_term = st.terminated[i];
+      emit_trunc = st.truncated[i];
       nstep[i].add(prev.col(i).data(), act[i], st.reward[i], st.final_obs.col(i).data(),
                    st.terminated[i], st.truncated[i], emit);
     }
