@@ -4,6 +4,8 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <map>
+#include <mutex>
 
 namespace buckrl::transport {
 
@@ -86,24 +88,50 @@ std::string cyclone_config_xml(const NetworkConfig& net) {
       net.max_participant_index, peers);
 }
 
+namespace {
+// A configured domain exists once per process: the first participant creates it, the last one
+// deletes it (deleting a domain deletes every participant in it).
+struct DomainRef {
+  dds_entity_t entity = 0;
+  int users = 0;
+};
+std::mutex g_domains_mutex;
+std::map<std::uint32_t, DomainRef> g_domains;
+
+void acquire_domain(std::uint32_t id, const std::string& xml) {
+  std::lock_guard lock(g_domains_mutex);
+  DomainRef& d = g_domains[id];
+  if (d.users == 0 && !xml.empty())
+    d.entity = check(dds_create_domain(id, xml.c_str()), "dds_create_domain");
+  ++d.users;
+}
+
+void release_domain(std::uint32_t id) {
+  std::lock_guard lock(g_domains_mutex);
+  DomainRef& d = g_domains[id];
+  if (--d.users == 0) {
+    if (d.entity > 0) dds_delete(d.entity);
+    g_domains.erase(id);
+  }
+}
+}  // namespace
+
 Participant::Participant(std::uint32_t domain_id, const NetworkConfig& net,
                          const std::string& process_name)
     : domain_(domain_id) {
-  const std::string xml = cyclone_config_xml(net);
-  if (!xml.empty())
-    domain_entity_ = check(dds_create_domain(domain_id, xml.c_str()), "dds_create_domain");
+  acquire_domain(domain_id, cyclone_config_xml(net));
   Qos q;
   q.userdata(process_name);
   pp_ = dds_create_participant(domain_id, q.get(), nullptr);
   if (pp_ < 0) {
-    if (domain_entity_ > 0) dds_delete(domain_entity_);
+    release_domain(domain_id);
     throw DdsError("dds_create_participant", pp_);
   }
 }
 
 Participant::~Participant() {
   dds_delete(pp_);  // deletes every child: topics, publishers, writers, readers, waitsets
-  if (domain_entity_ > 0) dds_delete(domain_entity_);
+  release_domain(domain_);
 }
 
 TopicBase::TopicBase(Participant& p, const std::string& name, const dds_topic_descriptor_t* desc,

@@ -85,7 +85,6 @@ class Participant {
 
  private:
   std::uint32_t domain_;
-  dds_entity_t domain_entity_ = 0;
   dds_entity_t pp_ = 0;
 };
 

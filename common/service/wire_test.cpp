@@ -1,0 +1,96 @@
+#include "service/wire.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace buckrl::service {
+namespace {
+
+constexpr int kDim = 3;
+
+struct Fixture {
+  BatchBuilder builder{kDim, 8};
+  buckrl_msg_TransitionBatch msg{};
+  std::vector<float> o{0.1f, 0.2f, 0.3f}, x{0.4f, 0.5f, 0.6f};
+  Fixture() {
+    sim::PlantDraw d;
+    d.p_cpl_w = 450.0;
+    const auto slot = builder.add_plant(d);
+    for (int i = 0; i < 4; ++i)
+      builder.add({o.data(), i % 3, 0.5f * i, 0.81f, x.data()}, 0.25f, false, i == 3, slot);
+    builder.view(msg, 7, "run-a", 42, 9);
+  }
+};
+
+TEST(Wire, BuilderViewsItsBuffersAndValidates) {
+  Fixture f;
+  EXPECT_EQ(f.msg.actor_id, 7);
+  EXPECT_STREQ(f.msg.run_id, "run-a");
+  EXPECT_EQ(f.msg.seq, 42u);
+  EXPECT_EQ(f.msg.action._length, 4u);
+  EXPECT_EQ(f.msg.obs._length, 4u * kDim);
+  EXPECT_EQ(f.msg.flags._buffer[3], 2);  // truncated
+  EXPECT_EQ(f.msg.plants._buffer[0].p_cpl_w, 450.0);
+  EXPECT_EQ(validate_batch(f.msg, "run-a", kDim, 3), "");
+  rl::ReplayConfig rc;
+  rc.capacity = 16;
+  rl::PrioritizedReplay replay(rc, kDim, 1);
+  EXPECT_EQ(insert_batch(f.msg, replay), 4u);
+  EXPECT_EQ(replay.row(2).reward, 1.0f);
+  EXPECT_EQ(replay.row(2).next_obs[1], 0.5f);
+  EXPECT_NEAR(replay.leaf_priority(0), 0.25, 1e-6);
+}
+
+TEST(Wire, HostileBatchesAreRefusedWithTheReason) {
+  auto reason = [](const std::function<void(Fixture&)>& spoil) {
+    Fixture f;
+    spoil(f);
+    return validate_batch(f.msg, "run-a", kDim, 3);
+  };
+  EXPECT_NE(reason([](Fixture& f) { f.msg.run_id[0] = 'X'; }).find("run id"), std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.obs_dim = 4; }).find("obs_dim"), std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.obs._length -= 1; }).find("lengths"), std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.obs._buffer[2] = std::nanf(""); }).find("non-finite"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.reward._buffer[1] = INFINITY; }).find("non-finite"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.action._buffer[0] = 3; }).find("action 3 out of range"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.action._buffer[0] = -1; }).find("out of range"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.discount._buffer[0] = 1.5f; }).find("discount"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.priority._buffer[0] = -0.1f; }).find("priority"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.priority._buffer[0] = std::nanf(""); }).find("priority"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.plant_index._buffer[0] = 5; }).find("plant index"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.action._length = 0; }).find("empty"), std::string::npos);
+}
+
+TEST(Wire, WeightsRoundTripAndMismatchesAreRefused) {
+  rl::Architecture arch{rl::CriticKind::kPaper, kDim, 3, 1, {4, 8}};
+  rl::Matrix feats(3, 1);
+  feats << 0.2f, 0.5f, 0.8f;
+  rl::Dqn dqn(rl::DqnConfig{}, rl::make_critic(arch, feats, 1));
+  WeightsView v;
+  buckrl_msg_Weights m{};
+  v.view(dqn, "run-a", 5, m);
+  EXPECT_EQ(validate_weights(m, "run-a", arch), "");
+  auto other = rl::make_critic(arch, feats, 2), other_target = other->clone();
+  ASSERT_NE(other->params(), dqn.online().params());
+  load_weights(m, *other, other_target.get());
+  EXPECT_EQ(other->params(), dqn.online().params());
+  EXPECT_EQ(other_target->params(), dqn.target().params());
+  EXPECT_NE(validate_weights(m, "run-b", arch).find("run id"), std::string::npos);
+  rl::Architecture mlp{rl::CriticKind::kMlp, kDim, 3, 1, {16}};
+  EXPECT_NE(validate_weights(m, "run-a", mlp).find("architecture"), std::string::npos);
+  dqn.online().params()[0] = std::nanf("");
+  v.view(dqn, "run-a", 6, m);
+  EXPECT_NE(validate_weights(m, "run-a", arch).find("non-finite"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace buckrl::service

@@ -1,0 +1,85 @@
+#include "transport/dds.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
+#include "transport/topics.hpp"
+
+namespace buckrl::transport {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(CycloneConfig, LoopbackByDefaultPeersAndInterfaceWhenGiven) {
+  unsetenv("CYCLONEDDS_URI");
+  const std::string local = cyclone_config_xml({});
+  EXPECT_NE(local.find("<NetworkInterface name=\"lo\"/>"), std::string::npos) << local;
+  EXPECT_NE(local.find("<Peer address=\"127.0.0.1\"/>"), std::string::npos);
+  EXPECT_NE(local.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos);
+  EXPECT_NE(local.find("<MaxAutoParticipantIndex>120</MaxAutoParticipantIndex>"),
+            std::string::npos);
+  NetworkConfig net;
+  net.peers = {"10.0.0.1", "hostb"};
+  net.interface = "eth1";
+  const std::string multi = cyclone_config_xml(net);
+  EXPECT_NE(multi.find("<Peer address=\"10.0.0.1\"/><Peer address=\"hostb\"/>"), std::string::npos);
+  EXPECT_NE(multi.find("<NetworkInterface name=\"eth1\"/>"), std::string::npos);
+  EXPECT_EQ(multi.find("127.0.0.1"), std::string::npos);
+  setenv("CYCLONEDDS_URI", "file:///nonexistent.xml", 1);
+  EXPECT_EQ(cyclone_config_xml(net), "");  // the user's file wins
+  unsetenv("CYCLONEDDS_URI");
+}
+
+TEST(RunId, ValidatesCharactersAndLength) {
+  EXPECT_EQ(validate_run_id("exp-1.a_b"), "");
+  EXPECT_NE(validate_run_id(""), "");
+  EXPECT_NE(validate_run_id("has space"), "");
+  EXPECT_NE(validate_run_id(std::string(64, 'a')), "");
+  EXPECT_EQ(run_partition("x"), "buckrl.x");
+}
+
+TEST(Dds, WriterToReaderAcrossTwoParticipantsAndPartitionsSeparate) {
+  const std::string run = "unit-" + std::to_string(::getpid());
+  Participant a(0, {}, "unit-a"), b(0, {}, "unit-b");
+  Topic<buckrl_msg_LearnerStats> ta(a), tb(b);
+  auto w = make_writer(a, ta, run);
+  auto r = make_reader(b, tb, run);
+  auto other = make_reader(b, tb, run + "-other");
+  // Wait for discovery (bounded).
+  for (int i = 0; i < 100 && w.matched_readers() == 0; ++i) std::this_thread::sleep_for(50ms);
+  ASSERT_EQ(w.matched_readers(), 1u) << "the other partition's reader must not match";
+  buckrl_msg_LearnerStats s{};
+  std::snprintf(s.run_id, sizeof s.run_id, "%s", run.c_str());
+  s.updates = 1234;
+  ASSERT_TRUE(w.write(s));
+  std::uint64_t got = 0;
+  for (int i = 0; i < 50 && got == 0; ++i) {
+    r->wait(100ms);
+    r->take(4, [&](const buckrl_msg_LearnerStats& x, const SampleMeta& m) {
+      if (m.valid) got = x.updates;
+    });
+  }
+  EXPECT_EQ(got, 1234u);
+  int seen_by_other = 0;
+  other->take(
+      4, [&](const buckrl_msg_LearnerStats&, const SampleMeta& m) { seen_by_other += m.valid; });
+  EXPECT_EQ(seen_by_other, 0);
+  EXPECT_GE(r->status().matched_writers, 1u);
+}
+
+TEST(Dds, ErrorsCarryTheRetcodeText) {
+  try {
+    check(DDS_RETCODE_BAD_PARAMETER, "dds_something");
+    FAIL() << "no throw";
+  } catch (const DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("dds_something"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("Bad Parameter"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace buckrl::transport
