@@ -24,10 +24,7 @@ sim::PlantParams read_plant(TableReader& t, const sim::PlantParams& defaults) {
     p.topology = sim::Topology::kDiode;
   else
     t.fail("topology", "expected \"synchronous\" or \"diode\", got \"" + topo + "\"");
-  if (auto e = sim::validate(p); !e.empty()) {
-    const std::string key = e.substr(0, e.find(' '));
-    t.fail(key, e.substr(key.size() + 1));
-  }
+  t.refuse(sim::validate(p));
   t.finish();
   return p;
 }
@@ -45,10 +42,7 @@ sim::PlantRanges read_ranges(TableReader& t, const sim::PlantParams& nominal, do
   if (r.resistive_load) r.load_resistance_ohm = rng("load_resistance_ohm", 1.0);
   r.p_cpl_w = rng("p_cpl_w", p_cpl_w);
   r.max_steady_duty = t.number("max_steady_duty", r.max_steady_duty);
-  if (auto e = sim::validate(r); !e.empty()) {
-    const std::string key = e.substr(0, e.find(':'));
-    t.fail(key, e.substr(key.size() + 2));
-  }
+  t.refuse(sim::validate(r));
   t.finish();
   return r;
 }
@@ -60,10 +54,7 @@ control::PiConfig read_pi(TableReader& t, control::PiConfig c) {
   c.kci = t.number("kci", c.kci);
   c.current_max_a = t.number("current_max_a", c.current_max_a);
   c.current_min_a = t.number("current_min_a", c.current_min_a);
-  if (auto e = control::validate(c); !e.empty()) {
-    const std::string key = e.substr(0, e.find(' '));
-    t.fail(key, e.substr(key.size() + 1));
-  }
+  t.refuse(control::validate(c));
   t.finish();
   return c;
 }

@@ -25,13 +25,6 @@ std::string default_config_path() { return data_dir() + "/configs/default.toml";
 
 namespace {
 
-/// Turns a component's validate() message "key ..." into a ConfigError on that key.
-void refuse_if(TableReader& t, const std::string& err) {
-  if (err.empty()) return;
-  const std::string key = err.substr(0, err.find_first_of(" :"));
-  t.fail(key, err);
-}
-
 std::uint64_t count(TableReader& t, const char* key, std::uint64_t fallback) {
   const std::int64_t v = t.integer(key, static_cast<std::int64_t>(fallback));
   if (v < 0) t.fail(key, "must be >= 0");
@@ -54,7 +47,7 @@ void read_env(TableReader& t, rl::EnvConfig& e) {
   const std::string f = t.string("model", std::string(sim::to_string(e.fidelity)));
   if (!sim::parse_fidelity(f, e.fidelity)) t.fail("model", "expected \"switched\" or \"averaged\"");
   e.substeps = small_int(t, "substeps", e.substeps);
-  refuse_if(t, rl::validate(e));
+  t.refuse(rl::validate(e));
   t.finish();
 }
 
@@ -78,7 +71,7 @@ void read_observation(TableReader& t, rl::ObservationConfig& o, double vref_v) {
   o.dvdt_scale_v_per_s = t.number("dvdt_scale_v_per_s", o.dvdt_scale_v_per_s);
   o.il_scale_a = t.number("il_scale_a", o.il_scale_a);
   o.e_int_scale_v_s = t.number("e_int_scale_v_s", o.e_int_scale_v_s);
-  refuse_if(t, rl::validate(o));
+  t.refuse(rl::validate(o));
   t.finish();
 }
 
@@ -99,8 +92,7 @@ void read_actions(TableReader& t, rl::ActionConfig& a) {
     a.zeta = t.number_list("zeta", a.zeta);
     a.modulation = t.number("modulation", a.modulation);
   }
-  const std::string e = rl::validate(a);
-  if (!e.empty()) t.fail(e.substr(0, e.find_first_of(" :")), e);
+  t.refuse(rl::validate(a));
   t.finish();
 }
 
@@ -113,7 +105,7 @@ void read_reward(TableReader& t, rl::RewardConfig& r) {
   r.v_high_v = t.number("v_high_v", r.v_high_v);
   r.termination_penalty = t.number("termination_penalty", r.termination_penalty);
   r.duty_change_penalty = t.number("duty_change_penalty", r.duty_change_penalty);
-  refuse_if(t, rl::validate(r));
+  t.refuse(rl::validate(r));
   t.finish();
 }
 
@@ -156,7 +148,7 @@ void read_dqn(TableReader& t, rl::DqnConfig& d) {
   d.grad_clip_norm = t.number("grad_clip_norm", d.grad_clip_norm);
   d.target_update_every = small_int(t, "target_update_every", d.target_update_every);
   d.tau = t.number("tau", d.tau);
-  refuse_if(t, rl::validate(d));
+  t.refuse(rl::validate(d));
   t.finish();
 }
 
@@ -168,7 +160,7 @@ void read_replay(TableReader& t, rl::ReplayConfig& r) {
   r.beta0 = t.number("beta0", r.beta0);
   r.beta_steps = count(t, "beta_steps", r.beta_steps);
   r.priority_eps = t.number("priority_eps", r.priority_eps);
-  refuse_if(t, rl::validate(r));
+  t.refuse(rl::validate(r));
   t.finish();
 }
 

@@ -63,6 +63,11 @@ TEST(RunConfig, RefusesUnknownSectionsAndBadValues) {
   EXPECT_NE(err("[randomize]\ncapacitance_f = [0.0, 1e-4]\n").find("randomize.capacitance_f"),
             std::string::npos);
   EXPECT_NE(err("[plant]\nvin_v = 80.0\n").find("plant.vin_v"), std::string::npos);
+  // A reason that names no key of the table is reported against the table, whole.
+  EXPECT_NE(err("[actions]\nmode = 'carrier'\nzeta = []\n")
+                .find("actions: carrier mode needs xi and zeta"),
+            std::string::npos);
+  EXPECT_NE(err("[dqn]\ngamma = 1.5\n").find("dqn.gamma: must be in [0, 1)"), std::string::npos);
 }
 
 }  // namespace

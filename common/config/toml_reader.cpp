@@ -166,6 +166,18 @@ std::vector<std::string> TableReader::string_list(std::string_view key,
   return out;
 }
 
+void TableReader::refuse(const std::string& reason) const {
+  if (reason.empty()) return;
+  const std::string key = reason.substr(0, reason.find_first_of(" :"));
+  if (!key.empty() && has(key)) {
+    std::string rest = reason.substr(key.size());
+    rest.erase(0, rest.find_first_not_of(": "));
+    fail(key, rest);
+  }
+  throw ConfigError(
+      fmt::format("{}: {}: {}", file_, prefix_.empty() ? "(top level)" : prefix_, reason));
+}
+
 void TableReader::finish() const {
   for (auto&& [k, v] : *table_) {
     if (!used_.contains(k.str())) fail(k.str(), "unknown key");
