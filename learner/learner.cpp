@@ -21,6 +21,8 @@
 #include "rl/replay.hpp"
 #include "service/config_io.hpp"
 #include "service/wire.hpp"
+#include "train/policy_io.hpp"
+#include "train/selector.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
 
@@ -95,46 +97,29 @@ int run_learner(const LearnerOptions& o) {
   const auto t0 = Clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
 
-  std::vector<eval::Scenario> validation;
-  for (const auto& name : c.train.validation_scenarios)
-    validation.push_back(eval::load_scenario(name));
   std::vector<eval::Scenario> paper;
   for (const char* name : {"paper-startup", "paper-500w", "paper-900w"})
     paper.push_back(eval::load_scenario(name));
-  double best_score = std::numeric_limits<double>::infinity();
-  std::uint64_t last_validate = 0, last_ckpt = dqn.updates();
-  const fs::path ckpt = fs::path(o.run_dir) / "policy.ckpt",
-                 best = fs::path(o.run_dir) / "best.ckpt";
-  auto meta = [&] {
+  train::CheckpointSelector selector(c, resolved, o.run_dir, dqn.updates());
+  std::uint64_t last_ckpt = dqn.updates();
+  const fs::path ckpt = fs::path(o.run_dir) / "policy.ckpt";
+  auto save = [&] {
     rl::CheckpointMeta m;
     m.env_steps = resumed_steps + inserted;
     m.config_toml = resolved;
-    return m;
-  };
-  auto save = [&] {
-    rl::save_checkpoint(ckpt.string(), dqn, meta(), c.train.checkpoint_replay ? &replay : nullptr);
-  };
-  auto validate = [&] {
-    rl::DqnPolicy policy(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
-                         dqn.online().clone());
-    const double score = train::validation_score(validation, policy);
-    if (score < best_score) {
-      best_score = score;
-      rl::save_checkpoint(best.string(), dqn, meta(), nullptr);
-    }
+    rl::save_checkpoint(ckpt.string(), dqn, m, c.train.checkpoint_replay ? &replay : nullptr);
   };
   // Greedy evaluation beside the PI on the paper's scenarios (RK4 switched model: milliseconds),
   // one EvalResult per scenario with the same JSON as `buckrl eval --json`.
   auto evaluate = [&] {
     for (const eval::Scenario& sc : paper) {
-      rl::DqnPolicy policy(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
-                           dqn.online().clone());
+      auto policy = train::greedy_policy(c, dqn.online());
       control::DoubleLoopPi pi(sc.pi);
       sim::SimulatorOptions so;
       so.integrator = sim::IntegratorKind::kRk4;
       so.observe_per_segment = 1;
       std::vector<eval::Evaluated> res(2);
-      res[0].run = eval::run_scenario(sc, policy, so);
+      res[0].run = eval::run_scenario(sc, *policy, so);
       res[1].run = eval::run_scenario(sc, pi, so);
       for (auto& r : res) r.metrics = eval::compute_metrics(sc, r.run);
       const std::string json = eval::to_json(sc, res).dump();
@@ -254,11 +239,7 @@ int run_learner(const LearnerOptions& o) {
       ++loss_n;
       if (dqn.updates() % static_cast<std::uint64_t>(o.publish_every_updates) == 0)
         publish_weights();
-      if (c.train.validate_every_updates && !validation.empty() &&
-          dqn.updates() - last_validate >= c.train.validate_every_updates) {
-        validate();
-        last_validate = dqn.updates();
-      }
+      selector.maybe_validate(dqn, resumed_steps + inserted);
       if (c.train.checkpoint_every_updates &&
           dqn.updates() - last_ckpt >= c.train.checkpoint_every_updates) {
         save();
@@ -306,8 +287,9 @@ int run_learner(const LearnerOptions& o) {
   }
   publish_weights();
   save();
-  if (!validation.empty() && dqn.updates() > 0) validate();
-  if (!fs::exists(best)) fs::copy_file(ckpt, best, fs::copy_options::overwrite_existing);
+  selector.validate(dqn, resumed_steps + inserted);
+  if (!selector.has_best())
+    fs::copy_file(ckpt, selector.best_path(), fs::copy_options::overwrite_existing);
   publish_stats(std::chrono::duration<double>(Clock::now() - last_stats).count());
   curves.close();
   train::plot_curves((fs::path(o.run_dir) / "curves.csv").string(),
@@ -316,7 +298,7 @@ int run_learner(const LearnerOptions& o) {
     fmt::print(stderr,
                "buckrl-learner: stopped: {} transitions in, {} updates, {} rejected, {} dropped, "
                "{:.1f} s; {}\n",
-               inserted, dqn.updates(), rejected, dropped, elapsed(), best.string());
+               inserted, dqn.updates(), rejected, dropped, elapsed(), selector.best_path());
     for (const auto& [id, a] : actors)
       fmt::print(stderr, "  actor {} on {} pid {}: {} batches, {} dropped, {} rejected, {}\n", id,
                  a.host, a.pid, a.batches, a.dropped, a.rejected, a.alive ? "alive" : "gone");

@@ -147,7 +147,8 @@ TEST(Service, LearnerAndTwoActorsTrainAndTheEvaluationImproves) {
   EXPECT_NE(log.find("actor 0 on"), std::string::npos) << log;
   EXPECT_NE(log.find("actor 1 on"), std::string::npos) << log;
   EXPECT_NE(log.find(" 0 rejected"), std::string::npos) << log;
-  for (const char* f : {"config.toml", "policy.ckpt", "best.ckpt", "curves.csv", "curves.png"})
+  for (const char* f :
+       {"config.toml", "policy.ckpt", "best.ckpt", "curves.csv", "curves.png", "validation.csv"})
     EXPECT_TRUE(fs::exists(dir / f)) << f;
   // The trained policy against the untrained one (the same seed's initial weights), scored on
   // the validation scenarios exactly as the learner selects checkpoints.

@@ -1,4 +1,4 @@
-add_library(buckrl_train trainer.cpp policy_io.cpp)
+add_library(buckrl_train trainer.cpp policy_io.cpp selector.cpp)
 target_include_directories(buckrl_train PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(buckrl_train PUBLIC buckrl_rl buckrl_config buckrl_eval fmt::fmt)
 

@@ -18,14 +18,19 @@ config::RunConfig checkpoint_config(const std::string& path) {
   return config::parse_run_config(doc, path + " (embedded config)");
 }
 
+std::unique_ptr<rl::DqnPolicy> greedy_policy(const config::RunConfig& c, const rl::Critic& critic,
+                                             std::string name) {
+  return std::make_unique<rl::DqnPolicy>(c.observation, c.actions, c.env.periods_per_step,
+                                         c.plant.period_s(), critic.clone(), std::move(name));
+}
+
 std::unique_ptr<rl::DqnPolicy> load_policy(const std::string& path, std::string name) {
   const config::RunConfig c = checkpoint_config(path);
   const rl::ActionSpace actions(c.actions);
   auto critic = rl::make_critic(config::architecture(c), actions.features(), c.seed);
   rl::Dqn dqn(c.dqn, std::move(critic));
   rl::load_checkpoint(path, dqn, nullptr);
-  return std::make_unique<rl::DqnPolicy>(c.observation, c.actions, c.env.periods_per_step,
-                                         c.plant.period_s(), dqn.online().clone(), std::move(name));
+  return greedy_policy(c, dqn.online(), std::move(name));
 }
 
 }  // namespace buckrl::train

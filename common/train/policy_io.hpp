@@ -15,6 +15,10 @@ namespace buckrl::train {
 std::unique_ptr<rl::DqnPolicy> load_policy(const std::string& checkpoint_path,
                                            std::string name = "dqn");
 
+/// The greedy controller of `critic` (a copy of it) under config `c`'s observation and actions.
+std::unique_ptr<rl::DqnPolicy> greedy_policy(const config::RunConfig& c, const rl::Critic& critic,
+                                             std::string name = "dqn");
+
 /// The resolved config embedded in a checkpoint.
 config::RunConfig checkpoint_config(const std::string& checkpoint_path);
 

@@ -21,6 +21,7 @@
 #include "rl/policy.hpp"
 #include "rl/replay.hpp"
 #include "train/policy_io.hpp"
+#include "train/selector.hpp"
 
 namespace buckrl::train {
 
@@ -104,36 +105,14 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::uniform_int_distribution<int> any_action(0, actions.size() - 1);
 
-  const fs::path ckpt = run / "policy.ckpt", best_ckpt = run / "best.ckpt";
+  const fs::path ckpt = run / "policy.ckpt";
   auto save = [&] {
     rl::CheckpointMeta meta;
     meta.env_steps = env_steps;
     meta.config_toml = resolved;
     rl::save_checkpoint(ckpt.string(), dqn, meta, c.train.checkpoint_replay ? &replay : nullptr);
   };
-  // Checkpoint selection on validation scenarios apart from the paper's (no test-set tuning).
-  std::vector<eval::Scenario> validation;
-  for (const auto& name : c.train.validation_scenarios)
-    validation.push_back(eval::load_scenario(name));
-  double best_score = std::numeric_limits<double>::infinity();
-  std::uint64_t last_validate = dqn.updates();
-  std::ofstream val_log(run / "validation.csv");
-  val_log << "updates,env_steps,score,best\n";
-  auto validate = [&] {
-    rl::DqnPolicy policy(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
-                         dqn.online().clone());
-    const double score = validation_score(validation, policy);
-    const bool better = score < best_score;
-    if (better) {
-      best_score = score;
-      rl::CheckpointMeta meta;
-      meta.env_steps = env_steps;
-      meta.config_toml = resolved;
-      rl::save_checkpoint(best_ckpt.string(), dqn, meta, nullptr);
-    }
-    val_log << fmt::format("{},{},{:.6g},{}\n", dqn.updates(), env_steps, score, better ? 1 : 0);
-    val_log.flush();
-  };
+  CheckpointSelector selector(c, resolved, run.string(), dqn.updates());
 
   std::ofstream curves(run / "curves.csv");
   curves << kCurvesHeader << "\n";
@@ -201,11 +180,7 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
       q_sum += u.mean_q;
       gn_sum += u.grad_norm;
       ++loss_n;
-      if (c.train.validate_every_updates > 0 && !validation.empty() &&
-          dqn.updates() - last_validate >= c.train.validate_every_updates) {
-        validate();
-        last_validate = dqn.updates();
-      }
+      selector.maybe_validate(dqn, env_steps);
       if (c.train.checkpoint_every_updates > 0 &&
           dqn.updates() - last_ckpt_update >= c.train.checkpoint_every_updates) {
         save();
@@ -244,8 +219,7 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   }
   curves.close();
   save();
-  if (!validation.empty() && c.train.validate_every_updates > 0 && dqn.updates() > 0) validate();
-  const bool have_best = fs::exists(best_ckpt);
+  selector.validate(dqn, env_steps);
   plot_curves((run / "curves.csv").string(), (run / "curves.png").string());
   sum.env_steps = env_steps;
   sum.updates = dqn.updates();
@@ -254,8 +228,8 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   sum.updates_per_s = dqn.updates() / std::max(sum.wall_s, 1e-9);
   sum.episodes = episodes;
   sum.checkpoint = ckpt.string();
-  sum.best_checkpoint = have_best ? best_ckpt.string() : ckpt.string();
-  sum.best_validation_score = best_score;
+  sum.best_checkpoint = selector.has_best() ? selector.best_path() : ckpt.string();
+  sum.best_validation_score = selector.best_score();
   if (o.evaluate && !o.eval_scenarios.empty()) {
     const std::string table =
         evaluate_against_pi(sum.best_checkpoint, o.eval_scenarios, (run / "eval").string());

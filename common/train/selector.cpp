@@ -1,0 +1,55 @@
+#include "train/selector.hpp"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <limits>
+
+#include "rl/checkpoint.hpp"
+#include "train/policy_io.hpp"
+#include "train/trainer.hpp"
+
+namespace buckrl::train {
+
+namespace fs = std::filesystem;
+
+CheckpointSelector::CheckpointSelector(const config::RunConfig& c, std::string resolved_toml,
+                                       const std::string& run_dir, std::uint64_t start_updates)
+    : c_(c),
+      resolved_(std::move(resolved_toml)),
+      best_path_((fs::path(run_dir) / "best.ckpt").string()),
+      every_(c.train.validate_every_updates),
+      last_(start_updates),
+      best_score_(std::numeric_limits<double>::infinity()) {
+  for (const auto& name : c.train.validation_scenarios)
+    scenarios_.push_back(eval::load_scenario(name));
+  if (enabled()) {
+    log_.open(fs::path(run_dir) / "validation.csv");
+    log_ << "updates,env_steps,score,best\n";
+  }
+}
+
+void CheckpointSelector::maybe_validate(const rl::Dqn& dqn, std::uint64_t env_steps) {
+  if (enabled() && dqn.updates() - last_ >= every_) validate(dqn, env_steps);
+}
+
+void CheckpointSelector::validate(const rl::Dqn& dqn, std::uint64_t env_steps) {
+  if (!enabled() || dqn.updates() == 0) return;
+  last_ = dqn.updates();
+  auto policy = greedy_policy(c_, dqn.online());
+  const double score = validation_score(scenarios_, *policy);
+  const bool better = score < best_score_;
+  if (better) {
+    best_score_ = score;
+    rl::CheckpointMeta meta;
+    meta.env_steps = env_steps;
+    meta.config_toml = resolved_;
+    rl::save_checkpoint(best_path_, dqn, meta, nullptr);
+  }
+  log_ << fmt::format("{},{},{:.6g},{}\n", dqn.updates(), env_steps, score, better ? 1 : 0);
+  log_.flush();
+}
+
+bool CheckpointSelector::has_best() const { return fs::exists(best_path_); }
+
+}  // namespace buckrl::train

@@ -1,0 +1,44 @@
+#pragma once
+/// Checkpoint selection shared by the local trainer and the distributed learner: every
+/// `train.validate_every_updates` updates the greedy policy runs the validation scenarios
+/// (not the paper's: no tuning on the test set); the best so far is written as best.ckpt and
+/// every score is logged to validation.csv.
+
+#include <cstdint>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "config/run_config.hpp"
+#include "eval/scenario.hpp"
+#include "rl/dqn.hpp"
+
+namespace buckrl::train {
+
+class CheckpointSelector {
+ public:
+  /// `resolved_toml` goes into best.ckpt; `start_updates` is where counting starts (resume).
+  CheckpointSelector(const config::RunConfig& c, std::string resolved_toml,
+                     const std::string& run_dir, std::uint64_t start_updates);
+
+  bool enabled() const { return every_ > 0 && !scenarios_.empty(); }
+  /// Validates if `validate_every_updates` have passed since the last validation.
+  void maybe_validate(const rl::Dqn& dqn, std::uint64_t env_steps);
+  /// Validates now (also at the end of a run); no-op when disabled or before any update.
+  void validate(const rl::Dqn& dqn, std::uint64_t env_steps);
+
+  bool has_best() const;
+  const std::string& best_path() const { return best_path_; }
+  double best_score() const { return best_score_; }
+
+ private:
+  const config::RunConfig& c_;
+  std::string resolved_;
+  std::string best_path_;
+  std::uint64_t every_, last_;
+  std::vector<eval::Scenario> scenarios_;
+  double best_score_;
+  std::ofstream log_;
+};
+
+}  // namespace buckrl::train
