@@ -118,10 +118,8 @@ int run_learner(const LearnerOptions& o) {
       sim::SimulatorOptions so;
       so.integrator = sim::IntegratorKind::kRk4;
       so.observe_per_segment = 1;
-      std::vector<eval::Evaluated> res(2);
-      res[0].run = eval::run_scenario(sc, *policy, so);
-      res[1].run = eval::run_scenario(sc, pi, so);
-      for (auto& r : res) r.metrics = eval::compute_metrics(sc, r.run);
+      const std::vector<eval::Evaluated> res{eval::evaluate(sc, *policy, so),
+                                             eval::evaluate(sc, pi, so)};
       const std::string json = eval::to_json(sc, res).dump();
       buckrl_msg_EvalResult e{};
       service::copy_string(e.run_id, sizeof e.run_id, run_id);

@@ -87,12 +87,7 @@ int run_eval(const EvalArgs& a) {
   for (const auto& c : specs) controllers.push_back(make_controller(c, s));
 
   std::vector<eval::Evaluated> results;
-  for (auto& c : controllers) {
-    eval::Evaluated e;
-    e.run = eval::run_scenario(s, *c, opt);
-    e.metrics = eval::compute_metrics(s, e.run);
-    results.push_back(std::move(e));
-  }
+  for (auto& c : controllers) results.push_back(eval::evaluate(s, *c, opt));
   if (!a.csv.empty()) {
     for (size_t i = 0; i < results.size(); ++i) {
       std::string path = a.csv;

@@ -29,6 +29,14 @@ std::string event_label(const EventMetrics& e) {
 }
 }  // namespace
 
+Evaluated evaluate(const Scenario& s, control::Controller& controller,
+                   const sim::SimulatorOptions& options) {
+  Evaluated e;
+  e.run = run_scenario(s, controller, options);
+  e.metrics = compute_metrics(s, e.run);
+  return e;
+}
+
 std::string format_table(const Scenario& s, const std::vector<Evaluated>& results) {
   std::string out =
       fmt::format("scenario {} ({}), Vref {:g} V, {:g} s\n", s.name, s.file, s.vref_v, s.t_end_s);

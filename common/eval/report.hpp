@@ -16,6 +16,10 @@ struct Evaluated {
   Metrics metrics;
 };
 
+/// Runs `controller` on `s` and computes its metrics.
+Evaluated evaluate(const Scenario& s, control::Controller& controller,
+                   const sim::SimulatorOptions& options);
+
 /// Fixed-width table, one row per controller and event.
 std::string format_table(const Scenario& s, const std::vector<Evaluated>& results);
 

@@ -247,14 +247,8 @@ std::string evaluate_against_pi(const std::string& policy_ckpt,
     const eval::Scenario s = eval::load_scenario(name);
     auto policy = load_policy(policy_ckpt);
     control::DoubleLoopPi pi(s.pi);
-    std::vector<eval::Evaluated> results;
-    for (control::Controller* ctl : {static_cast<control::Controller*>(policy.get()),
-                                     static_cast<control::Controller*>(&pi)}) {
-      eval::Evaluated e;
-      e.run = eval::run_scenario(s, *ctl, {});
-      e.metrics = eval::compute_metrics(s, e.run);
-      results.push_back(std::move(e));
-    }
+    const std::vector<eval::Evaluated> results{eval::evaluate(s, *policy, {}),
+                                               eval::evaluate(s, pi, {})};
     const fs::path base = fs::path(out_dir) / name;
     eval::plot_runs(base.string() + ".png", s, results, {});
     write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");
