@@ -12,6 +12,7 @@
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
 #include "control/pi.hpp"
+#include "eval/compare.hpp"
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
@@ -110,7 +111,12 @@ int run_learner(const LearnerOptions& o) {
     rl::save_checkpoint(ckpt.string(), dqn, m, c.train.checkpoint_replay ? &replay : nullptr);
   };
   // Greedy evaluation beside the PI on the paper's scenarios (RK4 switched model: milliseconds),
-  // one EvalResult per scenario with the same JSON as `buckrl eval --json`.
+  // one EvalResult per scenario with the same JSON as `buckrl eval --json`; the verdicts also
+  // go to evals.csv, and the first time the policy beats the PI on every metric of paper-900w
+  // is logged.
+  std::ofstream evals(fs::path(o.run_dir) / "evals.csv");
+  evals << "elapsed_s,updates,weights_version,scenario,better,tied,worse,beats_pi\n";
+  bool beaten = false;
   auto evaluate = [&] {
     for (const eval::Scenario& sc : paper) {
       auto policy = train::greedy_policy(c, dqn.online());
@@ -128,14 +134,26 @@ int run_learner(const LearnerOptions& o) {
       service::copy_string(e.scenario, sizeof e.scenario, sc.name);
       e.json = const_cast<char*>(json.c_str());
       w_eval.write(e);
+      const eval::Comparison cmp = eval::compare_metrics(res[0].metrics, res[1].metrics);
+      evals << fmt::format("{:.1f},{},{},{},{},{},{},{}\n", elapsed(), dqn.updates(), version,
+                           sc.name, cmp.wins, cmp.ties, cmp.losses,
+                           cmp.beats_on_every_metric() ? 1 : 0);
+      evals.flush();
+      if (sc.name == "paper-900w" && cmp.beats_on_every_metric() && !beaten) {
+        beaten = true;
+        fmt::print(stderr,
+                   "buckrl-learner: v{} beats the PI on every metric of paper-900w after {:.1f} s "
+                   "({} updates)\n",
+                   version, elapsed(), dqn.updates());
+      }
       if (o.quiet || sc.name != "paper-900w") continue;
       const auto& ev = res[0].metrics.events;
       if (ev.size() > 1 && ev[1].reached)
         fmt::print(stderr,
                    "buckrl-learner: eval v{} paper-900w: 300->900 W peak {:.2f} V, IAE {:.2f} mVs "
-                   "(PI {:.2f} V)\n",
+                   "(PI {:.2f} V); against the PI {} better, {} tied, {} worse\n",
                    version, ev[1].peak_deviation_v, ev[1].iae_v_s * 1e3,
-                   res[1].metrics.events[1].peak_deviation_v);
+                   res[1].metrics.events[1].peak_deviation_v, cmp.wins, cmp.ties, cmp.losses);
       else
         fmt::print(stderr, "buckrl-learner: eval v{} paper-900w: {}\n", version,
                    eval::to_string(res[0].run.status));

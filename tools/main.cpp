@@ -113,7 +113,7 @@ int run_eval(const EvalArgs& a) {
   if (a.json)
     fmt::print("{}\n", j.dump(2));
   else
-    fmt::print("{}", eval::format_table(s, results));
+    fmt::print("{}{}", eval::format_table(s, results), eval::format_verdicts(results));
   for (const auto& r : results)
     if (r.run.status != eval::RunStatus::kOk) return kExitRunFailed;
   return 0;

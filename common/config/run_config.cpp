@@ -91,6 +91,19 @@ void read_actions(TableReader& t, rl::ActionConfig& a) {
     a.xi = t.number_list("xi", a.xi);
     a.zeta = t.number_list("zeta", a.zeta);
     a.modulation = t.number("modulation", a.modulation);
+    const std::string signal = t.string(
+        "signal", a.signal == rl::ActionConfig::Signal::kFeedback ? "feedback" : "constant");
+    if (signal == "feedback")
+      a.signal = rl::ActionConfig::Signal::kFeedback;
+    else if (signal == "constant")
+      a.signal = rl::ActionConfig::Signal::kConstant;
+    else
+      t.fail("signal", "expected \"constant\" or \"feedback\"");
+    a.kp_per_v = t.number("kp_per_v", a.kp_per_v);
+    a.kd_s_per_v = t.number("kd_s_per_v", a.kd_s_per_v);
+    a.ki_per_v_s = t.number("ki_per_v_s", a.ki_per_v_s);
+    a.integral_band_v = t.number("integral_band_v", a.integral_band_v);
+    a.integral_limit = t.number("integral_limit", a.integral_limit);
   }
   t.refuse(rl::validate(a));
   t.finish();
@@ -300,10 +313,19 @@ std::string to_toml(const RunConfig& c) {
   if (c.actions.mode == rl::ActionConfig::Mode::kDuty)
     t.insert("actions", toml::table{{"mode", "duty"}, {"duties", to_array(c.actions.duties)}});
   else
-    t.insert("actions", toml::table{{"mode", "carrier"},
-                                    {"xi", to_array(c.actions.xi)},
-                                    {"zeta", to_array(c.actions.zeta)},
-                                    {"modulation", c.actions.modulation}});
+    t.insert("actions",
+             toml::table{
+                 {"mode", "carrier"},
+                 {"xi", to_array(c.actions.xi)},
+                 {"zeta", to_array(c.actions.zeta)},
+                 {"modulation", c.actions.modulation},
+                 {"signal", c.actions.signal == rl::ActionConfig::Signal::kFeedback ? "feedback"
+                                                                                    : "constant"},
+                 {"kp_per_v", c.actions.kp_per_v},
+                 {"kd_s_per_v", c.actions.kd_s_per_v},
+                 {"ki_per_v_s", c.actions.ki_per_v_s},
+                 {"integral_band_v", c.actions.integral_band_v},
+                 {"integral_limit", c.actions.integral_limit}});
   t.insert("reward", toml::table{{"alpha", c.reward.alpha},
                                  {"beta", c.reward.beta},
                                  {"eps_v", c.reward.eps_v},

@@ -68,6 +68,11 @@ TEST(RunConfig, RefusesUnknownSectionsAndBadValues) {
                 .find("actions: carrier mode needs xi and zeta"),
             std::string::npos);
   EXPECT_NE(err("[dqn]\ngamma = 1.5\n").find("dqn.gamma: must be in [0, 1)"), std::string::npos);
+  EXPECT_NE(err("[actions]\nsignal = 'analog'\n").find("actions.signal: expected"),
+            std::string::npos);
+  EXPECT_NE(err("[actions]\nsignal = 'feedback'\nki_per_v_s = -1.0\n")
+                .find("actions.ki_per_v_s: must be >= 0"),
+            std::string::npos);
 }
 
 }  // namespace

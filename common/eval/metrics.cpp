@@ -1,10 +1,18 @@
 #include "eval/metrics.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 namespace buckrl::eval {
+
+std::string event_label(const EventMetrics& e) {
+  if (e.kind == "startup") return fmt::format("startup 0->{:g}V", e.after);
+  if (e.kind == "load") return fmt::format("{:g}->{:g}W @{:g}s", e.before, e.after, e.t_s);
+  return fmt::format("Vin {:g}->{:g}V @{:g}s", e.before, e.after, e.t_s);
+}
 
 double time_optimal_deviation_v(double di_a, double inductance_h, double capacitance_f,
                                 double vin_v, double vo_v) {

@@ -52,6 +52,9 @@ struct Metrics {
   bool complete = true;  ///< False when the run stopped early (metrics cover what ran).
 };
 
+/// "startup 0->100V", "300->900W @0.08s", "Vin 200->180V @0.1s".
+std::string event_label(const EventMetrics& e);
+
 /// Computes the metrics of `run` on `s`. The steady tail is the last 10 ms of each window, or
 /// its second half when the window is shorter than 20 ms.
 Metrics compute_metrics(const Scenario& s, const RunResult& run);

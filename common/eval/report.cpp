@@ -8,6 +8,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "eval/compare.hpp"
+
 namespace buckrl::eval {
 
 namespace fs = std::filesystem;
@@ -21,11 +23,6 @@ std::string opt_v(const std::optional<double>& v, const char* f = "{:.2f}") {
 }
 nlohmann::json opt_json(const std::optional<double>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
-}
-std::string event_label(const EventMetrics& e) {
-  if (e.kind == "startup") return fmt::format("startup 0->{:g}V", e.after);
-  if (e.kind == "load") return fmt::format("{:g}->{:g}W @{:g}s", e.before, e.after, e.t_s);
-  return fmt::format("Vin {:g}->{:g}V @{:g}s", e.before, e.after, e.t_s);
 }
 }  // namespace
 
@@ -121,14 +118,41 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
                     {"bound_sampled_v", opt_json(e.bound_sampled_v)},
                     {"bound_ratio", opt_json(e.bound_ratio)}});
     }
-    j["results"].push_back({{"controller", r.run.controller},
-                            {"status", to_string(r.run.status)},
-                            {"message", r.run.message},
-                            {"complete", r.metrics.complete},
-                            {"wall_s", r.run.wall_s},
-                            {"events", ev}});
+    nlohmann::json row = {{"controller", r.run.controller}, {"status", to_string(r.run.status)},
+                          {"message", r.run.message},       {"complete", r.metrics.complete},
+                          {"wall_s", r.run.wall_s},         {"events", ev}};
+    if (const Evaluated* pi = find_pi(results); pi && pi != &r) {
+      const Comparison c = compare_metrics(r.metrics, pi->metrics);
+      nlohmann::json lost = nlohmann::json::array();
+      for (const auto& m : c.metrics)
+        if (m.outcome < 0) lost.push_back(m.event + " " + m.metric);
+      row["versus_pi"] = {{"better", c.wins},
+                          {"tied", c.ties},
+                          {"worse", c.losses},
+                          {"complete", c.complete},
+                          {"beats_on_every_metric", c.beats_on_every_metric()},
+                          {"worse_metrics", lost}};
+    }
+    j["results"].push_back(row);
   }
   return j;
+}
+
+const Evaluated* find_pi(const std::vector<Evaluated>& results) {
+  for (const auto& r : results)
+    if (r.run.controller == "pi") return &r;
+  return nullptr;
+}
+
+std::string format_verdicts(const std::vector<Evaluated>& results) {
+  const Evaluated* pi = find_pi(results);
+  if (!pi) return {};
+  std::string out;
+  for (const auto& r : results)
+    if (&r != pi)
+      out += fmt::format("{}: {}\n", r.run.controller,
+                         compare_metrics(r.metrics, pi->metrics).summary("PI"));
+  return out;
 }
 
 void write_trace_csv(const std::string& path, const RunResult& run) {

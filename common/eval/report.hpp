@@ -23,7 +23,15 @@ Evaluated evaluate(const Scenario& s, control::Controller& controller,
 /// Fixed-width table, one row per controller and event.
 std::string format_table(const Scenario& s, const std::vector<Evaluated>& results);
 
-/// JSON of the scenario, each controller's status and metrics; absent values are null.
+/// The result of the controller named "pi", or null.
+const Evaluated* find_pi(const std::vector<Evaluated>& results);
+
+/// One line per controller other than "pi": its eval::compare_metrics verdict against the PI
+/// ("dqn: beats the PI on every metric (...)"); empty when no PI ran.
+std::string format_verdicts(const std::vector<Evaluated>& results);
+
+/// JSON of the scenario, each controller's status and metrics; absent values are null. With a
+/// "pi" among the results, every other controller gets "versus_pi" (compare_metrics).
 nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results);
 
 /// Writes the trace as CSV with a header row; throws std::runtime_error on I/O failure.

@@ -38,6 +38,7 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
     // A second stream per lane for episode events, apart from the plant draws.
     rngs_.emplace_back((seed + static_cast<std::uint64_t>(i)) ^ 0x9e3779b97f4a7c15ULL);
     builders_.emplace_back(obs);
+    modulators_.emplace_back(actions.config(), vref_v);
   }
   draws_.resize(env.num_envs);
   load_steps_.resize(env.num_envs);
@@ -84,6 +85,7 @@ void ConverterEnv::reset_lane(int i) {
   prev_duty_[i] = rest ? 0.0 : vref_v_ / draws_[i].plant.vin_v;
   was_up_[i] = rest ? 0 : 1;
   builders_[i].reset({0.0, sim_.vo_v()[i], sim_.il_a()[i], sim_.vin_v()[i]});
+  modulators_[i].reset(sim_.vo_v()[i]);
 }
 
 void ConverterEnv::reset_all() {
@@ -94,7 +96,8 @@ void ConverterEnv::reset_all() {
 }
 
 void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<EpisodeEnd>* ended) {
-  for (int i = 0; i < env_.num_envs; ++i) duty_[i] = actions_.duty(actions[i]);
+  for (int i = 0; i < env_.num_envs; ++i)
+    duty_[i] = actions_.duty(actions[i], modulators_[i].level(sim_.vo_v()[i], agent_dt_s()));
   for (int k = 0; k < env_.periods_per_step; ++k) sim_.step(duty_);
   for (int i = 0; i < env_.num_envs; ++i) {
     const double duty_change = std::abs(duty_[i] - prev_duty_[i]);

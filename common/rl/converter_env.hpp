@@ -78,6 +78,7 @@ class ConverterEnv {
   std::vector<sim::PlantSampler> samplers_;
   std::vector<std::mt19937_64> rngs_;
   std::vector<ObservationBuilder> builders_;
+  std::vector<Modulator> modulators_;
   std::vector<sim::PlantDraw> draws_;
   std::vector<std::vector<std::pair<int, double>>> load_steps_;  // (step index, W) per lane
   std::vector<int> t_;                                           // agent steps into the episode

@@ -127,10 +127,18 @@ std::string validate(const ActionConfig& c) {
   for (double x : c.xi)
     if (!std::isfinite(x)) return "xi: values must be finite";
   if (!std::isfinite(c.modulation)) return "modulation must be finite";
+  if (c.signal == ActionConfig::Signal::kFeedback) {
+    if (!(c.kp_per_v >= 0.0 && std::isfinite(c.kp_per_v))) return "kp_per_v must be >= 0";
+    if (!(c.kd_s_per_v >= 0.0 && std::isfinite(c.kd_s_per_v))) return "kd_s_per_v must be >= 0";
+    if (!(c.ki_per_v_s >= 0.0 && std::isfinite(c.ki_per_v_s))) return "ki_per_v_s must be >= 0";
+    if (!(c.integral_band_v > 0.0)) return "integral_band_v must be > 0";
+    if (!(c.integral_limit >= 0.0 && std::isfinite(c.integral_limit)))
+      return "integral_limit must be >= 0";
+  }
   return {};
 }
 
-ActionSpace::ActionSpace(const ActionConfig& c) {
+ActionSpace::ActionSpace(const ActionConfig& c) : config_(c) {
   if (auto e = validate(c); !e.empty()) throw std::invalid_argument("actions: " + e);
   if (c.mode == ActionConfig::Mode::kDuty) {
     duty_ = c.duties;
@@ -138,16 +146,51 @@ ActionSpace::ActionSpace(const ActionConfig& c) {
     for (int a = 0; a < size(); ++a) features_(a, 0) = static_cast<float>(duty_[a]);
     return;
   }
+  carrier_ = true;
+  feedback_ = c.signal == ActionConfig::Signal::kFeedback;
   features_.resize(static_cast<Eigen::Index>(c.xi.size() * c.zeta.size()), 2);
   int a = 0;
   for (double z : c.zeta)
     for (double x : c.xi) {
-      const double c_lo = x - 0.5 * z, c_hi = x + 0.5 * z;
-      duty_.push_back(std::clamp((c.modulation - c_lo) / (c_hi - c_lo), 0.0, 1.0));
+      xi_.push_back(x);
+      zeta_.push_back(z);
+      duty_.push_back(duty(a, c.modulation));
       features_(a, 0) = static_cast<float>(x);
       features_(a, 1) = static_cast<float>(z);
       ++a;
     }
+}
+
+double ActionSpace::duty(int a, double m) const {
+  if (!carrier_) return duty_[a];
+  // Carrier from xi - zeta/2 to xi + zeta/2, on while m is above it.
+  return std::clamp(0.5 + (m - xi_[a]) / zeta_[a], 0.0, 1.0);
+}
+
+Modulator::Modulator(const ActionConfig& c, double vref_v)
+    : modulation_(c.modulation),
+      kp_(c.kp_per_v),
+      kd_(c.kd_s_per_v),
+      ki_(c.ki_per_v_s),
+      band_v_(c.integral_band_v),
+      limit_(c.integral_limit),
+      vref_v_(vref_v),
+      feedback_(c.mode == ActionConfig::Mode::kCarrier &&
+                c.signal == ActionConfig::Signal::kFeedback) {}
+
+void Modulator::reset(double vo_v) {
+  e_prev_v_ = vo_v - vref_v_;
+  integral_v_s_ = 0.0;
+}
+
+double Modulator::level(double vo_v, double dt_s) {
+  if (!feedback_) return modulation_;
+  const double e = vo_v - vref_v_;
+  const double de_dt = (e - e_prev_v_) / dt_s;
+  e_prev_v_ = e;
+  if (std::abs(e) < band_v_) integral_v_s_ += e * dt_s;
+  if (ki_ > 0.0) integral_v_s_ = std::clamp(integral_v_s_, -limit_ / ki_, limit_ / ki_);
+  return modulation_ - (kp_ * e + kd_ * de_dt + ki_ * integral_v_s_);
 }
 
 int ActionSpace::nearest(double d) const {

@@ -61,12 +61,30 @@ class ObservationBuilder {
 ///   d = clamp((m - c_lo) / (c_hi - c_lo), 0, 1) = clamp(1/2 + (m - xi) / zeta, 0, 1).
 /// xi shifts the carrier's level, zeta scales its amplitude (the paper's (xi, zeta) pairs);
 /// the carrier is changed only at period boundaries. Duty mode: the duties themselves.
+///
+/// The paper leaves open what the carrier is compared with. With `signal = kConstant` m is the
+/// fixed level `modulation` and every action is one fixed duty. With `signal = kFeedback` m is
+/// a modulating signal built from the sampled error e = vo - Vref, as in any analog PWM stage:
+///   m = modulation - (kp e + kd de/dt + ki integral(e dt)),
+/// so each action is a continuous control law (level xi, gain 1/zeta) and the policy chooses
+/// among laws: a discrete duty grid cannot reach the PWM ripple floor against a CPL, which
+/// makes the converter open-loop unstable (README "Static performance").
 struct ActionConfig {
   enum class Mode { kCarrier, kDuty } mode = Mode::kCarrier;
+  enum class Signal { kConstant, kFeedback } signal = Signal::kConstant;
   std::vector<double> duties;  ///< Duty mode.
   std::vector<double> xi;      ///< Carrier levels (carrier mode).
   std::vector<double> zeta;    ///< Carrier amplitudes > 0 (carrier mode).
-  double modulation = 0.5;     ///< Modulating level m.
+  double modulation = 0.5;     ///< Modulating level m (constant part).
+  double kp_per_v = 0.02;      ///< Feedback: proportional gain on e (1/V).
+  double kd_s_per_v = 1e-5;    ///< Feedback: derivative gain on de/dt (s/V).
+  double ki_per_v_s = 10.0;    ///< Feedback: integral gain (1/(V s)).
+  /// Feedback: e is integrated only while |e| < this (V): conditional integration, so large
+  /// transients, which the policy handles with saturating carriers, do not wind it up.
+  /// Wide enough that the proportional offset of any plant in the randomized space lies
+  /// inside it, or the integral never starts.
+  double integral_band_v = 20.0;
+  double integral_limit = 1.0;  ///< Feedback: |ki integral| is clamped to this (duty).
   /// The default grid: see action_space.cpp.
   static ActionConfig paper_carrier();
   static ActionConfig authors_duties();  ///< 0.44:0.01:0.55
@@ -77,7 +95,12 @@ class ActionSpace {
  public:
   explicit ActionSpace(const ActionConfig& c);
   int size() const { return static_cast<int>(duty_.size()); }
+  /// The duty of action `a` at the constant modulating level.
   double duty(int a) const { return duty_[a]; }
+  /// The duty of action `a` for modulating level `m` (duty mode: m is ignored). O(1).
+  double duty(int a, double m) const;
+  bool feedback() const { return feedback_; }
+  const ActionConfig& config() const { return config_; }
   /// num_actions x feature_dim: (xi, zeta) per action in carrier mode, the duty in duty mode.
   const Eigen::MatrixXf& features() const { return features_; }
   int feature_dim() const { return static_cast<int>(features_.cols()); }
@@ -86,7 +109,27 @@ class ActionSpace {
 
  private:
   std::vector<double> duty_;
+  std::vector<double> xi_, zeta_;  // per action, carrier mode
+  bool carrier_ = false, feedback_ = false;
+  ActionConfig config_;
   Eigen::MatrixXf features_;
+};
+
+/// The modulating signal m of ActionConfig, one per converter: keeps the previous error and
+/// the integral. Contract: `reset` at an episode's start with the first sample, then `level`
+/// once per agent step in time order, before the step's duty is applied. O(1), no allocation.
+class Modulator {
+ public:
+  Modulator(const ActionConfig& c, double vref_v);
+  void reset(double vo_v);
+  /// The level m for the agent step that starts with sample `vo_v` (V); `dt_s` is the agent
+  /// sample time (s). Constant signal: `modulation`.
+  double level(double vo_v, double dt_s);
+
+ private:
+  double modulation_, kp_, kd_, ki_, band_v_, limit_, vref_v_;
+  bool feedback_;
+  double e_prev_v_ = 0.0, integral_v_s_ = 0.0;
 };
 
 /// eq. (12) with a floor: r = beta / max(|e|, e_floor) if |e| < eps, else -alpha |e|.

@@ -141,5 +141,89 @@ TEST(ConverterEnv, DeterministicTruncatesAndTerminates) {
   EXPECT_TRUE(ended[0].terminated);
 }
 
+ActionConfig feedback_carrier() {
+  ActionConfig c = ActionConfig::paper_carrier();
+  c.signal = ActionConfig::Signal::kFeedback;
+  c.xi = {-1.0, 0.5, 2.0};
+  c.zeta = {1.0};
+  return c;
+}
+
+TEST(Modulator, ConstantSignalIsTheFixedLevel) {
+  ActionConfig c = ActionConfig::paper_carrier();
+  Modulator m(c, 100.0);
+  m.reset(80.0);
+  EXPECT_DOUBLE_EQ(m.level(80.0, 50e-6), 0.5);
+  EXPECT_DOUBLE_EQ(m.level(120.0, 50e-6), 0.5);
+  const ActionSpace s(c);
+  EXPECT_FALSE(s.feedback());
+  for (int a = 0; a < s.size(); ++a) EXPECT_DOUBLE_EQ(s.duty(a, 0.5), s.duty(a));
+}
+
+TEST(Modulator, FeedbackIsProportionalDerivativeAndBandedIntegral) {
+  ActionConfig c = feedback_carrier();
+  c.kp_per_v = 0.02;
+  c.kd_s_per_v = 1e-5;
+  c.ki_per_v_s = 10.0;
+  c.integral_band_v = 1.0;
+  c.integral_limit = 0.1;
+  const double dt = 50e-6;
+  Modulator m(c, 100.0);
+  m.reset(100.0);
+  EXPECT_DOUBLE_EQ(m.level(100.0, dt), 0.5);  // no error, no change
+  // e = +0.5 V after a 0.5 V rise in one step: P 0.01, D 1e-5 * 1e4 = 0.1, I 10 * 0.5 * dt.
+  EXPECT_NEAR(m.level(100.5, dt), 0.5 - (0.01 + 0.1 + 10.0 * 0.5 * dt), 1e-12);
+  // Outside the band the integral holds: e = 3 V, de/dt = 2.5 V / dt.
+  EXPECT_NEAR(m.level(103.0, dt), 0.5 - (0.06 + 1e-5 * 2.5 / dt + 10.0 * 0.5 * dt), 1e-12);
+  // A long negative error inside the band winds the integral up to its limit and no further.
+  m.reset(99.5);
+  double level = 0.0;
+  for (int k = 0; k < 100000; ++k) level = m.level(99.5, dt);
+  EXPECT_NEAR(level, 0.5 + 0.01 + 0.1, 1e-12);
+  // A carrier action is then a law of the level: d = clamp(1/2 + (m - xi) / zeta, 0, 1).
+  const ActionSpace s(c);
+  EXPECT_TRUE(s.feedback());
+  EXPECT_DOUBLE_EQ(s.duty(1, 0.61), 0.61);
+  EXPECT_DOUBLE_EQ(s.duty(0, 0.61), 1.0);
+  EXPECT_DOUBLE_EQ(s.duty(2, 0.61), 0.0);
+}
+
+TEST(ConverterEnv, FeedbackCarrierHoldsVrefWithoutOffsetWhereAFixedDutyDrifts) {
+  // Vin 180 V needs d = 0.556; the law's integral must supply what the level 0.5 lacks.
+  EnvConfig e;
+  e.num_envs = 1;
+  e.start_rest_prob = 0.0;
+  e.episode_s = 1.0;
+  e.load_steps_per_episode = 0;
+  sim::PlantParams nominal;
+  nominal.vin_v = 180.0;
+  sim::PlantRanges fixed;
+  fixed.vin_v = {180.0, 180.0};
+  fixed.p_cpl_w = {600.0, 600.0};
+  const ActionSpace law(feedback_carrier());
+  ConverterEnv env(e, {}, {}, law, nominal, fixed, 100.0, 1);
+  env.reset_all();
+  double vo = 0.0;
+  for (int k = 0; k < 2000; ++k) {  // 0.1 s of the linear law (action 1)
+    env.step({1}, nullptr);
+    ASSERT_EQ(env.last().terminated[0], 0) << "step " << k;
+    vo = env.last().obs(0, 0) * 100.0;  // vo / vo_scale
+  }
+  EXPECT_NEAR(vo, 100.0, 0.05);
+
+  ActionConfig constant = feedback_carrier();
+  constant.signal = ActionConfig::Signal::kConstant;  // action 1 is then d = 0.5 for ever
+  const ActionSpace fixed_duty(constant);
+  ConverterEnv drift(e, {}, {}, fixed_duty, nominal, fixed, 100.0, 1);
+  drift.reset_all();
+  bool left = false;
+  for (int k = 0; k < 2000 && !left; ++k) {
+    drift.step({1}, nullptr);
+    left =
+        drift.last().terminated[0] != 0 || std::abs(drift.last().obs(0, 0) * 100.0 - 100.0) > 5.0;
+  }
+  EXPECT_TRUE(left);
+}
+
 }  // namespace
 }  // namespace buckrl::rl

@@ -9,6 +9,7 @@ DqnPolicy::DqnPolicy(const ObservationConfig& obs, const ActionConfig& actions,
                      std::string name)
     : builder_(obs),
       actions_(actions),
+      modulator_(actions, obs.vref_v),
       periods_per_step_(periods_per_step),
       agent_dt_s_(periods_per_step * period_s),
       critic_(std::move(critic)),
@@ -30,7 +31,10 @@ void DqnPolicy::set_epsilon(double epsilon, std::uint64_t seed) {
 }
 
 double DqnPolicy::update(const control::Measurement& m) {
-  if (calls_ == 0) builder_.reset(m);
+  if (calls_ == 0) {
+    builder_.reset(m);
+    modulator_.reset(m.vo_v);
+  }
   if (calls_ % periods_per_step_ == 0) {
     builder_.observe(m, agent_dt_s_, duty_, obs_.data());
     int a;
@@ -42,7 +46,7 @@ double DqnPolicy::update(const control::Measurement& m) {
       q_.col(0).maxCoeff(&best);
       a = static_cast<int>(best);
     }
-    duty_ = actions_.duty(a);
+    duty_ = actions_.duty(a, modulator_.level(m.vo_v, agent_dt_s_));
   }
   ++calls_;
   return duty_;

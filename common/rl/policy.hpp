@@ -29,6 +29,7 @@ class DqnPolicy final : public control::Controller {
  private:
   ObservationBuilder builder_;
   ActionSpace actions_;
+  Modulator modulator_;
   int periods_per_step_;
   double agent_dt_s_;
   std::unique_ptr<Critic> critic_;

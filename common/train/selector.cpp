@@ -5,6 +5,9 @@
 #include <filesystem>
 #include <limits>
 
+#include "control/pi.hpp"
+#include "eval/compare.hpp"
+#include "eval/report.hpp"
 #include "rl/checkpoint.hpp"
 #include "train/policy_io.hpp"
 #include "train/trainer.hpp"
@@ -21,11 +24,14 @@ CheckpointSelector::CheckpointSelector(const config::RunConfig& c, std::string r
       every_(c.train.validate_every_updates),
       last_(start_updates),
       best_score_(std::numeric_limits<double>::infinity()) {
-  for (const auto& name : c.train.validation_scenarios)
+  for (const auto& name : c.train.validation_scenarios) {
     scenarios_.push_back(eval::load_scenario(name));
+    control::DoubleLoopPi pi(scenarios_.back().pi);
+    pi_metrics_.push_back(eval::evaluate(scenarios_.back(), pi, validation_options()).metrics);
+  }
   if (enabled()) {
     log_.open(fs::path(run_dir) / "validation.csv");
-    log_ << "updates,env_steps,score,best\n";
+    log_ << "updates,env_steps,score,losses_to_pi,iae_v_s,best\n";
   }
 }
 
@@ -37,7 +43,16 @@ void CheckpointSelector::validate(const rl::Dqn& dqn, std::uint64_t env_steps) {
   if (!enabled() || dqn.updates() == 0) return;
   last_ = dqn.updates();
   auto policy = greedy_policy(c_, dqn.online());
-  const double score = validation_score(scenarios_, *policy);
+  double iae = 0.0;
+  int losses = 0;
+  for (std::size_t k = 0; k < scenarios_.size(); ++k) {
+    const eval::Evaluated e = eval::evaluate(scenarios_[k], *policy, validation_options());
+    iae += validation_iae(scenarios_[k], e);
+    const eval::Comparison cmp = eval::compare_metrics(e.metrics, pi_metrics_[k]);
+    // A run that stopped early loses every metric the PI has.
+    losses += cmp.complete ? cmp.losses : static_cast<int>(cmp.metrics.size()) + 1;
+  }
+  const double score = 100.0 * losses + iae;
   const bool better = score < best_score_;
   if (better) {
     best_score_ = score;
@@ -46,7 +61,8 @@ void CheckpointSelector::validate(const rl::Dqn& dqn, std::uint64_t env_steps) {
     meta.config_toml = resolved_;
     rl::save_checkpoint(best_path_, dqn, meta, nullptr);
   }
-  log_ << fmt::format("{},{},{:.6g},{}\n", dqn.updates(), env_steps, score, better ? 1 : 0);
+  log_ << fmt::format("{},{},{:.6g},{},{:.6g},{}\n", dqn.updates(), env_steps, score, losses, iae,
+                      better ? 1 : 0);
   log_.flush();
 }
 

@@ -3,6 +3,11 @@
 /// `train.validate_every_updates` updates the greedy policy runs the validation scenarios
 /// (not the paper's: no tuning on the test set); the best so far is written as best.ckpt and
 /// every score is logged to validation.csv.
+///
+/// Score (lower is better): 100 per metric the policy loses to the Table II PI on the
+/// validation scenarios (eval::compare_metrics), plus the total IAE (V s, validation_score).
+/// The metric count comes first because IAE alone rewards a fast start-up whatever its
+/// overshoot, and ripple or offset hardly move it.
 
 #include <cstdint>
 #include <fstream>
@@ -10,6 +15,7 @@
 #include <vector>
 
 #include "config/run_config.hpp"
+#include "eval/metrics.hpp"
 #include "eval/scenario.hpp"
 #include "rl/dqn.hpp"
 
@@ -37,6 +43,7 @@ class CheckpointSelector {
   std::string best_path_;
   std::uint64_t every_, last_;
   std::vector<eval::Scenario> scenarios_;
+  std::vector<eval::Metrics> pi_metrics_;  // the reference, per validation scenario
   double best_score_;
   std::ofstream log_;
 };

@@ -27,19 +27,26 @@ namespace buckrl::train {
 
 namespace fs = std::filesystem;
 
-double validation_score(const std::vector<eval::Scenario>& scenarios, control::Controller& policy) {
+sim::SimulatorOptions validation_options() {
   sim::SimulatorOptions opt;
   opt.integrator = sim::IntegratorKind::kRk4;  // fast; agrees with CVODE to ~1e-3 V
   opt.observe_per_segment = 1;
+  return opt;
+}
+
+double validation_iae(const eval::Scenario& s, const eval::Evaluated& e) {
   double score = 0.0;
-  for (const auto& s : scenarios) {
-    const eval::RunResult r = eval::run_scenario(s, policy, opt);
-    const eval::Metrics m = eval::compute_metrics(s, r);
-    for (const auto& e : m.events) score += e.reached ? e.iae_v_s : 0.0;
-    // A collapse costs as if the output sat 100 V off for the rest of the scenario.
-    if (r.status != eval::RunStatus::kOk && !r.trace.empty())
-      score += s.vref_v * (s.t_end_s - r.trace.back().t_s);
-  }
+  for (const auto& ev : e.metrics.events) score += ev.reached ? ev.iae_v_s : 0.0;
+  // A collapse costs as if the output sat 100 V off for the rest of the scenario.
+  if (e.run.status != eval::RunStatus::kOk && !e.run.trace.empty())
+    score += s.vref_v * (s.t_end_s - e.run.trace.back().t_s);
+  return score;
+}
+
+double validation_score(const std::vector<eval::Scenario>& scenarios, control::Controller& policy) {
+  double score = 0.0;
+  for (const auto& s : scenarios)
+    score += validation_iae(s, eval::evaluate(s, policy, validation_options()));
   return score;
 }
 
@@ -252,7 +259,7 @@ std::string evaluate_against_pi(const std::string& policy_ckpt,
     const fs::path base = fs::path(out_dir) / name;
     eval::plot_runs(base.string() + ".png", s, results, {});
     write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");
-    table += eval::format_table(s, results);
+    table += eval::format_table(s, results) + eval::format_verdicts(results);
   }
   write_text(fs::path(out_dir) / "summary.txt", table);
   return table;

@@ -15,6 +15,7 @@
 
 #include "config/run_config.hpp"
 #include "control/controller.hpp"
+#include "eval/report.hpp"
 #include "eval/scenario.hpp"
 
 namespace buckrl::train {
@@ -44,6 +45,12 @@ struct TrainSummary {
 /// Checkpoint-selection score of `policy` on `scenarios` (lower is better): the sum of IAE over
 /// every event (V s), plus 100 V for the remaining time of any run that collapses.
 double validation_score(const std::vector<eval::Scenario>& scenarios, control::Controller& policy);
+
+/// The IAE part of validation_score for one evaluated run of `s`.
+double validation_iae(const eval::Scenario& s, const eval::Evaluated& e);
+
+/// The fast evaluation used for validation (RK4 switched model, one trace point per segment).
+sim::SimulatorOptions validation_options();
 
 TrainSummary train_local(const config::RunConfig& config, const TrainOptions& options);
 

@@ -1,0 +1,77 @@
+#include "eval/compare.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace buckrl::eval {
+namespace {
+
+constexpr double kNever = std::numeric_limits<double>::infinity();
+
+double or_never(const std::optional<double>& v) { return v ? *v : kNever; }
+
+int outcome(double candidate, double baseline, double tolerance) {
+  if (candidate == baseline) return 0;  // also never == never
+  if (std::isinf(candidate) || std::isinf(baseline)) return candidate < baseline ? 1 : -1;
+  if (std::abs(candidate - baseline) <= tolerance) return 0;
+  return candidate < baseline ? 1 : -1;
+}
+
+}  // namespace
+
+Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
+                           const CompareTolerances& tol) {
+  Comparison c;
+  c.complete =
+      candidate.complete && baseline.complete && candidate.events.size() == baseline.events.size();
+  const std::size_t n = std::min(candidate.events.size(), baseline.events.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const EventMetrics& a = candidate.events[k];
+    const EventMetrics& b = baseline.events[k];
+    if (!a.reached || !b.reached) {
+      c.complete = false;
+      continue;
+    }
+    const std::string label = event_label(a);
+    auto add = [&](const char* metric, double x, double y, double t) {
+      const int o = outcome(x, y, t);
+      c.metrics.push_back({label, metric, x, y, o});
+      (o > 0 ? c.wins : o < 0 ? c.losses : c.ties) += 1;
+    };
+    add("peak_v", a.peak_deviation_v, b.peak_deviation_v, tol.voltage_v);
+    if (a.kind == "startup")
+      add("rise_s", or_never(a.rise_time_s), or_never(b.rise_time_s), tol.time_s);
+    add("settle_1pct_s", or_never(a.settling_1pct_s), or_never(b.settling_1pct_s), tol.time_s);
+    add("settle_0p2pct_s", or_never(a.settling_0p2pct_s), or_never(b.settling_0p2pct_s),
+        tol.time_s);
+    if (a.window_complete && b.window_complete) {
+      add("abs_ss_error_v", std::abs(a.ss_mean_error_v), std::abs(b.ss_mean_error_v),
+          tol.voltage_v);
+      add("ripple_v", a.ss_ripple_pp_v, b.ss_ripple_pp_v, tol.voltage_v);
+    } else {
+      c.complete = false;
+    }
+    add("iae_v_s", a.iae_v_s, b.iae_v_s, tol.iae_rel * std::max(a.iae_v_s, b.iae_v_s));
+  }
+  return c;
+}
+
+std::string Comparison::summary(const std::string& baseline_name) const {
+  if (!complete)
+    return fmt::format("not comparable with the {}: a run stopped early", baseline_name);
+  if (beats_on_every_metric())
+    return fmt::format("beats the {} on every metric ({} better, {} tied within tolerance)",
+                       baseline_name, wins, ties);
+  std::string lost;
+  for (const auto& m : metrics)
+    if (m.outcome < 0)
+      lost += fmt::format("{}{} {} ({:.4g} vs {:.4g})", lost.empty() ? "" : "; ", m.event, m.metric,
+                          m.candidate, m.baseline);
+  return fmt::format("loses to the {} on {} of {} metrics: {}", baseline_name, losses,
+                     metrics.size(), lost);
+}
+
+}  // namespace buckrl::eval

@@ -1,0 +1,83 @@
+#include "eval/compare.hpp"
+
+#include <gtest/gtest.h>
+
+namespace buckrl::eval {
+namespace {
+
+EventMetrics load_step(double peak_v, double settle_s, double ripple_v) {
+  EventMetrics e;
+  e.kind = "load";
+  e.t_s = 0.08;
+  e.before = 300.0;
+  e.after = 900.0;
+  e.peak_deviation_v = peak_v;
+  e.settling_1pct_s = settle_s;
+  e.settling_0p2pct_s = 2.0 * settle_s;
+  e.ss_mean_error_v = 0.0;
+  e.ss_ripple_pp_v = ripple_v;
+  e.iae_v_s = peak_v * settle_s;
+  return e;
+}
+
+TEST(CompareMetrics, BetterEverywhereBeatsAndFloorDifferencesTie) {
+  Metrics a, b;
+  a.events = {load_step(5.0, 0.5e-3, 0.0521)};
+  b.events = {load_step(19.6, 17e-3, 0.0530)};  // ripple 0.9 mV apart: a tie
+  const Comparison c = compare_metrics(a, b);
+  ASSERT_EQ(c.metrics.size(), 6u);  // peak, two settlings, |ss error|, ripple, IAE
+  EXPECT_EQ(c.wins, 4);
+  EXPECT_EQ(c.ties, 2);
+  EXPECT_EQ(c.losses, 0);
+  EXPECT_TRUE(c.beats_on_every_metric());
+  EXPECT_NE(c.summary("PI").find("beats the PI on every metric (4 better, 2 tied"),
+            std::string::npos);
+  // The other way round it loses four.
+  const Comparison r = compare_metrics(b, a);
+  EXPECT_EQ(r.losses, 4);
+  EXPECT_FALSE(r.beats_on_every_metric());
+  EXPECT_NE(r.summary("DQN").find("300->900W @0.08s peak_v (19.6 vs 5)"), std::string::npos);
+}
+
+TEST(CompareMetrics, OneLossOrANeverSettledBandIsNotABeat) {
+  Metrics a, b;
+  a.events = {load_step(5.0, 0.5e-3, 0.12)};  // ripple 67 mV above the baseline
+  b.events = {load_step(19.6, 17e-3, 0.053)};
+  Comparison c = compare_metrics(a, b);
+  EXPECT_EQ(c.losses, 1);
+  EXPECT_FALSE(c.beats_on_every_metric());
+  EXPECT_NE(c.summary("PI").find("ripple_v"), std::string::npos);
+
+  a.events = {load_step(5.0, 0.5e-3, 0.053)};
+  a.events[0].settling_0p2pct_s.reset();  // never settled into +-0.2 %
+  c = compare_metrics(a, b);
+  EXPECT_EQ(c.losses, 1);
+  EXPECT_EQ(c.metrics[2].metric, "settle_0p2pct_s");
+  EXPECT_EQ(c.metrics[2].outcome, -1);
+}
+
+TEST(CompareMetrics, StartupAddsRiseTimeAndIncompleteRunsAreNotComparable) {
+  EventMetrics s;
+  s.kind = "startup";
+  s.after = 100.0;
+  s.rise_time_s = 1e-3;
+  s.settling_1pct_s = 1e-3;
+  s.settling_0p2pct_s = 2e-3;
+  Metrics a, b;
+  a.events = {s};
+  s.rise_time_s = 3e-3;
+  b.events = {s};
+  Comparison c = compare_metrics(a, b);
+  EXPECT_EQ(c.metrics.size(), 7u);
+  EXPECT_EQ(c.metrics[1].metric, "rise_s");
+  EXPECT_EQ(c.metrics[1].outcome, 1);
+  EXPECT_TRUE(c.beats_on_every_metric());
+
+  a.complete = false;  // e.g. collapsed under the CPL
+  c = compare_metrics(a, b);
+  EXPECT_FALSE(c.beats_on_every_metric());
+  EXPECT_NE(c.summary("PI").find("not comparable"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace buckrl::eval
