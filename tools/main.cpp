@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <charconv>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
@@ -48,6 +49,22 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
                                                      const eval::Scenario& s) {
   if (spec == "pi") return std::make_unique<control::DoubleLoopPi>(s.pi);
   if (spec.starts_with("dqn:")) return train::load_policy(spec.substr(4));
+  if (spec.starts_with("hold:")) {
+    // hold:A:CHECKPOINT, the checkpoint's MDP with action A held: its carrier law alone.
+    const std::string rest = spec.substr(5);
+    const auto colon = rest.find(':');
+    int a = -1;
+    const auto [end, ec] = std::from_chars(rest.data(), rest.data() + std::min(colon, rest.size()), a);
+    if (colon == std::string::npos || ec != std::errc() || end != rest.data() + colon || a < 0)
+      throw config::ConfigError(
+          fmt::format("--controller {}: expected hold:ACTION:CHECKPOINT, ACTION an index", spec));
+    auto p = train::load_policy(rest.substr(colon + 1), fmt::format("hold:{}", a));
+    if (a >= p->actions().size())
+      throw config::ConfigError(fmt::format("--controller {}: the checkpoint has {} actions", spec,
+                                            p->actions().size()));
+    p->hold_action(a);
+    return p;
+  }
   if (spec.starts_with("duty:")) {
     const std::string v = spec.substr(5);
     char* end = nullptr;
@@ -58,7 +75,9 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
     return std::make_unique<control::ConstantDuty>(d);
   }
   throw config::ConfigError(fmt::format(
-      "--controller {}: unknown controller (expected pi, duty:D or dqn:CHECKPOINT)", spec));
+      "--controller {}: unknown controller (expected pi, duty:D, dqn:CHECKPOINT or "
+      "hold:A:CHECKPOINT)",
+      spec));
 }
 
 int run_eval(const EvalArgs& a) {
@@ -233,7 +252,8 @@ int main(int argc, char** argv) {
   CLI::App* ev =
       app.add_subcommand("eval", "score controllers on a scenario (metrics, bound ratios, plots)");
   ev->add_option("-c,--controller", ea.controllers,
-                 "pi | duty:D | dqn:CHECKPOINT (repeat to overlay; default pi)");
+                 "pi | duty:D | dqn:CHECKPOINT | hold:A:CHECKPOINT (action A held: its law alone); repeat "
+                 "to overlay; default pi");
   ev->add_option("--policy", ea.policy, "a trained policy checkpoint, scored beside the PI");
   ev->add_option("-s,--scenario", ea.scenario, "scenario name or path to a .toml file")
       ->capture_default_str();

@@ -38,9 +38,14 @@ TEST(RunConfig, EveryShippedConfigLoadsAndRoundTrips) {
   EXPECT_GE(n, 3);
   EXPECT_EQ(load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/authors.toml").network.kind,
             rl::CriticKind::kMlp);
-  EXPECT_EQ(load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/best.toml")
-                .reward.duty_change_penalty,
-            0.1);
+  // The paper as printed: each carrier pair a fixed duty; the default: the feedback carrier.
+  const RunConfig paper = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/paper.toml");
+  EXPECT_EQ(paper.actions.signal, rl::ActionConfig::Signal::kConstant);
+  EXPECT_EQ(paper.actions.xi.size() * paper.actions.zeta.size(), 18u);
+  EXPECT_EQ(paper.reward.duty_change_penalty, 0.0);
+  const RunConfig def = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/default.toml");
+  EXPECT_EQ(def.actions.signal, rl::ActionConfig::Signal::kFeedback);
+  EXPECT_EQ(def.actions.integral_band_v, 5.0);
 }
 
 TEST(RunConfig, EmptyFileGivesNominalWithoutRandomization) {

@@ -30,6 +30,13 @@ void DqnPolicy::set_epsilon(double epsilon, std::uint64_t seed) {
   rng_.seed(seed);
 }
 
+void DqnPolicy::hold_action(int a) {
+  if (a < -1 || a >= actions_.size())
+    throw std::out_of_range("policy: action " + std::to_string(a) + " is not in [0, " +
+                            std::to_string(actions_.size()) + ")");
+  held_ = a;
+}
+
 double DqnPolicy::update(const control::Measurement& m) {
   if (calls_ == 0) {
     builder_.reset(m);
@@ -38,7 +45,9 @@ double DqnPolicy::update(const control::Measurement& m) {
   if (calls_ % periods_per_step_ == 0) {
     builder_.observe(m, agent_dt_s_, duty_, obs_.data());
     int a;
-    if (epsilon_ > 0.0 && std::uniform_real_distribution<double>(0, 1)(rng_) < epsilon_) {
+    if (held_ >= 0) {
+      a = held_;
+    } else if (epsilon_ > 0.0 && std::uniform_real_distribution<double>(0, 1)(rng_) < epsilon_) {
       a = std::uniform_int_distribution<int>(0, actions_.size() - 1)(rng_);
     } else {
       critic_->q_all(obs_, q_);

@@ -25,6 +25,9 @@ class DqnPolicy final : public control::Controller {
   Critic& critic() { return *critic_; }
   /// Explore with probability `epsilon` (uniform random action), seeded.
   void set_epsilon(double epsilon, std::uint64_t seed);
+  /// Ablation: always take action `a` (its carrier law alone, no decisions); -1 = greedy.
+  /// Throws std::out_of_range for an action outside [0, size).
+  void hold_action(int a);
 
  private:
   ObservationBuilder builder_;
@@ -38,6 +41,7 @@ class DqnPolicy final : public control::Controller {
   int calls_ = 0;
   double duty_ = 0.0;
   double epsilon_ = 0.0;
+  int held_ = -1;
   std::mt19937_64 rng_;
 };
 
