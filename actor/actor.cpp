@@ -167,22 +167,27 @@ int run_actor(const ActorOptions& o) {
   auto last_stats = Clock::now();
   std::uint64_t steps_at_stats = 0;
   auto window_start = Clock::now();
-  std::uint64_t window_steps = 0;
+  double tokens = 0.0;  // env steps the throttle still allows
   while (!service::stop_flag().load()) {
     if (o.max_env_steps && env_steps >= o.max_env_steps) break;
     poll_weights();
     poll_learner();
     if (allowed_steps_per_s > 0.0) {
-      const double spent = std::chrono::duration<double>(Clock::now() - window_start).count();
-      const double ahead = window_steps / allowed_steps_per_s - spent;
-      if (ahead > 0.0)
-        std::this_thread::sleep_for(std::chrono::duration<double>(std::min(ahead, 0.05)));
-      if (spent > 1.0) {
-        window_start = Clock::now();
-        window_steps = 0;
-      }
+      // Token bucket refilled at the allowed rate with a burst of at most 50 ms of it: a
+      // longer memory lets the actor catch up on a slow spell in one burst, which the
+      // learner's keep-last reader then drops.
+      const auto now = Clock::now();
+      const double dt = std::chrono::duration<double>(now - window_start).count();
+      window_start = now;
+      tokens = std::min(tokens + dt * allowed_steps_per_s, 0.05 * allowed_steps_per_s);
+      if (tokens < 0.0)
+        std::this_thread::sleep_for(
+            std::chrono::duration<double>(std::min(-tokens / allowed_steps_per_s, 0.05)));
+    } else {
+      tokens = 0.0;
+      window_start = Clock::now();
     }
-    window_steps += n_env;
+    tokens -= n_env;
     prev = env.last().obs;
     online->q_all(prev, q_prev);
     for (int i = 0; i < n_env; ++i) {

@@ -54,14 +54,15 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
     const std::string rest = spec.substr(5);
     const auto colon = rest.find(':');
     int a = -1;
-    const auto [end, ec] = std::from_chars(rest.data(), rest.data() + std::min(colon, rest.size()), a);
+    const auto [end, ec] =
+        std::from_chars(rest.data(), rest.data() + std::min(colon, rest.size()), a);
     if (colon == std::string::npos || ec != std::errc() || end != rest.data() + colon || a < 0)
       throw config::ConfigError(
           fmt::format("--controller {}: expected hold:ACTION:CHECKPOINT, ACTION an index", spec));
     auto p = train::load_policy(rest.substr(colon + 1), fmt::format("hold:{}", a));
     if (a >= p->actions().size())
-      throw config::ConfigError(fmt::format("--controller {}: the checkpoint has {} actions", spec,
-                                            p->actions().size()));
+      throw config::ConfigError(
+          fmt::format("--controller {}: the checkpoint has {} actions", spec, p->actions().size()));
     p->hold_action(a);
     return p;
   }
@@ -74,10 +75,10 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
           fmt::format("--controller {}: duty must be a number in [0, 1]", spec));
     return std::make_unique<control::ConstantDuty>(d);
   }
-  throw config::ConfigError(fmt::format(
-      "--controller {}: unknown controller (expected pi, duty:D, dqn:CHECKPOINT or "
-      "hold:A:CHECKPOINT)",
-      spec));
+  throw config::ConfigError(
+      fmt::format("--controller {}: unknown controller (expected pi, duty:D, dqn:CHECKPOINT or "
+                  "hold:A:CHECKPOINT)",
+                  spec));
 }
 
 int run_eval(const EvalArgs& a) {
@@ -251,9 +252,10 @@ int main(int argc, char** argv) {
   EvalArgs ea;
   CLI::App* ev =
       app.add_subcommand("eval", "score controllers on a scenario (metrics, bound ratios, plots)");
-  ev->add_option("-c,--controller", ea.controllers,
-                 "pi | duty:D | dqn:CHECKPOINT | hold:A:CHECKPOINT (action A held: its law alone); repeat "
-                 "to overlay; default pi");
+  ev->add_option(
+      "-c,--controller", ea.controllers,
+      "pi | duty:D | dqn:CHECKPOINT | hold:A:CHECKPOINT (action A held: its law alone); repeat "
+      "to overlay; default pi");
   ev->add_option("--policy", ea.policy, "a trained policy checkpoint, scored beside the PI");
   ev->add_option("-s,--scenario", ea.scenario, "scenario name or path to a .toml file")
       ->capture_default_str();

@@ -65,11 +65,14 @@ std::string Comparison::summary(const std::string& baseline_name) const {
   if (beats_on_every_metric())
     return fmt::format("beats the {} on every metric ({} better, {} tied within tolerance)",
                        baseline_name, wins, ties);
+  auto value = [](double v) {
+    return std::isinf(v) ? std::string("never") : fmt::format("{:.4g}", v);
+  };
   std::string lost;
   for (const auto& m : metrics)
     if (m.outcome < 0)
-      lost += fmt::format("{}{} {} ({:.4g} vs {:.4g})", lost.empty() ? "" : "; ", m.event, m.metric,
-                          m.candidate, m.baseline);
+      lost += fmt::format("{}{} {} ({} vs {})", lost.empty() ? "" : "; ", m.event, m.metric,
+                          value(m.candidate), value(m.baseline));
   return fmt::format("loses to the {} on {} of {} metrics: {}", baseline_name, losses,
                      metrics.size(), lost);
 }

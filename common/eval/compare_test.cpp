@@ -54,6 +54,7 @@ TEST(CompareMetrics, OneLossOrANeverSettledBandIsNotABeat) {
   EXPECT_EQ(c.losses, 1);
   EXPECT_EQ(c.metrics[2].metric, "settle_0p2pct_s");
   EXPECT_EQ(c.metrics[2].outcome, -1);
+  EXPECT_NE(c.summary("PI").find("settle_0p2pct_s (never vs 0.034)"), std::string::npos);
 }
 
 TEST(CompareMetrics, StartupAddsRiseTimeAndIncompleteRunsAreNotComparable) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "control/pi.hpp"
+#include "eval/compare.hpp"
 #include "eval/metrics.hpp"
 #include "eval/runner.hpp"
 #include "train/policy_io.hpp"
@@ -20,10 +21,12 @@ std::string temp_dir(const std::string& name) {
   return p.string();
 }
 
-// Bounded-budget learning on the converter: the trained policy must beat a fixed duty on a
-// paper scenario (the fixed duty collapses under the CPL; the policy must ride through both
-// load steps and settle into +-1 % after each). About a minute on one core.
-TEST(TrainLocalSlow, BeatsAFixedDutyOnPaper900w) {
+// Bounded-budget learning on the converter with the default config: the trained policy must
+// beat a fixed duty on a paper scenario (the fixed duty collapses under the CPL; the policy
+// must ride through both load steps and settle into +-1 % after each), and the Table II PI on
+// every metric of paper-900w (the target). Training is deterministic under the fixed
+// seed, so this is the same policy on every machine. About half a minute on one core.
+TEST(TrainLocalSlow, BeatsAFixedDutyAndThePiOnPaper900w) {
   config::RunConfig c = config::load_run_config(config::default_config_path());
   c.train.total_env_steps = 3'000'000;
   c.train.log_every_steps = 500'000;
@@ -51,6 +54,10 @@ TEST(TrainLocalSlow, BeatsAFixedDutyOnPaper900w) {
     EXPECT_LT(*e.settling_1pct_s, 0.02);
     EXPECT_LT(std::abs(e.ss_mean_error_v), 1.0);
   }
+  control::DoubleLoopPi pi(sc.pi);
+  const eval::Metrics mpi = eval::compute_metrics(sc, eval::run_scenario(sc, pi, {}));
+  const eval::Comparison versus = eval::compare_metrics(mp, mpi);
+  EXPECT_TRUE(versus.beats_on_every_metric()) << versus.summary("PI");
 }
 
 }  // namespace
