@@ -73,14 +73,18 @@ int run_actor(const ActorOptions& o) {
   auto poll_learner = [&] {
     r_lstats->take(4, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
       if (!m.valid || o.service.run_id != s.run_id) return;
-      if (s.updates_per_s <= 0.0 || s.actors_alive == 0) {
+      if (s.updates_per_s <= 0.0) {
         allowed_steps_per_s = 0.0;
         return;
       }
       // Proportional on the learner's debt: full share when it is even, none at the buffer edge.
+      // The learner may not have heard every actor yet (its first rate comes 50 ms into
+      // training): share with at least the --num-actors this actor was started with.
       const double debt = s.max_owed_updates > 0 ? s.owed_updates / s.max_owed_updates : 0.0;
       const double share = std::clamp(1.2 - debt, 0.05, 1.2);
-      allowed_steps_per_s = share * s.updates_per_s / c.train.updates_per_insert / s.actors_alive;
+      const double actors = std::max<double>(
+          {1.0, static_cast<double>(s.actors_alive), static_cast<double>(o.num_actors)});
+      allowed_steps_per_s = share * s.updates_per_s / c.train.updates_per_insert / actors;
     });
   };
 
@@ -164,6 +168,19 @@ int run_actor(const ActorOptions& o) {
     fmt::print(stderr, "buckrl-actor {}/{}: run {} domain {}, {} envs, epsilon {:.4f}, pid {}\n",
                o.actor_index, o.num_actors, o.service.run_id, o.service.domain, n_env, epsilon,
                ::getpid());
+  // Volatile transitions written before any reader matched are lost, and the learner counts
+  // them as dropped: at full speed that was a fifth of a 3 M-transition run. So produce
+  // nothing until a consumer (the learner, or a monitor) is matched; Ctrl-C still stops.
+  const auto wait_start = Clock::now();
+  bool told = false;
+  while (w_batch.matched_readers() == 0 && !service::stop_flag().load()) {
+    if (!o.quiet && !told && Clock::now() - wait_start > 2s) {
+      fmt::print(stderr, "buckrl-actor {}: waiting for a learner on run {} (domain {})\n",
+                 o.actor_index, o.service.run_id, o.service.domain);
+      told = true;
+    }
+    std::this_thread::sleep_for(10ms);
+  }
   auto last_stats = Clock::now();
   std::uint64_t steps_at_stats = 0;
   auto window_start = Clock::now();

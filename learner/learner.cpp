@@ -162,6 +162,7 @@ int run_learner(const LearnerOptions& o) {
 
   const std::string host = service::host_name();
   auto last_stats = Clock::now(), last_eval = Clock::now();
+  bool first_update_seen = false, rate_published = false;
   std::uint64_t upd_at_stats = dqn.updates(), ins_at_stats = 0;
   std::ofstream curves(fs::path(o.run_dir) / "curves.csv");
   curves << train::kCurvesHeader << "\n";
@@ -213,34 +214,35 @@ int run_learner(const LearnerOptions& o) {
     const bool can_train =
         replay.size() >= std::max<std::uint64_t>(c.train.min_replay, 1) && owed >= 1.0;
     if (!can_train) r_batch->wait(20ms);
-    // Rate limiter (Reverb's samples-per-insert with an error buffer): when training lags the
-    // inserts by more than the buffer, stop taking batches; the reader's keep-last history then
-    // drops the oldest, counted as sequence gaps, and the actors throttle on LearnerStats.
-    const bool ingest = owed < o.max_owed_updates;
+    // Rate limiter (Reverb's samples-per-insert with an error buffer). Reverb blocks the
+    // inserter; an actor here cannot be blocked, and a learner that stopped taking batches
+    // would only make the keep-last queues drop them (a fifth of the batches of a 3 M run, all
+    // in the first second, when this did). So every batch is taken; the debt is capped at the
+    // buffer, so inserts beyond it are not paid for with updates (samples per insert falls
+    // below the target, never above it), and LearnerStats tells the actors to slow down.
     // Ingest: validate every sample before it touches the replay.
-    if (ingest)
-      r_batch->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
-        if (!m.valid) return;
-        ActorInfo& a = actors[b.actor_id];
-        const std::string why = service::validate_batch(b, run_id, arch.obs_dim, arch.num_actions);
-        if (!why.empty()) {
-          ++rejected;
-          if (a.rejected++ == 0)
-            fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: {}\n", b.actor_id,
-                       why);
-          return;
-        }
-        if (b.seq > a.next_seq) {  // keep-last dropped batches on the way: count, carry on
-          a.dropped += b.seq - a.next_seq;
-          dropped += b.seq - a.next_seq;
-        }
-        a.next_seq = b.seq + 1;
-        a.acting_version = b.weights_version;
-        ++a.batches;
-        const std::size_t n = service::insert_batch(b, replay);
-        inserted += n;
-        owed += n * c.train.updates_per_insert;
-      });
+    r_batch->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
+      if (!m.valid) return;
+      ActorInfo& a = actors[b.actor_id];
+      const std::string why = service::validate_batch(b, run_id, arch.obs_dim, arch.num_actions);
+      if (!why.empty()) {
+        ++rejected;
+        if (a.rejected++ == 0)
+          fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: {}\n", b.actor_id,
+                     why);
+        return;
+      }
+      if (b.seq > a.next_seq) {  // keep-last dropped batches on the way: count, carry on
+        a.dropped += b.seq - a.next_seq;
+        dropped += b.seq - a.next_seq;
+      }
+      a.next_seq = b.seq + 1;
+      a.acting_version = b.weights_version;
+      ++a.batches;
+      const std::size_t n = service::insert_batch(b, replay);
+      inserted += n;
+      owed = std::min(owed + n * c.train.updates_per_insert, o.max_owed_updates);
+    });
     if (replay.size() < c.train.min_replay) owed = 0.0;
     // Train under the rate limiter: only what the inserts paid for.
     for (int k = 0; k < o.max_updates_per_round && owed >= 1.0 &&
@@ -291,9 +293,17 @@ int run_learner(const LearnerOptions& o) {
     });
     const auto now = Clock::now();
     const double dt = std::chrono::duration<double>(now - last_stats).count();
-    if (dt >= o.stats_period_s) {
+    // The actors run unthrottled until they hear a training rate: publish one 50 ms after the
+    // first update instead of at the next half second, or they overshoot by a fifth of a run.
+    if (!rate_published && dqn.updates() > 0 && !first_update_seen) {
+      first_update_seen = true;
+      last_stats = now;
+      upd_at_stats = dqn.updates();
+      ins_at_stats = inserted;
+    } else if (dt >= o.stats_period_s || (first_update_seen && !rate_published && dt >= 0.05)) {
       publish_stats(dt);
       last_stats = now;
+      rate_published = rate_published || first_update_seen;
     }
     if (o.eval_every_s > 0 &&
         std::chrono::duration<double>(now - last_eval).count() >= o.eval_every_s) {

@@ -19,7 +19,9 @@ struct LearnerOptions {
   double time_limit_s = -1.0;  ///< Wall-clock stop (< 0 = train.time_limit_s; 0 = none).
   int publish_every_updates = 50;  ///< Online weights every K updates.
   int max_updates_per_round = 32;  ///< Updates between two ingest rounds (keeps ingest responsive).
-  double max_owed_updates = 5000;  ///< Rate-limiter error buffer: pause ingest beyond this debt.
+  /// Rate-limiter error buffer (updates): the debt of updates owed to inserts is capped here;
+  /// inserts beyond it are kept but not paid for, and the actors are told to slow down.
+  double max_owed_updates = 5000;
   double stats_period_s = 0.5;
   double eval_every_s = 20.0;  ///< Greedy evaluation on paper-900w beside the PI (0 = off).
   std::string resume;
