@@ -211,13 +211,35 @@ TEST(Service, TwoRunsOnOneHostNeverSeeEachOthersTransitions) {
   Child learner_a(learner_args(run_a, dir / "a", "100000000"), dir / "la.log");
   Child actor_b(actor_args(run_b, 0, 1), dir / "ab.log");  // same domain, other run
   Observer obs(run_a);
+  // Run b's own consumer: an actor publishes only once a reader of its run has matched.
+  transport::Topic<buckrl_msg_TransitionBatch> t_batch(obs.pp);
+  auto reader_b = transport::make_reader(obs.pp, t_batch, run_b);
   ASSERT_TRUE(obs.until([](const auto&) { return true; }, 30s)) << learner_a.log();
   // Give run b's actor time to publish plenty; run a's learner must take none of it.
-  std::this_thread::sleep_for(4s);
+  std::uint64_t batches_b = 0;
+  for (auto end = std::chrono::steady_clock::now() + 4s; std::chrono::steady_clock::now() < end;) {
+    reader_b->wait(100ms);
+    batches_b +=
+        reader_b->take(64, [](const buckrl_msg_TransitionBatch&, const transport::SampleMeta&) {});
+  }
+  EXPECT_GT(batches_b, 10u) << "run b's actor must have published";
   obs.until([](const auto&) { return true; }, 2s);
   EXPECT_EQ(obs.last.inserted, 0u);
   EXPECT_EQ(obs.last.rejected, 0u);  // not even offered: the partition keeps it away
   EXPECT_EQ(obs.last.actors_alive, 0u);
+}
+
+TEST(Service, AnActorWithoutALearnerWaitsAndPublishesNothing) {
+  // Volatile batches written before a reader matches are lost: an actor must not produce them.
+  const std::string run = unique("alone");
+  const fs::path dir = temp("alone");
+  Child actor({BUCKRL_ACTOR, "--run-id", run}, dir / "actor.log");
+  std::this_thread::sleep_for(3s);
+  actor.signal(SIGTERM);
+  EXPECT_EQ(actor.wait(10s), 0);
+  const std::string log = actor.log();
+  EXPECT_NE(log.find("waiting for a learner on run " + run), std::string::npos) << log;
+  EXPECT_NE(log.find("stopped after 0 env steps, 0 batches sent"), std::string::npos) << log;
 }
 
 TEST(Service, AKilledActorIsReportedAndTrainingContinues) {
