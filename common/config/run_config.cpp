@@ -105,6 +105,7 @@ void read_actions(TableReader& t, rl::ActionConfig& a) {
     a.integral_band_v = t.number("integral_band_v", a.integral_band_v);
     a.integral_limit = t.number("integral_limit", a.integral_limit);
   }
+  a.current_limit_a = t.number("current_limit_a", a.current_limit_a);
   t.refuse(rl::validate(a));
   t.finish();
 }
@@ -311,7 +312,9 @@ std::string to_toml(const RunConfig& c) {
                                       {"il_scale_a", c.observation.il_scale_a},
                                       {"e_int_scale_v_s", c.observation.e_int_scale_v_s}});
   if (c.actions.mode == rl::ActionConfig::Mode::kDuty)
-    t.insert("actions", toml::table{{"mode", "duty"}, {"duties", to_array(c.actions.duties)}});
+    t.insert("actions", toml::table{{"mode", "duty"},
+                                    {"duties", to_array(c.actions.duties)},
+                                    {"current_limit_a", c.actions.current_limit_a}});
   else
     t.insert("actions",
              toml::table{
@@ -325,7 +328,8 @@ std::string to_toml(const RunConfig& c) {
                  {"kd_s_per_v", c.actions.kd_s_per_v},
                  {"ki_per_v_s", c.actions.ki_per_v_s},
                  {"integral_band_v", c.actions.integral_band_v},
-                 {"integral_limit", c.actions.integral_limit}});
+                 {"integral_limit", c.actions.integral_limit},
+                 {"current_limit_a", c.actions.current_limit_a}});
   t.insert("reward", toml::table{{"alpha", c.reward.alpha},
                                  {"beta", c.reward.beta},
                                  {"eps_v", c.reward.eps_v},

@@ -96,8 +96,11 @@ void ConverterEnv::reset_all() {
 }
 
 void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<EpisodeEnd>* ended) {
-  for (int i = 0; i < env_.num_envs; ++i)
-    duty_[i] = actions_.duty(actions[i], modulators_[i].level(sim_.vo_v()[i], agent_dt_s()));
+  for (int i = 0; i < env_.num_envs; ++i) {
+    Modulator& m = modulators_[i];
+    duty_[i] = m.limit_current(actions_.duty(actions[i], m.level(sim_.vo_v()[i], agent_dt_s())),
+                               sim_.il_a()[i]);
+  }
   for (int k = 0; k < env_.periods_per_step; ++k) sim_.step(duty_);
   for (int i = 0; i < env_.num_envs; ++i) {
     const double duty_change = std::abs(duty_[i] - prev_duty_[i]);

@@ -127,6 +127,8 @@ std::string validate(const ActionConfig& c) {
   for (double x : c.xi)
     if (!std::isfinite(x)) return "xi: values must be finite";
   if (!std::isfinite(c.modulation)) return "modulation must be finite";
+  if (!(c.current_limit_a >= 0.0 && std::isfinite(c.current_limit_a)))
+    return "current_limit_a must be >= 0 (0 = none)";
   if (c.signal == ActionConfig::Signal::kFeedback) {
     if (!(c.kp_per_v >= 0.0 && std::isfinite(c.kp_per_v))) return "kp_per_v must be >= 0";
     if (!(c.kd_s_per_v >= 0.0 && std::isfinite(c.kd_s_per_v))) return "kd_s_per_v must be >= 0";
@@ -175,6 +177,7 @@ Modulator::Modulator(const ActionConfig& c, double vref_v)
       band_v_(c.integral_band_v),
       limit_(c.integral_limit),
       vref_v_(vref_v),
+      current_limit_a_(c.current_limit_a),
       feedback_(c.mode == ActionConfig::Mode::kCarrier &&
                 c.signal == ActionConfig::Signal::kFeedback) {}
 

@@ -85,6 +85,9 @@ struct ActionConfig {
   /// inside it, or the integral never starts.
   double integral_band_v = 20.0;
   double integral_limit = 1.0;  ///< Feedback: |ki integral| is clamped to this (duty).
+  /// Pulse skipping: a period that starts with iL at or above this (A) gets duty 0, whatever
+  /// the action; the hardware current limit every converter has. 0 = none (the paper).
+  double current_limit_a = 0.0;
   /// The default grid: see action_space.cpp.
   static ActionConfig paper_carrier();
   static ActionConfig authors_duties();  ///< 0.44:0.01:0.55
@@ -125,9 +128,13 @@ class Modulator {
   /// The level m for the agent step that starts with sample `vo_v` (V); `dt_s` is the agent
   /// sample time (s). Constant signal: `modulation`.
   double level(double vo_v, double dt_s);
+  /// `duty`, or 0 when the period's sampled inductor current `il_a` (A) is at the limit.
+  double limit_current(double duty, double il_a) const {
+    return current_limit_a_ > 0.0 && il_a >= current_limit_a_ ? 0.0 : duty;
+  }
 
  private:
-  double modulation_, kp_, kd_, ki_, band_v_, limit_, vref_v_;
+  double modulation_, kp_, kd_, ki_, band_v_, limit_, vref_v_, current_limit_a_;
   bool feedback_;
   double e_prev_v_ = 0.0, integral_v_s_ = 0.0;
 };

@@ -225,5 +225,44 @@ TEST(ConverterEnv, FeedbackCarrierHoldsVrefWithoutOffsetWhereAFixedDutyDrifts) {
   EXPECT_TRUE(left);
 }
 
+TEST(Modulator, CurrentLimitSkipsPulsesAtTheLimitOnly) {
+  ActionConfig c = feedback_carrier();
+  EXPECT_DOUBLE_EQ(Modulator(c, 100.0).limit_current(0.7, 500.0), 0.7);  // 0 = no limit
+  c.current_limit_a = 20.0;
+  const Modulator m(c, 100.0);
+  EXPECT_DOUBLE_EQ(m.limit_current(0.7, 19.9), 0.7);
+  EXPECT_DOUBLE_EQ(m.limit_current(0.7, 20.0), 0.0);
+  c.current_limit_a = -1.0;
+  EXPECT_NE(validate(c).find("current_limit_a"), std::string::npos);
+}
+
+TEST(ConverterEnv, CurrentLimitBoundsTheStartUpInrush) {
+  // Full on from rest: without a limit iL rings far past 20 A; with it, a period that starts
+  // at the limit is skipped, so iL stays below the limit plus one period's rise (Vin T / L).
+  EnvConfig e;
+  e.num_envs = 1;
+  e.start_rest_prob = 1.0;
+  e.load_steps_per_episode = 0;
+  ObservationConfig obs;
+  obs.features = {Feature::kIl};  // iL / 10 A
+  auto peak_il = [&](double limit_a) {
+    ActionConfig c = feedback_carrier();
+    c.current_limit_a = limit_a;
+    const ActionSpace actions(c);
+    ConverterEnv env(e, obs, {}, actions, {}, {}, 100.0, 1);
+    env.reset_all();
+    double peak = 0.0;
+    for (int k = 0; k < 40; ++k) {  // 2 ms of action 0, full on
+      env.step({0}, nullptr);
+      if (env.last().terminated[0]) break;
+      peak = std::max(peak, env.last().obs(0, 0) * 10.0);
+    }
+    return peak;
+  };
+  EXPECT_GT(peak_il(0.0), 30.0);
+  EXPECT_LT(peak_il(20.0), 20.0 + 200.0 * 50e-6 / 2e-3 + 0.1);
+  EXPECT_GT(peak_il(20.0), 19.0);
+}
+
 }  // namespace
 }  // namespace buckrl::rl

@@ -55,7 +55,8 @@ double DqnPolicy::update(const control::Measurement& m) {
       q_.col(0).maxCoeff(&best);
       a = static_cast<int>(best);
     }
-    duty_ = actions_.duty(a, modulator_.level(m.vo_v, agent_dt_s_));
+    duty_ =
+        modulator_.limit_current(actions_.duty(a, modulator_.level(m.vo_v, agent_dt_s_)), m.il_a);
   }
   ++calls_;
   return duty_;
