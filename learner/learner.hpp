@@ -23,7 +23,7 @@ struct LearnerOptions {
   /// inserts beyond it are kept but not paid for, and the actors are told to slow down.
   double max_owed_updates = 5000;
   double stats_period_s = 0.5;
-  double eval_every_s = 20.0;  ///< Greedy evaluation on paper-900w beside the PI (0 = off).
+  double eval_every_s = 5.0;  ///< Greedy evaluation on the paper scenarios beside the PI (0 = off).
   std::string resume;
   bool quiet = false;
 };
