@@ -44,6 +44,7 @@ int run_actor(const ActorOptions& o) {
 
   const rl::ActionSpace actions(c.actions);
   const rl::Architecture arch = config::architecture(c);
+  const std::uint64_t mdp = config::mdp_fingerprint(c);
   // The same initial weights as the learner (same seed): version 0 is meaningful.
   auto online = rl::make_critic(arch, actions.features(), c.seed);
   auto target = online->clone();
@@ -107,7 +108,7 @@ int run_actor(const ActorOptions& o) {
   auto poll_weights = [&] {
     r_weights->take(4, [&](const buckrl_msg_Weights& w, const transport::SampleMeta& m) {
       if (!m.valid) return;
-      const std::string why = service::validate_weights(w, o.service.run_id, arch);
+      const std::string why = service::validate_weights(w, o.service.run_id, arch, mdp);
       if (!why.empty()) {
         if (rejected_weights++ == 0)
           fmt::print(stderr, "buckrl-actor {}: refusing weights: {}\n", o.actor_index, why);
@@ -140,7 +141,7 @@ int run_actor(const ActorOptions& o) {
   };
   auto flush = [&] {
     if (builder.size() == 0) return;
-    builder.view(msg, o.actor_index, o.service.run_id, seq++, version);
+    builder.view(msg, o.actor_index, o.service.run_id, mdp, seq++, version);
     if (w_batch.write(msg))
       ++sent;
     else

@@ -63,6 +63,7 @@ int run_learner(const LearnerOptions& o) {
 
   const rl::ActionSpace actions(c.actions);
   const rl::Architecture arch = config::architecture(c);
+  const std::uint64_t mdp = config::mdp_fingerprint(c);
   rl::Dqn dqn(c.dqn, rl::make_critic(arch, actions.features(), c.seed));
   rl::PrioritizedReplay replay(c.replay, arch.obs_dim, c.seed + 7777);
   std::uint64_t resumed_steps = 0;
@@ -84,7 +85,7 @@ int run_learner(const LearnerOptions& o) {
   buckrl_msg_Weights wmsg{};
   std::uint64_t version = 0;
   auto publish_weights = [&] {
-    wview.view(dqn, run_id, ++version, wmsg);
+    wview.view(dqn, run_id, mdp, ++version, wmsg);
     w_weights.write(wmsg);
   };
   publish_weights();
@@ -224,7 +225,8 @@ int run_learner(const LearnerOptions& o) {
     r_batch->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
       if (!m.valid) return;
       ActorInfo& a = actors[b.actor_id];
-      const std::string why = service::validate_batch(b, run_id, arch.obs_dim, arch.num_actions);
+      const std::string why =
+          service::validate_batch(b, run_id, mdp, arch.obs_dim, arch.num_actions);
       if (!why.empty()) {
         ++rejected;
         if (a.rejected++ == 0)

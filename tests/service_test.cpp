@@ -313,6 +313,25 @@ TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {
   EXPECT_EQ(s["run_id"], run);
 }
 
+TEST(Service, AnActorOfAnotherMdpIsRefusedBothWays) {
+  // Same shapes (3 actions, 6 features), another carrier law: nothing may cross.
+  const std::string run = unique("mdp");
+  const fs::path dir = temp("mdp");
+  Child learner(learner_args(run, dir, "100000000"), dir / "learner.log");
+  Child actor({BUCKRL_ACTOR, "--run-id", run, "--set", "actions.kp_per_v=0.05"}, dir / "a.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.rejected > 0; }, 60s)) << learner.log();
+  EXPECT_EQ(obs.last.inserted, 0u);
+  learner.signal(SIGTERM);
+  EXPECT_EQ(learner.wait(30s), 0);
+  actor.signal(SIGTERM);
+  EXPECT_EQ(actor.wait(10s), 0);
+  EXPECT_NE(learner.log().find("rejected a batch from actor 0: MDP fingerprint"), std::string::npos)
+      << learner.log();
+  EXPECT_NE(actor.log().find("refusing weights: MDP fingerprint"), std::string::npos)
+      << actor.log();
+}
+
 TEST(Service, BadInputExitsTwo) {
   const fs::path dir = temp("bad");
   Child l1({BUCKRL_LEARNER, "--run-id", "has space", "--run-dir", dir.string()}, dir / "l1.log");

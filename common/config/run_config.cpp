@@ -9,6 +9,7 @@
 
 #include "config/loaders.hpp"
 #include "config/toml_reader.hpp"
+#include "rl/checkpoint.hpp"
 
 #ifndef BUCKRL_DATA_DIR
 #define BUCKRL_DATA_DIR "deploy"
@@ -255,6 +256,20 @@ rl::Architecture architecture(const RunConfig& c) {
   a.action_dim = space.feature_dim();
   a.hidden = c.network.hidden;
   return a;
+}
+
+std::uint64_t mdp_fingerprint(const RunConfig& c) {
+  const toml::table all = toml::parse(to_toml(c));
+  toml::table mdp;
+  for (const char* section : {"observation", "actions", "reward"})
+    mdp.insert(section, *all[section].as_table());
+  mdp.insert("vref_v", c.vref_v);
+  mdp.insert("periods_per_step", c.env.periods_per_step);
+  mdp.insert("switching_frequency_hz", c.plant.switching_frequency_hz);
+  std::ostringstream text;
+  text << mdp;
+  const std::string t = text.str();
+  return rl::fnv1a64(t.data(), t.size());
 }
 
 namespace {

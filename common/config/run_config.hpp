@@ -66,6 +66,11 @@ struct RunConfig {
 std::string to_toml(const RunConfig& c);
 /// The critic architecture that `c` implies (observation size, action count).
 rl::Architecture architecture(const RunConfig& c);
+/// FNV-1a of what defines the MDP beyond its sizes: the [observation], [actions] and [reward]
+/// sections, run.vref_v, env.periods_per_step and the switching frequency. Actors and the
+/// learner refuse each other's samples when it differs: the same shapes can hide another MDP
+/// (e.g. a constant against a feedback carrier). Plant ranges may differ between actors.
+std::uint64_t mdp_fingerprint(const RunConfig& c);
 
 /// Sections: [run] seed, vref_v, p_cpl_w; [plant]; [randomize]; [env]; [observation];
 /// [actions]; [reward]; [network]; [dqn]; [replay]; [train]. Throws ConfigError naming the

@@ -48,6 +48,25 @@ TEST(RunConfig, EveryShippedConfigLoadsAndRoundTrips) {
   EXPECT_EQ(def.actions.integral_band_v, 5.0);
 }
 
+TEST(RunConfig, MdpFingerprintSeesTheMdpAndNotThePlantRanges) {
+  const RunConfig def = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/default.toml");
+  const RunConfig paper = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/paper.toml");
+  EXPECT_EQ(mdp_fingerprint(def), mdp_fingerprint(load_run_config(std::string(BUCKRL_DATA_DIR) +
+                                                                  "/configs/default.toml")));
+  EXPECT_NE(mdp_fingerprint(def), mdp_fingerprint(paper));
+  RunConfig c = def;
+  c.actions.kp_per_v *= 2.0;  // same shapes, another law
+  EXPECT_NE(mdp_fingerprint(c), mdp_fingerprint(def));
+  c = def;
+  c.reward.alpha = 0.02;
+  EXPECT_NE(mdp_fingerprint(c), mdp_fingerprint(def));
+  c = def;
+  c.randomize.vin_v = {190.0, 210.0};  // an actor may explore another part of the plant space
+  c.env.num_envs = 4;
+  c.seed = 9;
+  EXPECT_EQ(mdp_fingerprint(c), mdp_fingerprint(def));
+}
+
 TEST(RunConfig, EmptyFileGivesNominalWithoutRandomization) {
   const RunConfig c = load_run_config(write("empty.toml", ""));
   EXPECT_TRUE(c.randomize.inductance_h.fixed());

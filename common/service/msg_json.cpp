@@ -1,5 +1,7 @@
 #include "service/msg_json.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cstring>
 
@@ -40,6 +42,7 @@ nlohmann::json to_json(const buckrl_msg_TransitionBatch& m, bool full) {
           {"run_id", m.run_id},
           {"seq", m.seq},
           {"weights_version", m.weights_version},
+          {"mdp", fmt::format("{:016x}", m.mdp)},
           {"obs_dim", m.obs_dim},
           {"transitions", m.action._length},
           {"obs", seq(m.obs, full)},
@@ -63,7 +66,8 @@ nlohmann::json to_json(const buckrl_msg_Weights& m, bool full) {
             {"obs_dim", m.arch.obs_dim},
             {"num_actions", m.arch.num_actions},
             {"action_dim", m.arch.action_dim},
-            {"hidden", hidden}}},
+            {"hidden", hidden},
+            {"mdp", fmt::format("{:016x}", m.arch.mdp)}}},
           {"online", seq(m.online, full)},
           {"target", seq(m.target, full)}};
 }

@@ -29,7 +29,9 @@ bool all_finite(const Seq& s) {
 }
 }  // namespace
 
-void to_msg(const rl::Architecture& a, buckrl_msg_Architecture& m, std::vector<int32_t>& hidden) {
+void to_msg(const rl::Architecture& a, std::uint64_t mdp, buckrl_msg_Architecture& m,
+            std::vector<int32_t>& hidden) {
+  m.mdp = mdp;
   m.kind = static_cast<uint32_t>(a.kind);
   m.obs_dim = a.obs_dim;
   m.num_actions = a.num_actions;
@@ -90,10 +92,11 @@ void BatchBuilder::add(const rl::NStepTransition& t, float priority, bool termin
 }
 
 void BatchBuilder::view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id,
-                        const std::string& run_id, std::uint64_t seq,
+                        const std::string& run_id, std::uint64_t mdp, std::uint64_t seq,
                         std::uint64_t weights_version) {
   m.actor_id = actor_id;
   copy_string(m.run_id, sizeof m.run_id, run_id);
+  m.mdp = mdp;
   m.seq = seq;
   m.weights_version = weights_version;
   m.obs_dim = static_cast<uint32_t>(dim_);
@@ -109,8 +112,13 @@ void BatchBuilder::view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id,
 }
 
 std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
-                           int obs_dim, int num_actions, std::size_t max_count) {
+                           std::uint64_t mdp, int obs_dim, int num_actions, std::size_t max_count) {
   if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
+  if (m.mdp != mdp)
+    return fmt::format(
+        "MDP fingerprint {:016x} differs from the learner's {:016x}: the actor's [observation], "
+        "[actions], [reward] or timing config is another",
+        m.mdp, mdp);
   if (m.obs_dim != static_cast<uint32_t>(obs_dim))
     return fmt::format("obs_dim {} differs from the learner's {}", m.obs_dim, obs_dim);
   const std::size_t n = m.action._length;
@@ -150,13 +158,13 @@ std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, rl::PrioritizedRep
   return inserted;
 }
 
-void WeightsView::view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t version,
-                       buckrl_msg_Weights& m) {
+void WeightsView::view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t mdp,
+                       std::uint64_t version, buckrl_msg_Weights& m) {
   copy_string(m.run_id, sizeof m.run_id, run_id);
   m.version = version;
   m.target_version = dqn.target_version();
   m.updates = dqn.updates();
-  to_msg(dqn.online().arch(), m.arch, hidden_);
+  to_msg(dqn.online().arch(), mdp, m.arch, hidden_);
   auto& on = const_cast<rl::Vector&>(dqn.online().params());
   auto& tg = const_cast<rl::Vector&>(dqn.target().params());
   m.online._buffer = on.data();
@@ -168,8 +176,13 @@ void WeightsView::view(const rl::Dqn& dqn, const std::string& run_id, std::uint6
 }
 
 std::string validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
-                             const rl::Architecture& arch) {
+                             const rl::Architecture& arch, std::uint64_t mdp) {
   if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
+  if (m.arch.mdp != mdp)
+    return fmt::format(
+        "MDP fingerprint {:016x} differs from this process's {:016x}: the [observation], "
+        "[actions], [reward] or timing config is another",
+        m.arch.mdp, mdp);
   const rl::Architecture got = from_msg(m.arch);
   if (!(got == arch))
     return fmt::format("architecture [{}] differs from this process's [{}]", got.describe(),

@@ -17,7 +17,8 @@
 
 namespace buckrl::service {
 
-void to_msg(const rl::Architecture& a, buckrl_msg_Architecture& m,
+/// `mdp` is config::mdp_fingerprint of the sender's config.
+void to_msg(const rl::Architecture& a, std::uint64_t mdp, buckrl_msg_Architecture& m,
             std::vector<int32_t>& hidden_storage);
 rl::Architecture from_msg(const buckrl_msg_Architecture& m);
 
@@ -34,7 +35,7 @@ class BatchBuilder {
            std::uint16_t plant_slot);
   std::uint16_t add_plant(const sim::PlantDraw& d);
   void view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id, const std::string& run_id,
-            std::uint64_t seq, std::uint64_t weights_version);
+            std::uint64_t mdp, std::uint64_t seq, std::uint64_t weights_version);
 
  private:
   int dim_;
@@ -46,9 +47,10 @@ class BatchBuilder {
   std::vector<buckrl_msg_PlantDraw> plants_;
 };
 
-/// Why `m` must be refused, or empty. `num_actions`/`obs_dim` are the learner's.
+/// Why `m` must be refused, or empty. `mdp`, `num_actions`, `obs_dim` are the learner's.
 std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
-                           int obs_dim, int num_actions, std::size_t max_count = 1 << 16);
+                           std::uint64_t mdp, int obs_dim, int num_actions,
+                           std::size_t max_count = 1 << 16);
 
 /// Inserts every transition of a validated batch; returns how many were inserted.
 std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, rl::PrioritizedReplay& replay);
@@ -56,7 +58,7 @@ std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, rl::PrioritizedRep
 /// A Weights sample viewing `dqn`'s parameters.
 class WeightsView {
  public:
-  void view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t version,
+  void view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t mdp, std::uint64_t version,
             buckrl_msg_Weights& m);
 
  private:
@@ -65,7 +67,7 @@ class WeightsView {
 
 /// Why weights `m` cannot be used by a critic of `arch` on run `run_id`, or empty.
 std::string validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
-                             const rl::Architecture& arch);
+                             const rl::Architecture& arch, std::uint64_t mdp);
 
 /// Copies validated weights into `online` (and `target` if non-null).
 void load_weights(const buckrl_msg_Weights& m, rl::Critic& online, rl::Critic* target);

@@ -8,6 +8,7 @@ namespace buckrl::service {
 namespace {
 
 constexpr int kDim = 3;
+constexpr std::uint64_t kMdp = 0x1234abcd5678ef90ULL;
 
 struct Fixture {
   BatchBuilder builder{kDim, 8};
@@ -19,7 +20,7 @@ struct Fixture {
     const auto slot = builder.add_plant(d);
     for (int i = 0; i < 4; ++i)
       builder.add({o.data(), i % 3, 0.5f * i, 0.81f, x.data()}, 0.25f, false, i == 3, slot);
-    builder.view(msg, 7, "run-a", 42, 9);
+    builder.view(msg, 7, "run-a", kMdp, 42, 9);
   }
 };
 
@@ -32,7 +33,8 @@ TEST(Wire, BuilderViewsItsBuffersAndValidates) {
   EXPECT_EQ(f.msg.obs._length, 4u * kDim);
   EXPECT_EQ(f.msg.flags._buffer[3], 2);  // truncated
   EXPECT_EQ(f.msg.plants._buffer[0].p_cpl_w, 450.0);
-  EXPECT_EQ(validate_batch(f.msg, "run-a", kDim, 3), "");
+  EXPECT_EQ(f.msg.mdp, kMdp);
+  EXPECT_EQ(validate_batch(f.msg, "run-a", kMdp, kDim, 3), "");
   rl::ReplayConfig rc;
   rc.capacity = 16;
   rl::PrioritizedReplay replay(rc, kDim, 1);
@@ -46,8 +48,10 @@ TEST(Wire, HostileBatchesAreRefusedWithTheReason) {
   auto reason = [](const std::function<void(Fixture&)>& spoil) {
     Fixture f;
     spoil(f);
-    return validate_batch(f.msg, "run-a", kDim, 3);
+    return validate_batch(f.msg, "run-a", kMdp, kDim, 3);
   };
+  // The same shapes from another MDP (e.g. a constant against a feedback carrier).
+  EXPECT_NE(reason([](Fixture& f) { f.msg.mdp ^= 1; }).find("MDP fingerprint"), std::string::npos);
   EXPECT_NE(reason([](Fixture& f) { f.msg.run_id[0] = 'X'; }).find("run id"), std::string::npos);
   EXPECT_NE(reason([](Fixture& f) { f.msg.obs_dim = 4; }).find("obs_dim"), std::string::npos);
   EXPECT_NE(reason([](Fixture& f) { f.msg.obs._length -= 1; }).find("lengths"), std::string::npos);
@@ -77,19 +81,21 @@ TEST(Wire, WeightsRoundTripAndMismatchesAreRefused) {
   rl::Dqn dqn(rl::DqnConfig{}, rl::make_critic(arch, feats, 1));
   WeightsView v;
   buckrl_msg_Weights m{};
-  v.view(dqn, "run-a", 5, m);
-  EXPECT_EQ(validate_weights(m, "run-a", arch), "");
+  v.view(dqn, "run-a", kMdp, 5, m);
+  EXPECT_EQ(validate_weights(m, "run-a", arch, kMdp), "");
+  EXPECT_NE(validate_weights(m, "run-a", arch, kMdp + 1).find("MDP fingerprint"),
+            std::string::npos);
   auto other = rl::make_critic(arch, feats, 2), other_target = other->clone();
   ASSERT_NE(other->params(), dqn.online().params());
   load_weights(m, *other, other_target.get());
   EXPECT_EQ(other->params(), dqn.online().params());
   EXPECT_EQ(other_target->params(), dqn.target().params());
-  EXPECT_NE(validate_weights(m, "run-b", arch).find("run id"), std::string::npos);
+  EXPECT_NE(validate_weights(m, "run-b", arch, kMdp).find("run id"), std::string::npos);
   rl::Architecture mlp{rl::CriticKind::kMlp, kDim, 3, 1, {16}};
-  EXPECT_NE(validate_weights(m, "run-a", mlp).find("architecture"), std::string::npos);
+  EXPECT_NE(validate_weights(m, "run-a", mlp, kMdp).find("architecture"), std::string::npos);
   dqn.online().params()[0] = std::nanf("");
-  v.view(dqn, "run-a", 6, m);
-  EXPECT_NE(validate_weights(m, "run-a", arch).find("non-finite"), std::string::npos);
+  v.view(dqn, "run-a", kMdp, 6, m);
+  EXPECT_NE(validate_weights(m, "run-a", arch, kMdp).find("non-finite"), std::string::npos);
 }
 
 }  // namespace

@@ -28,6 +28,7 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr int kDim = 6, kActions = 18;
+constexpr std::uint64_t kMdp = 0x6275636b726cULL;  // any fingerprint, the same on both ends
 
 void publisher(const std::string& run, int batch, double seconds) {
   transport::Participant pp(0, {}, "bench-publisher");
@@ -49,7 +50,7 @@ void publisher(const std::string& run, int batch, double seconds) {
   const auto end = Clock::now() + std::chrono::duration<double>(seconds);
   std::uint64_t seq = 0;
   while (Clock::now() < end) {
-    b.view(m, 0, run, seq++, 1);
+    b.view(m, 0, run, kMdp, seq++, 1);
     w.write(m);
   }
 }
@@ -74,7 +75,7 @@ double ingest(int batch, double seconds, std::uint64_t& dropped_out) {
   while (waitpid(child, &status, WNOHANG) == 0 || r->wait(50ms)) {
     r->wait(50ms);
     r->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
-      if (!m.valid || !service::validate_batch(b, run, kDim, kActions).empty()) return;
+      if (!m.valid || !service::validate_batch(b, run, kMdp, kDim, kActions).empty()) return;
       if (n == 0) first = Clock::now();
       if (b.seq > next_seq) dropped += b.seq - next_seq;
       next_seq = b.seq + 1;
@@ -101,7 +102,7 @@ void weights_latency() {
     while (w.matched_readers() == 0) std::this_thread::sleep_for(10ms);
     std::this_thread::sleep_for(200ms);
     for (int k = 1; k <= 200; ++k) {
-      v.view(dqn, run, k, m);
+      v.view(dqn, run, kMdp, k, m);
       w.write(m);
       std::this_thread::sleep_for(5ms);
     }
