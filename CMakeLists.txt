@@ -33,6 +33,11 @@ set(BUCKRL_DATA_DIR "${CMAKE_SOURCE_DIR}/deploy")
 enable_testing()
 include(GoogleTest)
 
+# Scratch files of every test (GoogleTest's TempDir() reads TEST_TMPDIR): inside the build
+# tree, so a test run leaves nothing in /tmp; `./buckrl.sh test` empties it first.
+set(BUCKRL_TEST_TMPDIR ${CMAKE_BINARY_DIR}/test-tmp)
+file(MAKE_DIRECTORY ${BUCKRL_TEST_TMPDIR})
+
 # buckrl_test(NAME SOURCES... LIBS ...): one GoogleTest executable registered with CTest.
 function(buckrl_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
@@ -41,7 +46,7 @@ function(buckrl_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
-  set(props TIMEOUT ${ARG_TIMEOUT})
+  set(props TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "TEST_TMPDIR=${BUCKRL_TEST_TMPDIR}")
   if(ARG_LABELS)
     list(APPEND props LABELS ${ARG_LABELS})
   endif()

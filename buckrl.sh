@@ -70,6 +70,8 @@ case "$cmd" in
   test)
     build
     cd "$build_dir"
+    # Tests write their scratch files here (TEST_TMPDIR, see CMakeLists.txt), not in /tmp.
+    rm -rf test-tmp && mkdir -p test-tmp
     exec ctest --output-on-failure --timeout 1500 -j "$(nproc)" "$@"
     ;;
   bench)
