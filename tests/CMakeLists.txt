@@ -14,3 +14,9 @@ add_dependencies(service_test buckrl buckrl-learner buckrl-actor)
 
 add_executable(buckrl-bench-transport bench/transport_bench.cpp)
 target_link_libraries(buckrl-bench-transport PRIVATE buckrl_service fmt::fmt)
+
+# The issue's training target end to end: the real `buckrl train`, timed and scored.
+add_executable(buckrl-bench-train bench/train_bench.cpp)
+target_link_libraries(buckrl-bench-train PRIVATE buckrl_train buckrl_eval fmt::fmt)
+target_compile_definitions(buckrl-bench-train PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>")
+add_dependencies(buckrl-bench-train buckrl buckrl-learner buckrl-actor)

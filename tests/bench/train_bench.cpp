@@ -1,0 +1,99 @@
+// End-to-end benchmark of the training target: runs the real `buckrl train` (one
+// learner and two actor processes over Cyclone DDS on loopback, the default config) several
+// times, times each run, and scores its best.ckpt against the Table II PI on paper-900w with
+// eval::compare_metrics. Prints each run and the ratio of the median wall time to the target
+// (the policy beats the PI on every metric within 5 minutes on 2 cores).
+//
+//   buckrl-bench-train [--runs N] [--steps TRANSITIONS]
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "control/pi.hpp"
+#include "eval/compare.hpp"
+#include "eval/report.hpp"
+#include "eval/scenario.hpp"
+#include "train/policy_io.hpp"
+
+using namespace buckrl;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kTargetS = 300.0;
+
+struct RunResult {
+  double wall_s = 0.0;
+  bool ok = false;
+  eval::Comparison versus;
+};
+
+RunResult one_run(const fs::path& dir, long steps) {
+  const std::string cmd =
+      fmt::format("{} train -q --run-dir {} --set train.total_env_steps={} > {}/train.log 2>&1",
+                  BUCKRL_BIN, dir.string(), steps, dir.string());
+  RunResult r;
+  const auto t0 = std::chrono::steady_clock::now();
+  r.ok = std::system(cmd.c_str()) == 0;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!r.ok) return r;
+  const eval::Scenario s = eval::load_scenario("paper-900w");
+  auto policy = train::load_policy((dir / "best.ckpt").string());
+  control::DoubleLoopPi pi(s.pi);
+  r.versus = eval::compare_metrics(eval::evaluate(s, *policy, {}).metrics,
+                                   eval::evaluate(s, pi, {}).metrics);
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int runs = 3;
+  long steps = 3'000'000;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--runs")
+      runs = std::atoi(argv[i + 1]);
+    else if (a == "--steps")
+      steps = std::atol(argv[i + 1]);
+    else {
+      fmt::print(stderr, "buckrl-bench-train: unknown option {} (--runs N, --steps T)\n", a);
+      return 2;
+    }
+  }
+  if (argc % 2 == 0 || runs < 1 || steps < 1) {
+    fmt::print(stderr, "usage: buckrl-bench-train [--runs N >= 1] [--steps TRANSITIONS >= 1]\n");
+    return 2;
+  }
+  const fs::path root =
+      fs::temp_directory_path() / fmt::format("buckrl-bench-train-{}", ::getpid());
+  std::vector<double> walls;
+  int beats = 0;
+  fmt::print("buckrl train, default config, {} transitions, learner + 2 actors:\n", steps);
+  for (int k = 0; k < runs; ++k) {
+    const fs::path dir = root / std::to_string(k);
+    fs::create_directories(dir);
+    const RunResult r = one_run(dir, steps);
+    if (!r.ok) {
+      fmt::print("  run {}: buckrl train failed, see {}/train.log\n", k, dir.string());
+      return 1;
+    }
+    walls.push_back(r.wall_s);
+    beats += r.versus.beats_on_every_metric() ? 1 : 0;
+    fmt::print("  run {}: {:.1f} s wall, paper-900w: {}\n", k, r.wall_s, r.versus.summary("PI"));
+  }
+  std::sort(walls.begin(), walls.end());
+  const double median = walls[walls.size() / 2];
+  fmt::print(
+      "beats the PI on every metric of paper-900w in {} of {} runs; median wall time {:.1f} s = "
+      "{:.1f} x under the {:.0f} s target\n",
+      beats, runs, median, kTargetS / median, kTargetS);
+  fs::remove_all(root);
+  return 0;
+}
