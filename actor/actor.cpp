@@ -17,6 +17,7 @@
 #include "rl/critic.hpp"
 #include "rl/nstep.hpp"
 #include "service/config_io.hpp"
+#include "service/rate.hpp"
 #include "service/wire.hpp"
 #include "transport/topics.hpp"
 
@@ -68,24 +69,13 @@ int run_actor(const ActorOptions& o) {
   auto r_weights = transport::make_reader(pp, t_weights, o.service.run_id);
   transport::Topic<buckrl_msg_LearnerStats> t_lstats(pp);
   auto r_lstats = transport::make_reader(pp, t_lstats, o.service.run_id);
-  // Backpressure without blocking: once the learner trains, produce no faster than its share
-  // of what the learner consumes (updates/s / updates_per_insert).
-  double allowed_steps_per_s = 0.0;  // 0 = unthrottled (warm-up, or no learner heard yet)
+  // Backpressure without blocking: once the learner trains, produce no faster than this
+  // actor's share of what the learner consumes (service::ActorThrottle).
+  service::ActorThrottle throttle(c.train.updates_per_insert, o.num_actors);
   auto poll_learner = [&] {
     r_lstats->take(4, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
       if (!m.valid || o.service.run_id != s.run_id) return;
-      if (s.updates_per_s <= 0.0) {
-        allowed_steps_per_s = 0.0;
-        return;
-      }
-      // Proportional on the learner's debt: full share when it is even, none at the buffer edge.
-      // The learner may not have heard every actor yet (its first rate comes 50 ms into
-      // training): share with at least the --num-actors this actor was started with.
-      const double debt = s.max_owed_updates > 0 ? s.owed_updates / s.max_owed_updates : 0.0;
-      const double share = std::clamp(1.2 - debt, 0.05, 1.2);
-      const double actors = std::max<double>(
-          {1.0, static_cast<double>(s.actors_alive), static_cast<double>(o.num_actors)});
-      allowed_steps_per_s = share * s.updates_per_s / c.train.updates_per_insert / actors;
+      throttle.on_learner(s.updates_per_s, s.owed_updates, s.max_owed_updates, s.actors_alive);
     });
   };
 
@@ -184,28 +174,14 @@ int run_actor(const ActorOptions& o) {
   }
   auto last_stats = Clock::now();
   std::uint64_t steps_at_stats = 0;
-  auto window_start = Clock::now();
-  double tokens = 0.0;  // env steps the throttle still allows
+  const auto throttle_epoch = Clock::now();
   while (!service::stop_flag().load()) {
     if (o.max_env_steps && env_steps >= o.max_env_steps) break;
     poll_weights();
     poll_learner();
-    if (allowed_steps_per_s > 0.0) {
-      // Token bucket refilled at the allowed rate with a burst of at most 50 ms of it: a
-      // longer memory lets the actor catch up on a slow spell in one burst, which the
-      // learner's keep-last reader then drops.
-      const auto now = Clock::now();
-      const double dt = std::chrono::duration<double>(now - window_start).count();
-      window_start = now;
-      tokens = std::min(tokens + dt * allowed_steps_per_s, 0.05 * allowed_steps_per_s);
-      if (tokens < 0.0)
-        std::this_thread::sleep_for(
-            std::chrono::duration<double>(std::min(-tokens / allowed_steps_per_s, 0.05)));
-    } else {
-      tokens = 0.0;
-      window_start = Clock::now();
-    }
-    tokens -= n_env;
+    const double sleep_s = throttle.charge(
+        std::chrono::duration<double>(Clock::now() - throttle_epoch).count(), n_env);
+    if (sleep_s > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
     prev = env.last().obs;
     online->q_all(prev, q_prev);
     for (int i = 0; i < n_env; ++i) {

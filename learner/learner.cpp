@@ -21,6 +21,7 @@
 #include "rl/policy.hpp"
 #include "rl/replay.hpp"
 #include "service/config_io.hpp"
+#include "service/rate.hpp"
 #include "service/wire.hpp"
 #include "train/policy_io.hpp"
 #include "train/selector.hpp"
@@ -92,7 +93,8 @@ int run_learner(const LearnerOptions& o) {
 
   std::map<std::int32_t, ActorInfo> actors;
   std::uint64_t inserted = 0, rejected = 0, dropped = 0;
-  double owed = 0.0, loss_sum = 0.0, q_sum = 0.0;
+  service::RateLimiter limiter(c.train.updates_per_insert, c.train.min_replay, o.max_owed_updates);
+  double loss_sum = 0.0, q_sum = 0.0;
   long loss_n = 0;
   rl::Batch batch;
   rl::Vector td;
@@ -187,8 +189,8 @@ int run_learner(const LearnerOptions& o) {
     std::uint32_t alive = 0;
     for (const auto& [id, a] : actors) alive += a.alive;
     s.actors_alive = alive;
-    s.owed_updates = owed;
-    s.max_owed_updates = o.max_owed_updates;
+    s.owed_updates = limiter.owed();
+    s.max_owed_updates = limiter.max_owed();
     w_lstats.write(s);
     double ret = 0.0, eps = 0.0;
     for (const auto& [id, re] : actor_return_eps) ret += re.first, eps += re.second;
@@ -212,16 +214,10 @@ int run_learner(const LearnerOptions& o) {
   while (!service::stop_flag().load()) {
     if (inserted >= max_inserted) break;
     if (time_limit > 0 && elapsed() > time_limit) break;
-    const bool can_train =
-        replay.size() >= std::max<std::uint64_t>(c.train.min_replay, 1) && owed >= 1.0;
-    if (!can_train) r_batch->wait(20ms);
-    // Rate limiter (Reverb's samples-per-insert with an error buffer). Reverb blocks the
-    // inserter; an actor here cannot be blocked, and a learner that stopped taking batches
-    // would only make the keep-last queues drop them (a fifth of the batches of a 3 M run, all
-    // in the first second, when this did). So every batch is taken; the debt is capped at the
-    // buffer, so inserts beyond it are not paid for with updates (samples per insert falls
-    // below the target, never above it), and LearnerStats tells the actors to slow down.
-    // Ingest: validate every sample before it touches the replay.
+    if (!limiter.can_update(replay.size())) r_batch->wait(20ms);
+    // Every batch is taken (service::RateLimiter: a learner that paused ingest only made the
+    // keep-last queues drop batches, a fifth of a 3 M run when this did). Ingest: validate
+    // every sample before it touches the replay.
     r_batch->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
       if (!m.valid) return;
       ActorInfo& a = actors[b.actor_id];
@@ -243,14 +239,11 @@ int run_learner(const LearnerOptions& o) {
       ++a.batches;
       const std::size_t n = service::insert_batch(b, replay);
       inserted += n;
-      owed = std::min(owed + n * c.train.updates_per_insert, o.max_owed_updates);
+      limiter.inserted(n, replay.size());
     });
-    if (replay.size() < c.train.min_replay) owed = 0.0;
     // Train under the rate limiter: only what the inserts paid for.
-    for (int k = 0; k < o.max_updates_per_round && owed >= 1.0 &&
-                    replay.size() >= std::max<std::uint64_t>(c.train.min_replay, 1);
-         ++k) {
-      owed -= 1.0;
+    for (int k = 0; k < o.max_updates_per_round && limiter.can_update(replay.size()); ++k) {
+      limiter.updated();
       replay.sample(c.train.batch_size, replay.beta(dqn.updates()), batch);
       const rl::UpdateStats u = dqn.update(batch, td);
       replay.update_priorities(batch.index, {td.data(), static_cast<std::size_t>(td.size())});
