@@ -73,8 +73,8 @@ std::string Comparison::summary(const std::string& baseline_name) const {
     if (m.outcome < 0)
       lost += fmt::format("{}{} {} ({} vs {})", lost.empty() ? "" : "; ", m.event, m.metric,
                           value(m.candidate), value(m.baseline));
-  return fmt::format("loses to the {} on {} of {} metrics: {}", baseline_name, losses,
-                     metrics.size(), lost);
+  return fmt::format("loses to the {} on {} of {} metrics ({} better, {} tied): {}", baseline_name,
+                     losses, metrics.size(), wins, ties, lost);
 }
 
 }  // namespace buckrl::eval

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "eval/report.hpp"
+
 namespace buckrl::eval {
 namespace {
 
@@ -78,6 +80,24 @@ TEST(CompareMetrics, StartupAddsRiseTimeAndIncompleteRunsAreNotComparable) {
   c = compare_metrics(a, b);
   EXPECT_FALSE(c.beats_on_every_metric());
   EXPECT_NE(c.summary("PI").find("not comparable"), std::string::npos);
+}
+
+TEST(FormatVerdicts, EachControllerAgainstThePiAndAPolicyAgainstItsLaw) {
+  auto evaluated = [](const std::string& name, double peak_v) {
+    Evaluated e;
+    e.run.controller = name;
+    e.metrics.events = {load_step(peak_v, 0.5e-3, 0.052)};
+    return e;
+  };
+  const std::vector<Evaluated> r{evaluated("pi", 19.6), evaluated("dqn", 3.9),
+                                 evaluated("hold:1", 4.0)};
+  const std::string v = format_verdicts(r);
+  EXPECT_NE(v.find("dqn: beats the PI on every metric"), std::string::npos) << v;
+  EXPECT_NE(v.find("hold:1: beats the PI on every metric"), std::string::npos) << v;
+  EXPECT_NE(v.find("dqn against hold:1: beats the hold:1 on every metric (2 better"),
+            std::string::npos)
+      << v;                                                 // peak and IAE
+  EXPECT_EQ(format_verdicts({evaluated("dqn", 3.9)}), "");  // no PI, no verdict
 }
 
 }  // namespace

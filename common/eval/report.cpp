@@ -152,6 +152,12 @@ std::string format_verdicts(const std::vector<Evaluated>& results) {
     if (&r != pi)
       out += fmt::format("{}: {}\n", r.run.controller,
                          compare_metrics(r.metrics, pi->metrics).summary("PI"));
+  // The ablation: a policy against its own law held alone.
+  for (const auto& r : results)
+    for (const auto& h : results)
+      if (r.run.controller.starts_with("dqn") && h.run.controller.starts_with("hold:"))
+        out += fmt::format("{} against {}: {}\n", r.run.controller, h.run.controller,
+                           compare_metrics(r.metrics, h.metrics).summary(h.run.controller));
   return out;
 }
 

@@ -27,7 +27,8 @@ std::string format_table(const Scenario& s, const std::vector<Evaluated>& result
 const Evaluated* find_pi(const std::vector<Evaluated>& results);
 
 /// One line per controller other than "pi": its eval::compare_metrics verdict against the PI
-/// ("dqn: beats the PI on every metric (...)"); empty when no PI ran.
+/// ("dqn: beats the PI on every metric (...)"); then each "dqn..." against each "hold:..."
+/// (a policy against its law alone). Empty when no PI ran.
 std::string format_verdicts(const std::vector<Evaluated>& results);
 
 /// JSON of the scenario, each controller's status and metrics; absent values are null. With a
