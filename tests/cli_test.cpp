@@ -54,6 +54,25 @@ TEST(Cli, EvalPrintsJsonWithBoundsForThePaperScenario) {
   EXPECT_GT(events[1]["bound_ratio"].get<double>(), 1.0);  // no controller beats the bound
 }
 
+TEST(Cli, RobustnessScoresEveryDrawnPlantAgainstThePi) {
+  const std::string args = "robustness -c pi -c duty:0.5 -s paper-startup -n 3 --json";
+  const Result r = run(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["plants"].size(), 3u);
+  EXPECT_NE(j["plants"][0]["inductance_h"], j["plants"][1]["inductance_h"]);  // randomized
+  for (const auto& p : j["plants"]) {
+    const auto& pi = p["results"][0];  // the PI against itself: a tie on every metric
+    EXPECT_EQ(pi["better"], 0);
+    EXPECT_EQ(pi["worse"], 0);
+    EXPECT_GT(pi["tied"].get<int>(), 0);
+    EXPECT_EQ(p["results"][1]["complete"], false);  // a fixed duty collapses under the CPL
+  }
+  EXPECT_EQ(j["summary"][0]["beats_on_every_metric"], 0);  // ties alone are not a beat
+  EXPECT_EQ(j["summary"][1]["lost"]["run stopped early"], 3);
+  EXPECT_EQ(run(args).out, r.out);  // the same plants and results every time
+}
+
 TEST(Cli, EvalWritesPlotsAndCsv) {
   const fs::path dir = fs::path(::testing::TempDir()) / ("cli_plot_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -141,6 +160,8 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"policy_corrupt",
             "eval --policy " + write("junk.ckpt", "this file is not a buckrl checkpoint at all"),
             "bad magic"},
+        Bad{"robustness_no_controller", "robustness -n 2", "--controller"},
+        Bad{"robustness_count", "robustness -c pi -n 0", "--count"},
         Bad{"train_bad_feature", "train --local --set observation.features=[\\\"voltage\\\"]",
             "unknown feature"}),
     [](const auto& info) { return std::string(info.param.name); });

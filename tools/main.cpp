@@ -1,4 +1,5 @@
-// buckrl: the user-facing command. Subcommands: eval, scenarios, plants, train.
+// buckrl: the user-facing command. Subcommands: eval, scenarios, plants, robustness, train,
+// monitor.
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -8,11 +9,13 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <map>
 #include <memory>
 
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
 #include "control/pi.hpp"
+#include "eval/compare.hpp"
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
@@ -191,6 +194,101 @@ int run_train(const TrainArgs& a) {
   return 0;
 }
 
+struct RobustnessArgs {
+  std::vector<std::string> controllers;
+  std::string scenario = "paper-900w";
+  std::string config;
+  int count = 32;
+  int env_id = 100000;  // a plant stream apart from the training environments' 0, 1, ...
+  bool json = false;
+};
+
+// Every controller against the PI on `count` plants drawn from the config's [randomize]
+// space, each run on the scenario's events: how often the verdict holds off the nominal plant.
+int run_robustness(const RobustnessArgs& a) {
+  if (a.controllers.empty())
+    throw config::ConfigError("--controller: name at least one controller to compare with the PI");
+  if (a.count < 1) throw config::ConfigError("--count: must be >= 1");
+  if (a.env_id < 0) throw config::ConfigError("--env-id: must be >= 0");
+  const config::RunConfig c =
+      config::load_run_config(a.config.empty() ? config::default_config_path() : a.config);
+  const eval::Scenario base = eval::load_scenario(a.scenario);
+  const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
+  sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
+  std::vector<std::unique_ptr<control::Controller>> ctrls;
+  for (const auto& spec : a.controllers) ctrls.push_back(make_controller(spec, base));
+  const std::size_t n = ctrls.size();
+  std::vector<int> beats(n, 0);
+  std::vector<std::map<std::string, int>> lost(n);
+  nlohmann::json rows = nlohmann::json::array();
+  if (!a.json) {
+    fmt::print("{} on {} plants from {} [randomize] (seed {} = base {} + env {}), against the PI\n",
+               base.name, a.count, c.file, seed, c.seed, a.env_id);
+    fmt::print("{:>5} {:>7} {:>7} {:>7}", "plant", "L[mH]", "C[uF]", "Vin[V]");
+    for (const auto& spec : a.controllers) fmt::print("  {:<28}", spec.substr(0, 28));
+    fmt::print("\n");
+  }
+  for (int k = 0; k < a.count; ++k) {
+    const sim::PlantDraw d = sampler.sample();
+    const eval::Scenario s = eval::with_plant(base, d.plant);
+    control::DoubleLoopPi pi(s.pi);
+    const eval::Metrics mpi = eval::evaluate(s, pi, {}).metrics;
+    nlohmann::json row = {{"inductance_h", d.plant.inductance_h},
+                          {"capacitance_f", d.plant.capacitance_f},
+                          {"vin_v", d.plant.vin_v},
+                          {"results", nlohmann::json::array()}};
+    if (!a.json)
+      fmt::print("{:>5} {:>7.3f} {:>7.1f} {:>7.1f}", k, d.plant.inductance_h * 1e3,
+                 d.plant.capacitance_f * 1e6, d.plant.vin_v);
+    for (std::size_t i = 0; i < n; ++i) {
+      const eval::Comparison v =
+          eval::compare_metrics(eval::evaluate(s, *ctrls[i], {}).metrics, mpi);
+      beats[i] += v.beats_on_every_metric() ? 1 : 0;
+      nlohmann::json worse = nlohmann::json::array();
+      for (const auto& m : v.metrics)
+        if (m.outcome < 0) {
+          ++lost[i][m.event.substr(0, m.event.find(' ')) + " " + m.metric];
+          worse.push_back(m.event + " " + m.metric);
+        }
+      if (!v.complete) ++lost[i]["run stopped early"];
+      row["results"].push_back({{"controller", a.controllers[i]},
+                                {"better", v.wins},
+                                {"tied", v.ties},
+                                {"worse", v.losses},
+                                {"complete", v.complete},
+                                {"beats_on_every_metric", v.beats_on_every_metric()},
+                                {"worse_metrics", worse}});
+      if (!a.json)
+        fmt::print("  {:<28}",
+                   v.complete ? fmt::format("{} better {} tied {} worse", v.wins, v.ties, v.losses)
+                              : std::string("stopped early"));
+    }
+    if (!a.json) fmt::print("\n");
+    rows.push_back(row);
+  }
+  nlohmann::json summary = nlohmann::json::array();
+  for (std::size_t i = 0; i < n; ++i) {
+    std::string worst;
+    for (const auto& [metric, count] : lost[i])
+      worst += fmt::format("{}{} ({})", worst.empty() ? "" : ", ", metric, count);
+    summary.push_back({{"controller", a.controllers[i]},
+                       {"plants", a.count},
+                       {"beats_on_every_metric", beats[i]},
+                       {"lost", lost[i]}});
+    if (!a.json)
+      fmt::print("{}: beats the PI on every metric on {} of {} plants{}{}\n", a.controllers[i],
+                 beats[i], a.count, worst.empty() ? "" : "; lost: ", worst);
+  }
+  if (a.json)
+    fmt::print("{}\n", nlohmann::json{{"scenario", base.name},
+                                      {"config", c.file},
+                                      {"seed", seed},
+                                      {"plants", rows},
+                                      {"summary", summary}}
+                           .dump(2));
+  return 0;
+}
+
 struct PlantsArgs {
   std::string config;
   int count = 8;
@@ -277,6 +375,22 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   pl->add_flag("--json", pa.json, "JSON on stdout");
 
+  RobustnessArgs ra;
+  CLI::App* rb = app.add_subcommand(
+      "robustness", "every controller against the PI on plants drawn from a config's plant space");
+  rb->add_option("-c,--controller", ra.controllers,
+                 "dqn:CHECKPOINT | hold:A:CHECKPOINT | duty:D | pi")
+      ->required();
+  rb->add_option("-s,--scenario", ra.scenario, "scenario whose events each plant runs")
+      ->capture_default_str();
+  rb->add_option(
+      "--config", ra.config,
+      "the plant space: its [plant] and [randomize] (default: deploy/configs/default.toml)");
+  rb->add_option("-n,--count", ra.count, "number of plants")->capture_default_str();
+  rb->add_option("--env-id", ra.env_id, "plant stream: seed = run.seed + env id")
+      ->capture_default_str();
+  rb->add_flag("--json", ra.json, "JSON on stdout");
+
   tools::MonitorOptions mo;
   CLI::App* mon =
       app.add_subcommand("monitor", "watch a running run: topics | echo TOPIC | hz TOPIC | stats");
@@ -325,6 +439,7 @@ int main(int argc, char** argv) {
   try {
     if (*ev) return run_eval(ea);
     if (*pl) return run_plants(pa);
+    if (*rb) return run_robustness(ra);
     if (*sc) {
       fmt::print("scenarios in {}:\n", eval::scenario_dir());
       for (const auto& n : eval::list_scenarios()) {

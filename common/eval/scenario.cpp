@@ -65,6 +65,21 @@ sim::StepSchedule read_steps(TableReader& root, const char* key, const char* val
 
 }  // namespace
 
+Scenario with_plant(const Scenario& s, const sim::PlantParams& p) {
+  Scenario out = s;
+  out.plant.vin_v = p.vin_v;
+  out.plant.inductance_h = p.inductance_h;
+  out.plant.capacitance_f = p.capacitance_f;
+  out.plant.load_resistance_ohm = p.load_resistance_ohm;
+  std::vector<sim::StepSchedule::Step> vin = s.vin_v.steps();
+  if (vin.empty() || vin.front().t_s != 0.0)
+    vin.insert(vin.begin(), {0.0, p.vin_v});
+  else
+    vin.front().value = p.vin_v;
+  out.vin_v = sim::StepSchedule(std::move(vin));
+  return out;
+}
+
 Scenario load_scenario(const std::string& name_or_path, const Overrides& overrides) {
   std::string path = name_or_path;
   if (!name_or_path.ends_with(".toml")) {

@@ -27,6 +27,11 @@ struct Scenario {
   control::PiConfig pi;                   ///< PI gains for this scenario ([pi] overrides Table II).
 };
 
+/// `s` run on another plant: L, C, Vin (the first Vin step) and R from `p`, everything else
+/// (loads, later Vin steps, topology, frequency, nominal model, PI gains) from `s`. For studies
+/// over a randomized plant space; the caller keeps Vin above Vref.
+Scenario with_plant(const Scenario& s, const sim::PlantParams& p);
+
 /// `KEY=VALUE` overrides of [plant] keys, applied before validation.
 using Overrides = std::vector<std::pair<std::string, double>>;
 

@@ -121,5 +121,21 @@ TEST(ParseOverride, SplitsKeyAndNumber) {
   EXPECT_NE(parse_override("vin_v", o), "");
 }
 
+TEST(Scenario, WithPlantSwapsThePlantAndKeepsTheEvents) {
+  const Scenario s = load_scenario("vin-step");
+  sim::PlantParams p;
+  p.vin_v = 210.0;
+  p.inductance_h = 1.7e-3;
+  p.capacitance_f = 130e-6;
+  const Scenario t = with_plant(s, p);
+  EXPECT_EQ(t.plant.inductance_h, 1.7e-3);
+  EXPECT_EQ(t.plant.capacitance_f, 130e-6);
+  EXPECT_EQ(t.vin_v.value_at(0.0), 210.0);
+  EXPECT_EQ(t.vin_v.value_at(0.1), s.vin_v.value_at(0.1));  // the sag is kept
+  EXPECT_EQ(t.load_w.steps().size(), s.load_w.steps().size());
+  EXPECT_EQ(t.nominal.inductance_h, s.nominal.inductance_h);  // d1, d2 still against Table I
+  EXPECT_EQ(t.pi.kvp, s.pi.kvp);
+}
+
 }  // namespace
 }  // namespace buckrl::eval
