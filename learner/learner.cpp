@@ -11,7 +11,6 @@
 
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
-#include "control/pi.hpp"
 #include "eval/compare.hpp"
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
@@ -102,8 +101,12 @@ int run_learner(const LearnerOptions& o) {
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
 
   std::vector<eval::Scenario> paper;
-  for (const char* name : {"paper-startup", "paper-500w", "paper-900w"})
+  // The PI's runs do not change: evaluated once, beside every evaluation of the policy.
+  std::vector<eval::Evaluated> paper_pi;
+  for (const auto& name : train::paper_scenarios()) {
     paper.push_back(eval::load_scenario(name));
+    paper_pi.push_back(eval::evaluate_pi(paper.back(), train::validation_options()));
+  }
   train::CheckpointSelector selector(c, resolved, o.run_dir, dqn.updates());
   std::uint64_t last_ckpt = dqn.updates();
   const fs::path ckpt = fs::path(o.run_dir) / "policy.ckpt";
@@ -121,14 +124,11 @@ int run_learner(const LearnerOptions& o) {
   evals << "elapsed_s,updates,weights_version,scenario,better,tied,worse,beats_pi\n";
   bool beaten = false;
   auto evaluate = [&] {
-    for (const eval::Scenario& sc : paper) {
-      auto policy = train::greedy_policy(c, dqn.online());
-      control::DoubleLoopPi pi(sc.pi);
-      sim::SimulatorOptions so;
-      so.integrator = sim::IntegratorKind::kRk4;
-      so.observe_per_segment = 1;
-      const std::vector<eval::Evaluated> res{eval::evaluate(sc, *policy, so),
-                                             eval::evaluate(sc, pi, so)};
+    auto policy = train::greedy_policy(c, dqn.online());
+    for (std::size_t k = 0; k < paper.size(); ++k) {
+      const eval::Scenario& sc = paper[k];
+      const std::vector<eval::Evaluated> res{
+          eval::evaluate(sc, *policy, train::validation_options()), paper_pi[k]};
       const std::string json = eval::to_json(sc, res).dump();
       buckrl_msg_EvalResult e{};
       service::copy_string(e.run_id, sizeof e.run_id, run_id);

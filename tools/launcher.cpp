@@ -147,7 +147,7 @@ int launch_training(const LaunchOptions& o) {
   fmt::print("trained: {} transitions, {} updates; best checkpoint {}\n", last.inserted,
              last.updates, best);
   if (o.evaluate)
-    fmt::print("{}", train::evaluate_against_pi(best, {"paper-startup", "paper-500w", "paper-900w"},
+    fmt::print("{}", train::evaluate_against_pi(best, train::paper_scenarios(),
                                                 (fs::path(o.run_dir) / "eval").string()));
   return 0;
 }

@@ -231,8 +231,7 @@ int run_robustness(const RobustnessArgs& a) {
   for (int k = 0; k < a.count; ++k) {
     const sim::PlantDraw d = sampler.sample();
     const eval::Scenario s = eval::with_plant(base, d.plant);
-    control::DoubleLoopPi pi(s.pi);
-    const eval::Metrics mpi = eval::evaluate(s, pi, {}).metrics;
+    const eval::Metrics mpi = eval::evaluate_pi(s, {}).metrics;
     nlohmann::json row = {{"inductance_h", d.plant.inductance_h},
                           {"capacitance_f", d.plant.capacitance_f},
                           {"vin_v", d.plant.vin_v},
@@ -244,20 +243,12 @@ int run_robustness(const RobustnessArgs& a) {
       const eval::Comparison v =
           eval::compare_metrics(eval::evaluate(s, *ctrls[i], {}).metrics, mpi);
       beats[i] += v.beats_on_every_metric() ? 1 : 0;
-      nlohmann::json worse = nlohmann::json::array();
       for (const auto& m : v.metrics)
-        if (m.outcome < 0) {
-          ++lost[i][m.event.substr(0, m.event.find(' ')) + " " + m.metric];
-          worse.push_back(m.event + " " + m.metric);
-        }
+        if (m.outcome < 0) ++lost[i][m.event.substr(0, m.event.find(' ')) + " " + m.metric];
       if (!v.complete) ++lost[i]["run stopped early"];
-      row["results"].push_back({{"controller", a.controllers[i]},
-                                {"better", v.wins},
-                                {"tied", v.ties},
-                                {"worse", v.losses},
-                                {"complete", v.complete},
-                                {"beats_on_every_metric", v.beats_on_every_metric()},
-                                {"worse_metrics", worse}});
+      nlohmann::json result = eval::to_json(v);
+      result["controller"] = a.controllers[i];
+      row["results"].push_back(result);
       if (!a.json)
         fmt::print("  {:<28}",
                    v.complete ? fmt::format("{} better {} tied {} worse", v.wins, v.ties, v.losses)

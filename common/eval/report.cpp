@@ -8,7 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "eval/compare.hpp"
+#include "control/pi.hpp"
 
 namespace buckrl::eval {
 
@@ -32,6 +32,23 @@ Evaluated evaluate(const Scenario& s, control::Controller& controller,
   e.run = run_scenario(s, controller, options);
   e.metrics = compute_metrics(s, e.run);
   return e;
+}
+
+Evaluated evaluate_pi(const Scenario& s, const sim::SimulatorOptions& options) {
+  control::DoubleLoopPi pi(s.pi);
+  return evaluate(s, pi, options);
+}
+
+nlohmann::json to_json(const Comparison& c) {
+  nlohmann::json worse = nlohmann::json::array();
+  for (const auto& m : c.metrics)
+    if (m.outcome < 0) worse.push_back(m.event + " " + m.metric);
+  return {{"better", c.wins},
+          {"tied", c.ties},
+          {"worse", c.losses},
+          {"complete", c.complete},
+          {"beats_on_every_metric", c.beats_on_every_metric()},
+          {"worse_metrics", worse}};
 }
 
 std::string format_table(const Scenario& s, const std::vector<Evaluated>& results) {
@@ -121,18 +138,8 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
     nlohmann::json row = {{"controller", r.run.controller}, {"status", to_string(r.run.status)},
                           {"message", r.run.message},       {"complete", r.metrics.complete},
                           {"wall_s", r.run.wall_s},         {"events", ev}};
-    if (const Evaluated* pi = find_pi(results); pi && pi != &r) {
-      const Comparison c = compare_metrics(r.metrics, pi->metrics);
-      nlohmann::json lost = nlohmann::json::array();
-      for (const auto& m : c.metrics)
-        if (m.outcome < 0) lost.push_back(m.event + " " + m.metric);
-      row["versus_pi"] = {{"better", c.wins},
-                          {"tied", c.ties},
-                          {"worse", c.losses},
-                          {"complete", c.complete},
-                          {"beats_on_every_metric", c.beats_on_every_metric()},
-                          {"worse_metrics", lost}};
-    }
+    if (const Evaluated* pi = find_pi(results); pi && pi != &r)
+      row["versus_pi"] = to_json(compare_metrics(r.metrics, pi->metrics));
     j["results"].push_back(row);
   }
   return j;

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "eval/compare.hpp"
 #include "eval/metrics.hpp"
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
@@ -19,9 +20,15 @@ struct Evaluated {
 /// Runs `controller` on `s` and computes its metrics.
 Evaluated evaluate(const Scenario& s, control::Controller& controller,
                    const sim::SimulatorOptions& options);
+/// The same for the scenario's own double-loop PI (its [pi] gains), the reference of every
+/// verdict.
+Evaluated evaluate_pi(const Scenario& s, const sim::SimulatorOptions& options);
 
 /// Fixed-width table, one row per controller and event.
 std::string format_table(const Scenario& s, const std::vector<Evaluated>& results);
+
+/// {better, tied, worse, complete, beats_on_every_metric, worse_metrics: ["EVENT METRIC"...]}.
+nlohmann::json to_json(const Comparison& c);
 
 /// The result of the controller named "pi", or null.
 const Evaluated* find_pi(const std::vector<Evaluated>& results);

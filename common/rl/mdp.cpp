@@ -149,7 +149,6 @@ ActionSpace::ActionSpace(const ActionConfig& c) : config_(c) {
     return;
   }
   carrier_ = true;
-  feedback_ = c.signal == ActionConfig::Signal::kFeedback;
   features_.resize(static_cast<Eigen::Index>(c.xi.size() * c.zeta.size()), 2);
   int a = 0;
   for (double z : c.zeta)

@@ -102,7 +102,7 @@ class ActionSpace {
   double duty(int a) const { return duty_[a]; }
   /// The duty of action `a` for modulating level `m` (duty mode: m is ignored). O(1).
   double duty(int a, double m) const;
-  bool feedback() const { return feedback_; }
+  bool feedback() const { return carrier_ && config_.signal == ActionConfig::Signal::kFeedback; }
   const ActionConfig& config() const { return config_; }
   /// num_actions x feature_dim: (xi, zeta) per action in carrier mode, the duty in duty mode.
   const Eigen::MatrixXf& features() const { return features_; }
@@ -113,7 +113,7 @@ class ActionSpace {
  private:
   std::vector<double> duty_;
   std::vector<double> xi_, zeta_;  // per action, carrier mode
-  bool carrier_ = false, feedback_ = false;
+  bool carrier_ = false;
   ActionConfig config_;
   Eigen::MatrixXf features_;
 };

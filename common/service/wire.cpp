@@ -27,6 +27,13 @@ bool all_finite(const Seq& s) {
     if (!std::isfinite(s._buffer[i])) return false;
   return true;
 }
+std::string mdp_mismatch(std::uint64_t got, std::uint64_t want, const char* whose) {
+  return fmt::format(
+      "MDP fingerprint {:016x} differs from {} {:016x}: the sender's [observation], [actions], "
+      "[reward] or timing config is another",
+      got, whose, want);
+}
+
 }  // namespace
 
 void to_msg(const rl::Architecture& a, std::uint64_t mdp, buckrl_msg_Architecture& m,
@@ -114,11 +121,7 @@ void BatchBuilder::view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id,
 std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
                            std::uint64_t mdp, int obs_dim, int num_actions, std::size_t max_count) {
   if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
-  if (m.mdp != mdp)
-    return fmt::format(
-        "MDP fingerprint {:016x} differs from the learner's {:016x}: the actor's [observation], "
-        "[actions], [reward] or timing config is another",
-        m.mdp, mdp);
+  if (m.mdp != mdp) return mdp_mismatch(m.mdp, mdp, "the learner's");
   if (m.obs_dim != static_cast<uint32_t>(obs_dim))
     return fmt::format("obs_dim {} differs from the learner's {}", m.obs_dim, obs_dim);
   const std::size_t n = m.action._length;
@@ -178,11 +181,7 @@ void WeightsView::view(const rl::Dqn& dqn, const std::string& run_id, std::uint6
 std::string validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
                              const rl::Architecture& arch, std::uint64_t mdp) {
   if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
-  if (m.arch.mdp != mdp)
-    return fmt::format(
-        "MDP fingerprint {:016x} differs from this process's {:016x}: the [observation], "
-        "[actions], [reward] or timing config is another",
-        m.arch.mdp, mdp);
+  if (m.arch.mdp != mdp) return mdp_mismatch(m.arch.mdp, mdp, "this process's");
   const rl::Architecture got = from_msg(m.arch);
   if (!(got == arch))
     return fmt::format("architecture [{}] differs from this process's [{}]", got.describe(),

@@ -5,8 +5,8 @@
 #include <filesystem>
 
 #include "control/pi.hpp"
-#include "eval/compare.hpp"
 #include "eval/metrics.hpp"
+#include "eval/report.hpp"
 #include "eval/runner.hpp"
 #include "train/policy_io.hpp"
 #include "train/trainer.hpp"
@@ -54,9 +54,7 @@ TEST(TrainLocalSlow, BeatsAFixedDutyAndThePiOnPaper900w) {
     EXPECT_LT(*e.settling_1pct_s, 0.02);
     EXPECT_LT(std::abs(e.ss_mean_error_v), 1.0);
   }
-  control::DoubleLoopPi pi(sc.pi);
-  const eval::Metrics mpi = eval::compute_metrics(sc, eval::run_scenario(sc, pi, {}));
-  const eval::Comparison versus = eval::compare_metrics(mp, mpi);
+  const eval::Comparison versus = eval::compare_metrics(mp, eval::evaluate_pi(sc, {}).metrics);
   EXPECT_TRUE(versus.beats_on_every_metric()) << versus.summary("PI");
 }
 

@@ -5,8 +5,6 @@
 #include <filesystem>
 #include <limits>
 
-#include "control/pi.hpp"
-#include "eval/compare.hpp"
 #include "eval/report.hpp"
 #include "rl/checkpoint.hpp"
 #include "train/policy_io.hpp"
@@ -26,8 +24,7 @@ CheckpointSelector::CheckpointSelector(const config::RunConfig& c, std::string r
       best_score_(std::numeric_limits<double>::infinity()) {
   for (const auto& name : c.train.validation_scenarios) {
     scenarios_.push_back(eval::load_scenario(name));
-    control::DoubleLoopPi pi(scenarios_.back().pi);
-    pi_metrics_.push_back(eval::evaluate(scenarios_.back(), pi, validation_options()).metrics);
+    pi_metrics_.push_back(eval::evaluate_pi(scenarios_.back(), validation_options()).metrics);
   }
   if (enabled()) {
     log_.open(fs::path(run_dir) / "validation.csv");

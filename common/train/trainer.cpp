@@ -10,7 +10,6 @@
 #include <limits>
 #include <random>
 
-#include "control/pi.hpp"
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
@@ -250,12 +249,11 @@ std::string evaluate_against_pi(const std::string& policy_ckpt,
                                 const std::string& out_dir) {
   fs::create_directories(out_dir);
   std::string table;
+  auto policy = load_policy(policy_ckpt);  // reset by every run
   for (const auto& name : scenarios) {
     const eval::Scenario s = eval::load_scenario(name);
-    auto policy = load_policy(policy_ckpt);
-    control::DoubleLoopPi pi(s.pi);
     const std::vector<eval::Evaluated> results{eval::evaluate(s, *policy, {}),
-                                               eval::evaluate(s, pi, {})};
+                                               eval::evaluate_pi(s, {})};
     const fs::path base = fs::path(out_dir) / name;
     eval::plot_runs(base.string() + ".png", s, results, {});
     write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");

@@ -20,11 +20,16 @@
 
 namespace buckrl::train {
 
+/// The paper's three scenarios, on which every run is evaluated against the PI.
+inline std::vector<std::string> paper_scenarios() {
+  return {"paper-startup", "paper-500w", "paper-900w"};
+}
+
 struct TrainOptions {
   std::string run_dir;
   bool quiet = false;
   const std::atomic<bool>* stop = nullptr;  ///< Set by a signal handler to end cleanly.
-  std::vector<std::string> eval_scenarios{"paper-startup", "paper-500w", "paper-900w"};
+  std::vector<std::string> eval_scenarios = paper_scenarios();
   bool evaluate = true;
   std::string resume;  ///< Checkpoint to resume from (weights, Adam, counters, replay if any).
 };

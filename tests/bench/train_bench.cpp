@@ -15,8 +15,6 @@
 #include <string>
 #include <vector>
 
-#include "control/pi.hpp"
-#include "eval/compare.hpp"
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
 #include "train/policy_io.hpp"
@@ -45,9 +43,8 @@ RunResult one_run(const fs::path& dir, long steps) {
   if (!r.ok) return r;
   const eval::Scenario s = eval::load_scenario("paper-900w");
   auto policy = train::load_policy((dir / "best.ckpt").string());
-  control::DoubleLoopPi pi(s.pi);
   r.versus = eval::compare_metrics(eval::evaluate(s, *policy, {}).metrics,
-                                   eval::evaluate(s, pi, {}).metrics);
+                                   eval::evaluate_pi(s, {}).metrics);
   return r;
 }
 
