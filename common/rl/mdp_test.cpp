@@ -134,7 +134,9 @@ TEST(ConverterEnv, DeterministicTruncatesAndTerminates) {
     ended.clear();
     d.step(one, &ended);
     terminated = d.last().terminated[0];
-    if (terminated) EXPECT_FLOAT_EQ(d.last().reward[0], -float(r.termination_penalty));
+    if (terminated) {
+      EXPECT_FLOAT_EQ(d.last().reward[0], -float(r.termination_penalty));
+    }
   }
   EXPECT_TRUE(terminated);
   ASSERT_FALSE(ended.empty());
