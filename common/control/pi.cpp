@@ -33,26 +33,46 @@ void DoubleLoopPi::reset() {
   iref_a_ = 0.0;
 }
 
+namespace {
+
+// One step of a PI integrator with clamping anti-windup. The integral moves by `increment`
+// unless the output p + integral would then pass a limit in the direction of `error`; then it
+// moves only up to that limit, and never backwards. Testing the limit on the next value alone
+// froze the integral short of the limit whenever one step was larger than the headroom left,
+// and the loop settled with its output unsaturated and an offset for good (a 100 -> 1000 ->
+// 100 W step at kvi 2000 stayed 5.5 V high).
+double integrate_clamped(double integral, double increment, double p, double error, double lo,
+                         double hi) {
+  const double next = integral + increment;
+  if (error > 0.0 && p + next > hi) return std::max(integral, hi - p);
+  if (error < 0.0 && p + next < lo) return std::min(integral, lo - p);
+  return next;
+}
+
+}  // namespace
+
 double DoubleLoopPi::update(const Measurement& m) {
   const double ts = c_.sample_period_s;
-  // Outer loop. Clamping anti-windup: integrate only when that does not push further into the
-  // limit the reference is already at.
   const double ev = c_.vref_v - m.vo_v;
-  const double iv_next = voltage_integral_a_ + c_.kvi * ev * ts;
-  const double iref_free = c_.kvp * ev + iv_next;
-  const bool v_high = iref_free > c_.current_max_a && ev > 0.0;
-  const bool v_low = iref_free < c_.current_min_a && ev < 0.0;
-  if (!v_high && !v_low) voltage_integral_a_ = iv_next;
+  voltage_integral_a_ = integrate_clamped(voltage_integral_a_, c_.kvi * ev * ts, c_.kvp * ev, ev,
+                                          c_.current_min_a, c_.current_max_a);
   iref_a_ = std::clamp(c_.kvp * ev + voltage_integral_a_, c_.current_min_a, c_.current_max_a);
-
-  // Inner loop, the same scheme on the duty limits.
   const double ei = iref_a_ - m.il_a;
-  const double ic_next = current_integral_ + c_.kci * ei * ts;
-  const double d_free = c_.kcp * ei + ic_next;
-  const bool d_high = d_free > 1.0 && ei > 0.0;
-  const bool d_low = d_free < 0.0 && ei < 0.0;
-  if (!d_high && !d_low) current_integral_ = ic_next;
+  current_integral_ =
+      integrate_clamped(current_integral_, c_.kci * ei * ts, c_.kcp * ei, ei, 0.0, 1.0);
   return std::clamp(c_.kcp * ei + current_integral_, 0.0, 1.0);
+}
+
+void DoubleLoopPi::track(const Measurement& m) {
+  // Bumpless transfer: the current reference takes the sampled iL, so the inner loop resumes
+  // with no error, and the inner integral the duty that holds iL where it is (vo / vin on the
+  // lossless plant), not the overriding duty: holding a full-on duty there would keep the law
+  // full on after the override ends.
+  const double ev = c_.vref_v - m.vo_v;
+  const double il = std::clamp(m.il_a, c_.current_min_a, c_.current_max_a);
+  voltage_integral_a_ = il - c_.kvp * ev;
+  iref_a_ = il;
+  current_integral_ = m.vin_v > 0.0 ? std::clamp(m.vo_v / m.vin_v, 0.0, 1.0) : 0.0;
 }
 
 ConstantDuty::ConstantDuty(double duty) : duty_(duty) {

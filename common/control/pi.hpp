@@ -29,6 +29,10 @@ class DoubleLoopPi final : public Controller {
   double update(const Measurement& m) override;
   std::string name() const override { return "pi"; }
   double current_reference_a() const { return iref_a_; }
+  /// For a supervisor that overrode this law in the period that sampled `m`: sets the
+  /// integrators so that taking the law back is bumpless: the current reference resumes at
+  /// the sampled iL and the duty at the one that holds it (vo / vin). O(1).
+  void track(const Measurement& m);
 
  private:
   PiConfig c_;

@@ -55,6 +55,13 @@ Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
       c.complete = false;
     }
     add("iae_v_s", a.iae_v_s, b.iae_v_s, tol.iae_rel * std::max(a.iae_v_s, b.iae_v_s));
+    // The current rating is a constraint, not an objective: a lower peak within it is no
+    // better (a faster transient needs more current), a peak beyond it loses whatever else
+    // is better.
+    const int o = a.current_violation ? -1 : b.current_violation ? 1 : 0;
+    c.metrics.push_back({label, "current_limit", a.peak_il_a, b.peak_il_a, o});
+    (o > 0 ? c.wins : o < 0 ? c.losses : c.ties) += 1;
+    if (a.current_violation) ++c.current_violations;
   }
   return c;
 }

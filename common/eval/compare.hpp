@@ -31,6 +31,9 @@ struct MetricComparison {
 struct Comparison {
   std::vector<MetricComparison> metrics;
   int wins = 0, ties = 0, losses = 0;
+  /// Events where the candidate's inductor current broke the scenario's rating (each also a
+  /// loss, metric "current_limit").
+  int current_violations = 0;
   /// False when either run stopped early: then events or windows are missing.
   bool complete = true;
   /// The candidate is at least as good on every metric (within the tolerances) and complete.
@@ -41,7 +44,9 @@ struct Comparison {
 
 /// Compares `candidate` with `baseline` event by event (the same scenario, so the same
 /// events): peak deviation, rise time (start-up), settling into +-1 % and +-0.2 %, |steady
-/// mean error|, ripple and IAE. Pure function; O(events).
+/// mean error|, ripple and IAE, and the current limit (a loss when the candidate's peak iL
+/// breaks the rating, a win when only the baseline's does, else a tie). Pure function;
+/// O(events).
 Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
                            const CompareTolerances& tol = {});
 

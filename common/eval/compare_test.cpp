@@ -27,12 +27,13 @@ TEST(CompareMetrics, BetterEverywhereBeatsAndFloorDifferencesTie) {
   a.events = {load_step(5.0, 0.5e-3, 0.0521)};
   b.events = {load_step(19.6, 17e-3, 0.0530)};  // ripple 0.9 mV apart: a tie
   const Comparison c = compare_metrics(a, b);
-  ASSERT_EQ(c.metrics.size(), 6u);  // peak, two settlings, |ss error|, ripple, IAE
+  // peak, two settlings, |ss error|, ripple, IAE, current limit
+  ASSERT_EQ(c.metrics.size(), 7u);
   EXPECT_EQ(c.wins, 4);
-  EXPECT_EQ(c.ties, 2);
+  EXPECT_EQ(c.ties, 3);
   EXPECT_EQ(c.losses, 0);
   EXPECT_TRUE(c.beats_on_every_metric());
-  EXPECT_NE(c.summary("PI").find("beats the PI on every metric (4 better, 2 tied"),
+  EXPECT_NE(c.summary("PI").find("beats the PI on every metric (4 better, 3 tied"),
             std::string::npos);
   // The other way round it loses four.
   const Comparison r = compare_metrics(b, a);
@@ -59,6 +60,32 @@ TEST(CompareMetrics, OneLossOrANeverSettledBandIsNotABeat) {
   EXPECT_NE(c.summary("PI").find("settle_0p2pct_s (never vs 0.034)"), std::string::npos);
 }
 
+TEST(CompareMetrics, BreakingTheCurrentLimitLosesWhateverElseIsBetter) {
+  Metrics a, b;
+  a.events = {load_step(5.0, 0.5e-3, 0.053)};
+  b.events = {load_step(19.6, 17e-3, 0.053)};
+  a.events[0].peak_il_a = 28.6;
+  a.events[0].il_allowed_a = 23.0;
+  a.events[0].current_violation = true;
+  b.events[0].peak_il_a = 20.4;
+  Comparison c = compare_metrics(a, b);
+  EXPECT_EQ(c.wins, 4);
+  EXPECT_EQ(c.losses, 1);
+  EXPECT_EQ(c.current_violations, 1);
+  EXPECT_FALSE(c.beats_on_every_metric());
+  EXPECT_NE(c.summary("PI").find("current_limit (28.6 vs 20.4)"), std::string::npos);
+  // A lower peak within the rating is no better: the limit is a constraint.
+  a.events[0].current_violation = false;
+  a.events[0].peak_il_a = 12.0;
+  c = compare_metrics(a, b);
+  EXPECT_EQ(c.losses, 0);
+  EXPECT_EQ(c.metrics.back().metric, "current_limit");
+  EXPECT_EQ(c.metrics.back().outcome, 0);
+  // Only the baseline breaking it is a win for the candidate.
+  b.events[0].current_violation = true;
+  EXPECT_EQ(compare_metrics(a, b).metrics.back().outcome, 1);
+}
+
 TEST(CompareMetrics, StartupAddsRiseTimeAndIncompleteRunsAreNotComparable) {
   EventMetrics s;
   s.kind = "startup";
@@ -71,7 +98,7 @@ TEST(CompareMetrics, StartupAddsRiseTimeAndIncompleteRunsAreNotComparable) {
   s.rise_time_s = 3e-3;
   b.events = {s};
   Comparison c = compare_metrics(a, b);
-  EXPECT_EQ(c.metrics.size(), 7u);
+  EXPECT_EQ(c.metrics.size(), 8u);
   EXPECT_EQ(c.metrics[1].metric, "rise_s");
   EXPECT_EQ(c.metrics[1].outcome, 1);
   EXPECT_TRUE(c.beats_on_every_metric());

@@ -114,8 +114,10 @@ Metrics compute_metrics(const Scenario& s, const RunResult& run) {
     const bool startup = em.kind == "startup";
     double peak = 0.0;
     std::optional<double> last_out_1, last_out_02;
+    auto peak_il = first;
     for (auto it = first; it != last; ++it) {
       const double err = it->vo_v - vref;
+      if (it->il_a > peak_il->il_a) peak_il = it;
       peak = std::max(peak, startup ? err : std::abs(err));
       if (startup && !em.rise_time_s && std::abs(err) <= 0.01 * vref)
         em.rise_time_s = it->t_s - em.t_s;
@@ -127,6 +129,10 @@ Metrics compute_metrics(const Scenario& s, const RunResult& run) {
       }
     }
     em.peak_deviation_v = std::max(peak, 0.0);
+    em.peak_il_a = peak_il->il_a;
+    em.il_allowed_a = s.current_max_a + std::max(0.0, peak_il->vin_v - peak_il->vo_v) *
+                                            s.plant.period_s() / s.plant.inductance_h;
+    em.current_violation = em.peak_il_a > em.il_allowed_a;
     em.peak_deviation_pct = 100.0 * em.peak_deviation_v / vref;
     const double t_last = (last - 1)->t_s;
     const bool reached_end = t_last >= em.t_end_s - 1e-9;

@@ -45,6 +45,12 @@ struct EventMetrics {
   std::optional<double> bound_v;            ///< Time-optimal least peak deviation (load events).
   std::optional<double> bound_sampled_v;    ///< Bound plus one period of sampling delay.
   std::optional<double> bound_ratio;  ///< peak_deviation_v / bound_v; startup: rise / rise bound.
+  double peak_il_a = 0.0;             ///< Largest inductor current in the window (A).
+  /// What the rating allows (A): Scenario::current_max_a plus one period's rise at the peak,
+  /// (Vin - vo) T / L, since a controller that samples iL just below the limit at a period's
+  /// start cannot stop that period's rise.
+  double il_allowed_a = 0.0;
+  bool current_violation = false;  ///< peak_il_a > il_allowed_a.
 };
 
 struct Metrics {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace buckrl::eval {
@@ -76,6 +77,30 @@ TEST(Metrics, SyntheticTransientByHand) {
   EXPECT_NEAR(*e.bound_sampled_v, 4.4, 1e-9);
   EXPECT_TRUE(m.events[0].settling_1pct_s.has_value());
   EXPECT_EQ(*m.events[0].settling_1pct_s, 0.0);
+}
+
+TEST(Metrics, PeakInductorCurrentAndTheRatingPlusOnePeriodsRise) {
+  Scenario s;
+  s.t_end_s = 0.2;
+  s.load_w = sim::StepSchedule({{0.0, 300.0}, {0.1, 900.0}});
+  s.vin_v = sim::StepSchedule(200.0);
+  s.current_max_a = 20.0;
+  RunResult r = synthetic();
+  // One 23 A spike at 0.1015 s in the dip (vo 98.5 V): the allowance is 20 A plus
+  // (200 - 98.5) V * 50 us / 2 mH = 2.54 A, so 23 A breaks it.
+  auto spike = std::find_if(r.trace.begin(), r.trace.end(),
+                            [](const TracePoint& p) { return p.t_s >= 0.1015; });
+  spike->il_a = 23.0;
+  Metrics m = compute_metrics(s, r);
+  const EventMetrics& e = m.events[1];
+  EXPECT_EQ(e.peak_il_a, 23.0);
+  EXPECT_NEAR(e.il_allowed_a, 20.0 + (200.0 - spike->vo_v) * 50e-6 / 2e-3, 1e-9);
+  EXPECT_TRUE(e.current_violation);
+  EXPECT_FALSE(m.events[0].current_violation);  // 3 A before the step
+  EXPECT_EQ(m.events[0].peak_il_a, 3.0);
+  spike->il_a = 22.0;  // within the period's rise
+  m = compute_metrics(s, r);
+  EXPECT_FALSE(m.events[1].current_violation);
 }
 
 TEST(Metrics, UnsettledAndTruncatedRunsHaveNoSettlingTime) {

@@ -48,15 +48,16 @@ nlohmann::json to_json(const Comparison& c) {
           {"worse", c.losses},
           {"complete", c.complete},
           {"beats_on_every_metric", c.beats_on_every_metric()},
+          {"current_violations", c.current_violations},
           {"worse_metrics", worse}};
 }
 
 std::string format_table(const Scenario& s, const std::vector<Evaluated>& results) {
   std::string out =
       fmt::format("scenario {} ({}), Vref {:g} V, {:g} s\n", s.name, s.file, s.vref_v, s.t_end_s);
-  out += fmt::format("{:<12} {:<22} {:>9} {:>7} {:>8} {:>8} {:>9} {:>9} {:>8} {:>9} {:>7}\n",
+  out += fmt::format("{:<12} {:<22} {:>9} {:>7} {:>8} {:>8} {:>9} {:>9} {:>8} {:>9} {:>7} {:>9}\n",
                      "controller", "event", "peak[V]", "peak%", "ts1%[ms]", "ts.2%[ms]",
-                     "ss_err[V]", "ripple[V]", "IAE[mVs]", "bound", "ratio");
+                     "ss_err[V]", "ripple[V]", "IAE[mVs]", "bound", "ratio", "iL_pk[A]");
   for (const auto& r : results) {
     for (const auto& e : r.metrics.events) {
       if (!e.reached) {
@@ -70,11 +71,14 @@ std::string format_table(const Scenario& s, const std::vector<Evaluated>& result
       const auto ss = [&](double v) {
         return e.window_complete ? fmt::format("{:.3f}", v) : std::string("-");
       };
+      // "!" marks a peak beyond the current rating plus one period's rise.
       out += fmt::format(
-          "{:<12} {:<22} {:>9.3f} {:>7.2f} {:>8} {:>8} {:>9} {:>9} {:>8.2f} {:>9} {:>7}\n",
+          "{:<12} {:<22} {:>9.3f} {:>7.2f} {:>8} {:>8} {:>9} {:>9} {:>8.2f} {:>9} {:>7} "
+          "{:>8.2f}{}\n",
           r.run.controller, event_label(e), e.peak_deviation_v, e.peak_deviation_pct,
           opt_ms(e.settling_1pct_s), opt_ms(e.settling_0p2pct_s), ss(e.ss_mean_error_v),
-          ss(e.ss_ripple_pp_v), e.iae_v_s * 1e3, bound, opt_v(e.bound_ratio, "{:.1f}"));
+          ss(e.ss_ripple_pp_v), e.iae_v_s * 1e3, bound, opt_v(e.bound_ratio, "{:.1f}"), e.peak_il_a,
+          e.current_violation ? "!" : " ");
     }
     if (r.run.status != RunStatus::kOk)
       out += fmt::format("{:<12} status {}: {}\n", r.run.controller, to_string(r.run.status),
@@ -100,7 +104,8 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
         {"inductor_resistance_ohm", s.plant.inductor_resistance_ohm},
         {"cpl_vmin_v", s.plant.cpl_vmin_v},
         {"switching_frequency_hz", s.plant.switching_frequency_hz},
-        {"topology", s.plant.topology == sim::Topology::kDiode ? "diode" : "synchronous"}}}};
+        {"topology", s.plant.topology == sim::Topology::kDiode ? "diode" : "synchronous"}}},
+      {"current_max_a", s.current_max_a}};
   j["results"] = nlohmann::json::array();
   for (const auto& r : results) {
     nlohmann::json ev = nlohmann::json::array();
@@ -133,7 +138,10 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
                     {"iae_v_s", e.iae_v_s},
                     {"bound_v", opt_json(e.bound_v)},
                     {"bound_sampled_v", opt_json(e.bound_sampled_v)},
-                    {"bound_ratio", opt_json(e.bound_ratio)}});
+                    {"bound_ratio", opt_json(e.bound_ratio)},
+                    {"peak_il_a", e.peak_il_a},
+                    {"il_allowed_a", e.il_allowed_a},
+                    {"current_violation", e.current_violation}});
     }
     nlohmann::json row = {{"controller", r.run.controller}, {"status", to_string(r.run.status)},
                           {"message", r.run.message},       {"complete", r.metrics.complete},

@@ -39,6 +39,26 @@ INSTANTIATE_TEST_SUITE_P(Paper, PaperScenario,
                            return n;
                          });
 
+// Regression: the clamping anti-windup used to test the limit on the next integral value
+// only, so at high integral gains one step larger than the headroom froze the voltage
+// integral with its output unsaturated; after 1000 -> 100 W the output stayed 5.5 V high.
+TEST(Runner, HighGainPiRecoversFromTheWidestStepWithoutOffset) {
+  Scenario s = load_scenario("step-1000w");
+  s.pi.kvp = 1.0;
+  s.pi.kvi = 2000.0;
+  s.pi.kcp = 0.1;
+  s.pi.kci = 300.0;
+  control::DoubleLoopPi pi(s.pi);
+  const RunResult r = run_scenario(s, pi, {});
+  ASSERT_EQ(r.status, RunStatus::kOk) << r.message;
+  const Metrics m = compute_metrics(s, r);
+  ASSERT_EQ(m.events.size(), 3u);
+  for (const EventMetrics& e : m.events) {
+    EXPECT_LT(std::abs(e.ss_mean_error_v), 0.01) << event_label(e);
+    EXPECT_TRUE(e.settling_0p2pct_s.has_value()) << event_label(e);
+  }
+}
+
 struct Combo {
   sim::Fidelity fidelity;
   sim::IntegratorKind kind;

@@ -108,6 +108,9 @@ Scenario load_scenario(const std::string& name_or_path, const Overrides& overrid
   s.t_end_s = root.required_number("t_end_s");
   if (!(s.t_end_s > 0.0) || !std::isfinite(s.t_end_s)) root.fail("t_end_s", "must be > 0");
   s.vref_v = root.number("vref_v", s.vref_v);
+  s.current_max_a = root.number("current_max_a", s.current_max_a);
+  if (!(s.current_max_a > 0.0) || !std::isfinite(s.current_max_a))
+    root.fail("current_max_a", "must be > 0 (A)");
   if (!(s.vref_v > 0.0) || !std::isfinite(s.vref_v)) root.fail("vref_v", "must be > 0");
 
   TableReader plant = root.table("plant");

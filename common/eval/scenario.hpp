@@ -25,6 +25,9 @@ struct Scenario {
   sim::StepSchedule load_w;               ///< CPL power (W) over time.
   sim::StepSchedule vin_v;                ///< Input voltage (V) over time.
   control::PiConfig pi;                   ///< PI gains for this scenario ([pi] overrides Table II).
+  /// The converter's inductor current rating (A): every controller is held to it (the PI's
+  /// clamp by default). A peak above it by more than one period's rise is a violation.
+  double current_max_a = 20.0;
 };
 
 /// `s` run on another plant: L, C, Vin (the first Vin step) and R from `p`, everything else
