@@ -15,11 +15,13 @@
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
 #include "control/pi.hpp"
+#include "eval/baselines.hpp"
 #include "eval/compare.hpp"
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
+#include "eval/tuner.hpp"
 #include "rl/checkpoint.hpp"
 #include "service/config_io.hpp"
 #include "sim/plant_sampler.hpp"
@@ -50,7 +52,7 @@ struct EvalArgs {
 
 std::unique_ptr<control::Controller> make_controller(const std::string& spec,
                                                      const eval::Scenario& s) {
-  if (spec == "pi") return std::make_unique<control::DoubleLoopPi>(s.pi);
+  if (eval::is_baseline(spec)) return eval::make_baseline(spec, s);
   if (spec.starts_with("dqn:")) return train::load_policy(spec.substr(4));
   if (spec.starts_with("hold:")) {
     // hold:A:CHECKPOINT, the checkpoint's MDP with action A held: its carrier law alone.
@@ -79,8 +81,8 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
     return std::make_unique<control::ConstantDuty>(d);
   }
   throw config::ConfigError(
-      fmt::format("--controller {}: unknown controller (expected pi, duty:D, dqn:CHECKPOINT or "
-                  "hold:A:CHECKPOINT)",
+      fmt::format("--controller {}: unknown controller (expected pi, pi-tuned, pi:FILE, smc, "
+                  "duty:D, dqn:CHECKPOINT or hold:A:CHECKPOINT)",
                   spec));
 }
 
@@ -280,6 +282,93 @@ int run_robustness(const RobustnessArgs& a) {
   return 0;
 }
 
+struct TuneArgs {
+  std::string config;
+  std::string start = "pi";
+  std::string out;
+  std::string name = "pi-tuned";
+  int plants = 6;
+  int env_id = 200000;  // apart from the training environments and from `robustness`
+  int grid = 3;
+  int budget = 200;
+  bool quiet = false;
+};
+
+// The tuning cases: the paper's three scenarios on the nominal plant, then paper-900w's events
+// on `plants` plants drawn from the config's [randomize] space.
+int run_tune(const TuneArgs& a) {
+  if (a.plants < 0) throw config::ConfigError("--plants: must be >= 0");
+  if (a.env_id < 0) throw config::ConfigError("--env-id: must be >= 0");
+  if (a.out.empty()) throw config::ConfigError("--out: name the controller file to write");
+  eval::TuneOptions o;
+  o.grid = a.grid;
+  o.budget = a.budget;
+  o.sim.integrator = sim::IntegratorKind::kRk4;  // held against CVODE by the integrator tests
+  if (auto e = eval::validate(o); !e.empty()) throw config::ConfigError("tune: " + e);
+  const std::string config_path = a.config.empty() ? config::default_config_path() : a.config;
+  const config::RunConfig c = config::load_run_config(config_path);
+  std::vector<eval::Scenario> cases;
+  for (const char* n : {"paper-startup", "paper-500w", "paper-900w"})
+    cases.push_back(eval::load_scenario(n));
+  const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
+  sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
+  for (int k = 0; k < a.plants; ++k) {
+    eval::Scenario s = eval::with_plant(cases[2], sampler.sample().plant);
+    s.name = fmt::format("paper-900w plant {}", k);
+    cases.push_back(std::move(s));
+  }
+  control::PiConfig start = cases[0].pi;
+  if (a.start != "pi") {
+    if (!a.start.starts_with("pi:"))
+      throw config::ConfigError(fmt::format("--start {}: expected pi or pi:FILE", a.start));
+    start = eval::load_controller_file(a.start.substr(3), cases[0]).pi;
+  }
+  fmt::print(stderr,
+             "buckrl tune: {} cases (3 paper scenarios + {} plants of {}, seed {}), grid {}^4, "
+             "budget {}\n",
+             cases.size(), a.plants, config_path, seed, a.grid, a.budget);
+  o.progress = [&](const eval::TuneProgress& p) {
+    if (a.quiet || (p.evaluation % 10 != 0 && p.evaluation != p.budget)) return;
+    fmt::print(stderr,
+               "  {:>4}/{} {:<11} best {:9.2f}  kvp {:.4g} kvi {:.4g} kcp {:.4g} kci {:.4g}\n",
+               p.evaluation, p.budget, p.phase, p.best_cost, p.best.kvp, p.best.kvi, p.best.kcp,
+               p.best.kci);
+  };
+  const eval::TuneResult r = eval::tune_pi(start, cases, o);
+  if (!r.found_feasible) {
+    fmt::print(stderr,
+               "buckrl tune: no feasible gains in {} evaluations (every point limit-cycled, "
+               "offset, broke the current limit or collapsed); nothing written\n",
+               r.evaluations);
+    return 1;
+  }
+  eval::ControllerFile f;
+  f.name = a.name;
+  f.description = fmt::format(
+      "double-loop PI tuned by buckrl tune on {} (3 paper scenarios + {} plants, seed {})",
+      std::filesystem::path(config_path).filename().string(), a.plants, seed);
+  f.pi = r.best;
+  eval::write_controller_file(
+      a.out, f,
+      {fmt::format("buckrl tune --config {} --plants {} --env-id {} --grid {} --budget {}",
+                   config_path, a.plants, a.env_id, a.grid, a.budget),
+       fmt::format("objective {:.2f} (start {:.2f}{}), {} evaluations", r.cost.cost,
+                   r.start_cost.cost, r.start_cost.feasible() ? "" : ", infeasible",
+                   r.evaluations)});
+  fmt::print(
+      "tuned: kvp {:.4g} kvi {:.4g} kcp {:.4g} kci {:.4g}; objective {:.2f} (start {:.2f}); "
+      "written to {}\n",
+      r.best.kvp, r.best.kvi, r.best.kcp, r.best.kci, r.cost.cost, r.start_cost.cost, a.out);
+  // Scored with the reference integrator against the start point.
+  for (int k = 0; k < 3; ++k) {
+    control::DoubleLoopPi tuned(r.best, a.name), from(start, "start");
+    const eval::Metrics mt = eval::evaluate(cases[k], tuned, {}).metrics;
+    const eval::Metrics ms = eval::evaluate(cases[k], from, {}).metrics;
+    fmt::print("  {}: {}\n", cases[k].name, eval::compare_metrics(mt, ms).summary("start"));
+  }
+  return 0;
+}
+
 struct PlantsArgs {
   std::string config;
   int count = 8;
@@ -382,6 +471,25 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   rb->add_flag("--json", ra.json, "JSON on stdout");
 
+  TuneArgs ua;
+  CLI::App* tu = app.add_subcommand(
+      "tune", "search the double-loop PI's gains on the paper scenarios and a plant space");
+  tu->add_option("--config", ua.config,
+                 "the plant space: its [randomize] (default: deploy/configs/default.toml)");
+  tu->add_option("--start", ua.start, "start point: pi (Table II) or pi:FILE")
+      ->capture_default_str();
+  tu->add_option("-o,--out", ua.out, "controller file to write (load it with -c pi:FILE)")
+      ->required();
+  tu->add_option("--name", ua.name, "controller name in the file")->capture_default_str();
+  tu->add_option("-n,--plants", ua.plants, "plants drawn from the plant space")
+      ->capture_default_str();
+  tu->add_option("--env-id", ua.env_id, "plant stream: seed = run.seed + env id")
+      ->capture_default_str();
+  tu->add_option("--grid", ua.grid, "coarse grid values per gain")->capture_default_str();
+  tu->add_option("--budget", ua.budget, "objective evaluations in all (grid included)")
+      ->capture_default_str();
+  tu->add_flag("-q,--quiet", ua.quiet, "no progress lines");
+
   tools::MonitorOptions mo;
   CLI::App* mon =
       app.add_subcommand("monitor", "watch a running run: topics | echo TOPIC | hz TOPIC | stats");
@@ -431,6 +539,7 @@ int main(int argc, char** argv) {
     if (*ev) return run_eval(ea);
     if (*pl) return run_plants(pa);
     if (*rb) return run_robustness(ra);
+    if (*tu) return run_tune(ua);
     if (*sc) {
       fmt::print("scenarios in {}:\n", eval::scenario_dir());
       for (const auto& n : eval::list_scenarios()) {

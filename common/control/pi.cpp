@@ -23,7 +23,8 @@ std::string validate(const PiConfig& c) {
   return {};
 }
 
-DoubleLoopPi::DoubleLoopPi(const PiConfig& config) : c_(config) {
+DoubleLoopPi::DoubleLoopPi(const PiConfig& config, std::string name)
+    : c_(config), name_(std::move(name)) {
   if (auto e = validate(config); !e.empty()) throw std::invalid_argument("pi: " + e);
 }
 

@@ -24,10 +24,10 @@ std::string validate(const PiConfig& c);
 
 class DoubleLoopPi final : public Controller {
  public:
-  explicit DoubleLoopPi(const PiConfig& config);
+  explicit DoubleLoopPi(const PiConfig& config, std::string name = "pi");
   void reset() override;
   double update(const Measurement& m) override;
-  std::string name() const override { return "pi"; }
+  std::string name() const override { return name_; }
   double current_reference_a() const { return iref_a_; }
   /// For a supervisor that overrode this law in the period that sampled `m`: sets the
   /// integrators so that taking the law back is bumpless: the current reference resumes at
@@ -36,6 +36,7 @@ class DoubleLoopPi final : public Controller {
 
  private:
   PiConfig c_;
+  std::string name_;
   double voltage_integral_a_ = 0.0;  // integral part of the current reference (A)
   double current_integral_ = 0.0;    // integral part of the duty (1)
   double iref_a_ = 0.0;

@@ -66,6 +66,12 @@ double time_optimal_rise_s(const sim::PlantParams& p, double vref_v, double p_cp
   return t_peak;
 }
 
+double pwm_ripple_floor_v(const sim::PlantParams& p, double vin_v, double vo_v) {
+  const double f = p.switching_frequency_hz;
+  const double di = (vin_v - vo_v) * (vo_v / vin_v) / (p.inductance_h * f);
+  return di / (8.0 * p.capacitance_f * f);
+}
+
 namespace {
 
 struct Event {
@@ -161,6 +167,9 @@ Metrics compute_metrics(const Scenario& s, const RunResult& run) {
       em.ss_mean_error_v = sum / n;
       em.ss_ripple_pp_v = vmax - vmin;
     }
+    em.ripple_floor_v = pwm_ripple_floor_v(s.plant, s.vin_v.value_at(em.t_end_s - 1e-9), vref);
+    em.limit_cycle = reached_end && em.ss_ripple_pp_v > kLimitCycleRatio * em.ripple_floor_v;
+    em.offset = reached_end && std::abs(em.ss_mean_error_v) > kOffsetV;
     if (startup) {
       em.rise_bound_s = time_optimal_rise_s(s.plant, vref, s.load_w.value_at(0.0));
       if (em.rise_time_s && *em.rise_bound_s > 0.0)

@@ -51,7 +51,20 @@ struct EventMetrics {
   /// start cannot stop that period's rise.
   double il_allowed_a = 0.0;
   bool current_violation = false;  ///< peak_il_a > il_allowed_a.
+  /// Output ripple of pure PWM at Vref on this plant (V): the floor of any controller.
+  double ripple_floor_v = 0.0;
+  bool limit_cycle = false;  ///< Steady ripple above kLimitCycleRatio x the PWM floor.
+  bool offset = false;       ///< |steady mean error| above kOffsetV.
 };
+
+/// A steady ripple above this multiple of the PWM floor is a limit cycle, not switching ripple.
+inline constexpr double kLimitCycleRatio = 1.5;
+/// A steady mean error above this (V) is an offset.
+inline constexpr double kOffsetV = 0.05;
+
+/// Peak-to-peak output ripple of a synchronous buck in CCM at output `vo_v` (V), lossless:
+/// dI = (Vin - vo) D / (L f) with D = vo / Vin, dV = dI / (8 C f).
+double pwm_ripple_floor_v(const sim::PlantParams& p, double vin_v, double vo_v);
 
 struct Metrics {
   std::vector<EventMetrics> events;

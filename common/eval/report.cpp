@@ -141,7 +141,10 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
                     {"bound_ratio", opt_json(e.bound_ratio)},
                     {"peak_il_a", e.peak_il_a},
                     {"il_allowed_a", e.il_allowed_a},
-                    {"current_violation", e.current_violation}});
+                    {"current_violation", e.current_violation},
+                    {"ripple_floor_v", e.ripple_floor_v},
+                    {"limit_cycle", e.limit_cycle},
+                    {"offset", e.offset}});
     }
     nlohmann::json row = {{"controller", r.run.controller}, {"status", to_string(r.run.status)},
                           {"message", r.run.message},       {"complete", r.metrics.complete},

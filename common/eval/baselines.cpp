@@ -1,0 +1,94 @@
+#include "eval/baselines.hpp"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "config/loaders.hpp"
+#include "config/run_config.hpp"
+#include "config/toml_reader.hpp"
+#include "control/smc.hpp"
+
+namespace buckrl::eval {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> verdict_baselines() { return {"pi", kStrongestBaseline}; }
+
+std::string controller_dir() { return config::data_dir() + "/controllers"; }
+
+ControllerFile load_controller_file(const std::string& path, const Scenario& s) {
+  if (!fs::is_regular_file(path))
+    throw config::ConfigError(fmt::format("{}: no such controller file", path));
+  const toml::table doc = config::parse_file(path);
+  config::TableReader root(doc, path, "");
+  ControllerFile f;
+  f.file = path;
+  const std::string kind = root.string("kind", "pi");
+  if (kind != "pi") root.fail("kind", fmt::format("unknown kind \"{}\" (expected pi)", kind));
+  f.name = root.string("name", fs::path(path).stem().string());
+  if (f.name.empty()) root.fail("name", "must not be empty");
+  f.description = root.string("description", "");
+  if (!root.has("pi")) root.fail("pi", "missing: the [pi] table with kvp, kvi, kcp, kci");
+  config::TableReader pi = root.table("pi");
+  control::PiConfig defaults = s.pi;
+  defaults.current_max_a = s.current_max_a;
+  f.pi = config::read_pi(pi, defaults);
+  root.finish();
+  return f;
+}
+
+void write_controller_file(const std::string& path, const ControllerFile& f,
+                           const std::vector<std::string>& comment) {
+  std::string text;
+  for (const auto& c : comment) text += "# " + c + "\n";
+  text += fmt::format("kind = \"pi\"\nname = \"{}\"\ndescription = \"{}\"\n\n[pi]\n", f.name,
+                      f.description);
+  text += fmt::format("kvp = {:.6g}\nkvi = {:.6g}\nkcp = {:.6g}\nkci = {:.6g}\n", f.pi.kvp,
+                      f.pi.kvi, f.pi.kcp, f.pi.kci);
+  text += fmt::format("current_max_a = {:.6g}\ncurrent_min_a = {:.6g}\n", f.pi.current_max_a,
+                      f.pi.current_min_a);
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) throw std::runtime_error(fmt::format("cannot write {}", tmp));
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec)
+    throw std::runtime_error(fmt::format("cannot rename {} to {}: {}", tmp, path, ec.message()));
+}
+
+bool is_baseline(const std::string& spec) {
+  return spec == "pi" || spec == "pi-tuned" || spec.starts_with("pi:") || spec == "smc";
+}
+
+std::unique_ptr<control::Controller> make_baseline(const std::string& spec, const Scenario& s) {
+  if (spec == "pi") return std::make_unique<control::DoubleLoopPi>(s.pi);
+  if (spec == "pi-tuned" || spec.starts_with("pi:")) {
+    const std::string path =
+        spec == "pi-tuned" ? controller_dir() + "/pi-tuned.toml" : spec.substr(3);
+    if (path.empty())
+      throw config::ConfigError(fmt::format("--controller {}: expected pi:FILE", spec));
+    const ControllerFile f = load_controller_file(path, s);
+    return std::make_unique<control::DoubleLoopPi>(f.pi, spec == "pi-tuned" ? "pi-tuned" : f.name);
+  }
+  if (spec == "smc") {
+    control::SmcConfig c = control::SmcConfig::for_plant(s.nominal, s.vref_v);
+    c.current_max_a = s.current_max_a;
+    return std::make_unique<control::SlidingModeController>(c);
+  }
+  throw config::ConfigError(fmt::format(
+      "--controller {}: unknown baseline (expected pi, pi-tuned, pi:FILE or smc)", spec));
+}
+
+Evaluated evaluate_baseline(const std::string& spec, const Scenario& s,
+                            const sim::SimulatorOptions& options) {
+  auto c = make_baseline(spec, s);
+  return evaluate(s, *c, options);
+}
+
+}  // namespace buckrl::eval

@@ -1,0 +1,59 @@
+#pragma once
+/// The classical baselines by name, and the controller files `buckrl tune` writes.
+///
+///   pi         the scenario's double-loop PI ([pi]; Table II unless the scenario says otherwise)
+///   pi-tuned   deploy/controllers/pi-tuned.toml: `buckrl tune` on the default plant space
+///   pi:FILE    a controller file (below)
+///   smc        sliding-mode control with a saturated surface (control/smc.hpp)
+///
+/// Every learned policy is scored against "pi" (the paper's baseline) and against
+/// kStrongestBaseline, the strongest classical controller the project has (README "Results").
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "control/controller.hpp"
+#include "control/pi.hpp"
+#include "eval/report.hpp"
+#include "eval/scenario.hpp"
+
+namespace buckrl::eval {
+
+/// The baseline every learned policy must beat besides the paper's PI.
+inline constexpr const char* kStrongestBaseline = "pi-tuned";
+/// The baselines a verdict is given against, in this order.
+std::vector<std::string> verdict_baselines();
+
+/// A controller file:
+///   kind = "pi"                  # the only kind so far
+///   name = "pi-tuned"            # label in tables (default: the file's stem)
+///   description = "..."
+///   [pi]                         # kvp, kvi, kcp, kci, current_max_a, current_min_a
+struct ControllerFile {
+  std::string file;
+  std::string name;
+  std::string description;
+  control::PiConfig pi;
+};
+
+/// Reads `path` strictly; `s` supplies Vref, the sample period and the current rating that the
+/// file does not set. Throws config::ConfigError naming the file, key and reason.
+ControllerFile load_controller_file(const std::string& path, const Scenario& s);
+/// Writes `f` in the format above, with `comment` lines (each prefixed "# ") at the top.
+/// Throws std::runtime_error on I/O failure.
+void write_controller_file(const std::string& path, const ControllerFile& f,
+                           const std::vector<std::string>& comment);
+/// data_dir()/controllers.
+std::string controller_dir();
+
+/// True when `spec` names a classical baseline (pi, pi-tuned, pi:FILE, smc).
+bool is_baseline(const std::string& spec);
+/// The baseline `spec` for scenario `s`. Throws config::ConfigError for an unknown name or a
+/// bad controller file.
+std::unique_ptr<control::Controller> make_baseline(const std::string& spec, const Scenario& s);
+/// make_baseline + evaluate.
+Evaluated evaluate_baseline(const std::string& spec, const Scenario& s,
+                            const sim::SimulatorOptions& options);
+
+}  // namespace buckrl::eval

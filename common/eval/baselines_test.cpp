@@ -1,0 +1,134 @@
+#include "eval/baselines.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "config/toml_reader.hpp"
+#include "eval/tuner.hpp"
+
+namespace buckrl::eval {
+namespace {
+
+sim::SimulatorOptions fast() {
+  sim::SimulatorOptions o;
+  o.integrator = sim::IntegratorKind::kRk4;
+  return o;
+}
+
+class SmcOnPaper : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(SmcOnPaper, StableAtTheFloorAndWithinTheCurrentLimit) {
+  const Scenario s = load_scenario(GetParam());
+  const Evaluated e = evaluate_baseline("smc", s, {});
+  ASSERT_EQ(e.run.status, RunStatus::kOk) << e.run.message;
+  for (const EventMetrics& m : e.metrics.events) {
+    EXPECT_FALSE(m.limit_cycle) << event_label(m) << " ripple " << m.ss_ripple_pp_v;
+    EXPECT_FALSE(m.offset) << event_label(m) << " error " << m.ss_mean_error_v;
+    EXPECT_FALSE(m.current_violation) << event_label(m) << " peak " << m.peak_il_a;
+    EXPECT_TRUE(m.settling_0p2pct_s.has_value()) << event_label(m);
+  }
+  // The start-up is current-limited: the peak sits at the limit plus at most one period's rise.
+  EXPECT_GT(e.metrics.events[0].peak_il_a, 0.95 * s.current_max_a);
+}
+
+INSTANTIATE_TEST_SUITE_P(Paper, SmcOnPaper, ::testing::Values("paper-500w", "paper-900w"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
+
+TEST(Tuner, ImprovesOnTableTwoOnASmallBudgetDeterministically) {
+  const std::vector<Scenario> cases{load_scenario("paper-900w")};
+  TuneOptions o;
+  o.grid = 1;  // the start point, then Nelder-Mead
+  o.budget = 30;
+  o.sim = fast();
+  int calls = 0;
+  o.progress = [&](const TuneProgress& p) {
+    ++calls;
+    EXPECT_LE(p.evaluation, o.budget);
+  };
+  const TuneResult a = tune_pi(cases[0].pi, cases, o);
+  ASSERT_TRUE(a.found_feasible);
+  EXPECT_TRUE(a.start_cost.feasible()) << a.start_cost.why;
+  EXPECT_LT(a.cost.cost, 0.8 * a.start_cost.cost);
+  EXPECT_LE(a.evaluations, o.budget);
+  EXPECT_EQ(calls, a.evaluations);
+  const TuneResult b = tune_pi(cases[0].pi, cases, o);
+  EXPECT_EQ(a.best.kvp, b.best.kvp);
+  EXPECT_EQ(a.best.kvi, b.best.kvi);
+  EXPECT_EQ(a.best.kcp, b.best.kcp);
+  EXPECT_EQ(a.best.kci, b.best.kci);
+  EXPECT_EQ(a.cost.cost, b.cost.cost);
+}
+
+TEST(Tuner, InfeasibleGainsArePenalizedAndNamed) {
+  const std::vector<Scenario> cases{load_scenario("paper-900w")};
+  control::PiConfig p = cases[0].pi;
+  p.kcp = 1.5;  // a current loop far past stability: it chatters
+  p.kci = 3000.0;
+  const PiCost c = pi_cost(p, cases, fast());
+  EXPECT_FALSE(c.feasible());
+  EXPECT_GE(c.penalty, kInfeasiblePenalty);
+  EXPECT_FALSE(c.why.empty());
+}
+
+TEST(Tuner, RefusesABudgetOfZeroOrBelowTheGrid) {
+  TuneOptions o;
+  o.budget = 0;
+  EXPECT_NE(validate(o).find("budget"), std::string::npos);
+  o.budget = 80;  // grid 3 -> 81 points
+  EXPECT_NE(validate(o).find("grid"), std::string::npos);
+  const std::vector<Scenario> cases{load_scenario("paper-900w")};
+  EXPECT_THROW(tune_pi(cases[0].pi, cases, o), std::invalid_argument);
+}
+
+TEST(ControllerFile, RoundTripsAndLoadsAsABaseline) {
+  const Scenario s = load_scenario("paper-900w");
+  const std::string path = ::testing::TempDir() + "/ctrl-roundtrip.toml";
+  ControllerFile f;
+  f.name = "mine";
+  f.description = "a test";
+  f.pi = s.pi;
+  f.pi.kvp = 1.25;
+  f.pi.kci = 321.5;
+  write_controller_file(path, f, {"written by a test"});
+  const ControllerFile g = load_controller_file(path, s);
+  EXPECT_EQ(g.name, "mine");
+  EXPECT_EQ(g.pi.kvp, 1.25);
+  EXPECT_EQ(g.pi.kci, 321.5);
+  EXPECT_EQ(g.pi.current_max_a, s.current_max_a);
+  auto c = make_baseline("pi:" + path, s);
+  EXPECT_EQ(c->name(), "mine");
+  EXPECT_EQ(make_baseline("pi-tuned", s)->name(), "pi-tuned");
+}
+
+TEST(ControllerFile, MalformedFilesAndUnknownNamesAreRefusedNamingTheProblem) {
+  const Scenario s = load_scenario("paper-900w");
+  const std::string path = ::testing::TempDir() + "/ctrl-bad.toml";
+  auto refused = [&](const std::string& text, const std::string& needle) {
+    std::ofstream(path, std::ios::trunc) << text;
+    try {
+      load_controller_file(path, s);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  refused("kind = \"pi\"\n", "pi");                      // no [pi] table
+  refused("[pi]\nkvp = -1.0\n", "kvp");                  // negative gain
+  refused("[pi]\nkvp = 1.0\nbogus = 2\n", "bogus");      // unknown key
+  refused("kind = \"mpc\"\n[pi]\nkvp = 1.0\n", "kind");  // unknown kind
+  refused("[pi\nkvp = 1.0\n", path);                     // not TOML
+  EXPECT_THROW(load_controller_file(path + ".missing", s), config::ConfigError);
+  EXPECT_THROW(make_baseline("pid", s), config::ConfigError);
+  EXPECT_FALSE(is_baseline("pid"));
+  EXPECT_TRUE(is_baseline("pi:x.toml"));
+}
+
+}  // namespace
+}  // namespace buckrl::eval

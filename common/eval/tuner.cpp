@@ -1,0 +1,176 @@
+#include "eval/tuner.hpp"
+
+#include <fmt/format.h>
+#include <nlopt.h>
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "eval/metrics.hpp"
+#include "eval/report.hpp"
+
+namespace buckrl::eval {
+
+PiCost pi_cost(const control::PiConfig& pi, const std::vector<Scenario>& cases,
+               const sim::SimulatorOptions& options) {
+  PiCost c;
+  auto infeasible = [&](const std::string& why) {
+    c.penalty += kInfeasiblePenalty;
+    if (c.why.empty()) c.why = why;
+  };
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const Scenario& s = cases[k];
+    control::PiConfig p = pi;
+    p.vref_v = s.vref_v;
+    p.sample_period_s = s.plant.period_s();
+    control::DoubleLoopPi ctrl(p);
+    const Evaluated e = evaluate(s, ctrl, options);
+    const std::string where = fmt::format("case {} ({})", k, s.name);
+    if (e.run.status != RunStatus::kOk) infeasible(where + ": " + e.run.message);
+    for (const EventMetrics& m : e.metrics.events) {
+      if (!m.reached) continue;
+      const double window_ms = (m.t_end_s - m.t_s) * 1e3;
+      c.cost += m.iae_v_s * 1e3 + (m.settling_0p2pct_s ? *m.settling_0p2pct_s * 1e3 : window_ms) +
+                m.peak_deviation_v;
+      if (m.limit_cycle)
+        infeasible(fmt::format("{} {}: limit cycle ({:.3f} V ripple)", where, event_label(m),
+                               m.ss_ripple_pp_v));
+      if (m.offset)
+        infeasible(
+            fmt::format("{} {}: offset ({:.3f} V)", where, event_label(m), m.ss_mean_error_v));
+      if (m.current_violation)
+        infeasible(fmt::format("{} {}: current {:.1f} A above the {:.1f} A allowed", where,
+                               event_label(m), m.peak_il_a, m.il_allowed_a));
+    }
+  }
+  c.cost += c.penalty;
+  return c;
+}
+
+std::string validate(const TuneOptions& o) {
+  if (o.grid < 1 || o.grid > 9) return fmt::format("grid must be in [1, 9] (got {})", o.grid);
+  const int grid_points = o.grid * o.grid * o.grid * o.grid;
+  if (o.budget < 1) return fmt::format("budget must be >= 1 (got {})", o.budget);
+  if (o.budget < grid_points)
+    return fmt::format("budget {} is below the grid's {} points (grid^4)", o.budget, grid_points);
+  if (!(o.spread > 1.0) || !std::isfinite(o.spread)) return "spread must be > 1";
+  return {};
+}
+
+namespace {
+
+constexpr int kDims = 4;
+
+control::PiConfig with_gains(control::PiConfig p, const double* log_gains) {
+  p.kvp = std::exp(log_gains[0]);
+  p.kvi = std::exp(log_gains[1]);
+  p.kcp = std::exp(log_gains[2]);
+  p.kci = std::exp(log_gains[3]);
+  return p;
+}
+
+struct Search {
+  const std::vector<Scenario>* cases;
+  const TuneOptions* options;
+  control::PiConfig base;
+  TuneResult result;
+  std::string phase;
+  double best_any = std::numeric_limits<double>::infinity();
+  std::array<double, kDims> best_any_x{};
+
+  double evaluate(const double* x) {
+    const control::PiConfig p = with_gains(base, x);
+    const PiCost c = pi_cost(p, *cases, options->sim);
+    ++result.evaluations;
+    if (c.cost < best_any) {
+      best_any = c.cost;
+      std::copy(x, x + kDims, best_any_x.begin());
+    }
+    if (c.feasible() && (!result.found_feasible || c.cost < result.cost.cost)) {
+      result.found_feasible = true;
+      result.best = p;
+      result.cost = c;
+    }
+    if (options->progress)
+      options->progress(
+          {result.evaluations, options->budget, phase,
+           result.found_feasible ? result.cost.cost : best_any,
+           result.found_feasible ? result.best : with_gains(base, best_any_x.data())});
+    return c.cost;
+  }
+};
+
+double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
+  (void)n;
+  (void)grad;  // derivative-free
+  return static_cast<Search*>(data)->evaluate(x);
+}
+
+}  // namespace
+
+TuneResult tune_pi(const control::PiConfig& start, const std::vector<Scenario>& cases,
+                   const TuneOptions& options) {
+  if (auto e = validate(options); !e.empty()) throw std::invalid_argument("tune: " + e);
+  if (auto e = control::validate(start); !e.empty()) throw std::invalid_argument("tune: " + e);
+  if (cases.empty()) throw std::invalid_argument("tune: no cases to tune on");
+  for (double g : {start.kvp, start.kvi, start.kcp, start.kci})
+    if (!(g > 0.0)) throw std::invalid_argument("tune: start gains must be > 0 (log search)");
+  Search s{&cases, &options, start, {}, "grid"};
+  const std::array<double, kDims> x0{std::log(start.kvp), std::log(start.kvi), std::log(start.kcp),
+                                     std::log(start.kci)};
+  s.result.start_cost = pi_cost(start, cases, options.sim);
+
+  // Coarse grid: offsets -1 .. 1 of log(spread) per gain (the centre is the start point).
+  const double span = std::log(options.spread);
+  std::array<double, kDims> best_x = x0;
+  double best = std::numeric_limits<double>::infinity();
+  const int g = options.grid;
+  int total = 1;
+  for (int d = 0; d < kDims; ++d) total *= g;
+  for (int idx = 0; idx < total; ++idx) {
+    std::array<double, kDims> x = x0;
+    int rest = idx;
+    for (int d = 0; d < kDims; ++d) {
+      const int i = rest % g;
+      rest /= g;
+      x[d] += g == 1 ? 0.0 : span * (2.0 * i / (g - 1) - 1.0);
+    }
+    const double c = s.evaluate(x.data());
+    if (c < best) {
+      best = c;
+      best_x = x;
+    }
+  }
+
+  // Nelder-Mead from the best grid point, within a factor spread^2 of the start.
+  const int left = options.budget - s.result.evaluations;
+  if (left > kDims + 1) {
+    s.phase = "nelder-mead";
+    nlopt_opt opt = nlopt_create(NLOPT_LN_NELDERMEAD, kDims);
+    if (!opt) throw std::runtime_error("tune: nlopt_create failed");
+    std::array<double, kDims> lo, hi, step;
+    for (int d = 0; d < kDims; ++d) {
+      lo[d] = x0[d] - 2.0 * span;
+      hi[d] = x0[d] + 2.0 * span;
+      step[d] = 0.5 * span;
+    }
+    nlopt_set_lower_bounds(opt, lo.data());
+    nlopt_set_upper_bounds(opt, hi.data());
+    nlopt_set_initial_step(opt, step.data());
+    nlopt_set_min_objective(opt, nlopt_objective, &s);
+    nlopt_set_maxeval(opt, left);
+    nlopt_set_xtol_rel(opt, 1e-4);
+    double f = 0.0;
+    std::array<double, kDims> x = best_x;
+    const nlopt_result rc = nlopt_optimize(opt, x.data(), &f);
+    nlopt_destroy(opt);
+    if (rc < 0 && rc != NLOPT_ROUNDOFF_LIMITED)
+      throw std::runtime_error(
+          fmt::format("tune: Nelder-Mead failed (nlopt code {})", static_cast<int>(rc)));
+  }
+  return s.result;
+}
+
+}  // namespace buckrl::eval

@@ -1,0 +1,71 @@
+#pragma once
+/// `buckrl tune`: the double-loop PI's four gains searched on the closed-loop switched
+/// simulator, so that every learned policy is compared with a PI tuned as well as this
+/// project can, not only with Table II.
+///
+/// Objective, summed over every event of every case (a case is a scenario on one plant):
+///   IAE (mV s) + settling into +-0.2 % (ms; never = the window's length) + peak deviation (V),
+/// plus kInfeasiblePenalty for each event that limit-cycles (ripple above 1.5 x the PWM floor),
+/// offsets (|mean error| above 0.05 V) or breaks the current rating, and for each run that
+/// collapses or diverges. Gains with any such event are infeasible; the tuner returns the best
+/// feasible point it saw, or says that it saw none.
+///
+/// Optimizer: a coarse grid (`grid` log-spaced values per gain around the start point, the
+/// start point itself included), then Nelder-Mead (NLopt LN_NELDERMEAD) in log-gain space from
+/// the best grid point, `budget` evaluations in all. Both are deterministic: the same cases
+/// and options give the same gains.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "control/pi.hpp"
+#include "eval/scenario.hpp"
+#include "sim/simulator.hpp"
+
+namespace buckrl::eval {
+
+inline constexpr double kInfeasiblePenalty = 1000.0;
+
+struct PiCost {
+  double cost = 0.0;     ///< The objective (lower is better).
+  double penalty = 0.0;  ///< Its infeasibility part; 0 = feasible.
+  std::string why;       ///< The first infeasibility, e.g. "paper-900w plant 3: limit cycle".
+  bool feasible() const { return penalty == 0.0; }
+};
+
+/// The objective for `pi` on `cases` (each run with `options`). O(cases x run).
+PiCost pi_cost(const control::PiConfig& pi, const std::vector<Scenario>& cases,
+               const sim::SimulatorOptions& options);
+
+struct TuneProgress {
+  int evaluation = 0, budget = 0;
+  std::string phase;  ///< "grid" or "nelder-mead"
+  double best_cost = 0.0;
+  control::PiConfig best;
+};
+
+struct TuneOptions {
+  int grid = 3;       ///< Values per gain in the coarse grid (1 = start point only).
+  int budget = 200;   ///< Objective evaluations in all (grid included); >= grid^4.
+  double spread = 4;  ///< The grid spans start / spread .. start * spread per gain.
+  sim::SimulatorOptions sim;
+  std::function<void(const TuneProgress&)> progress;  ///< Called after every evaluation.
+};
+/// Returns an empty string when `o` is usable, else the reason naming the field.
+std::string validate(const TuneOptions& o);
+
+struct TuneResult {
+  control::PiConfig best;
+  PiCost cost;
+  PiCost start_cost;  ///< The start point's objective, for comparison.
+  int evaluations = 0;
+  bool found_feasible = false;
+};
+
+/// Searches kvp, kvi, kcp, kci from `start` (its limits and period are kept). Blocking; single
+/// threaded. Throws std::invalid_argument for bad options or no cases.
+TuneResult tune_pi(const control::PiConfig& start, const std::vector<Scenario>& cases,
+                   const TuneOptions& options);
+
+}  // namespace buckrl::eval
