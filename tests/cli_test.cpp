@@ -62,14 +62,16 @@ TEST(Cli, RobustnessScoresEveryDrawnPlantAgainstThePi) {
   ASSERT_EQ(j["plants"].size(), 3u);
   EXPECT_NE(j["plants"][0]["inductance_h"], j["plants"][1]["inductance_h"]);  // randomized
   for (const auto& p : j["plants"]) {
-    const auto& pi = p["results"][0];  // the PI against itself: a tie on every metric
+    const auto& pi = p["results"][0]["versus"]["pi"];  // against itself: a tie on every metric
     EXPECT_EQ(pi["better"], 0);
     EXPECT_EQ(pi["worse"], 0);
     EXPECT_GT(pi["tied"].get<int>(), 0);
-    EXPECT_EQ(p["results"][1]["complete"], false);  // a fixed duty collapses under the CPL
+    // A fixed duty collapses under the CPL, against either baseline.
+    EXPECT_EQ(p["results"][1]["versus"]["pi"]["complete"], false);
+    EXPECT_EQ(p["results"][1]["versus"]["pi-tuned"]["complete"], false);
   }
-  EXPECT_EQ(j["summary"][0]["beats_on_every_metric"], 0);  // ties alone are not a beat
-  EXPECT_EQ(j["summary"][1]["lost"]["run stopped early"], 3);
+  EXPECT_EQ(j["summary"][0]["versus"]["pi"]["beats_on_every_metric"], 0);  // ties are no beat
+  EXPECT_EQ(j["summary"][1]["versus"]["pi"]["lost"]["run stopped early"], 3);
   EXPECT_EQ(run(args).out, r.out);  // the same plants and results every time
 }
 
@@ -110,14 +112,34 @@ TEST(Cli, TrainLocalThenEvalPolicyBesideThePi) {
                        " -s paper-500w --model averaged --integrator rk4 --json");
   ASSERT_TRUE(e.code == 0 || e.code == 3) << e.err;  // an untrained policy may collapse
   const auto j = nlohmann::json::parse(e.out);
-  ASSERT_EQ(j["results"].size(), 2u);
+  ASSERT_EQ(j["results"].size(), 3u);  // beside the paper's PI and the strongest baseline
   EXPECT_EQ(j["results"][0]["controller"], "dqn");
   EXPECT_EQ(j["results"][1]["controller"], "pi");
+  EXPECT_EQ(j["results"][2]["controller"], "pi-tuned");
+  EXPECT_TRUE(j["results"][0]["versus"].contains("pi-tuned"));
   // The resolved config is a valid config: training from it is accepted.
   const Result again =
       run("train --local -q --no-eval --config " + (dir / "config.toml").string() + " --run-dir " +
           (dir / "again").string() + " --set train.total_env_steps=8");
   EXPECT_EQ(again.code, 0) << again.err;
+}
+
+TEST(Cli, TuneWritesAControllerFileThatEvalLoadsAndThatBeatsTableTwo) {
+  const std::string file = ::testing::TempDir() + "/" + std::to_string(::getpid()) + "_tuned.toml";
+  const std::string args = "tune -q -o " + file + " --grid 1 --budget 12 --plants 0";
+  const Result t = run(args);
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.out.find("tuned: kvp"), std::string::npos) << t.out;
+  const std::string text = slurp(file);
+  EXPECT_NE(text.find("[pi]"), std::string::npos);
+  EXPECT_EQ(run(args).code, 0);
+  EXPECT_EQ(slurp(file), text);  // deterministic
+  const Result e = run("eval -c pi -c pi:" + file +
+                       " -s paper-900w --model averaged --integrator rk4 --json");
+  ASSERT_EQ(e.code, 0) << e.err;
+  const auto j = nlohmann::json::parse(e.out);
+  EXPECT_EQ(j["results"][1]["controller"], "pi-tuned");  // the file's name
+  EXPECT_GT(j["results"][1]["versus"]["pi"]["better"].get<int>(), 0);
 }
 
 struct Bad {
@@ -162,6 +184,12 @@ INSTANTIATE_TEST_SUITE_P(
             "bad magic"},
         Bad{"robustness_no_controller", "robustness -n 2", "--controller"},
         Bad{"robustness_count", "robustness -c pi -n 0", "--count"},
+        Bad{"robustness_space", "robustness -c pi --space nope", "no such plant space"},
+        Bad{"robustness_set", "robustness -c pi --set randomize.bogus=1", "bogus"},
+        Bad{"controller_file_missing", "eval -c pi:/nonexistent.toml", "no such controller file"},
+        Bad{"controller_file_malformed", "eval -c pi:" + write("c.toml", "[pi]\nkvp = -1.0\n"),
+            "kvp"},
+        Bad{"tune_budget_zero", "tune -o /nonexistent/x.toml --budget 0", "budget"},
         Bad{"train_bad_feature", "train --local --set observation.features=[\\\"voltage\\\"]",
             "unknown feature"}),
     [](const auto& info) { return std::string(info.param.name); });

@@ -108,6 +108,7 @@ int run_eval(const EvalArgs& a) {
   std::vector<std::string> specs = a.controllers;
   if (!a.policy.empty()) specs.insert(specs.begin(), "dqn:" + a.policy);
   if (a.controllers.empty()) specs.push_back("pi");
+  if (a.controllers.empty() && !a.policy.empty()) specs.push_back(eval::kStrongestBaseline);
   std::vector<std::unique_ptr<control::Controller>> controllers;
   for (const auto& c : specs) controllers.push_back(make_controller(c, s));
 
@@ -200,82 +201,148 @@ struct RobustnessArgs {
   std::vector<std::string> controllers;
   std::string scenario = "paper-900w";
   std::string config;
+  std::string space;
+  std::vector<std::string> sets;
   int count = 32;
   int env_id = 100000;  // a plant stream apart from the training environments' 0, 1, ...
   bool json = false;
 };
 
-// Every controller against the PI on `count` plants drawn from the config's [randomize]
-// space, each run on the scenario's events: how often the verdict holds off the nominal plant.
+// "limit cycle, offset, current" flags of a run's events, for the per-plant verdict.
+std::string event_flags(const eval::Metrics& m) {
+  int lc = 0, off = 0, cur = 0;
+  for (const auto& e : m.events) {
+    lc += e.limit_cycle;
+    off += e.offset;
+    cur += e.current_violation;
+  }
+  std::string f;
+  if (lc) f += " limit-cycle";
+  if (off) f += " offset";
+  if (cur) f += " current";
+  return f;
+}
+
+// Every controller against the PI and the strongest baseline on `count` plants drawn from the
+// config's [randomize] space, each run on the scenario's events: how often the verdict holds
+// off the nominal plant, and where a controller limit-cycles, offsets or breaks the current
+// limit.
 int run_robustness(const RobustnessArgs& a) {
   if (a.controllers.empty())
-    throw config::ConfigError("--controller: name at least one controller to compare with the PI");
+    throw config::ConfigError(
+        "--controller: name at least one controller to compare with the baselines");
   if (a.count < 1) throw config::ConfigError("--count: must be >= 1");
   if (a.env_id < 0) throw config::ConfigError("--env-id: must be >= 0");
-  const config::RunConfig c =
-      config::load_run_config(a.config.empty() ? config::default_config_path() : a.config);
+  if (!a.space.empty() && !a.config.empty())
+    throw config::ConfigError("--space and --config: give one of them");
+  std::string path = a.config.empty() ? config::default_config_path() : a.config;
+  if (!a.space.empty()) {
+    path = config::data_dir() + "/configs/" + a.space + ".toml";
+    if (!std::filesystem::exists(path))
+      throw config::ConfigError(
+          fmt::format("--space {}: no such plant space ({} does not exist; known: default, "
+                      "wide)",
+                      a.space, path));
+  }
+  const config::RunConfig c = service::load_config(path, a.sets);
   const eval::Scenario base = eval::load_scenario(a.scenario);
   const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
   std::vector<std::unique_ptr<control::Controller>> ctrls;
   for (const auto& spec : a.controllers) ctrls.push_back(make_controller(spec, base));
-  const std::size_t n = ctrls.size();
-  std::vector<int> beats(n, 0);
-  std::vector<std::map<std::string, int>> lost(n);
+  const std::vector<std::string> baselines(eval::kVerdictBaselines.begin(),
+                                           eval::kVerdictBaselines.end());
+  const std::size_t n = ctrls.size(), nb = baselines.size();
+  // Per controller and baseline: plants won; metrics lost (name -> plants); plants where the
+  // controller limit-cycles / offsets / breaks the limit and the baseline does not.
+  std::vector<std::vector<int>> beats(n, std::vector<int>(nb, 0));
+  std::vector<std::vector<std::map<std::string, int>>> lost(
+      n, std::vector<std::map<std::string, int>>(nb));
+  std::vector<std::map<std::string, int>> faults(n);
   nlohmann::json rows = nlohmann::json::array();
   if (!a.json) {
-    fmt::print("{} on {} plants from {} [randomize] (seed {} = base {} + env {}), against the PI\n",
-               base.name, a.count, c.file, seed, c.seed, a.env_id);
+    fmt::print("{} on {} plants from {} [randomize] (seed {} = base {} + env {})\n", base.name,
+               a.count, c.file, seed, c.seed, a.env_id);
     fmt::print("{:>5} {:>7} {:>7} {:>7}", "plant", "L[mH]", "C[uF]", "Vin[V]");
-    for (const auto& spec : a.controllers) fmt::print("  {:<28}", spec.substr(0, 28));
+    for (const auto& spec : a.controllers) fmt::print("  {:<34}", spec.substr(0, 34));
     fmt::print("\n");
   }
   for (int k = 0; k < a.count; ++k) {
     const sim::PlantDraw d = sampler.sample();
-    const eval::Scenario s = eval::with_plant(base, d.plant);
-    const eval::Metrics mpi = eval::evaluate_pi(s, {}).metrics;
+    eval::Scenario s = eval::with_plant(base, d.plant);
+    std::vector<eval::Metrics> mb;
+    for (const auto& b : baselines) mb.push_back(eval::evaluate_baseline(b, s, {}).metrics);
     nlohmann::json row = {{"inductance_h", d.plant.inductance_h},
                           {"capacitance_f", d.plant.capacitance_f},
                           {"vin_v", d.plant.vin_v},
                           {"results", nlohmann::json::array()}};
+    for (std::size_t j = 0; j < nb; ++j) row["baseline_flags"][baselines[j]] = event_flags(mb[j]);
     if (!a.json)
       fmt::print("{:>5} {:>7.3f} {:>7.1f} {:>7.1f}", k, d.plant.inductance_h * 1e3,
                  d.plant.capacitance_f * 1e6, d.plant.vin_v);
     for (std::size_t i = 0; i < n; ++i) {
-      const eval::Comparison v =
-          eval::compare_metrics(eval::evaluate(s, *ctrls[i], {}).metrics, mpi);
-      beats[i] += v.beats_on_every_metric() ? 1 : 0;
-      for (const auto& m : v.metrics)
-        if (m.outcome < 0) ++lost[i][m.event.substr(0, m.event.find(' ')) + " " + m.metric];
-      if (!v.complete) ++lost[i]["run stopped early"];
-      nlohmann::json result = eval::to_json(v);
-      result["controller"] = a.controllers[i];
+      const eval::Metrics m = eval::evaluate(s, *ctrls[i], {}).metrics;
+      nlohmann::json result = {{"controller", a.controllers[i]}, {"flags", event_flags(m)}};
+      std::string cell;
+      for (std::size_t j = 0; j < nb; ++j) {
+        const eval::Comparison v = eval::compare_metrics(m, mb[j]);
+        beats[i][j] += v.beats_on_every_metric() ? 1 : 0;
+        for (const auto& mc : v.metrics)
+          if (mc.outcome < 0)
+            ++lost[i][j][mc.event.substr(0, mc.event.find(' ')) + " " + mc.metric];
+        if (!v.complete) ++lost[i][j]["run stopped early"];
+        result["versus"][baselines[j]] = eval::to_json(v);
+        cell +=
+            fmt::format("{}{}", j ? " " : "",
+                        !v.complete ? "stop" : fmt::format("{}/{}/{}", v.wins, v.ties, v.losses));
+      }
+      // Faults the controller has where the strongest baseline has none.
+      for (std::size_t e = 0; e < m.events.size() && e < mb[nb - 1].events.size(); ++e) {
+        const auto &x = m.events[e], &y = mb[nb - 1].events[e];
+        if (x.limit_cycle && !y.limit_cycle) ++faults[i]["limit cycle"];
+        if (x.offset && !y.offset) ++faults[i]["offset"];
+        if (x.current_violation && !y.current_violation) ++faults[i]["current limit"];
+      }
+      cell += event_flags(m);
       row["results"].push_back(result);
-      if (!a.json)
-        fmt::print("  {:<28}",
-                   v.complete ? fmt::format("{} better {} tied {} worse", v.wins, v.ties, v.losses)
-                              : std::string("stopped early"));
+      if (!a.json) fmt::print("  {:<34}", cell);
     }
     if (!a.json) fmt::print("\n");
     rows.push_back(row);
   }
   nlohmann::json summary = nlohmann::json::array();
   for (std::size_t i = 0; i < n; ++i) {
-    std::string worst;
-    for (const auto& [metric, count] : lost[i])
-      worst += fmt::format("{}{} ({})", worst.empty() ? "" : ", ", metric, count);
+    nlohmann::json per = nlohmann::json::object();
+    for (std::size_t j = 0; j < nb; ++j) {
+      std::string worst;
+      for (const auto& [metric, count] : lost[i][j])
+        worst += fmt::format("{}{} ({})", worst.empty() ? "" : ", ", metric, count);
+      per[baselines[j]] = {{"beats_on_every_metric", beats[i][j]}, {"lost", lost[i][j]}};
+      if (!a.json && a.controllers[i] != baselines[j])
+        fmt::print("{}: beats the {} on every metric on {} of {} plants{}{}\n", a.controllers[i],
+                   eval::baseline_label(baselines[j]), beats[i][j], a.count,
+                   worst.empty() ? "" : "; lost: ", worst);
+    }
+    std::string f;
+    for (const auto& [what, count] : faults[i])
+      f += fmt::format("{}{} on {} events", f.empty() ? "" : ", ", what, count);
+    if (!a.json && !f.empty())
+      fmt::print("{}: where the {} has none: {}\n", a.controllers[i], eval::kStrongestBaseline, f);
     summary.push_back({{"controller", a.controllers[i]},
                        {"plants", a.count},
-                       {"beats_on_every_metric", beats[i]},
-                       {"lost", lost[i]}});
-    if (!a.json)
-      fmt::print("{}: beats the PI on every metric on {} of {} plants{}{}\n", a.controllers[i],
-                 beats[i], a.count, worst.empty() ? "" : "; lost: ", worst);
+                       {"versus", per},
+                       {"faults_beyond_strongest", faults[i]}});
   }
+  if (!a.json)
+    fmt::print(
+        "cells: better/tied/worse against {} then {}; flags name events that limit-cycle "
+        "(ripple > {:g} x the PWM floor), offset (> {:g} V) or break the current limit\n",
+        baselines[0], baselines[1], eval::kLimitCycleRatio, eval::kOffsetV);
   if (a.json)
     fmt::print("{}\n", nlohmann::json{{"scenario", base.name},
                                       {"config", c.file},
                                       {"seed", seed},
+                                      {"baselines", baselines},
                                       {"plants", rows},
                                       {"summary", summary}}
                            .dump(2));
@@ -290,7 +357,7 @@ struct TuneArgs {
   int plants = 6;
   int env_id = 200000;  // apart from the training environments and from `robustness`
   int grid = 3;
-  int budget = 200;
+  int budget = 600;
   bool quiet = false;
 };
 
@@ -306,12 +373,32 @@ int run_tune(const TuneArgs& a) {
   o.sim.integrator = sim::IntegratorKind::kRk4;  // held against CVODE by the integrator tests
   if (auto e = eval::validate(o); !e.empty()) throw config::ConfigError("tune: " + e);
   const std::string config_path = a.config.empty() ? config::default_config_path() : a.config;
+  const std::string config_shown = a.config.empty() ? "deploy/configs/default.toml" : a.config;
   const config::RunConfig c = config::load_run_config(config_path);
   std::vector<eval::Scenario> cases;
   for (const char* n : {"paper-startup", "paper-500w", "paper-900w"})
     cases.push_back(eval::load_scenario(n));
   const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
+  // The corners of (L, Vin) at both ends of C: the current loop's gain is largest at low L
+  // and high Vin, the voltage loop's damping lowest at low C; a random draw rarely hits them.
+  const sim::PlantRanges& space = c.randomize;
+  for (double l : {space.inductance_h.lo, space.inductance_h.hi})
+    for (double vin : {space.vin_v.hi, space.vin_v.lo})
+      for (double cap : {space.capacitance_f.lo, space.capacitance_f.hi}) {
+        if (space.inductance_h.fixed() && l != space.inductance_h.lo) continue;
+        if (space.vin_v.fixed() && vin != space.vin_v.lo) continue;
+        if (space.capacitance_f.fixed() && cap != space.capacitance_f.lo) continue;
+        sim::PlantParams p = c.plant;
+        p.inductance_h = l;
+        p.vin_v = vin;
+        p.capacitance_f = cap;
+        eval::Scenario s = eval::with_plant(cases[2], p);
+        s.name = fmt::format("paper-900w corner L {:g} mH Vin {:g} V C {:g} uF", l * 1e3, vin,
+                             cap * 1e6);
+        cases.push_back(std::move(s));
+      }
+  const std::size_t corners = cases.size() - 3;
   for (int k = 0; k < a.plants; ++k) {
     eval::Scenario s = eval::with_plant(cases[2], sampler.sample().plant);
     s.name = fmt::format("paper-900w plant {}", k);
@@ -324,9 +411,9 @@ int run_tune(const TuneArgs& a) {
     start = eval::load_controller_file(a.start.substr(3), cases[0]).pi;
   }
   fmt::print(stderr,
-             "buckrl tune: {} cases (3 paper scenarios + {} plants of {}, seed {}), grid {}^4, "
-             "budget {}\n",
-             cases.size(), a.plants, config_path, seed, a.grid, a.budget);
+             "buckrl tune: {} cases (3 paper scenarios, {} corners and {} random plants of {}, "
+             "seed {}), grid {}^4, budget {}\n",
+             cases.size(), corners, a.plants, config_path, seed, a.grid, a.budget);
   o.progress = [&](const eval::TuneProgress& p) {
     if (a.quiet || (p.evaluation % 10 != 0 && p.evaluation != p.budget)) return;
     fmt::print(stderr,
@@ -345,13 +432,14 @@ int run_tune(const TuneArgs& a) {
   eval::ControllerFile f;
   f.name = a.name;
   f.description = fmt::format(
-      "double-loop PI tuned by buckrl tune on {} (3 paper scenarios + {} plants, seed {})",
-      std::filesystem::path(config_path).filename().string(), a.plants, seed);
+      "double-loop PI tuned by buckrl tune on {} (3 paper scenarios, {} corners, {} plants, "
+      "seed {})",
+      std::filesystem::path(config_path).filename().string(), corners, a.plants, seed);
   f.pi = r.best;
   eval::write_controller_file(
       a.out, f,
       {fmt::format("buckrl tune --config {} --plants {} --env-id {} --grid {} --budget {}",
-                   config_path, a.plants, a.env_id, a.grid, a.budget),
+                   config_shown, a.plants, a.env_id, a.grid, a.budget),
        fmt::format("objective {:.2f} (start {:.2f}{}), {} evaluations", r.cost.cost,
                    r.start_cost.cost, r.start_cost.feasible() ? "" : ", infeasible",
                    r.evaluations)});
@@ -457,7 +545,8 @@ int main(int argc, char** argv) {
 
   RobustnessArgs ra;
   CLI::App* rb = app.add_subcommand(
-      "robustness", "every controller against the PI on plants drawn from a config's plant space");
+      "robustness",
+      "every controller against the PI and the strongest baseline on plants of a plant space");
   rb->add_option("-c,--controller", ra.controllers,
                  "dqn:CHECKPOINT | hold:A:CHECKPOINT | duty:D | pi")
       ->required();
@@ -466,6 +555,10 @@ int main(int argc, char** argv) {
   rb->add_option(
       "--config", ra.config,
       "the plant space: its [plant] and [randomize] (default: deploy/configs/default.toml)");
+  rb->add_option("--space", ra.space,
+                 "a named plant space: default or wide (deploy/configs/NAME.toml)");
+  rb->add_option("--set", ra.sets,
+                 "override a config key of the plant space, e.g. --set randomize.vin_v=[150,250]");
   rb->add_option("-n,--count", ra.count, "number of plants")->capture_default_str();
   rb->add_option("--env-id", ra.env_id, "plant stream: seed = run.seed + env id")
       ->capture_default_str();

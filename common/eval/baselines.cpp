@@ -14,8 +14,6 @@ namespace buckrl::eval {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> verdict_baselines() { return {"pi", kStrongestBaseline}; }
-
 std::string controller_dir() { return config::data_dir() + "/controllers"; }
 
 ControllerFile load_controller_file(const std::string& path, const Scenario& s) {

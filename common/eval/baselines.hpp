@@ -20,11 +20,6 @@
 
 namespace buckrl::eval {
 
-/// The baseline every learned policy must beat besides the paper's PI.
-inline constexpr const char* kStrongestBaseline = "pi-tuned";
-/// The baselines a verdict is given against, in this order.
-std::vector<std::string> verdict_baselines();
-
 /// A controller file:
 ///   kind = "pi"                  # the only kind so far
 ///   name = "pi-tuned"            # label in tables (default: the file's stem)

@@ -151,25 +151,49 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
                           {"wall_s", r.run.wall_s},         {"events", ev}};
     if (const Evaluated* pi = find_pi(results); pi && pi != &r)
       row["versus_pi"] = to_json(compare_metrics(r.metrics, pi->metrics));
+    nlohmann::json versus = nlohmann::json::object();
+    for (const char* b : kVerdictBaselines)
+      if (const Evaluated* base = find_result(results, b); base && base != &r)
+        versus[b] = to_json(compare_metrics(r.metrics, base->metrics));
+    row["versus"] = versus;
     j["results"].push_back(row);
   }
   return j;
 }
 
-const Evaluated* find_pi(const std::vector<Evaluated>& results) {
+std::string baseline_label(const std::string& name) { return name == "pi" ? "PI" : name; }
+
+const Evaluated* find_result(const std::vector<Evaluated>& results, const std::string& name) {
   for (const auto& r : results)
-    if (r.run.controller == "pi") return &r;
+    if (r.run.controller == name) return &r;
   return nullptr;
 }
 
+const Evaluated* find_pi(const std::vector<Evaluated>& results) {
+  return find_result(results, "pi");
+}
+
 std::string format_verdicts(const std::vector<Evaluated>& results) {
-  const Evaluated* pi = find_pi(results);
-  if (!pi) return {};
+  auto is_verdict_baseline = [](const std::string& n) {
+    for (const char* b : kVerdictBaselines)
+      if (n == b) return true;
+    return false;
+  };
   std::string out;
-  for (const auto& r : results)
-    if (&r != pi)
-      out += fmt::format("{}: {}\n", r.run.controller,
-                         compare_metrics(r.metrics, pi->metrics).summary("PI"));
+  for (const char* b : kVerdictBaselines) {
+    const Evaluated* base = find_result(results, b);
+    if (!base) continue;
+    for (const auto& r : results)
+      if (&r != base && !is_verdict_baseline(r.run.controller))
+        out += fmt::format("{}: {}\n", r.run.controller,
+                           compare_metrics(r.metrics, base->metrics).summary(baseline_label(b)));
+  }
+  // The strongest baseline against the paper's.
+  const Evaluated* pi = find_pi(results);
+  const Evaluated* strongest = find_result(results, kStrongestBaseline);
+  if (pi && strongest)
+    out += fmt::format("{}: {}\n", kStrongestBaseline,
+                       compare_metrics(strongest->metrics, pi->metrics).summary("PI"));
   // The ablation: a policy against its own law held alone.
   for (const auto& r : results)
     for (const auto& h : results)

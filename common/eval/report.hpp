@@ -1,6 +1,7 @@
 #pragma once
 /// Human and machine outputs of an evaluation: a terminal table, JSON, CSV traces, plots.
 
+#include <array>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -30,16 +31,28 @@ std::string format_table(const Scenario& s, const std::vector<Evaluated>& result
 /// {better, tied, worse, complete, beats_on_every_metric, worse_metrics: ["EVENT METRIC"...]}.
 nlohmann::json to_json(const Comparison& c);
 
+/// The baseline every learned policy must beat besides the paper's PI: the strongest classical
+/// controller the project has (eval/baselines.hpp, README "Baselines").
+inline constexpr const char* kStrongestBaseline = "pi-tuned";
+/// The baselines verdicts are given against, in this order: the paper's PI, the strongest.
+inline constexpr std::array<const char*, 2> kVerdictBaselines{"pi", kStrongestBaseline};
+/// How a verdict names baseline `name`: "PI" for the paper's, else the name.
+std::string baseline_label(const std::string& name);
+
+/// The result of the controller named `name`, or null.
+const Evaluated* find_result(const std::vector<Evaluated>& results, const std::string& name);
 /// The result of the controller named "pi", or null.
 const Evaluated* find_pi(const std::vector<Evaluated>& results);
 
-/// One line per controller other than "pi": its eval::compare_metrics verdict against the PI
-/// ("dqn: beats the PI on every metric (...)"); then each "dqn..." against each "hold:..."
-/// (a policy against its law alone). Empty when no PI ran.
+/// For each baseline of kVerdictBaselines among the results, one line per other controller
+/// that is not itself one of them: its eval::compare_metrics verdict ("dqn: beats the PI on
+/// every metric (...)"); then each "dqn..." against each "hold:..." (a policy against its law
+/// alone). Empty when no baseline ran.
 std::string format_verdicts(const std::vector<Evaluated>& results);
 
-/// JSON of the scenario, each controller's status and metrics; absent values are null. With a
-/// "pi" among the results, every other controller gets "versus_pi" (compare_metrics).
+/// JSON of the scenario, each controller's status and metrics; absent values are null. Every
+/// controller gets "versus": {BASELINE: compare_metrics} for each baseline of
+/// kVerdictBaselines among the results other than itself, and "versus_pi" as before.
 nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results);
 
 /// Writes the trace as CSV with a header row; throws std::runtime_error on I/O failure.

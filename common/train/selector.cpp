@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "eval/baselines.hpp"
 #include "eval/report.hpp"
 #include "rl/checkpoint.hpp"
 #include "train/policy_io.hpp"
@@ -25,10 +26,13 @@ CheckpointSelector::CheckpointSelector(const config::RunConfig& c, std::string r
   for (const auto& name : c.train.validation_scenarios) {
     scenarios_.push_back(eval::load_scenario(name));
     pi_metrics_.push_back(eval::evaluate_pi(scenarios_.back(), validation_options()).metrics);
+    strongest_metrics_.push_back(
+        eval::evaluate_baseline(eval::kStrongestBaseline, scenarios_.back(), validation_options())
+            .metrics);
   }
   if (enabled()) {
     log_.open(fs::path(run_dir) / "validation.csv");
-    log_ << "updates,env_steps,score,losses_to_pi,iae_v_s,best\n";
+    log_ << "updates,env_steps,score,losses_to_pi,losses_to_strongest,iae_v_s,best\n";
   }
 }
 
@@ -41,15 +45,18 @@ void CheckpointSelector::validate(const rl::Dqn& dqn, std::uint64_t env_steps) {
   last_ = dqn.updates();
   auto policy = greedy_policy(c_, dqn.online());
   double iae = 0.0;
-  int losses = 0;
+  int losses = 0, losses_strongest = 0;
+  // A run that stopped early loses every metric the baseline has.
+  auto lost = [](const eval::Comparison& cmp) {
+    return cmp.complete ? cmp.losses : static_cast<int>(cmp.metrics.size()) + 1;
+  };
   for (std::size_t k = 0; k < scenarios_.size(); ++k) {
     const eval::Evaluated e = eval::evaluate(scenarios_[k], *policy, validation_options());
     iae += validation_iae(scenarios_[k], e);
-    const eval::Comparison cmp = eval::compare_metrics(e.metrics, pi_metrics_[k]);
-    // A run that stopped early loses every metric the PI has.
-    losses += cmp.complete ? cmp.losses : static_cast<int>(cmp.metrics.size()) + 1;
+    losses += lost(eval::compare_metrics(e.metrics, pi_metrics_[k]));
+    losses_strongest += lost(eval::compare_metrics(e.metrics, strongest_metrics_[k]));
   }
-  const double score = 100.0 * losses + iae;
+  const double score = 1e4 * losses + 100.0 * losses_strongest + iae;
   const bool better = score < best_score_;
   if (better) {
     best_score_ = score;
@@ -58,8 +65,8 @@ void CheckpointSelector::validate(const rl::Dqn& dqn, std::uint64_t env_steps) {
     meta.config_toml = resolved_;
     rl::save_checkpoint(best_path_, dqn, meta, nullptr);
   }
-  log_ << fmt::format("{},{},{:.6g},{},{:.6g},{}\n", dqn.updates(), env_steps, score, losses, iae,
-                      better ? 1 : 0);
+  log_ << fmt::format("{},{},{:.6g},{},{},{:.6g},{}\n", dqn.updates(), env_steps, score, losses,
+                      losses_strongest, iae, better ? 1 : 0);
   log_.flush();
 }
 

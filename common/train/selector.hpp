@@ -4,9 +4,10 @@
 /// (not the paper's: no tuning on the test set); the best so far is written as best.ckpt and
 /// every score is logged to validation.csv.
 ///
-/// Score (lower is better): 100 per metric the policy loses to the Table II PI on the
-/// validation scenarios (eval::compare_metrics), plus the total IAE (V s, validation_score).
-/// The metric count comes first because IAE alone rewards a fast start-up whatever its
+/// Score (lower is better), lexicographic: 10^4 per metric the policy loses to the Table II
+/// PI on the validation scenarios (eval::compare_metrics), 100 per metric it loses to the
+/// strongest baseline (eval::kStrongestBaseline), plus the total IAE (V s, validation_score).
+/// The metric counts come first because IAE alone rewards a fast start-up whatever its
 /// overshoot, and ripple or offset hardly move it.
 
 #include <cstdint>
@@ -43,7 +44,8 @@ class CheckpointSelector {
   std::string best_path_;
   std::uint64_t every_, last_;
   std::vector<eval::Scenario> scenarios_;
-  std::vector<eval::Metrics> pi_metrics_;  // the reference, per validation scenario
+  std::vector<eval::Metrics> pi_metrics_;         // the paper's PI, per validation scenario
+  std::vector<eval::Metrics> strongest_metrics_;  // eval::kStrongestBaseline, likewise
   double best_score_;
   std::ofstream log_;
 };

@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 
+#include "eval/baselines.hpp"
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
@@ -252,8 +253,9 @@ std::string evaluate_against_pi(const std::string& policy_ckpt,
   auto policy = load_policy(policy_ckpt);  // reset by every run
   for (const auto& name : scenarios) {
     const eval::Scenario s = eval::load_scenario(name);
-    const std::vector<eval::Evaluated> results{eval::evaluate(s, *policy, {}),
-                                               eval::evaluate_pi(s, {})};
+    const std::vector<eval::Evaluated> results{
+        eval::evaluate(s, *policy, {}), eval::evaluate_pi(s, {}),
+        eval::evaluate_baseline(eval::kStrongestBaseline, s, {})};
     const fs::path base = fs::path(out_dir) / name;
     eval::plot_runs(base.string() + ".png", s, results, {});
     write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");

@@ -1,8 +1,10 @@
 // End-to-end benchmark of the training target: runs the real `buckrl train` (one
 // learner and two actor processes over Cyclone DDS on loopback, the default config) several
 // times, times each run, and scores its best.ckpt against the Table II PI on paper-900w with
-// eval::compare_metrics. Prints each run and the ratio of the median wall time to the target
-// (the policy beats the PI on every metric within 5 minutes on 2 cores).
+// eval::compare_metrics, and against the strongest baseline (eval::kStrongestBaseline) on
+// paper-startup, paper-500w and paper-900w. Prints each run (both verdicts, the start-up's
+// peak inductor current, the wall time) and the ratio of the median wall time to the 5-minute
+// target.
 //
 //   buckrl-bench-train [--runs N] [--steps TRANSITIONS]
 #include <fmt/format.h>
@@ -15,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "eval/baselines.hpp"
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
 #include "train/policy_io.hpp"
@@ -29,7 +32,10 @@ constexpr double kTargetS = 300.0;
 struct RunResult {
   double wall_s = 0.0;
   bool ok = false;
-  eval::Comparison versus;
+  eval::Comparison versus;   // the Table II PI, paper-900w
+  int strongest_beaten = 0;  // paper scenarios where it beats the strongest baseline
+  std::string strongest_lost;
+  double startup_peak_il_a = 0.0;
 };
 
 RunResult one_run(const fs::path& dir, long steps) {
@@ -43,8 +49,20 @@ RunResult one_run(const fs::path& dir, long steps) {
   if (!r.ok) return r;
   const eval::Scenario s = eval::load_scenario("paper-900w");
   auto policy = train::load_policy((dir / "best.ckpt").string());
-  r.versus = eval::compare_metrics(eval::evaluate(s, *policy, {}).metrics,
-                                   eval::evaluate_pi(s, {}).metrics);
+  const eval::Metrics m = eval::evaluate(s, *policy, {}).metrics;
+  r.versus = eval::compare_metrics(m, eval::evaluate_pi(s, {}).metrics);
+  r.startup_peak_il_a = m.events.front().peak_il_a;
+  for (const char* name : {"paper-startup", "paper-500w", "paper-900w"}) {
+    const eval::Scenario p = eval::load_scenario(name);
+    const eval::Comparison c =
+        eval::compare_metrics(eval::evaluate(p, *policy, {}).metrics,
+                              eval::evaluate_baseline(eval::kStrongestBaseline, p, {}).metrics);
+    if (c.beats_on_every_metric())
+      ++r.strongest_beaten;
+    else
+      r.strongest_lost += fmt::format("{}{} loses {}", r.strongest_lost.empty() ? "" : "; ",
+                                      name, c.losses);
+  }
   return r;
 }
 
@@ -71,7 +89,7 @@ int main(int argc, char** argv) {
   const fs::path root =
       fs::temp_directory_path() / fmt::format("buckrl-bench-train-{}", ::getpid());
   std::vector<double> walls;
-  int beats = 0;
+  int beats = 0, beats_strongest = 0;
   fmt::print("buckrl train, default config, {} transitions, learner + 2 actors:\n", steps);
   for (int k = 0; k < runs; ++k) {
     const fs::path dir = root / std::to_string(k);
@@ -83,14 +101,21 @@ int main(int argc, char** argv) {
     }
     walls.push_back(r.wall_s);
     beats += r.versus.beats_on_every_metric() ? 1 : 0;
-    fmt::print("  run {}: {:.1f} s wall, paper-900w: {}\n", k, r.wall_s, r.versus.summary("PI"));
+    beats_strongest += r.strongest_beaten == 3 ? 1 : 0;
+    fmt::print("  run {}: {:.1f} s wall, start-up peak iL {:.1f} A, paper-900w: {}\n", k,
+               r.wall_s, r.startup_peak_il_a, r.versus.summary("PI"));
+    fmt::print("         against {}: beats it on every metric of {} of 3 paper scenarios{}{}\n",
+               eval::kStrongestBaseline, r.strongest_beaten, r.strongest_lost.empty() ? "" : ": ",
+               r.strongest_lost);
   }
   std::sort(walls.begin(), walls.end());
   const double median = walls[walls.size() / 2];
   fmt::print(
-      "beats the PI on every metric of paper-900w in {} of {} runs; median wall time {:.1f} s = "
-      "{:.1f} x under the {:.0f} s target\n",
-      beats, runs, median, kTargetS / median, kTargetS);
+      "beats the PI on every metric of paper-900w in {} of {} runs; beats {} on every metric of "
+      "the 3 paper scenarios in {} of {}; median wall time {:.1f} s = {:.1f} x under the {:.0f} s "
+      "target\n",
+      beats, runs, eval::kStrongestBaseline, beats_strongest, runs, median, kTargetS / median,
+      kTargetS);
   fs::remove_all(root);
   return 0;
 }
