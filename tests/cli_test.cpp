@@ -134,8 +134,8 @@ TEST(Cli, TuneWritesAControllerFileThatEvalLoadsAndThatBeatsTableTwo) {
   EXPECT_NE(text.find("[pi]"), std::string::npos);
   EXPECT_EQ(run(args).code, 0);
   EXPECT_EQ(slurp(file), text);  // deterministic
-  const Result e = run("eval -c pi -c pi:" + file +
-                       " -s paper-900w --model averaged --integrator rk4 --json");
+  const Result e =
+      run("eval -c pi -c pi:" + file + " -s paper-900w --model averaged --integrator rk4 --json");
   ASSERT_EQ(e.code, 0) << e.err;
   const auto j = nlohmann::json::parse(e.out);
   EXPECT_EQ(j["results"][1]["controller"], "pi-tuned");  // the file's name

@@ -60,8 +60,8 @@ RunResult one_run(const fs::path& dir, long steps) {
     if (c.beats_on_every_metric())
       ++r.strongest_beaten;
     else
-      r.strongest_lost += fmt::format("{}{} loses {}", r.strongest_lost.empty() ? "" : "; ",
-                                      name, c.losses);
+      r.strongest_lost +=
+          fmt::format("{}{} loses {}", r.strongest_lost.empty() ? "" : "; ", name, c.losses);
   }
   return r;
 }
@@ -102,8 +102,8 @@ int main(int argc, char** argv) {
     walls.push_back(r.wall_s);
     beats += r.versus.beats_on_every_metric() ? 1 : 0;
     beats_strongest += r.strongest_beaten == 3 ? 1 : 0;
-    fmt::print("  run {}: {:.1f} s wall, start-up peak iL {:.1f} A, paper-900w: {}\n", k,
-               r.wall_s, r.startup_peak_il_a, r.versus.summary("PI"));
+    fmt::print("  run {}: {:.1f} s wall, start-up peak iL {:.1f} A, paper-900w: {}\n", k, r.wall_s,
+               r.startup_peak_il_a, r.versus.summary("PI"));
     fmt::print("         against {}: beats it on every metric of {} of 3 paper scenarios{}{}\n",
                eval::kStrongestBaseline, r.strongest_beaten, r.strongest_lost.empty() ? "" : ": ",
                r.strongest_lost);
