@@ -269,7 +269,7 @@ int run_robustness(const RobustnessArgs& a) {
   }
   for (int k = 0; k < a.count; ++k) {
     const sim::PlantDraw d = sampler.sample();
-    eval::Scenario s = eval::with_plant(base, d.plant);
+    const eval::Scenario s = eval::with_plant(base, d.plant);
     std::vector<eval::Metrics> mb;
     for (const auto& b : baselines) mb.push_back(eval::evaluate_baseline(b, s, {}).metrics);
     nlohmann::json row = {{"inductance_h", d.plant.inductance_h},
@@ -376,8 +376,7 @@ int run_tune(const TuneArgs& a) {
   const std::string config_shown = a.config.empty() ? "deploy/configs/default.toml" : a.config;
   const config::RunConfig c = config::load_run_config(config_path);
   std::vector<eval::Scenario> cases;
-  for (const char* n : {"paper-startup", "paper-500w", "paper-900w"})
-    cases.push_back(eval::load_scenario(n));
+  for (const std::string& n : train::paper_scenarios()) cases.push_back(eval::load_scenario(n));
   const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
   // The corners of (L, Vin) at both ends of C: the current loop's gain is largest at low L

@@ -1,4 +1,4 @@
-add_library(buckrl_control pi.cpp smc.cpp)
+add_library(buckrl_control controller.cpp pi.cpp smc.cpp)
 target_include_directories(buckrl_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(buckrl_control PUBLIC buckrl_sim fmt::fmt)
 

@@ -17,6 +17,10 @@ struct Measurement {
 
 /// Contract: `update` is called exactly once per control period, in time order, after `reset`;
 /// it returns the duty in [0, 1] for the period that starts at `m.time_s`. Not thread-safe.
+/// The check every current-limited controller makes of its limits: finite, min below max.
+/// Returns an empty string when they are usable, else the reason naming both fields.
+std::string validate_current_limits(double current_min_a, double current_max_a);
+
 class Controller {
  public:
   virtual ~Controller() = default;

@@ -14,10 +14,7 @@ std::string validate(const PiConfig& c) {
       return fmt::format("{} must be >= 0 and finite (got {})", name, v);
   if (!std::isfinite(c.vref_v) || c.vref_v <= 0.0)
     return fmt::format("vref_v must be > 0 (got {})", c.vref_v);
-  if (!std::isfinite(c.current_max_a) || !std::isfinite(c.current_min_a) ||
-      c.current_min_a >= c.current_max_a)
-    return fmt::format("current_min_a ({}) must be below current_max_a ({})", c.current_min_a,
-                       c.current_max_a);
+  if (auto e = validate_current_limits(c.current_min_a, c.current_max_a); !e.empty()) return e;
   if (!std::isfinite(c.sample_period_s) || c.sample_period_s <= 0.0)
     return fmt::format("sample_period_s must be > 0 (got {})", c.sample_period_s);
   return {};

@@ -29,10 +29,7 @@ std::string validate(const SmcConfig& c) {
   if (!(c.integral_band_v > 0.0)) return "integral_band_v must be > 0";
   if (!(c.kappa > 0.0 && c.kappa <= 1.0)) return "kappa must be in (0, 1]";
   if (!(c.observer_gain > 0.0 && c.observer_gain <= 1.0)) return "observer_gain must be in (0, 1]";
-  if (!std::isfinite(c.current_max_a) || !std::isfinite(c.current_min_a) ||
-      c.current_min_a >= c.current_max_a)
-    return fmt::format("current_min_a ({}) must be below current_max_a ({})", c.current_min_a,
-                       c.current_max_a);
+  if (auto e = validate_current_limits(c.current_min_a, c.current_max_a); !e.empty()) return e;
   return {};
 }
 

@@ -36,10 +36,12 @@ Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
       continue;
     }
     const std::string label = event_label(a);
-    auto add = [&](const char* metric, double x, double y, double t) {
-      const int o = outcome(x, y, t);
+    auto record = [&](const char* metric, double x, double y, int o) {
       c.metrics.push_back({label, metric, x, y, o});
       (o > 0 ? c.wins : o < 0 ? c.losses : c.ties) += 1;
+    };
+    auto add = [&](const char* metric, double x, double y, double t) {
+      record(metric, x, y, outcome(x, y, t));
     };
     add("peak_v", a.peak_deviation_v, b.peak_deviation_v, tol.voltage_v);
     if (a.kind == "startup")
@@ -58,12 +60,18 @@ Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
     // The current rating is a constraint, not an objective: a lower peak within it is no
     // better (a faster transient needs more current), a peak beyond it loses whatever else
     // is better.
-    const int o = a.current_violation ? -1 : b.current_violation ? 1 : 0;
-    c.metrics.push_back({label, "current_limit", a.peak_il_a, b.peak_il_a, o});
-    (o > 0 ? c.wins : o < 0 ? c.losses : c.ties) += 1;
-    if (a.current_violation) ++c.current_violations;
+    record("current_limit", a.peak_il_a, b.peak_il_a,
+           a.current_violation   ? -1
+           : b.current_violation ? 1
+                                 : 0);
   }
   return c;
+}
+
+int Comparison::current_violations() const {
+  return static_cast<int>(std::count_if(metrics.begin(), metrics.end(), [](const auto& m) {
+    return m.metric == "current_limit" && m.outcome < 0;
+  }));
 }
 
 std::string Comparison::summary(const std::string& baseline_name) const {

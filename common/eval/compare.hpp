@@ -31,13 +31,13 @@ struct MetricComparison {
 struct Comparison {
   std::vector<MetricComparison> metrics;
   int wins = 0, ties = 0, losses = 0;
-  /// Events where the candidate's inductor current broke the scenario's rating (each also a
-  /// loss, metric "current_limit").
-  int current_violations = 0;
   /// False when either run stopped early: then events or windows are missing.
   bool complete = true;
   /// The candidate is at least as good on every metric (within the tolerances) and complete.
   bool beats_on_every_metric() const { return complete && losses == 0 && wins > 0; }
+  /// Events where the candidate's inductor current broke the scenario's rating: the losses
+  /// on metric "current_limit". O(metrics).
+  int current_violations() const;
   /// One line: "beats the PI on every metric (15 better, 3 tied)" or the metrics it loses.
   std::string summary(const std::string& baseline_name) const;
 };

@@ -71,7 +71,7 @@ TEST(CompareMetrics, BreakingTheCurrentLimitLosesWhateverElseIsBetter) {
   Comparison c = compare_metrics(a, b);
   EXPECT_EQ(c.wins, 4);
   EXPECT_EQ(c.losses, 1);
-  EXPECT_EQ(c.current_violations, 1);
+  EXPECT_EQ(c.current_violations(), 1);
   EXPECT_FALSE(c.beats_on_every_metric());
   EXPECT_NE(c.summary("PI").find("current_limit (28.6 vs 20.4)"), std::string::npos);
   // A lower peak within the rating is no better: the limit is a constraint.

@@ -48,7 +48,7 @@ nlohmann::json to_json(const Comparison& c) {
           {"worse", c.losses},
           {"complete", c.complete},
           {"beats_on_every_metric", c.beats_on_every_metric()},
-          {"current_violations", c.current_violations},
+          {"current_violations", c.current_violations()},
           {"worse_metrics", worse}};
 }
 
@@ -149,12 +149,11 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
     nlohmann::json row = {{"controller", r.run.controller}, {"status", to_string(r.run.status)},
                           {"message", r.run.message},       {"complete", r.metrics.complete},
                           {"wall_s", r.run.wall_s},         {"events", ev}};
-    if (const Evaluated* pi = find_pi(results); pi && pi != &r)
-      row["versus_pi"] = to_json(compare_metrics(r.metrics, pi->metrics));
     nlohmann::json versus = nlohmann::json::object();
     for (const char* b : kVerdictBaselines)
       if (const Evaluated* base = find_result(results, b); base && base != &r)
         versus[b] = to_json(compare_metrics(r.metrics, base->metrics));
+    if (versus.contains("pi")) row["versus_pi"] = versus["pi"];
     row["versus"] = versus;
     j["results"].push_back(row);
   }

@@ -80,7 +80,9 @@ struct Search {
   double best_any = std::numeric_limits<double>::infinity();
   std::array<double, kDims> best_any_x{};
 
-  double evaluate(const double* x) {
+  double evaluate(const double* x) { return evaluate_cost(x).cost; }
+
+  PiCost evaluate_cost(const double* x) {
     const control::PiConfig p = with_gains(base, x);
     const PiCost c = pi_cost(p, *cases, options->sim);
     ++result.evaluations;
@@ -98,7 +100,7 @@ struct Search {
           {result.evaluations, options->budget, phase,
            result.found_feasible ? result.cost.cost : best_any,
            result.found_feasible ? result.best : with_gains(base, best_any_x.data())});
-    return c.cost;
+    return c;
   }
 };
 
@@ -120,12 +122,13 @@ TuneResult tune_pi(const control::PiConfig& start, const std::vector<Scenario>& 
   Search s{&cases, &options, start, {}, "grid"};
   const std::array<double, kDims> x0{std::log(start.kvp), std::log(start.kvi), std::log(start.kcp),
                                      std::log(start.kci)};
-  s.result.start_cost = pi_cost(start, cases, options.sim);
-
-  // Coarse grid: offsets -1 .. 1 of log(spread) per gain (the centre is the start point).
-  const double span = std::log(options.spread);
+  // The start point is the first evaluation, and the grid's centre when the grid is odd.
+  s.result.start_cost = s.evaluate_cost(x0.data());
+  double best = s.result.start_cost.cost;
   std::array<double, kDims> best_x = x0;
-  double best = std::numeric_limits<double>::infinity();
+
+  // Coarse grid: offsets -1 .. 1 of log(spread) per gain.
+  const double span = std::log(options.spread);
   const int g = options.grid;
   int total = 1;
   for (int d = 0; d < kDims; ++d) total *= g;
@@ -137,6 +140,7 @@ TuneResult tune_pi(const control::PiConfig& start, const std::vector<Scenario>& 
       rest /= g;
       x[d] += g == 1 ? 0.0 : span * (2.0 * i / (g - 1) - 1.0);
     }
+    if (x == x0) continue;  // evaluated above
     const double c = s.evaluate(x.data());
     if (c < best) {
       best = c;

@@ -21,6 +21,7 @@
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
 #include "train/policy_io.hpp"
+#include "train/trainer.hpp"
 
 using namespace buckrl;
 namespace fs = std::filesystem;
@@ -47,16 +48,16 @@ RunResult one_run(const fs::path& dir, long steps) {
   r.ok = std::system(cmd.c_str()) == 0;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!r.ok) return r;
-  const eval::Scenario s = eval::load_scenario("paper-900w");
   auto policy = train::load_policy((dir / "best.ckpt").string());
-  const eval::Metrics m = eval::evaluate(s, *policy, {}).metrics;
-  r.versus = eval::compare_metrics(m, eval::evaluate_pi(s, {}).metrics);
-  r.startup_peak_il_a = m.events.front().peak_il_a;
-  for (const char* name : {"paper-startup", "paper-500w", "paper-900w"}) {
+  for (const std::string& name : train::paper_scenarios()) {
     const eval::Scenario p = eval::load_scenario(name);
+    const eval::Metrics m = eval::evaluate(p, *policy, {}).metrics;
+    if (name == "paper-900w") {
+      r.versus = eval::compare_metrics(m, eval::evaluate_pi(p, {}).metrics);
+      r.startup_peak_il_a = m.events.front().peak_il_a;
+    }
     const eval::Comparison c =
-        eval::compare_metrics(eval::evaluate(p, *policy, {}).metrics,
-                              eval::evaluate_baseline(eval::kStrongestBaseline, p, {}).metrics);
+        eval::compare_metrics(m, eval::evaluate_baseline(eval::kStrongestBaseline, p, {}).metrics);
     if (c.beats_on_every_metric())
       ++r.strongest_beaten;
     else

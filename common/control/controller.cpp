@@ -1,0 +1,17 @@
+#include "control/controller.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace buckrl::control {
+
+std::string validate_current_limits(double current_min_a, double current_max_a) {
+  if (!std::isfinite(current_max_a) || !std::isfinite(current_min_a) ||
+      current_min_a >= current_max_a)
+    return fmt::format("current_min_a ({}) must be below current_max_a ({})", current_min_a,
+                       current_max_a);
+  return {};
+}
+
+}  // namespace buckrl::control
