@@ -6,7 +6,9 @@
 // peak inductor current, the wall time) and the ratio of the median wall time to the 5-minute
 // target.
 //
-//   buckrl-bench-train [--runs N] [--steps TRANSITIONS]
+//   buckrl-bench-train [--runs N] [--steps TRANSITIONS] [--keep DIR]
+// --keep DIR leaves each run's folder (DIR/0, DIR/1, ...: best.ckpt, curves.csv, learner.log)
+// for further study; by default they go to a temporary folder that is removed.
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -72,23 +74,30 @@ RunResult one_run(const fs::path& dir, long steps) {
 int main(int argc, char** argv) {
   int runs = 3;
   long steps = 3'000'000;
+  std::string keep;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--runs")
       runs = std::atoi(argv[i + 1]);
     else if (a == "--steps")
       steps = std::atol(argv[i + 1]);
+    else if (a == "--keep")
+      keep = argv[i + 1];
     else {
-      fmt::print(stderr, "buckrl-bench-train: unknown option {} (--runs N, --steps T)\n", a);
+      fmt::print(stderr,
+                 "buckrl-bench-train: unknown option {} (--runs N, --steps T, --keep DIR)\n", a);
       return 2;
     }
   }
   if (argc % 2 == 0 || runs < 1 || steps < 1) {
-    fmt::print(stderr, "usage: buckrl-bench-train [--runs N >= 1] [--steps TRANSITIONS >= 1]\n");
+    fmt::print(stderr,
+               "usage: buckrl-bench-train [--runs N >= 1] [--steps TRANSITIONS >= 1] [--keep "
+               "DIR]\n");
     return 2;
   }
   const fs::path root =
-      fs::temp_directory_path() / fmt::format("buckrl-bench-train-{}", ::getpid());
+      keep.empty() ? fs::temp_directory_path() / fmt::format("buckrl-bench-train-{}", ::getpid())
+                   : fs::path(keep);
   std::vector<double> walls;
   int beats = 0, beats_strongest = 0;
   fmt::print("buckrl train, default config, {} transitions, learner + 2 actors:\n", steps);
@@ -117,6 +126,6 @@ int main(int argc, char** argv) {
       "target\n",
       beats, runs, eval::kStrongestBaseline, beats_strongest, runs, median, kTargetS / median,
       kTargetS);
-  fs::remove_all(root);
+  if (keep.empty()) fs::remove_all(root);
   return 0;
 }
