@@ -76,6 +76,26 @@ void read_observation(TableReader& t, rl::ObservationConfig& o, double vref_v) {
   t.finish();
 }
 
+const std::pair<rl::ActionConfig::Signal, const char*> kSignalNames[] = {
+    {rl::ActionConfig::Signal::kConstant, "constant"},
+    {rl::ActionConfig::Signal::kFeedback, "feedback"},
+    {rl::ActionConfig::Signal::kCascade, "cascade"}};
+
+const char* signal_name(rl::ActionConfig::Signal s) {
+  for (const auto& [v, n] : kSignalNames)
+    if (v == s) return n;
+  return "?";
+}
+
+bool parse_signal(const std::string& name, rl::ActionConfig::Signal& out) {
+  for (const auto& [v, n] : kSignalNames)
+    if (name == n) {
+      out = v;
+      return true;
+    }
+  return false;
+}
+
 void read_actions(TableReader& t, rl::ActionConfig& a) {
   const std::string mode =
       t.string("mode", a.mode == rl::ActionConfig::Mode::kDuty ? "duty" : "carrier");
@@ -92,14 +112,16 @@ void read_actions(TableReader& t, rl::ActionConfig& a) {
     a.xi = t.number_list("xi", a.xi);
     a.zeta = t.number_list("zeta", a.zeta);
     a.modulation = t.number("modulation", a.modulation);
-    const std::string signal = t.string(
-        "signal", a.signal == rl::ActionConfig::Signal::kFeedback ? "feedback" : "constant");
-    if (signal == "feedback")
-      a.signal = rl::ActionConfig::Signal::kFeedback;
-    else if (signal == "constant")
-      a.signal = rl::ActionConfig::Signal::kConstant;
-    else
-      t.fail("signal", "expected \"constant\" or \"feedback\"");
+    const std::string signal = t.string("signal", signal_name(a.signal));
+    if (!parse_signal(signal, a.signal))
+      t.fail("signal", "expected \"constant\", \"feedback\" or \"cascade\"");
+    a.cascade.kvp = t.number("cascade_kvp", a.cascade.kvp);
+    a.cascade.kvi = t.number("cascade_kvi", a.cascade.kvi);
+    a.cascade.kcp = t.number("cascade_kcp", a.cascade.kcp);
+    a.cascade.kci = t.number("cascade_kci", a.cascade.kci);
+    a.cascade.current_max_a = t.number("cascade_current_max_a", a.cascade.current_max_a);
+    a.law_band_v = t.number("law_band_v", a.law_band_v);
+    a.law_at_startup = t.boolean("law_at_startup", a.law_at_startup);
     a.kp_per_v = t.number("kp_per_v", a.kp_per_v);
     a.kd_s_per_v = t.number("kd_s_per_v", a.kd_s_per_v);
     a.ki_per_v_s = t.number("ki_per_v_s", a.ki_per_v_s);
@@ -331,20 +353,29 @@ std::string to_toml(const RunConfig& c) {
                                     {"duties", to_array(c.actions.duties)},
                                     {"current_limit_a", c.actions.current_limit_a}});
   else
-    t.insert("actions",
-             toml::table{
-                 {"mode", "carrier"},
-                 {"xi", to_array(c.actions.xi)},
-                 {"zeta", to_array(c.actions.zeta)},
-                 {"modulation", c.actions.modulation},
-                 {"signal", c.actions.signal == rl::ActionConfig::Signal::kFeedback ? "feedback"
-                                                                                    : "constant"},
-                 {"kp_per_v", c.actions.kp_per_v},
-                 {"kd_s_per_v", c.actions.kd_s_per_v},
-                 {"ki_per_v_s", c.actions.ki_per_v_s},
-                 {"integral_band_v", c.actions.integral_band_v},
-                 {"integral_limit", c.actions.integral_limit},
-                 {"current_limit_a", c.actions.current_limit_a}});
+    t.insert("actions", toml::table{{"mode", "carrier"},
+                                    {"xi", to_array(c.actions.xi)},
+                                    {"zeta", to_array(c.actions.zeta)},
+                                    {"modulation", c.actions.modulation},
+                                    {"signal", signal_name(c.actions.signal)},
+                                    {"kp_per_v", c.actions.kp_per_v},
+                                    {"kd_s_per_v", c.actions.kd_s_per_v},
+                                    {"ki_per_v_s", c.actions.ki_per_v_s},
+                                    {"integral_band_v", c.actions.integral_band_v},
+                                    {"integral_limit", c.actions.integral_limit},
+                                    {"current_limit_a", c.actions.current_limit_a}});
+  // The cascade keys only where they mean something: earlier configs keep their fingerprint.
+  if (c.actions.mode == rl::ActionConfig::Mode::kCarrier &&
+      c.actions.signal == rl::ActionConfig::Signal::kCascade) {
+    toml::table& a = *t["actions"].as_table();
+    a.insert("cascade_kvp", c.actions.cascade.kvp);
+    a.insert("cascade_kvi", c.actions.cascade.kvi);
+    a.insert("cascade_kcp", c.actions.cascade.kcp);
+    a.insert("cascade_kci", c.actions.cascade.kci);
+    a.insert("cascade_current_max_a", c.actions.cascade.current_max_a);
+    a.insert("law_band_v", c.actions.law_band_v);
+    a.insert("law_at_startup", c.actions.law_at_startup);
+  }
   t.insert("reward", toml::table{{"alpha", c.reward.alpha},
                                  {"beta", c.reward.beta},
                                  {"eps_v", c.reward.eps_v},

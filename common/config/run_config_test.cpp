@@ -43,9 +43,33 @@ TEST(RunConfig, EveryShippedConfigLoadsAndRoundTrips) {
   EXPECT_EQ(paper.actions.signal, rl::ActionConfig::Signal::kConstant);
   EXPECT_EQ(paper.actions.xi.size() * paper.actions.zeta.size(), 18u);
   EXPECT_EQ(paper.reward.duty_change_penalty, 0.0);
+  const RunConfig fb = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/feedback.toml");
+  EXPECT_EQ(fb.actions.signal, rl::ActionConfig::Signal::kFeedback);
+  EXPECT_EQ(fb.actions.integral_band_v, 5.0);
+}
+
+// The default's law is the shipped strongest baseline: the same gains and current clamp as
+// deploy/controllers/pi-tuned.toml, so holding the law is pi-tuned exactly.
+TEST(RunConfig, DefaultCascadeLawIsThePiTunedController) {
   const RunConfig def = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/default.toml");
-  EXPECT_EQ(def.actions.signal, rl::ActionConfig::Signal::kFeedback);
-  EXPECT_EQ(def.actions.integral_band_v, 5.0);
+  ASSERT_EQ(def.actions.signal, rl::ActionConfig::Signal::kCascade);
+  const toml::table tuned =
+      toml::parse_file(std::string(BUCKRL_DATA_DIR) + "/controllers/pi-tuned.toml");
+  const toml::table& pi = *tuned["pi"].as_table();
+  EXPECT_EQ(def.actions.cascade.kvp, pi["kvp"].value<double>().value());
+  EXPECT_EQ(def.actions.cascade.kvi, pi["kvi"].value<double>().value());
+  EXPECT_EQ(def.actions.cascade.kcp, pi["kcp"].value<double>().value());
+  EXPECT_EQ(def.actions.cascade.kci, pi["kci"].value<double>().value());
+  EXPECT_EQ(def.actions.cascade.current_max_a, pi["current_max_a"].value<double>().value());
+  EXPECT_GT(def.actions.law_band_v, 0.0);
+  EXPECT_TRUE(def.actions.law_at_startup);
+  // The cascade keys round-trip through the resolved config and enter the MDP fingerprint.
+  const RunConfig again = parse_run_config(toml::parse(to_toml(def)), "resolved");
+  EXPECT_EQ(again.actions.cascade.kci, def.actions.cascade.kci);
+  EXPECT_EQ(again.actions.law_band_v, def.actions.law_band_v);
+  RunConfig other = def;
+  other.actions.cascade.kvp *= 2.0;
+  EXPECT_NE(mdp_fingerprint(other), mdp_fingerprint(def));
 }
 
 TEST(RunConfig, MdpFingerprintSeesTheMdpAndNotThePlantRanges) {

@@ -61,16 +61,15 @@ double DoubleLoopPi::update(const Measurement& m) {
   return std::clamp(c_.kcp * ei + current_integral_, 0.0, 1.0);
 }
 
-void DoubleLoopPi::track(const Measurement& m) {
-  // Bumpless transfer: the current reference takes the sampled iL, so the inner loop resumes
-  // with no error, and the inner integral the duty that holds iL where it is (vo / vin on the
-  // lossless plant), not the overriding duty: holding a full-on duty there would keep the law
-  // full on after the override ends.
+double DoubleLoopPi::update_pinned(const Measurement& m, double iref_a) {
   const double ev = c_.vref_v - m.vo_v;
-  const double il = std::clamp(m.il_a, c_.current_min_a, c_.current_max_a);
-  voltage_integral_a_ = il - c_.kvp * ev;
-  iref_a_ = il;
-  current_integral_ = m.vin_v > 0.0 ? std::clamp(m.vo_v / m.vin_v, 0.0, 1.0) : 0.0;
+  iref_a_ = std::clamp(iref_a, c_.current_min_a, c_.current_max_a);
+  // The voltage loop resumes from the sampled iL.
+  voltage_integral_a_ = std::clamp(m.il_a, c_.current_min_a, c_.current_max_a) - c_.kvp * ev;
+  const double ei = iref_a_ - m.il_a;
+  current_integral_ = integrate_clamped(current_integral_, c_.kci * ei * c_.sample_period_s,
+                                        c_.kcp * ei, ei, 0.0, 1.0);
+  return std::clamp(c_.kcp * ei + current_integral_, 0.0, 1.0);
 }
 
 ConstantDuty::ConstantDuty(double duty) : duty_(duty) {

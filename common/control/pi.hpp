@@ -29,10 +29,11 @@ class DoubleLoopPi final : public Controller {
   double update(const Measurement& m) override;
   std::string name() const override { return name_; }
   double current_reference_a() const { return iref_a_; }
-  /// For a supervisor that overrode this law in the period that sampled `m`: sets the
-  /// integrators so that taking the law back is bumpless: the current reference resumes at
-  /// the sampled iL and the duty at the one that holds it (vo / vin). O(1).
-  void track(const Measurement& m);
+  /// One period with the current reference pinned at `iref_a` (clamped to the limits) instead
+  /// of the voltage loop's: the current loop alone, for a supervisor that wants the most (or
+  /// least) current the clamp allows. The voltage integral tracks so that `update` takes over
+  /// bumplessly: the current reference resumes at the sampled iL. Returns the duty in [0, 1]. O(1).
+  double update_pinned(const Measurement& m, double iref_a);
 
  private:
   PiConfig c_;

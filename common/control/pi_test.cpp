@@ -34,6 +34,20 @@ TEST(DoubleLoopPi, AntiWindupKeepsIntegratorsAtTheLimits) {
   EXPECT_GE(pi.current_reference_a(), c.current_min_a);
 }
 
+TEST(DoubleLoopPi, PinnedReferenceRunsTheCurrentLoopAndHandsBackBumplessly) {
+  PiConfig c;
+  DoubleLoopPi pi(c);
+  pi.reset();
+  // Pinned far above the clamp: the reference is the 20 A clamp, the duty the current loop's.
+  const double d = pi.update_pinned({0.0, 95.0, 12.0, 200.0}, 1e9);
+  EXPECT_EQ(pi.current_reference_a(), c.current_max_a);
+  EXPECT_NEAR(d, 0.09 * 8.0 + 35 * 8.0 * 50e-6, 1e-12);
+  // The voltage loop resumes from the sampled iL: the next reference starts near 12 A, not
+  // at the clamp nor at zero.
+  pi.update({50e-6, 95.0, 12.0, 200.0});
+  EXPECT_NEAR(pi.current_reference_a(), 12.0 + 40 * 5.0 * 50e-6, 1e-9);
+}
+
 TEST(DoubleLoopPi, DutyStaysInUnitInterval) {
   DoubleLoopPi pi(PiConfig{});
   for (double vo : {-50.0, 0.0, 50.0, 100.0, 150.0, 1e4})

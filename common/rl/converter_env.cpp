@@ -38,7 +38,7 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
     // A second stream per lane for episode events, apart from the plant draws.
     rngs_.emplace_back((seed + static_cast<std::uint64_t>(i)) ^ 0x9e3779b97f4a7c15ULL);
     builders_.emplace_back(obs);
-    modulators_.emplace_back(actions.config(), vref_v);
+    modulators_.emplace_back(actions.config(), vref_v, agent_dt_s());
   }
   draws_.resize(env.num_envs);
   load_steps_.resize(env.num_envs);
@@ -98,8 +98,9 @@ void ConverterEnv::reset_all() {
 void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<EpisodeEnd>* ended) {
   for (int i = 0; i < env_.num_envs; ++i) {
     Modulator& m = modulators_[i];
-    duty_[i] = m.limit_current(actions_.duty(actions[i], m.level(sim_.vo_v()[i], agent_dt_s())),
-                               sim_.il_a()[i]);
+    const control::Measurement meas{t_[i] * agent_dt_s(), sim_.vo_v()[i], sim_.il_a()[i],
+                                    sim_.vin_v()[i]};
+    duty_[i] = m.finish(actions_.duty(actions[i], m.level(meas, agent_dt_s())), meas);
   }
   for (int k = 0; k < env_.periods_per_step; ++k) sim_.step(duty_);
   for (int i = 0; i < env_.num_envs; ++i) {

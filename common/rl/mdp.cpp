@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <stdexcept>
 
@@ -129,6 +130,11 @@ std::string validate(const ActionConfig& c) {
   if (!std::isfinite(c.modulation)) return "modulation must be finite";
   if (!(c.current_limit_a >= 0.0 && std::isfinite(c.current_limit_a)))
     return "current_limit_a must be >= 0 (0 = none)";
+  if (c.signal == ActionConfig::Signal::kCascade) {
+    if (auto e = control::validate(c.cascade); !e.empty()) return "cascade_" + e;
+    if (!(c.law_band_v >= 0.0 && std::isfinite(c.law_band_v)))
+      return "law_band_v must be >= 0 (0 = off)";
+  }
   if (c.signal == ActionConfig::Signal::kFeedback) {
     if (!(c.kp_per_v >= 0.0 && std::isfinite(c.kp_per_v))) return "kp_per_v must be >= 0";
     if (!(c.kd_s_per_v >= 0.0 && std::isfinite(c.kd_s_per_v))) return "kd_s_per_v must be >= 0";
@@ -168,7 +174,7 @@ double ActionSpace::duty(int a, double m) const {
   return std::clamp(0.5 + (m - xi_[a]) / zeta_[a], 0.0, 1.0);
 }
 
-Modulator::Modulator(const ActionConfig& c, double vref_v)
+Modulator::Modulator(const ActionConfig& c, double vref_v, double agent_dt_s)
     : modulation_(c.modulation),
       kp_(c.kp_per_v),
       kd_(c.kd_s_per_v),
@@ -177,22 +183,48 @@ Modulator::Modulator(const ActionConfig& c, double vref_v)
       limit_(c.integral_limit),
       vref_v_(vref_v),
       current_limit_a_(c.current_limit_a),
+      law_band_v_(c.law_band_v),
       feedback_(c.mode == ActionConfig::Mode::kCarrier &&
-                c.signal == ActionConfig::Signal::kFeedback) {}
+                c.signal == ActionConfig::Signal::kFeedback),
+      law_at_startup_(c.law_at_startup) {
+  if (c.mode == ActionConfig::Mode::kCarrier && c.signal == ActionConfig::Signal::kCascade) {
+    control::PiConfig p = c.cascade;
+    p.vref_v = vref_v;
+    p.sample_period_s = agent_dt_s;
+    pi_.emplace(p, "cascade");
+  }
+}
 
 void Modulator::reset(double vo_v) {
   e_prev_v_ = vo_v - vref_v_;
   integral_v_s_ = 0.0;
+  if (pi_) pi_->reset();
+  regulated_ = false;
 }
 
-double Modulator::level(double vo_v, double dt_s) {
-  if (!feedback_) return modulation_;
+double Modulator::level(const control::Measurement& m, double dt_s) {
+  if (pi_) {
+    pi_before_ = *pi_;
+    return level_ = pi_->update(m);
+  }
+  if (!feedback_) return level_ = modulation_;
+  const double vo_v = m.vo_v;
   const double e = vo_v - vref_v_;
   const double de_dt = (e - e_prev_v_) / dt_s;
   e_prev_v_ = e;
   if (std::abs(e) < band_v_) integral_v_s_ += e * dt_s;
   if (ki_ > 0.0) integral_v_s_ = std::clamp(integral_v_s_, -limit_ / ki_, limit_ / ki_);
-  return modulation_ - (kp_ * e + kd_ * de_dt + ki_ * integral_v_s_);
+  return level_ = modulation_ - (kp_ * e + kd_ * de_dt + ki_ * integral_v_s_);
+}
+
+double Modulator::finish(double duty, const control::Measurement& m) {
+  if (!pi_) return limit_current(duty, m.il_a);
+  const bool in_band = std::abs(m.vo_v - vref_v_) < law_band_v_;
+  regulated_ = regulated_ || m.vo_v >= vref_v_;
+  if (in_band || (law_at_startup_ && !regulated_) || is_law(duty)) return level_;
+  *pi_ = *pi_before_;  // this period runs the pinned current loop instead of the law
+  return pi_->update_pinned(m, duty > level_ ? std::numeric_limits<double>::infinity()
+                                             : -std::numeric_limits<double>::infinity());
 }
 
 int ActionSpace::nearest(double d) const {

@@ -4,10 +4,13 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "control/controller.hpp"
+#include "control/pi.hpp"
 
 namespace buckrl::rl {
 
@@ -71,7 +74,18 @@ class ObservationBuilder {
 /// makes the converter open-loop unstable (README "Static performance").
 struct ActionConfig {
   enum class Mode { kCarrier, kDuty } mode = Mode::kCarrier;
-  enum class Signal { kConstant, kFeedback } signal = Signal::kConstant;
+  /// kCascade: m is the duty of a double-loop PI (`cascade`, current-limited by its own clamp),
+  /// so the law action (xi = modulation, zeta = 1) is that classical controller itself and
+  /// the policy decides when to leave it for full on or full off.
+  enum class Signal { kConstant, kFeedback, kCascade } signal = Signal::kConstant;
+  /// Cascade: the PI's gains and current clamp; Vref and its sample period come from the run.
+  control::PiConfig cascade;
+  /// Cascade: while |vo - Vref| is below this (V), every action applies the law, so the steady
+  /// state is the classical controller's and the policy acts only in large transients. 0 = off.
+  double law_band_v = 0.0;
+  /// Cascade: the law also applies from reset until vo first reaches Vref (the start-up, a
+  /// converter's soft-start), so the policy acts only on later transients.
+  bool law_at_startup = false;
   std::vector<double> duties;  ///< Duty mode.
   std::vector<double> xi;      ///< Carrier levels (carrier mode).
   std::vector<double> zeta;    ///< Carrier amplitudes > 0 (carrier mode).
@@ -123,20 +137,37 @@ class ActionSpace {
 /// once per agent step in time order, before the step's duty is applied. O(1), no allocation.
 class Modulator {
  public:
-  Modulator(const ActionConfig& c, double vref_v);
+  /// `agent_dt_s` is the agent sample time (s), the cascade PI's sample period.
+  Modulator(const ActionConfig& c, double vref_v, double agent_dt_s = 50e-6);
   void reset(double vo_v);
-  /// The level m for the agent step that starts with sample `vo_v` (V); `dt_s` is the agent
-  /// sample time (s). Constant signal: `modulation`.
-  double level(double vo_v, double dt_s);
-  /// `duty`, or 0 when the period's sampled inductor current `il_a` (A) is at the limit.
+  /// The level m for the agent step that starts with sample `m`; `dt_s` is the agent sample
+  /// time (s). Constant signal: `modulation`. Feedback reads only vo; cascade vo, iL and Vin.
+  double level(const control::Measurement& m, double dt_s);
+  /// The same from vo alone, for the signals that read nothing else (not cascade).
+  double level(double vo_v, double dt_s) { return level({0.0, vo_v, 0.0, 0.0}, dt_s); }
+  /// `duty`, or 0 when the period's sampled inductor current `il_a` (A) is at the limit. In
+  /// cascade mode the law's own duty passes unchanged: its PI clamps the current itself.
   double limit_current(double duty, double il_a) const {
     return current_limit_a_ > 0.0 && il_a >= current_limit_a_ ? 0.0 : duty;
   }
+  /// The duty the period gets when the chosen action's duty is `duty` and the period started
+  /// with sample `m` (after `level`). Cascade mode: the law's duty inside `law_band_v`;
+  /// otherwise an action above the law's duty runs the PI's current loop with the reference
+  /// pinned at its upper clamp, one below it at the lower clamp
+  /// (control::DoubleLoopPi::update_pinned): full on and full off within the same current
+  /// limit, and bumpless when the law takes over. Other signals: limit_current. O(1).
+  double finish(double duty, const control::Measurement& m);
 
  private:
-  double modulation_, kp_, kd_, ki_, band_v_, limit_, vref_v_, current_limit_a_;
+  double modulation_, kp_, kd_, ki_, band_v_, limit_, vref_v_, current_limit_a_, law_band_v_;
   bool feedback_;
   double e_prev_v_ = 0.0, integral_v_s_ = 0.0;
+  // The law action's duty is 1/2 + (m - 1/2), which may differ from m in the last bit.
+  bool is_law(double duty) const { return std::abs(duty - level_) <= 1e-12; }
+  double level_ = 0.0;  // the last level returned
+  bool law_at_startup_ = false, regulated_ = false;
+  std::optional<control::DoubleLoopPi> pi_;         // cascade signal only
+  std::optional<control::DoubleLoopPi> pi_before_;  // its state before this step's law update
 };
 
 /// eq. (12) with a floor: r = beta / max(|e|, e_floor) if |e| < eps, else -alpha |e|.

@@ -227,6 +227,82 @@ TEST(ConverterEnv, FeedbackCarrierHoldsVrefWithoutOffsetWhereAFixedDutyDrifts) {
   EXPECT_TRUE(left);
 }
 
+ActionConfig cascade_law(double band_v, bool at_startup) {
+  ActionConfig c;
+  c.mode = ActionConfig::Mode::kCarrier;
+  c.signal = ActionConfig::Signal::kCascade;
+  c.xi = {-1.0, 0.5, 2.0};
+  c.zeta = {1.0};
+  c.cascade.kvp = 0.86;
+  c.cascade.kvi = 640.0;
+  c.cascade.kcp = 0.26;
+  c.cascade.kci = 560.0;
+  c.law_band_v = band_v;
+  c.law_at_startup = at_startup;
+  return c;
+}
+
+// Holding the law action is the double-loop PI itself, period by period.
+TEST(Modulator, CascadeLawActionIsThePiExactly) {
+  const ActionConfig c = cascade_law(0.0, false);
+  const ActionSpace s(c);
+  Modulator m(c, 100.0, 50e-6);
+  control::PiConfig p = c.cascade;
+  p.vref_v = 100.0;
+  p.sample_period_s = 50e-6;
+  control::DoubleLoopPi pi(p);
+  m.reset(0.0);
+  pi.reset();
+  for (int k = 0; k < 200; ++k) {
+    const control::Measurement x{k * 50e-6, 0.5 * k, 0.1 * k, 200.0};
+    const double law = m.finish(s.duty(1, m.level(x, 50e-6)), x);
+    EXPECT_NEAR(law, pi.update(x), 1e-12) << "period " << k;
+  }
+}
+
+// Full on and full off run the PI's current loop pinned at its clamps: within the current
+// limit, and the law takes over from the sampled iL.
+TEST(Modulator, CascadeOverridesPinTheCurrentLoopAtItsClamps) {
+  const ActionConfig c = cascade_law(0.0, false);
+  const ActionSpace s(c);
+  Modulator m(c, 100.0, 50e-6);
+  m.reset(100.0);
+  const control::Measurement low{0.0, 95.0, 19.9, 200.0};  // 5 V low, iL near the 20 A clamp
+  const double law = m.level(low, 50e-6);
+  const double on = m.finish(s.duty(0, law), low);
+  // iref pinned at 20 A: a 0.1 A error asks for little duty, far from full on.
+  EXPECT_LT(on, 0.6);
+  const control::Measurement high{50e-6, 105.0, 0.0, 200.0};
+  const double off = m.finish(s.duty(2, m.level(high, 50e-6)), high);
+  EXPECT_GE(off, 0.0);
+  EXPECT_LT(off, 0.55);  // iref pinned at 0 A with iL at 0: about the duty that holds it
+}
+
+TEST(Modulator, CascadeBandAndStartUpKeepTheLaw) {
+  const ActionConfig c = cascade_law(1.0, true);
+  const ActionSpace s(c);
+  Modulator m(c, 100.0, 50e-6);
+  m.reset(0.0);
+  // Start-up: every action is the law until vo first reaches Vref, even 50 V low.
+  control::Measurement x{0.0, 50.0, 10.0, 200.0};
+  double law = m.level(x, 50e-6);
+  EXPECT_EQ(m.finish(s.duty(2, law), x), law);
+  x = {50e-6, 100.2, 3.0, 200.0};  // reaches Vref: regulated from now on
+  law = m.level(x, 50e-6);
+  EXPECT_EQ(m.finish(s.duty(0, law), x), law);  // inside the 1 V band: still the law
+  x = {100e-6, 96.0, 3.0, 200.0};               // a 4 V dip: the policy's full off applies
+  law = m.level(x, 50e-6);
+  EXPECT_NE(m.finish(s.duty(2, law), x), law);
+}
+
+TEST(Modulator, CascadeRefusesBadGainsAndBand) {
+  ActionConfig c = cascade_law(1.0, true);
+  c.cascade.kvi = -1.0;
+  EXPECT_NE(validate(c).find("cascade_kvi"), std::string::npos);
+  c = cascade_law(-1.0, true);
+  EXPECT_NE(validate(c).find("law_band_v"), std::string::npos);
+}
+
 TEST(Modulator, CurrentLimitSkipsPulsesAtTheLimitOnly) {
   ActionConfig c = feedback_carrier();
   EXPECT_DOUBLE_EQ(Modulator(c, 100.0).limit_current(0.7, 500.0), 0.7);  // 0 = no limit

@@ -9,7 +9,7 @@ DqnPolicy::DqnPolicy(const ObservationConfig& obs, const ActionConfig& actions,
                      std::string name)
     : builder_(obs),
       actions_(actions),
-      modulator_(actions, obs.vref_v),
+      modulator_(actions, obs.vref_v, periods_per_step * period_s),
       periods_per_step_(periods_per_step),
       agent_dt_s_(periods_per_step * period_s),
       critic_(std::move(critic)),
@@ -55,8 +55,7 @@ double DqnPolicy::update(const control::Measurement& m) {
       q_.col(0).maxCoeff(&best);
       a = static_cast<int>(best);
     }
-    duty_ =
-        modulator_.limit_current(actions_.duty(a, modulator_.level(m.vo_v, agent_dt_s_)), m.il_a);
+    duty_ = modulator_.finish(actions_.duty(a, modulator_.level(m, agent_dt_s_)), m);
   }
   ++calls_;
   return duty_;

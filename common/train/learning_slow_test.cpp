@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "control/pi.hpp"
+#include "eval/baselines.hpp"
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
@@ -24,8 +25,9 @@ std::string temp_dir(const std::string& name) {
 // Bounded-budget learning on the converter with the default config: the trained policy must
 // beat a fixed duty on a paper scenario (the fixed duty collapses under the CPL; the policy
 // must ride through both load steps and settle into +-1 % after each), and the Table II PI on
-// every metric of paper-900w (the target). Training is deterministic under the fixed
-// seed, so this is the same policy on every machine. About half a minute on one core.
+// every metric of paper-900w, and the strongest baseline (pi-tuned) on every metric of
+// paper-500w and paper-900w without losing one at start-up. Training is deterministic under the
+// fixed seed, so this is the same policy on every machine. About half a minute on one core.
 TEST(TrainLocalSlow, BeatsAFixedDutyAndThePiOnPaper900w) {
   config::RunConfig c = config::load_run_config(config::default_config_path());
   c.train.total_env_steps = 3'000'000;
@@ -56,6 +58,19 @@ TEST(TrainLocalSlow, BeatsAFixedDutyAndThePiOnPaper900w) {
   }
   const eval::Comparison versus = eval::compare_metrics(mp, eval::evaluate_pi(sc, {}).metrics);
   EXPECT_TRUE(versus.beats_on_every_metric()) << versus.summary("PI");
+  // Against the strongest baseline: no metric lost on any paper scenario (the start-up is the
+  // law's own, so it ties there) and beaten on every metric of both load-step scenarios.
+  for (const std::string& name : paper_scenarios()) {
+    const eval::Scenario p = eval::load_scenario(name);
+    const eval::Comparison v =
+        eval::compare_metrics(eval::evaluate(p, *policy, {}).metrics,
+                              eval::evaluate_baseline(eval::kStrongestBaseline, p, {}).metrics);
+    EXPECT_TRUE(v.complete) << name;
+    EXPECT_EQ(v.losses, 0) << name << ": " << v.summary(eval::kStrongestBaseline);
+    if (name != "paper-startup") {
+      EXPECT_TRUE(v.beats_on_every_metric()) << name << ": " << v.summary(eval::kStrongestBaseline);
+    }
+  }
 }
 
 }  // namespace

@@ -37,6 +37,7 @@ struct RunResult {
   bool ok = false;
   eval::Comparison versus;   // the Table II PI, paper-900w
   int strongest_beaten = 0;  // paper scenarios where it beats the strongest baseline
+  int strongest_losses = 0, strongest_wins = 0;  // over the 3 paper scenarios together
   std::string strongest_lost;
   double startup_peak_il_a = 0.0;
 };
@@ -60,6 +61,8 @@ RunResult one_run(const fs::path& dir, long steps) {
     }
     const eval::Comparison c =
         eval::compare_metrics(m, eval::evaluate_baseline(eval::kStrongestBaseline, p, {}).metrics);
+    r.strongest_losses += c.complete ? c.losses : static_cast<int>(c.metrics.size()) + 1;
+    r.strongest_wins += c.wins;
     if (c.beats_on_every_metric())
       ++r.strongest_beaten;
     else
@@ -99,7 +102,7 @@ int main(int argc, char** argv) {
       keep.empty() ? fs::temp_directory_path() / fmt::format("buckrl-bench-train-{}", ::getpid())
                    : fs::path(keep);
   std::vector<double> walls;
-  int beats = 0, beats_strongest = 0;
+  int beats = 0, beats_strongest = 0, beats_strongest_overall = 0;
   fmt::print("buckrl train, default config, {} transitions, learner + 2 actors:\n", steps);
   for (int k = 0; k < runs; ++k) {
     const fs::path dir = root / std::to_string(k);
@@ -112,20 +115,25 @@ int main(int argc, char** argv) {
     walls.push_back(r.wall_s);
     beats += r.versus.beats_on_every_metric() ? 1 : 0;
     beats_strongest += r.strongest_beaten == 3 ? 1 : 0;
+    const bool overall = r.strongest_losses == 0 && r.strongest_wins > 0;
+    beats_strongest_overall += overall ? 1 : 0;
     fmt::print("  run {}: {:.1f} s wall, start-up peak iL {:.1f} A, paper-900w: {}\n", k, r.wall_s,
                r.startup_peak_il_a, r.versus.summary("PI"));
-    fmt::print("         against {}: beats it on every metric of {} of 3 paper scenarios{}{}\n",
-               eval::kStrongestBaseline, r.strongest_beaten, r.strongest_lost.empty() ? "" : ": ",
-               r.strongest_lost);
+    fmt::print(
+        "         against {}: beats it on every metric of {} of 3 paper scenarios{}{}; over the "
+        "three, {} better and {} worse: {}\n",
+        eval::kStrongestBaseline, r.strongest_beaten, r.strongest_lost.empty() ? "" : ": ",
+        r.strongest_lost, r.strongest_wins, r.strongest_losses,
+        overall ? "beats it (no metric worse)" : "does not beat it");
   }
   std::sort(walls.begin(), walls.end());
   const double median = walls[walls.size() / 2];
   fmt::print(
       "beats the PI on every metric of paper-900w in {} of {} runs; beats {} on every metric of "
-      "the 3 paper scenarios in {} of {}; median wall time {:.1f} s = {:.1f} x under the {:.0f} s "
-      "target\n",
-      beats, runs, eval::kStrongestBaseline, beats_strongest, runs, median, kTargetS / median,
-      kTargetS);
+      "each of the 3 paper scenarios in {} of {}, over the three together (no metric worse, one "
+      "better) in {} of {}; median wall time {:.1f} s = {:.1f} x under the {:.0f} s target\n",
+      beats, runs, eval::kStrongestBaseline, beats_strongest, runs, beats_strongest_overall, runs,
+      median, kTargetS / median, kTargetS);
   if (keep.empty()) fs::remove_all(root);
   return 0;
 }
