@@ -122,6 +122,8 @@ void read_actions(TableReader& t, rl::ActionConfig& a) {
     a.cascade.current_max_a = t.number("cascade_current_max_a", a.cascade.current_max_a);
     a.law_band_v = t.number("law_band_v", a.law_band_v);
     a.law_at_startup = t.boolean("law_at_startup", a.law_at_startup);
+    a.law_settle_s = t.number("law_settle_s", a.law_settle_s);
+    a.cascade_capacitance_f = t.number("cascade_capacitance_f", a.cascade_capacitance_f);
     a.kp_per_v = t.number("kp_per_v", a.kp_per_v);
     a.kd_s_per_v = t.number("kd_s_per_v", a.kd_s_per_v);
     a.ki_per_v_s = t.number("ki_per_v_s", a.ki_per_v_s);
@@ -375,6 +377,10 @@ std::string to_toml(const RunConfig& c) {
     a.insert("cascade_current_max_a", c.actions.cascade.current_max_a);
     a.insert("law_band_v", c.actions.law_band_v);
     a.insert("law_at_startup", c.actions.law_at_startup);
+    // Only where set: configs from before the key keep their fingerprint.
+    if (c.actions.law_settle_s != 0.0) a.insert("law_settle_s", c.actions.law_settle_s);
+    if (c.actions.cascade_capacitance_f != 0.0)
+      a.insert("cascade_capacitance_f", c.actions.cascade_capacitance_f);
   }
   t.insert("reward", toml::table{{"alpha", c.reward.alpha},
                                  {"beta", c.reward.beta},

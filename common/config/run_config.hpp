@@ -42,7 +42,8 @@ struct TrainConfig {
   /// Checkpoint selection: every this many updates the greedy policy runs the validation
   /// scenarios (switched model, RK4) and the best so far is kept as best.ckpt. 0 = off.
   std::uint64_t validate_every_updates = 10'000;
-  std::vector<std::string> validation_scenarios{"val-mixed-a", "val-mixed-b", "val-startup-c"};
+  std::vector<std::string> validation_scenarios{"val-mixed-a", "val-mixed-b", "val-startup-c",
+                                                "val-step-d",  "val-step-e",  "val-step-f"};
 };
 
 struct RunConfig {

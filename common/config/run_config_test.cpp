@@ -45,7 +45,7 @@ TEST(RunConfig, EveryShippedConfigLoadsAndRoundTrips) {
   EXPECT_EQ(paper.reward.duty_change_penalty, 0.0);
   const RunConfig fb = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/feedback.toml");
   EXPECT_EQ(fb.actions.signal, rl::ActionConfig::Signal::kFeedback);
-  EXPECT_EQ(fb.actions.integral_band_v, 5.0);
+  EXPECT_EQ(fb.actions.integral_band_v, 20.0);
 }
 
 // The default's law is the shipped strongest baseline: the same gains and current clamp as
@@ -63,10 +63,12 @@ TEST(RunConfig, DefaultCascadeLawIsThePiTunedController) {
   EXPECT_EQ(def.actions.cascade.current_max_a, pi["current_max_a"].value<double>().value());
   EXPECT_GT(def.actions.law_band_v, 0.0);
   EXPECT_TRUE(def.actions.law_at_startup);
+  EXPECT_GT(def.actions.law_settle_s, 0.0);
   // The cascade keys round-trip through the resolved config and enter the MDP fingerprint.
   const RunConfig again = parse_run_config(toml::parse(to_toml(def)), "resolved");
   EXPECT_EQ(again.actions.cascade.kci, def.actions.cascade.kci);
   EXPECT_EQ(again.actions.law_band_v, def.actions.law_band_v);
+  EXPECT_EQ(again.actions.law_settle_s, def.actions.law_settle_s);
   RunConfig other = def;
   other.actions.cascade.kvp *= 2.0;
   EXPECT_NE(mdp_fingerprint(other), mdp_fingerprint(def));

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace buckrl::control {
@@ -29,6 +30,8 @@ void DoubleLoopPi::reset() {
   voltage_integral_a_ = 0.0;
   current_integral_ = 0.0;
   iref_a_ = 0.0;
+  track_on_update_ = false;
+  resume_a_ = std::numeric_limits<double>::quiet_NaN();
 }
 
 namespace {
@@ -49,9 +52,19 @@ double integrate_clamped(double integral, double increment, double p, double err
 
 }  // namespace
 
+double DoubleLoopPi::resume_integral(const Measurement& m, double ev) const {
+  const double from_a = std::isnan(resume_a_) ? m.il_a : resume_a_;
+  return std::clamp(from_a, c_.current_min_a, c_.current_max_a) - c_.kvp * ev;
+}
+
 double DoubleLoopPi::update(const Measurement& m) {
   const double ts = c_.sample_period_s;
   const double ev = c_.vref_v - m.vo_v;
+  if (track_on_update_) {
+    voltage_integral_a_ = resume_integral(m, ev);
+    track_on_update_ = false;
+    resume_a_ = std::numeric_limits<double>::quiet_NaN();
+  }
   voltage_integral_a_ = integrate_clamped(voltage_integral_a_, c_.kvi * ev * ts, c_.kvp * ev, ev,
                                           c_.current_min_a, c_.current_max_a);
   iref_a_ = std::clamp(c_.kvp * ev + voltage_integral_a_, c_.current_min_a, c_.current_max_a);
@@ -64,8 +77,9 @@ double DoubleLoopPi::update(const Measurement& m) {
 double DoubleLoopPi::update_pinned(const Measurement& m, double iref_a) {
   const double ev = c_.vref_v - m.vo_v;
   iref_a_ = std::clamp(iref_a, c_.current_min_a, c_.current_max_a);
-  // The voltage loop resumes from the sampled iL.
-  voltage_integral_a_ = std::clamp(m.il_a, c_.current_min_a, c_.current_max_a) - c_.kvp * ev;
+  resume_a_ = std::numeric_limits<double>::quiet_NaN();
+  voltage_integral_a_ = resume_integral(m, ev);
+  track_on_update_ = true;
   const double ei = iref_a_ - m.il_a;
   current_integral_ = integrate_clamped(current_integral_, c_.kci * ei * c_.sample_period_s,
                                         c_.kcp * ei, ei, 0.0, 1.0);

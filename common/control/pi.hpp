@@ -2,6 +2,7 @@
 /// The double-loop (cascaded) PI of Table II: the voltage PI sets a limited current reference,
 /// the current PI sets the duty in [0, 1]; both integrators have clamping anti-windup.
 
+#include <limits>
 #include <string>
 
 #include "control/controller.hpp"
@@ -31,12 +32,23 @@ class DoubleLoopPi final : public Controller {
   double current_reference_a() const { return iref_a_; }
   /// One period with the current reference pinned at `iref_a` (clamped to the limits) instead
   /// of the voltage loop's: the current loop alone, for a supervisor that wants the most (or
-  /// least) current the clamp allows. The voltage integral tracks so that `update` takes over
-  /// bumplessly: the current reference resumes at the sampled iL. Returns the duty in [0, 1]. O(1).
+  /// least) current the clamp allows. The voltage integral tracks so that the next `update`
+  /// takes over bumplessly: its current reference resumes at the iL sampled when it runs, not the
+  /// one sampled here (one full-on or full-off period moves iL by several amperes, and resuming
+  /// from the stale sample drove the law back to full on or off: a 1 V limit cycle at the edge
+  /// of a supervisor's band). Returns the duty in [0, 1]. O(1).
   double update_pinned(const Measurement& m, double iref_a);
+  /// After update_pinned: the next update resumes its current reference at `current_a` (A,
+  /// clamped to the limits) instead of the sampled iL, e.g. at an estimate of the load current,
+  /// so that the law neither keeps the current an override built up nor starts from zero. O(1).
+  void resume_at(double current_a) { resume_a_ = current_a; }
 
  private:
   PiConfig c_;
+  bool track_on_update_ = false;  // set by update_pinned: the next update resumes
+  double resume_a_ = std::numeric_limits<double>::quiet_NaN();  // from this, or iL if NaN
+  /// The voltage integral under which the current reference starts at resume_a_ (or iL).
+  double resume_integral(const Measurement& m, double ev) const;
   std::string name_;
   double voltage_integral_a_ = 0.0;  // integral part of the current reference (A)
   double current_integral_ = 0.0;    // integral part of the duty (1)

@@ -42,10 +42,13 @@ TEST(DoubleLoopPi, PinnedReferenceRunsTheCurrentLoopAndHandsBackBumplessly) {
   const double d = pi.update_pinned({0.0, 95.0, 12.0, 200.0}, 1e9);
   EXPECT_EQ(pi.current_reference_a(), c.current_max_a);
   EXPECT_NEAR(d, 0.09 * 8.0 + 35 * 8.0 * 50e-6, 1e-12);
-  // The voltage loop resumes from the sampled iL: the next reference starts near 12 A, not
-  // at the clamp nor at zero.
-  pi.update({50e-6, 95.0, 12.0, 200.0});
-  EXPECT_NEAR(pi.current_reference_a(), 12.0 + 40 * 5.0 * 50e-6, 1e-9);
+  // The voltage loop resumes from the iL sampled at hand-back (15 A after a period at full on),
+  // not from the 12 A of the pinned period, nor at the clamp or zero.
+  pi.update({50e-6, 95.0, 15.0, 200.0});
+  EXPECT_NEAR(pi.current_reference_a(), 15.0 + 40 * 5.0 * 50e-6, 1e-9);
+  // Later periods integrate as usual: no second resume.
+  pi.update({100e-6, 95.0, 5.0, 200.0});
+  EXPECT_NEAR(pi.current_reference_a(), 15.0 + 2 * 40 * 5.0 * 50e-6, 1e-9);
 }
 
 TEST(DoubleLoopPi, DutyStaysInUnitInterval) {

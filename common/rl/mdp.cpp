@@ -134,6 +134,12 @@ std::string validate(const ActionConfig& c) {
     if (auto e = control::validate(c.cascade); !e.empty()) return "cascade_" + e;
     if (!(c.law_band_v >= 0.0 && std::isfinite(c.law_band_v)))
       return "law_band_v must be >= 0 (0 = off)";
+    if (!(c.law_settle_s >= 0.0 && std::isfinite(c.law_settle_s)))
+      return "law_settle_s must be >= 0 (0 = the start-up ends on reaching Vref)";
+    if (!(c.cascade_capacitance_f >= 0.0 && std::isfinite(c.cascade_capacitance_f)))
+      return "cascade_capacitance_f must be >= 0 (0 = resume at the sampled iL)";
+    if (c.law_settle_s > 0.0 && c.law_band_v <= 0.0)
+      return "law_settle_s needs law_band_v > 0 (it counts the time inside that band)";
   }
   if (c.signal == ActionConfig::Signal::kFeedback) {
     if (!(c.kp_per_v >= 0.0 && std::isfinite(c.kp_per_v))) return "kp_per_v must be >= 0";
@@ -186,7 +192,10 @@ Modulator::Modulator(const ActionConfig& c, double vref_v, double agent_dt_s)
       law_band_v_(c.law_band_v),
       feedback_(c.mode == ActionConfig::Mode::kCarrier &&
                 c.signal == ActionConfig::Signal::kFeedback),
-      law_at_startup_(c.law_at_startup) {
+      law_at_startup_(c.law_at_startup),
+      law_settle_s_(c.law_settle_s),
+      agent_dt_s_(agent_dt_s),
+      capacitance_f_(c.cascade_capacitance_f) {
   if (c.mode == ActionConfig::Mode::kCarrier && c.signal == ActionConfig::Signal::kCascade) {
     control::PiConfig p = c.cascade;
     p.vref_v = vref_v;
@@ -199,11 +208,17 @@ void Modulator::reset(double vo_v) {
   e_prev_v_ = vo_v - vref_v_;
   integral_v_s_ = 0.0;
   if (pi_) pi_->reset();
-  regulated_ = false;
+  reached_ = overrode_ = excursion_ = false;
+  holding_ = law_at_startup_;
+  settled_s_ = 0.0;
 }
 
 double Modulator::level(const control::Measurement& m, double dt_s) {
   if (pi_) {
+    if (overrode_ && capacitance_f_ > 0.0)
+      pi_->resume_at(0.5 * (il_prev_a_ + m.il_a) - capacitance_f_ * (m.vo_v - vo_prev_v_) / dt_s);
+    vo_prev_v_ = m.vo_v;
+    il_prev_a_ = m.il_a;
     pi_before_ = *pi_;
     return level_ = pi_->update(m);
   }
@@ -220,8 +235,23 @@ double Modulator::level(const control::Measurement& m, double dt_s) {
 double Modulator::finish(double duty, const control::Measurement& m) {
   if (!pi_) return limit_current(duty, m.il_a);
   const bool in_band = std::abs(m.vo_v - vref_v_) < law_band_v_;
-  regulated_ = regulated_ || m.vo_v >= vref_v_;
-  if (in_band || (law_at_startup_ && !regulated_) || is_law(duty)) return level_;
+  // An excursion the policy acted on ends when vo is back in the band; the law then holds
+  // until it has settled there, as after the start-up, so the policy cannot kick the law at
+  // the band's edge period after period (a limit cycle).
+  if (in_band && excursion_) {
+    excursion_ = false;
+    holding_ = law_settle_s_ > 0.0;
+    settled_s_ = 0.0;
+  }
+  if (holding_) {
+    reached_ = reached_ || m.vo_v >= vref_v_;
+    settled_s_ = reached_ && in_band ? settled_s_ + agent_dt_s_ : 0.0;
+    // Half a period of slack: law_settle_s = k periods ends after k periods in band.
+    holding_ = !(reached_ && settled_s_ >= law_settle_s_ - 0.5 * agent_dt_s_);
+  }
+  overrode_ = !(in_band || holding_ || is_law(duty));
+  excursion_ = excursion_ || overrode_;
+  if (!overrode_) return level_;
   *pi_ = *pi_before_;  // this period runs the pinned current loop instead of the law
   return pi_->update_pinned(m, duty > level_ ? std::numeric_limits<double>::infinity()
                                              : -std::numeric_limits<double>::infinity());

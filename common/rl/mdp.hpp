@@ -83,9 +83,21 @@ struct ActionConfig {
   /// Cascade: while |vo - Vref| is below this (V), every action applies the law, so the steady
   /// state is the classical controller's and the policy acts only in large transients. 0 = off.
   double law_band_v = 0.0;
-  /// Cascade: the law also applies from reset until vo first reaches Vref (the start-up, a
-  /// converter's soft-start), so the policy acts only on later transients.
+  /// Cascade: the law also applies from reset until vo first reaches Vref and has then stayed
+  /// inside law_band_v for `law_settle_s` (the start-up, a converter's soft-start), so the
+  /// policy acts only on later transients.
   bool law_at_startup = false;
+  /// Cascade: how long (s) vo must stay inside the band before the policy may act again, after
+  /// the start-up (law_at_startup; counted from first reaching Vref) and after every excursion
+  /// the policy acted on (counted from vo's return to the band). 0 = the start-up ends on
+  /// reaching Vref, and the policy may act whenever vo is outside the band.
+  double law_settle_s = 0.0;
+  /// Cascade: the nominal output capacitance (F) with which the law, taking over after full on
+  /// or full off, estimates the load current from the last two samples,
+  /// i_o = (iL[k-1] + iL[k]) / 2 - C (vo[k] - vo[k-1]) / T (exact for the straight current
+  /// ramp of a full-on or full-off period, up to the capacitance's spread), and resumes its
+  /// current reference there. 0 = resume at the sampled iL.
+  double cascade_capacitance_f = 0.0;
   std::vector<double> duties;  ///< Duty mode.
   std::vector<double> xi;      ///< Carrier levels (carrier mode).
   std::vector<double> zeta;    ///< Carrier amplitudes > 0 (carrier mode).
@@ -151,7 +163,8 @@ class Modulator {
     return current_limit_a_ > 0.0 && il_a >= current_limit_a_ ? 0.0 : duty;
   }
   /// The duty the period gets when the chosen action's duty is `duty` and the period started
-  /// with sample `m` (after `level`). Cascade mode: the law's duty inside `law_band_v`;
+  /// with sample `m` (after `level`). Cascade mode: the law's duty inside `law_band_v` and
+  /// while the law holds (the start-up, and settling after an excursion: `law_settle_s`);
   /// otherwise an action above the law's duty runs the PI's current loop with the reference
   /// pinned at its upper clamp, one below it at the lower clamp
   /// (control::DoubleLoopPi::update_pinned): full on and full off within the same current
@@ -165,8 +178,15 @@ class Modulator {
   // The law action's duty is 1/2 + (m - 1/2), which may differ from m in the last bit.
   bool is_law(double duty) const { return std::abs(duty - level_) <= 1e-12; }
   double level_ = 0.0;  // the last level returned
-  bool law_at_startup_ = false, regulated_ = false;
-  std::optional<control::DoubleLoopPi> pi_;         // cascade signal only
+  bool law_at_startup_ = false;
+  bool holding_ = false;    // the law applies whatever the action: start-up, or settling again
+  bool reached_ = false;    // vo has reached Vref since reset
+  bool excursion_ = false;  // the policy has overridden since vo last was in the band
+  double law_settle_s_ = 0.0, agent_dt_s_ = 0.0, settled_s_ = 0.0;  // time in band while holding
+  double capacitance_f_ = 0.0;
+  bool overrode_ = false;                     // the last period ran full on or full off
+  double vo_prev_v_ = 0.0, il_prev_a_ = 0.0;  // the last sample, for the load-current estimate
+  std::optional<control::DoubleLoopPi> pi_;   // cascade signal only
   std::optional<control::DoubleLoopPi> pi_before_;  // its state before this step's law update
 };
 

@@ -295,12 +295,88 @@ TEST(Modulator, CascadeBandAndStartUpKeepTheLaw) {
   EXPECT_NE(m.finish(s.duty(2, law), x), law);
 }
 
+// With cascade_capacitance_f the law takes over after an override at the load current it
+// estimates from the last two samples, not at the iL the override built up.
+TEST(Modulator, CascadeResumesAtTheEstimatedLoadCurrent) {
+  ActionConfig c = cascade_law(0.0, false);
+  c.cascade_capacitance_f = 150e-6;
+  const ActionSpace s(c);
+  Modulator m(c, 100.0, 50e-6);
+  control::PiConfig p = c.cascade;
+  p.vref_v = 100.0;
+  p.sample_period_s = 50e-6;
+  m.reset(100.0);
+  const control::Measurement dip{0.0, 96.0, 5.0, 200.0};
+  m.finish(s.duty(0, m.level(dip, 50e-6)), dip);  // full on for one period
+  // iL ramped 5 -> 6 A and vo still fell 0.2 V: the capacitor gave 150 uF * 0.2 V / 50 us =
+  // 0.6 A on top of the 5.5 A average, so the load drew 6.1 A.
+  const control::Measurement next{50e-6, 95.8, 6.0, 200.0};
+  const double io_a = 5.5 + 150e-6 * 0.2 / 50e-6;
+  const double law = m.finish(s.duty(1, m.level(next, 50e-6)), next);
+  // The PI resumed with iref = io + its one-period integral step; its duty follows from that.
+  const double ev = 100.0 - 95.8;
+  const double iref = io_a + p.kvi * ev * 50e-6;
+  EXPECT_GT(law, 0.0);
+  EXPECT_LT(law, 1.0);
+  control::DoubleLoopPi pi(p);
+  pi.reset();
+  pi.update_pinned(dip, 1e9);  // the same current-loop state as the modulator's PI
+  pi.resume_at(io_a);
+  EXPECT_NEAR(pi.update(next), law, 1e-12);
+  EXPECT_NEAR(pi.current_reference_a(), iref, 1e-9);
+  // Resuming at the sampled iL instead would give another duty.
+  control::DoubleLoopPi at_il(p);
+  at_il.reset();
+  at_il.update_pinned(dip, 1e9);
+  EXPECT_GT(std::abs(at_il.update(next) - law), 1e-3);
+}
+
+// With law_settle_s the start-up lasts until vo has stayed inside the band that long after
+// reaching Vref, and so does every return to the band after an excursion the policy acted on;
+// leaving the band restarts the count.
+TEST(Modulator, CascadeStartUpEndsAfterSettlingInTheBand) {
+  ActionConfig c = cascade_law(1.0, true);
+  c.law_settle_s = 3 * 50e-6;
+  const ActionSpace s(c);
+  Modulator m(c, 100.0, 50e-6);
+  m.reset(0.0);
+  int k = 0;
+  // Whether full on differs from the law: above Vref it asks for 20 A, the law for less.
+  const auto override_applies = [&](double vo_v) {
+    const control::Measurement x{50e-6 * k++, vo_v, 3.0, 200.0};
+    const double law = m.level(x, 50e-6);
+    return m.finish(s.duty(0, law), x) != law;
+  };
+  EXPECT_FALSE(override_applies(100.5));  // reaches Vref: 1 period in band
+  EXPECT_FALSE(override_applies(101.5));  // overshoot out of the band: still the start-up
+  EXPECT_FALSE(override_applies(100.5));  // 1
+  EXPECT_FALSE(override_applies(100.2));  // 2
+  EXPECT_FALSE(override_applies(100.1));  // 3 periods in band: the start-up is over
+  EXPECT_TRUE(override_applies(103.0));   // now a 3 V excursion is the policy's
+  EXPECT_TRUE(override_applies(102.5));   // and goes on being
+  EXPECT_FALSE(override_applies(100.5));  // back in the band: the law holds again, 1
+  EXPECT_FALSE(override_applies(103.0));  // out of the band before settling: still the law
+  EXPECT_FALSE(override_applies(100.5));  // 1
+  EXPECT_FALSE(override_applies(100.2));  // 2
+  EXPECT_FALSE(override_applies(100.1));  // 3: settled
+  EXPECT_TRUE(override_applies(103.0));   // the next excursion is the policy's
+  m.reset(0.0);
+  EXPECT_FALSE(override_applies(100.5));  // reset: a new start-up
+  EXPECT_FALSE(override_applies(103.0));
+}
+
 TEST(Modulator, CascadeRefusesBadGainsAndBand) {
   ActionConfig c = cascade_law(1.0, true);
   c.cascade.kvi = -1.0;
   EXPECT_NE(validate(c).find("cascade_kvi"), std::string::npos);
   c = cascade_law(-1.0, true);
   EXPECT_NE(validate(c).find("law_band_v"), std::string::npos);
+  c = cascade_law(1.0, true);
+  c.law_settle_s = -1e-3;
+  EXPECT_NE(validate(c).find("law_settle_s"), std::string::npos);
+  c = cascade_law(0.0, true);
+  c.law_settle_s = 1e-3;  // no band to settle in
+  EXPECT_NE(validate(c).find("law_settle_s"), std::string::npos);
 }
 
 TEST(Modulator, CurrentLimitSkipsPulsesAtTheLimitOnly) {

@@ -11,6 +11,8 @@
 #include "eval/metrics.hpp"
 #include "eval/runner.hpp"
 #include "rl/checkpoint.hpp"
+#include "rl/critic.hpp"
+#include "rl/mdp.hpp"
 #include "train/policy_io.hpp"
 
 namespace buckrl::train {
@@ -99,6 +101,29 @@ TEST(TrainLocal, StopFlagEndsCleanlyWithACheckpoint) {
   const TrainSummary s = train_local(tiny(1), o);
   EXPECT_EQ(s.env_steps, 0u);
   EXPECT_NO_THROW(rl::read_checkpoint_meta(s.checkpoint));
+}
+
+// The law action alone (no decisions) must regulate without offset over the wide plant space's
+// input range: feedback.toml's 5 V integral band left 5.1 V at Vin 151 V, where the
+// proportional offset alone is 8 V and the integral never started.
+TEST(LawAlone, RegulatesWithoutOffsetFromVin150To250) {
+  for (const char* name : {"default", "feedback"}) {
+    const config::RunConfig c =
+        config::load_run_config(config::data_dir() + "/configs/" + name + ".toml");
+    const rl::ActionSpace actions(c.actions);
+    const int law = actions.nearest(c.actions.modulation);
+    auto critic = rl::make_critic(config::architecture(c), actions.features(), c.seed);
+    auto policy = greedy_policy(c, *critic, "law");
+    policy->hold_action(law);
+    for (double vin_v : {151.0, 249.0}) {
+      const eval::Scenario s = eval::load_scenario("paper-900w", {{"vin_v", vin_v}});
+      const eval::RunResult r = eval::run_scenario(s, *policy, {});
+      ASSERT_EQ(r.status, eval::RunStatus::kOk) << r.message;
+      for (const eval::EventMetrics& e : eval::compute_metrics(s, r).events)
+        EXPECT_LT(std::abs(e.ss_mean_error_v), 0.05)
+            << name << " at Vin " << vin_v << " V, " << eval::event_label(e);
+    }
+  }
 }
 
 TEST(LoadPolicy, RefusesAFileThatIsNotACheckpoint) {
