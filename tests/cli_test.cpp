@@ -186,6 +186,7 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"robustness_count", "robustness -c pi -n 0", "--count"},
         Bad{"robustness_space", "robustness -c pi --space nope", "no such plant space"},
         Bad{"robustness_set", "robustness -c pi --set randomize.bogus=1", "bogus"},
+        Bad{"robustness_baseline", "robustness -c pi --baseline lqr", "--baseline lqr"},
         Bad{"controller_file_missing", "eval -c pi:/nonexistent.toml", "no such controller file"},
         Bad{"controller_file_malformed", "eval -c pi:" + write("c.toml", "[pi]\nkvp = -1.0\n"),
             "kvp"},

@@ -1,6 +1,7 @@
 // buckrl: the user-facing command. Subcommands: eval, scenarios, plants, robustness, train,
 // monitor.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -203,6 +204,7 @@ struct RobustnessArgs {
   std::string config;
   std::string space;
   std::vector<std::string> sets;
+  std::string baseline{eval::kStrongestBaseline};  // scored beside the Table II PI
   int count = 32;
   int env_id = 100000;  // a plant stream apart from the training environments' 0, 1, ...
   bool json = false;
@@ -235,6 +237,11 @@ int run_robustness(const RobustnessArgs& a) {
   if (a.env_id < 0) throw config::ConfigError("--env-id: must be >= 0");
   if (!a.space.empty() && !a.config.empty())
     throw config::ConfigError("--space and --config: give one of them");
+  if (a.baseline == "pi" || !eval::is_baseline(a.baseline))
+    throw config::ConfigError(fmt::format(
+        "--baseline {}: expected a classical controller other than the Table II PI (which is "
+        "always scored): smc, pi:FILE or one of {}",
+        a.baseline, fmt::join(eval::named_controllers(), ", ")));
   std::string path = a.config.empty() ? config::default_config_path() : a.config;
   if (!a.space.empty()) {
     path = config::data_dir() + "/configs/" + a.space + ".toml";
@@ -250,8 +257,7 @@ int run_robustness(const RobustnessArgs& a) {
   sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
   std::vector<std::unique_ptr<control::Controller>> ctrls;
   for (const auto& spec : a.controllers) ctrls.push_back(make_controller(spec, base));
-  const std::vector<std::string> baselines(eval::kVerdictBaselines.begin(),
-                                           eval::kVerdictBaselines.end());
+  const std::vector<std::string> baselines{"pi", a.baseline};
   const std::size_t n = ctrls.size(), nb = baselines.size();
   // Per controller and baseline: plants won; metrics lost (name -> plants); plants where the
   // controller limit-cycles / offsets / breaks the limit and the baseline does not.
@@ -327,7 +333,7 @@ int run_robustness(const RobustnessArgs& a) {
     for (const auto& [what, count] : faults[i])
       f += fmt::format("{}{} on {} events", f.empty() ? "" : ", ", what, count);
     if (!a.json && !f.empty())
-      fmt::print("{}: where the {} has none: {}\n", a.controllers[i], eval::kStrongestBaseline, f);
+      fmt::print("{}: where the {} has none: {}\n", a.controllers[i], a.baseline, f);
     summary.push_back({{"controller", a.controllers[i]},
                        {"plants", a.count},
                        {"versus", per},
@@ -560,6 +566,10 @@ int main(int argc, char** argv) {
                  "override a config key of the plant space, e.g. --set randomize.vin_v=[150,250]");
   rb->add_option("-n,--count", ra.count, "number of plants")->capture_default_str();
   rb->add_option("--env-id", ra.env_id, "plant stream: seed = run.seed + env id")
+      ->capture_default_str();
+  rb->add_option("--baseline", ra.baseline,
+                 "the strongest baseline for this plant space, scored beside the Table II PI: "
+                 "a shipped controller (pi-tuned, pi-tuned-wide), pi:FILE or smc")
       ->capture_default_str();
   rb->add_flag("--json", ra.json, "JSON on stdout");
 

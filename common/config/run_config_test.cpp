@@ -45,22 +45,30 @@ TEST(RunConfig, EveryShippedConfigLoadsAndRoundTrips) {
   EXPECT_EQ(paper.reward.duty_change_penalty, 0.0);
   const RunConfig fb = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/feedback.toml");
   EXPECT_EQ(fb.actions.signal, rl::ActionConfig::Signal::kFeedback);
-  EXPECT_EQ(fb.actions.integral_band_v, 20.0);
+  EXPECT_EQ(fb.actions.integral_band_v, 10.0);
+}
+
+// A config's cascade law must be the shipped controller it names, gain for gain.
+void expect_law_is(const RunConfig& c, const std::string& controller) {
+  ASSERT_EQ(c.actions.signal, rl::ActionConfig::Signal::kCascade) << c.file;
+  const toml::table tuned =
+      toml::parse_file(std::string(BUCKRL_DATA_DIR) + "/controllers/" + controller + ".toml");
+  const toml::table& pi = *tuned["pi"].as_table();
+  EXPECT_EQ(c.actions.cascade.kvp, pi["kvp"].value<double>().value()) << c.file;
+  EXPECT_EQ(c.actions.cascade.kvi, pi["kvi"].value<double>().value()) << c.file;
+  EXPECT_EQ(c.actions.cascade.kcp, pi["kcp"].value<double>().value()) << c.file;
+  EXPECT_EQ(c.actions.cascade.kci, pi["kci"].value<double>().value()) << c.file;
+  EXPECT_EQ(c.actions.cascade.current_max_a, pi["current_max_a"].value<double>().value());
 }
 
 // The default's law is the shipped strongest baseline: the same gains and current clamp as
-// deploy/controllers/pi-tuned.toml, so holding the law is pi-tuned exactly.
+// deploy/controllers/pi-tuned.toml, so holding the law is pi-tuned exactly; wide.toml's is
+// pi-tuned-wide, tuned on the wide space.
 TEST(RunConfig, DefaultCascadeLawIsThePiTunedController) {
   const RunConfig def = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/default.toml");
-  ASSERT_EQ(def.actions.signal, rl::ActionConfig::Signal::kCascade);
-  const toml::table tuned =
-      toml::parse_file(std::string(BUCKRL_DATA_DIR) + "/controllers/pi-tuned.toml");
-  const toml::table& pi = *tuned["pi"].as_table();
-  EXPECT_EQ(def.actions.cascade.kvp, pi["kvp"].value<double>().value());
-  EXPECT_EQ(def.actions.cascade.kvi, pi["kvi"].value<double>().value());
-  EXPECT_EQ(def.actions.cascade.kcp, pi["kcp"].value<double>().value());
-  EXPECT_EQ(def.actions.cascade.kci, pi["kci"].value<double>().value());
-  EXPECT_EQ(def.actions.cascade.current_max_a, pi["current_max_a"].value<double>().value());
+  expect_law_is(def, "pi-tuned");
+  expect_law_is(load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/wide.toml"),
+                "pi-tuned-wide");
   EXPECT_GT(def.actions.law_band_v, 0.0);
   EXPECT_TRUE(def.actions.law_at_startup);
   EXPECT_GT(def.actions.law_settle_s, 0.0);

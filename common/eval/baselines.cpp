@@ -1,7 +1,9 @@
 #include "eval/baselines.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -60,27 +62,54 @@ void write_controller_file(const std::string& path, const ControllerFile& f,
     throw std::runtime_error(fmt::format("cannot rename {} to {}: {}", tmp, path, ec.message()));
 }
 
+std::vector<std::string> named_controllers() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(controller_dir(), ec))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+namespace {
+
+// A shipped controller file's path, or "" when `name` is not one (no path separators, so a
+// name cannot reach outside the folder).
+std::string named_controller_path(const std::string& name) {
+  if (name.empty() || name.find('/') != std::string::npos || name.front() == '.') return {};
+  const std::string path = controller_dir() + "/" + name + ".toml";
+  return fs::is_regular_file(path) ? path : std::string{};
+}
+
+}  // namespace
+
 bool is_baseline(const std::string& spec) {
-  return spec == "pi" || spec == "pi-tuned" || spec.starts_with("pi:") || spec == "smc";
+  return spec == "pi" || spec.starts_with("pi:") || spec == "smc" ||
+         !named_controller_path(spec).empty();
 }
 
 std::unique_ptr<control::Controller> make_baseline(const std::string& spec, const Scenario& s) {
   if (spec == "pi") return std::make_unique<control::DoubleLoopPi>(s.pi);
-  if (spec == "pi-tuned" || spec.starts_with("pi:")) {
-    const std::string path =
-        spec == "pi-tuned" ? controller_dir() + "/pi-tuned.toml" : spec.substr(3);
+  if (spec.starts_with("pi:")) {
+    const std::string path = spec.substr(3);
     if (path.empty())
       throw config::ConfigError(fmt::format("--controller {}: expected pi:FILE", spec));
     const ControllerFile f = load_controller_file(path, s);
-    return std::make_unique<control::DoubleLoopPi>(f.pi, spec == "pi-tuned" ? "pi-tuned" : f.name);
+    return std::make_unique<control::DoubleLoopPi>(f.pi, f.name);
+  }
+  if (const std::string path = named_controller_path(spec); !path.empty()) {
+    // Named as asked, so reports and verdicts find it under the name the user gave.
+    return std::make_unique<control::DoubleLoopPi>(load_controller_file(path, s).pi, spec);
   }
   if (spec == "smc") {
     control::SmcConfig c = control::SmcConfig::for_plant(s.nominal, s.vref_v);
     c.current_max_a = s.current_max_a;
     return std::make_unique<control::SlidingModeController>(c);
   }
-  throw config::ConfigError(fmt::format(
-      "--controller {}: unknown baseline (expected pi, pi-tuned, pi:FILE or smc)", spec));
+  throw config::ConfigError(
+      fmt::format("--controller {}: unknown baseline (expected pi, smc, pi:FILE or a controller "
+                  "of {}: {})",
+                  spec, controller_dir(), fmt::join(named_controllers(), ", ")));
 }
 
 Evaluated evaluate_baseline(const std::string& spec, const Scenario& s,

@@ -42,7 +42,10 @@ void write_controller_file(const std::string& path, const ControllerFile& f,
 /// data_dir()/controllers.
 std::string controller_dir();
 
-/// True when `spec` names a classical baseline (pi, pi-tuned, pi:FILE, smc).
+/// The shipped controller files' names (controller_dir()/NAME.toml), sorted: pi-tuned, ...
+std::vector<std::string> named_controllers();
+/// True when `spec` names a classical baseline: pi (Table II), smc, pi:FILE, or a shipped
+/// controller by name (named_controllers()).
 bool is_baseline(const std::string& spec);
 /// The baseline `spec` for scenario `s`. Throws config::ConfigError for an unknown name or a
 /// bad controller file.

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -107,6 +108,24 @@ TEST(ControllerFile, RoundTripsAndLoadsAsABaseline) {
   EXPECT_EQ(make_baseline("pi-tuned", s)->name(), "pi-tuned");
 }
 
+// Every shipped controller file is a baseline by its name, and a different controller.
+TEST(ControllerFile, ShippedControllersLoadByName) {
+  const Scenario s = load_scenario("paper-900w");
+  const std::vector<std::string> names = named_controllers();
+  ASSERT_NE(std::find(names.begin(), names.end(), "pi-tuned"), names.end());
+  ASSERT_NE(std::find(names.begin(), names.end(), "pi-tuned-wide"), names.end());
+  for (const std::string& n : names) {
+    EXPECT_TRUE(is_baseline(n)) << n;
+    EXPECT_EQ(make_baseline(n, s)->name(), n);
+  }
+  const Metrics a = evaluate_baseline("pi-tuned", s, {}).metrics;
+  const Metrics b = evaluate_baseline("pi-tuned-wide", s, {}).metrics;
+  EXPECT_NE(a.events[1].peak_deviation_v, b.events[1].peak_deviation_v);
+  // A name cannot reach outside the controller folder.
+  EXPECT_FALSE(is_baseline("../controllers/pi-tuned"));
+  EXPECT_FALSE(is_baseline(""));
+}
+
 TEST(ControllerFile, MalformedFilesAndUnknownNamesAreRefusedNamingTheProblem) {
   const Scenario s = load_scenario("paper-900w");
   const std::string path = ::testing::TempDir() + "/ctrl-bad.toml";
@@ -125,7 +144,12 @@ TEST(ControllerFile, MalformedFilesAndUnknownNamesAreRefusedNamingTheProblem) {
   refused("kind = \"mpc\"\n[pi]\nkvp = 1.0\n", "kind");  // unknown kind
   refused("[pi\nkvp = 1.0\n", path);                     // not TOML
   EXPECT_THROW(load_controller_file(path + ".missing", s), config::ConfigError);
-  EXPECT_THROW(make_baseline("pid", s), config::ConfigError);
+  try {
+    make_baseline("pid", s);
+    ADD_FAILURE() << "accepted pid";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("pi-tuned-wide"), std::string::npos) << e.what();
+  }
   EXPECT_FALSE(is_baseline("pid"));
   EXPECT_TRUE(is_baseline("pi:x.toml"));
 }
