@@ -84,6 +84,8 @@ RunConfig load_run_config(const std::string& path);
 std::string data_dir();
 /// The default run configuration: data_dir()/configs/default.toml.
 std::string default_config_path();
+/// The names (file stems) of the .toml files in `dir`, sorted; none if `dir` is unreadable.
+std::vector<std::string> toml_names(const std::string& dir);
 
 /// Seed of environment `env_id` (EnvPool convention: base seed + env id).
 inline std::uint64_t env_seed(std::uint64_t base, std::uint64_t env_id) { return base + env_id; }

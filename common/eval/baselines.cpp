@@ -62,14 +62,7 @@ void write_controller_file(const std::string& path, const ControllerFile& f,
     throw std::runtime_error(fmt::format("cannot rename {} to {}: {}", tmp, path, ec.message()));
 }
 
-std::vector<std::string> named_controllers() {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(controller_dir(), ec))
-    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> named_controllers() { return config::toml_names(controller_dir()); }
 
 namespace {
 

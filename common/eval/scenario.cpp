@@ -31,14 +31,7 @@ std::string parse_override(std::string_view text, std::pair<std::string, double>
 
 std::string scenario_dir() { return config::data_dir() + "/scenarios"; }
 
-std::vector<std::string> list_scenarios() {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(scenario_dir(), ec))
-    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> list_scenarios() { return config::toml_names(scenario_dir()); }
 
 namespace {
 
