@@ -134,6 +134,7 @@ void read_actions(TableReader& t, rl::ActionConfig& a) {
     a.law_at_startup = t.boolean("law_at_startup", a.law_at_startup);
     a.law_settle_s = t.number("law_settle_s", a.law_settle_s);
     a.cascade_capacitance_f = t.number("cascade_capacitance_f", a.cascade_capacitance_f);
+    a.override_toward_vref = t.boolean("override_toward_vref", a.override_toward_vref);
     a.kp_per_v = t.number("kp_per_v", a.kp_per_v);
     a.kd_s_per_v = t.number("kd_s_per_v", a.kd_s_per_v);
     a.ki_per_v_s = t.number("ki_per_v_s", a.ki_per_v_s);
@@ -391,6 +392,7 @@ std::string to_toml(const RunConfig& c) {
     if (c.actions.law_settle_s != 0.0) a.insert("law_settle_s", c.actions.law_settle_s);
     if (c.actions.cascade_capacitance_f != 0.0)
       a.insert("cascade_capacitance_f", c.actions.cascade_capacitance_f);
+    if (c.actions.override_toward_vref) a.insert("override_toward_vref", true);
   }
   t.insert("reward", toml::table{{"alpha", c.reward.alpha},
                                  {"beta", c.reward.beta},

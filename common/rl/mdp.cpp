@@ -195,7 +195,8 @@ Modulator::Modulator(const ActionConfig& c, double vref_v, double agent_dt_s)
       law_at_startup_(c.law_at_startup),
       law_settle_s_(c.law_settle_s),
       agent_dt_s_(agent_dt_s),
-      capacitance_f_(c.cascade_capacitance_f) {
+      capacitance_f_(c.cascade_capacitance_f),
+      toward_vref_(c.override_toward_vref) {
   if (c.mode == ActionConfig::Mode::kCarrier && c.signal == ActionConfig::Signal::kCascade) {
     control::PiConfig p = c.cascade;
     p.vref_v = vref_v;
@@ -249,12 +250,16 @@ double Modulator::finish(double duty, const control::Measurement& m) {
     // Half a period of slack: law_settle_s = k periods ends after k periods in band.
     holding_ = !(reached_ && settled_s_ >= law_settle_s_ - 0.5 * agent_dt_s_);
   }
-  overrode_ = !(in_band || holding_ || is_law(duty));
+  const bool up = duty > level_;
+  // Full on above Vref and full off below it only push vo further away; the law's own current
+  // loop already brings the current down (or up) from where an override left it.
+  const bool away = toward_vref_ && (up ? m.vo_v > vref_v_ : m.vo_v < vref_v_);
+  overrode_ = !(in_band || holding_ || is_law(duty) || away);
   excursion_ = excursion_ || overrode_;
   if (!overrode_) return level_;
   *pi_ = *pi_before_;  // this period runs the pinned current loop instead of the law
-  return pi_->update_pinned(m, duty > level_ ? std::numeric_limits<double>::infinity()
-                                             : -std::numeric_limits<double>::infinity());
+  return pi_->update_pinned(
+      m, up ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity());
 }
 
 int ActionSpace::nearest(double d) const {

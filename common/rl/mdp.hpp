@@ -98,6 +98,10 @@ struct ActionConfig {
   /// ramp of a full-on or full-off period, up to the capacitance's spread), and resumes its
   /// current reference there. 0 = resume at the sampled iL.
   double cascade_capacitance_f = 0.0;
+  /// Cascade: full on applies only below Vref and full off only above it; otherwise the law.
+  /// Keeps a policy that has not learned a corner of the plant space from holding vo volts
+  /// away with the wrong override (seen at Vin 164 V: full off at 93 V, 7 V low for good).
+  bool override_toward_vref = false;
   std::vector<double> duties;  ///< Duty mode.
   std::vector<double> xi;      ///< Carrier levels (carrier mode).
   std::vector<double> zeta;    ///< Carrier amplitudes > 0 (carrier mode).
@@ -184,6 +188,7 @@ class Modulator {
   bool excursion_ = false;  // the policy has overridden since vo last was in the band
   double law_settle_s_ = 0.0, agent_dt_s_ = 0.0, settled_s_ = 0.0;  // time in band while holding
   double capacitance_f_ = 0.0;
+  bool toward_vref_ = false;
   bool overrode_ = false;                     // the last period ran full on or full off
   double vo_prev_v_ = 0.0, il_prev_a_ = 0.0;  // the last sample, for the load-current estimate
   std::optional<control::DoubleLoopPi> pi_;   // cascade signal only

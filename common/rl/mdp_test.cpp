@@ -331,6 +331,28 @@ TEST(Modulator, CascadeResumesAtTheEstimatedLoadCurrent) {
   EXPECT_GT(std::abs(at_il.update(next) - law), 1e-3);
 }
 
+// With override_toward_vref, full on above Vref and full off below it are the law.
+TEST(Modulator, CascadeOverridesOnlyTowardVref) {
+  ActionConfig c = cascade_law(1.0, false);
+  c.override_toward_vref = true;
+  const ActionSpace s(c);
+  const auto applies = [&](int action, double vo_v, double il_a) {
+    Modulator m(c, 100.0, 50e-6);
+    m.reset(vo_v);
+    const control::Measurement x{0.0, vo_v, il_a, 200.0};
+    const double law = m.level(x, 50e-6);
+    return m.finish(s.duty(action, law), x) != law;
+  };
+  // From reset the law asks 0.12 at 96 V and 3 A, full on about 1 and full off 0; at 104 V
+  // and 3 A the law asks 0 and full on 1. (Full off 4 V high is the law itself from reset.)
+  EXPECT_TRUE(applies(0, 96.0, 3.0));    // full on 4 V low: applies
+  EXPECT_FALSE(applies(2, 96.0, 3.0));   // full off 4 V low: the law
+  EXPECT_FALSE(applies(0, 104.0, 3.0));  // full on 4 V high: the law
+  c.override_toward_vref = false;
+  EXPECT_TRUE(applies(2, 96.0, 3.0));
+  EXPECT_TRUE(applies(0, 104.0, 3.0));
+}
+
 // With law_settle_s the start-up lasts until vo has stayed inside the band that long after
 // reaching Vref, and so does every return to the band after an excursion the policy acted on;
 // leaving the band restarts the count.
