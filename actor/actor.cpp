@@ -16,7 +16,7 @@
 #include "rl/converter_env.hpp"
 #include "rl/critic.hpp"
 #include "rl/nstep.hpp"
-#include "service/config_io.hpp"
+#include "config/run_config.hpp"
 #include "service/rate.hpp"
 #include "service/wire.hpp"
 #include "transport/topics.hpp"
@@ -32,7 +32,7 @@ double apex_epsilon(double base, int index, int count) {
 }
 
 int run_actor(const ActorOptions& o) {
-  config::RunConfig c = service::load_config(o.service.config, o.service.sets);
+  config::RunConfig c = config::load_run_config(o.service.config, o.service.sets);
   if (o.num_envs) c.env.num_envs = *o.num_envs;
   if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
     throw config::ConfigError("--run-id: " + e);

@@ -19,7 +19,7 @@
 #include "rl/dqn.hpp"
 #include "rl/policy.hpp"
 #include "rl/replay.hpp"
-#include "service/config_io.hpp"
+#include "config/run_config.hpp"
 #include "service/rate.hpp"
 #include "service/wire.hpp"
 #include "train/policy_io.hpp"
@@ -51,7 +51,7 @@ struct ActorInfo {
 }  // namespace
 
 int run_learner(const LearnerOptions& o) {
-  const config::RunConfig c = service::load_config(o.service.config, o.service.sets);
+  const config::RunConfig c = config::load_run_config(o.service.config, o.service.sets);
   const std::string& run_id = o.service.run_id;
   if (auto e = transport::validate_run_id(run_id); !e.empty())
     throw config::ConfigError("--run-id: " + e);

@@ -15,7 +15,7 @@
 
 #include "buckrl.h"
 #include "config/toml_reader.hpp"
-#include "service/config_io.hpp"
+#include "config/run_config.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
 
@@ -69,7 +69,7 @@ std::vector<std::string> service_args(const service::ServiceOptions& s) {
 
 int launch_training(const LaunchOptions& o) {
   // Refuse a bad config here, before any process starts.
-  const config::RunConfig c = service::load_config(o.service.config, o.service.sets);
+  const config::RunConfig c = config::load_run_config(o.service.config, o.service.sets);
   if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
     throw config::ConfigError("--run-id: " + e);
   if (o.num_actors < 1 || o.num_actors > 64)

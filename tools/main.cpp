@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 
+#include "config/overrides.hpp"
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
 #include "control/pi.hpp"
@@ -24,7 +25,6 @@
 #include "eval/scenario.hpp"
 #include "eval/tuner.hpp"
 #include "rl/checkpoint.hpp"
-#include "service/config_io.hpp"
 #include "sim/plant_sampler.hpp"
 #include "tools/launcher.hpp"
 #include "tools/monitor.hpp"
@@ -91,7 +91,7 @@ int run_eval(const EvalArgs& a) {
   eval::Overrides overrides;
   for (const auto& kv : a.sets) {
     std::pair<std::string, double> o;
-    if (auto e = eval::parse_override(kv, o); !e.empty())
+    if (auto e = config::parse_number_override(kv, o); !e.empty())
       throw config::ConfigError(fmt::format("--set {}: {}", kv, e));
     overrides.push_back(o);
   }
@@ -160,7 +160,7 @@ struct TrainArgs {
 
 int run_train(const TrainArgs& a) {
   const std::string path = a.config.empty() ? config::default_config_path() : a.config;
-  const config::RunConfig c = service::load_config(path, a.sets);
+  const config::RunConfig c = config::load_run_config(path, a.sets);
   std::string run_dir = a.run_dir, stamp_id;
   {
     const std::time_t now = std::time(nullptr);
@@ -251,7 +251,7 @@ int run_robustness(const RobustnessArgs& a) {
                       "wide)",
                       a.space, path));
   }
-  const config::RunConfig c = service::load_config(path, a.sets);
+  const config::RunConfig c = config::load_run_config(path, a.sets);
   const eval::Scenario base = eval::load_scenario(a.scenario);
   const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);

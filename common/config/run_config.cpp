@@ -9,30 +9,11 @@
 #include <sstream>
 
 #include "config/loaders.hpp"
+#include "config/overrides.hpp"
 #include "config/toml_reader.hpp"
-#include "rl/checkpoint.hpp"
-
-#ifndef BUCKRL_DATA_DIR
-#define BUCKRL_DATA_DIR "deploy"
-#endif
+#include "util/fnv1a.hpp"
 
 namespace buckrl::config {
-
-std::string data_dir() {
-  if (const char* d = std::getenv("BUCKRL_DATA_DIR"); d && *d) return d;
-  return BUCKRL_DATA_DIR;
-}
-
-std::string default_config_path() { return data_dir() + "/configs/default.toml"; }
-
-std::vector<std::string> toml_names(const std::string& dir) {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(dir, ec))
-    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
 
 namespace {
 
@@ -240,9 +221,14 @@ void read_train(TableReader& t, TrainConfig& c) {
 
 }  // namespace
 
-RunConfig load_run_config(const std::string& path) {
+RunConfig load_run_config(const std::string& path) { return load_run_config(path, {}); }
+
+RunConfig load_run_config(const std::string& path_in, const std::vector<std::string>& sets) {
+  const std::string path = path_in.empty() ? default_config_path() : path_in;
   if (!std::filesystem::exists(path)) throw ConfigError(path + ": no such file");
-  return parse_run_config(parse_file(path), path);
+  toml::table doc = parse_file(path);
+  for (const auto& kv : sets) apply_override(doc, kv);
+  return parse_run_config(doc, path);
 }
 
 RunConfig parse_run_config(const toml::table& doc, const std::string& path) {
@@ -304,7 +290,7 @@ std::uint64_t mdp_fingerprint(const RunConfig& c) {
   std::ostringstream text;
   text << mdp;
   const std::string t = text.str();
-  return rl::fnv1a64(t.data(), t.size());
+  return util::fnv1a64(t.data(), t.size());
 }
 
 namespace {

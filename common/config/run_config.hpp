@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "config/paths.hpp"
 #include "rl/converter_env.hpp"
 #include "rl/critic.hpp"
 #include "rl/dqn.hpp"
@@ -78,14 +79,9 @@ std::uint64_t mdp_fingerprint(const RunConfig& c);
 /// file, key and reason for any unknown key or bad value.
 RunConfig parse_run_config(const toml::table& doc, const std::string& file);
 RunConfig load_run_config(const std::string& path);
-
-/// The data directory (scenarios/, configs/): $BUCKRL_DATA_DIR if set, else the source tree's
-/// deploy/ folder as configured at build time.
-std::string data_dir();
-/// The default run configuration: data_dir()/configs/default.toml.
-std::string default_config_path();
-/// The names (file stems) of the .toml files in `dir`, sorted; none if `dir` is unreadable.
-std::vector<std::string> toml_names(const std::string& dir);
+/// `path` (the default config if empty) with SECTION.KEY=VALUE overrides applied in order
+/// (config::apply_override) before validation. Throws ConfigError naming the file or override.
+RunConfig load_run_config(const std::string& path, const std::vector<std::string>& sets);
 
 /// Seed of environment `env_id` (EnvPool convention: base seed + env id).
 inline std::uint64_t env_seed(std::uint64_t base, std::uint64_t env_id) { return base + env_id; }

@@ -8,7 +8,7 @@
 #include <fstream>
 
 #include "config/loaders.hpp"
-#include "config/run_config.hpp"
+#include "config/paths.hpp"
 #include "config/toml_reader.hpp"
 #include "control/smc.hpp"
 

@@ -8,7 +8,7 @@
 #include <filesystem>
 
 #include "config/loaders.hpp"
-#include "config/run_config.hpp"
+#include "config/paths.hpp"
 #include "config/toml_reader.hpp"
 
 namespace buckrl::eval {
@@ -16,18 +16,6 @@ namespace buckrl::eval {
 namespace fs = std::filesystem;
 using config::ConfigError;
 using config::TableReader;
-
-std::string parse_override(std::string_view text, std::pair<std::string, double>& out) {
-  const auto eq = text.find('=');
-  if (eq == std::string_view::npos || eq == 0) return "expected KEY=VALUE";
-  out.first = std::string(text.substr(0, eq));
-  const std::string value(text.substr(eq + 1));
-  char* end = nullptr;
-  out.second = std::strtod(value.c_str(), &end);
-  if (value.empty() || end != value.c_str() + value.size())
-    return fmt::format("value of {} is not a number: \"{}\"", out.first, value);
-  return {};
-}
 
 std::string scenario_dir() { return config::data_dir() + "/scenarios"; }
 

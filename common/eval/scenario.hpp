@@ -38,9 +38,6 @@ Scenario with_plant(const Scenario& s, const sim::PlantParams& p);
 /// `KEY=VALUE` overrides of [plant] keys, applied before validation.
 using Overrides = std::vector<std::pair<std::string, double>>;
 
-/// Parses "key=value" into `out`; returns the reason on failure, empty on success.
-std::string parse_override(std::string_view text, std::pair<std::string, double>& out);
-
 /// The scenario directory: $BUCKRL_DATA_DIR/scenarios if set, else the source tree's.
 std::string scenario_dir();
 /// Names of the scenarios in scenario_dir(), sorted.

@@ -112,15 +112,6 @@ TEST(Scenario, UnknownNameListsKnownOnes) {
   EXPECT_NE(e.find("paper-900w"), std::string::npos);
 }
 
-TEST(ParseOverride, SplitsKeyAndNumber) {
-  std::pair<std::string, double> o;
-  EXPECT_EQ(parse_override("vin_v=180", o), "");
-  EXPECT_EQ(o.first, "vin_v");
-  EXPECT_EQ(o.second, 180.0);
-  EXPECT_NE(parse_override("vin_v=abc", o), "");
-  EXPECT_NE(parse_override("vin_v", o), "");
-}
-
 TEST(Scenario, WithPlantSwapsThePlantAndKeepsTheEvents) {
   const Scenario s = load_scenario("vin-step");
   sim::PlantParams p;

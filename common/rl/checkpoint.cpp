@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "util/fnv1a.hpp"
+
 namespace buckrl::rl {
 
 namespace {
@@ -131,7 +133,7 @@ std::vector<std::uint8_t> read_verified(const std::string& path) {
                     version, kCheckpointVersion));
   std::uint64_t stored;
   std::memcpy(&stored, &b[b.size() - 8], 8);
-  if (fnv1a64(b.data(), b.size() - 8) != stored)
+  if (util::fnv1a64(b.data(), b.size() - 8) != stored)
     throw CheckpointError(
         fmt::format("{}: corrupt checkpoint: checksum mismatch (truncated or damaged)", path));
   return b;
@@ -151,16 +153,6 @@ CheckpointMeta parse_meta(Reader& r) {
 }
 
 }  // namespace
-
-std::uint64_t fnv1a64(const void* data, std::size_t n) {
-  const auto* p = static_cast<const std::uint8_t*>(data);
-  std::uint64_t h = 14695981039346656037ULL;  // FNV-1a 64 offset basis
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= p[i];
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
 
 void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMeta& meta,
                      const PrioritizedReplay* replay) {
@@ -206,7 +198,7 @@ void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMe
     w.array(pr.data(), n);
     w.string(replay->rng_state());
   }
-  const std::uint64_t sum = fnv1a64(w.buf().data(), w.buf().size());
+  const std::uint64_t sum = util::fnv1a64(w.buf().data(), w.buf().size());
   w.put(sum);
 
   const std::string tmp = path + ".tmp";

@@ -50,7 +50,4 @@ CheckpointMeta read_checkpoint_meta(const std::string& path);
 /// path and the reason (CheckpointError); on failure `dqn` and `replay` are unchanged.
 CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedReplay* replay);
 
-/// FNV-1a 64-bit, exposed for tests.
-std::uint64_t fnv1a64(const void* data, std::size_t n);
-
 }  // namespace buckrl::rl

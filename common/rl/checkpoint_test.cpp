@@ -148,10 +148,5 @@ TEST(Checkpoint, FailedSaveLeavesThePreviousFileIntact) {
   EXPECT_EQ(slurp(path), before);
 }
 
-TEST(Checkpoint, Fnv1aKnownValue) {
-  EXPECT_EQ(fnv1a64("", 0), 0xcbf29ce484222325ULL);
-  EXPECT_EQ(fnv1a64("a", 1), 0xaf63dc4c8601ec8cULL);
-}
-
 }  // namespace
 }  // namespace buckrl::rl

@@ -1,0 +1,18 @@
+#pragma once
+/// Where buckrl's data lives: scenarios, configs and controller files. Thread-safe; reads the
+/// environment on every call.
+
+#include <string>
+#include <vector>
+
+namespace buckrl::config {
+
+/// The data directory (scenarios/, configs/, controllers/): $BUCKRL_DATA_DIR if set, else the
+/// source tree's deploy/ folder as configured at build time.
+std::string data_dir();
+/// The default run configuration: data_dir()/configs/default.toml.
+std::string default_config_path();
+/// The names (file stems) of the .toml files in `dir`, sorted; none if `dir` is unreadable.
+std::vector<std::string> toml_names(const std::string& dir);
+
+}  // namespace buckrl::config
