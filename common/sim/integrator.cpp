@@ -79,6 +79,17 @@ int sundials_root(sunrealtype /*t*/, N_Vector y, sunrealtype* g, void* user) {
   return 0;
 }
 
+/// CVODE and ARKODE's ERKStep take the same arguments in the calls a segment needs, so one
+/// loop (advance) drives both through this table.
+struct SundialsApi {
+  const char* name;
+  int (*root_init)(void* mem, int nroots, CVRootFn g);
+  int (*restart)(void* mem, sunrealtype t0, N_Vector y0);  // then set_stop_time, always
+  int (*set_stop_time)(void* mem, sunrealtype t_stop);
+  int (*evolve)(void* mem, sunrealtype t_out, N_Vector y, sunrealtype* t_ret, int task);
+  int normal_task, tstop_return, root_return;
+};
+
 /// RAII over the SUNDIALS context and a 2-vector; base of both SUNDIALS integrators.
 class SundialsBase : public Integrator {
  protected:
@@ -107,19 +118,66 @@ class SundialsBase : public Integrator {
     N_VGetArrayPointer(atol_)[1] = o.atol_vo_v;
   }
 
+  explicit SundialsBase(const SundialsApi& api) : SundialsBase() { api_ = &api; }
+
+  AdvanceStatus advance(const PlantParams& p, const SegmentInput& u, double duration_s,
+                        PlantState& x) final {
+    data_.p = &p;
+    data_.u = &u;
+    const bool diode = p.topology == Topology::kDiode;
+    if (diode != roots_on_) {
+      if (const int flag = api_->root_init(mem_, diode ? 1 : 0, diode ? sundials_root : nullptr);
+          flag < 0)
+        return {false, fmt::format("{} root setup failed with flag {}", api_->name, flag)};
+      roots_on_ = diode;
+    }
+    double t = 0.0;
+    while (t < duration_s) {
+      detail::settle_conduction_mode(p, u, x);
+      data_.dcm = x.dcm;
+      load(x);
+      // After a restart CVODE keeps a stale stop time and ERKStep none: set it every time.
+      int flag = api_->restart(mem_, t, y_);
+      if (flag >= 0) flag = api_->set_stop_time(mem_, duration_s);
+      if (flag < 0) return {false, fmt::format("{} restart failed with flag {}", api_->name, flag)};
+      sunrealtype t_reached = t;
+      flag = api_->evolve(mem_, duration_s, y_, &t_reached, api_->normal_task);
+      if (flag < 0)
+        return {false, fmt::format("{} failed at t={} s with flag {}", api_->name, t, flag)};
+      store(x);
+      t = (flag == api_->tstop_return || t_reached >= duration_s) ? duration_s : t_reached;
+      if (flag == api_->root_return) {
+        x.dcm = !x.dcm;  // crossing found: switch conduction mode
+        if (x.dcm) x.il_a = 0.0;
+      }
+    }
+    detail::settle_conduction_mode(p, u, x);
+    return {};
+  }
+
   SUNContext ctx_ = nullptr;
   N_Vector y_ = nullptr;
   N_Vector atol_ = nullptr;
   CallbackData data_;
+  void* mem_ = nullptr;  // the solver's memory, created and freed by the derived class
+  bool roots_on_ = false;
+
+ private:
+  const SundialsApi* api_ = nullptr;
 };
 
 void check_flag(int flag, const char* what) {
   if (flag < 0) throw std::runtime_error(fmt::format("{} failed with flag {}", what, flag));
 }
 
+const SundialsApi kCvodeApi{"CVODE", CVodeRootInit, CVodeReInit,     CVodeSetStopTime,
+                            CVode,   CV_NORMAL,     CV_TSTOP_RETURN, CV_ROOT_RETURN};
+const SundialsApi kErkApi{"ERKStep",     ERKStepRootInit, ERKStepReset,     ERKStepSetStopTime,
+                          ERKStepEvolve, ARK_NORMAL,      ARK_TSTOP_RETURN, ARK_ROOT_RETURN};
+
 class CvodeIntegrator final : public SundialsBase {
  public:
-  explicit CvodeIntegrator(const IntegratorOptions& o) {
+  explicit CvodeIntegrator(const IntegratorOptions& o) : SundialsBase(kCvodeApi) {
     mem_ = CVodeCreate(CV_ADAMS, ctx_);
     if (mem_ == nullptr) throw std::runtime_error("CVodeCreate failed");
     load(PlantState{});
@@ -138,48 +196,13 @@ class CvodeIntegrator final : public SundialsBase {
   }
   IntegratorKind kind() const override { return IntegratorKind::kCvode; }
 
-  AdvanceStatus advance(const PlantParams& p, const SegmentInput& u, double duration_s,
-                        PlantState& x) override {
-    data_.p = &p;
-    data_.u = &u;
-    const bool diode = p.topology == Topology::kDiode;
-    if (diode != roots_on_) {
-      check_flag(CVodeRootInit(mem_, diode ? 1 : 0, diode ? sundials_root : nullptr),
-                 "CVodeRootInit");
-      roots_on_ = diode;
-    }
-    double t = 0.0;
-    while (t < duration_s) {
-      detail::settle_conduction_mode(p, u, x);
-      data_.dcm = x.dcm;
-      load(x);
-      // ReInit keeps a stale stop time, so the stop time is set after it every time.
-      int flag = CVodeReInit(mem_, t, y_);
-      if (flag >= 0) flag = CVodeSetStopTime(mem_, duration_s);
-      if (flag < 0) return {false, fmt::format("CVODE restart failed with flag {}", flag)};
-      double t_reached = t;
-      flag = CVode(mem_, duration_s, y_, &t_reached, CV_NORMAL);
-      if (flag < 0) return {false, fmt::format("CVODE failed at t={} s with flag {}", t, flag)};
-      store(x);
-      t = (flag == CV_TSTOP_RETURN || t_reached >= duration_s) ? duration_s : t_reached;
-      if (flag == CV_ROOT_RETURN) {
-        x.dcm = !x.dcm;  // crossing found: switch conduction mode
-        if (x.dcm) x.il_a = 0.0;
-      }
-    }
-    detail::settle_conduction_mode(p, u, x);
-    return {};
-  }
-
  private:
-  void* mem_ = nullptr;
   SUNNonlinearSolver nls_ = nullptr;
-  bool roots_on_ = false;
 };
 
 class ErkIntegrator final : public SundialsBase {
  public:
-  explicit ErkIntegrator(const IntegratorOptions& o) {
+  explicit ErkIntegrator(const IntegratorOptions& o) : SundialsBase(kErkApi) {
     load(PlantState{});
     mem_ = ERKStepCreate(sundials_rhs, 0.0, y_, ctx_);
     if (mem_ == nullptr) throw std::runtime_error("ERKStepCreate failed");
@@ -190,43 +213,6 @@ class ErkIntegrator final : public SundialsBase {
   }
   ~ErkIntegrator() override { ERKStepFree(&mem_); }
   IntegratorKind kind() const override { return IntegratorKind::kErk; }
-
-  AdvanceStatus advance(const PlantParams& p, const SegmentInput& u, double duration_s,
-                        PlantState& x) override {
-    data_.p = &p;
-    data_.u = &u;
-    const bool diode = p.topology == Topology::kDiode;
-    if (diode != roots_on_) {
-      check_flag(ERKStepRootInit(mem_, diode ? 1 : 0, diode ? sundials_root : nullptr),
-                 "ERKStepRootInit");
-      roots_on_ = diode;
-    }
-    double t = 0.0;
-    while (t < duration_s) {
-      detail::settle_conduction_mode(p, u, x);
-      data_.dcm = x.dcm;
-      load(x);
-      // ERKStepReset clears the stop time: set it afterwards.
-      int flag = ERKStepReset(mem_, t, y_);
-      if (flag >= 0) flag = ERKStepSetStopTime(mem_, duration_s);
-      if (flag < 0) return {false, fmt::format("ERKStep restart failed with flag {}", flag)};
-      double t_reached = t;
-      flag = ERKStepEvolve(mem_, duration_s, y_, &t_reached, ARK_NORMAL);
-      if (flag < 0) return {false, fmt::format("ERKStep failed at t={} s with flag {}", t, flag)};
-      store(x);
-      t = (flag == ARK_TSTOP_RETURN || t_reached >= duration_s) ? duration_s : t_reached;
-      if (flag == ARK_ROOT_RETURN) {
-        x.dcm = !x.dcm;
-        if (x.dcm) x.il_a = 0.0;
-      }
-    }
-    detail::settle_conduction_mode(p, u, x);
-    return {};
-  }
-
- private:
-  void* mem_ = nullptr;
-  bool roots_on_ = false;
 };
 
 class Rk4Integrator final : public Integrator {
