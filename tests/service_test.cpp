@@ -136,6 +136,23 @@ struct Observer {
   }
 };
 
+/// The learner's own totals, from its final line ("buckrl-learner: stopped: N transitions in,
+/// U updates, R rejected, D dropped, ..."); every field -1 when the line is missing.
+struct LearnerTotals {
+  long long transitions = -1, updates = -1, rejected = -1, dropped = -1;
+};
+LearnerTotals learner_totals(const std::string& log) {
+  LearnerTotals t;
+  const auto at = log.rfind("buckrl-learner: stopped: ");
+  if (at == std::string::npos) return t;
+  if (std::sscanf(log.c_str() + at,
+                  "buckrl-learner: stopped: %lld transitions in, %lld updates, %lld rejected, "
+                  "%lld dropped",
+                  &t.transitions, &t.updates, &t.rejected, &t.dropped) != 4)
+    return LearnerTotals{};
+  return t;
+}
+
 TEST(Service, LearnerAndTwoActorsTrainAndTheEvaluationImproves) {
   const std::string run = unique("learn");
   const fs::path dir = temp("learn");
@@ -149,7 +166,9 @@ TEST(Service, LearnerAndTwoActorsTrainAndTheEvaluationImproves) {
   const std::string log = learner.log();
   EXPECT_NE(log.find("actor 0 on"), std::string::npos) << log;
   EXPECT_NE(log.find("actor 1 on"), std::string::npos) << log;
-  EXPECT_NE(log.find(" 0 rejected"), std::string::npos) << log;
+  const LearnerTotals totals = learner_totals(log);
+  EXPECT_EQ(totals.rejected, 0) << log;
+  EXPECT_GE(totals.transitions, 1'500'000) << log;
   for (const char* f :
        {"config.toml", "policy.ckpt", "best.ckpt", "curves.csv", "curves.png", "validation.csv"})
     EXPECT_TRUE(fs::exists(dir / f)) << f;
@@ -414,8 +433,7 @@ TEST_F(TwoHosts, LearnerAndActorsInSeparateNamespacesTrainOverUnicast) {
   const std::string log = learner.log();
   EXPECT_NE(log.find("actor 0 on"), std::string::npos) << log;
   EXPECT_NE(log.find("actor 1 on"), std::string::npos) << log;
-  EXPECT_NE(log.find("stopped: 2"), std::string::npos)
-      << log;  // 200 000+ transitions crossed the veth
+  EXPECT_GE(learner_totals(log).transitions, 200'000) << log;  // all crossed the veth
 }
 
 }  // namespace

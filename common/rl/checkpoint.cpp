@@ -114,8 +114,8 @@ Architecture get_arch(Reader& r) {
   return a;
 }
 
-/// Reads and verifies the whole file; returns the bytes and the reader positioned after the
-/// fixed header.
+/// Reads the whole file and verifies its length, magic, version and checksum; returns the
+/// bytes (parse_meta reads on from the start).
 std::vector<std::uint8_t> read_verified(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw CheckpointError(fmt::format("{}: cannot open checkpoint", path));

@@ -1,12 +1,14 @@
 #pragma once
 /// Versioned binary checkpoints of a DQN run.
 ///
-/// Layout (little-endian): magic "BUCKRLCK", u32 format version, u32 header bytes, header
-/// (architecture, counters, flags), the resolved config as text, online and target parameters,
-/// Adam moments, optionally the replay buffer, then a FNV-1a 64-bit checksum of all preceding
-/// bytes. Written to "PATH.tmp", flushed and renamed over PATH, so a crash never leaves a
-/// half-written checkpoint under the real name. Loading checks magic, version, length,
-/// checksum and architecture before touching anything, and reports which failed.
+/// Layout (little-endian): magic "BUCKRLCK", u32 format version; the architecture (u32 kind,
+/// i32 obs_dim, num_actions, action_dim, u32 hidden count, i32 per hidden layer); u64 updates,
+/// target version and env steps; u32 replay flag; the resolved config as text (u64 length,
+/// bytes); online and target parameters, Adam moments (each u64 count, floats); optionally the
+/// replay buffer; then a FNV-1a 64-bit checksum of all preceding bytes. Written to "PATH.tmp",
+/// flushed and renamed over PATH, so a crash never leaves a half-written checkpoint under the real
+/// name. Loading checks magic, version, length, checksum and architecture before touching anything,
+/// and reports which failed.
 
 #include <cstdint>
 #include <stdexcept>

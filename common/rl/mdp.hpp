@@ -118,7 +118,7 @@ struct ActionConfig {
   /// Pulse skipping: a period that starts with iL at or above this (A) gets duty 0, whatever
   /// the action; the hardware current limit every converter has. 0 = none (the paper).
   double current_limit_a = 0.0;
-  /// The default grid: see action_space.cpp.
+  /// The paper's carrier grid (9 levels x 2 amplitudes; the duties it gives: mdp.cpp).
   static ActionConfig paper_carrier();
   static ActionConfig authors_duties();  ///< 0.44:0.01:0.55
 };

@@ -120,8 +120,6 @@ TEST(ConverterEnv, DeterministicTruncatesAndTerminates) {
 
   // Full duty from Vref overshoots past 150 V: terminated with the penalty.
   RewardConfig r;
-  ConverterEnv c(e, {}, r, actions, {}, {}, 100.0, 1);
-  c.reset_all();
   ActionConfig full;
   full.mode = ActionConfig::Mode::kDuty;
   full.duties = {0.0, 1.0};

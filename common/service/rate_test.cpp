@@ -23,8 +23,12 @@ TEST(RateLimiter, PaysExactlyTheRatioAfterWarmUpAndNeverMore) {
     }
   }
   EXPECT_EQ(updates, 100 * 256 / 16);
-  EXPECT_LT(r.owed(), 1.0);
-  EXPECT_GE(r.owed(), 0.0);
+  EXPECT_NEAR(r.owed(), 0.0, 1e-9);  // 25 600 inserts bought 1 600 updates, all taken
+  r.inserted(8, size + 8);           // half an update's worth: owed, not yet payable
+  EXPECT_NEAR(r.owed(), 0.5, 1e-9);
+  EXPECT_FALSE(r.can_update(size + 8));
+  r.inserted(8, size + 16);
+  EXPECT_TRUE(r.can_update(size + 16));
 }
 
 TEST(RateLimiter, DebtIsCappedAtTheBufferSoAStalledLearnerDoesNotRunAhead) {

@@ -11,8 +11,8 @@
 
 #include <Eigen/Core>
 
+#include "sim/fidelity.hpp"
 #include "sim/plant.hpp"
-#include "sim/simulator.hpp"
 
 namespace buckrl::sim {
 

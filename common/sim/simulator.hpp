@@ -5,18 +5,12 @@
 #include <memory>
 #include <string_view>
 
+#include "sim/fidelity.hpp"
 #include "sim/integrator.hpp"
 #include "sim/plant.hpp"
 #include "sim/schedule.hpp"
 
 namespace buckrl::sim {
-
-enum class Fidelity {
-  kSwitched,  ///< The switch is on for d T from each period start (trailing-edge carrier PWM).
-  kAveraged,  ///< mu = d over the period (state-space averaged model).
-};
-bool parse_fidelity(std::string_view text, Fidelity& out);
-std::string_view to_string(Fidelity f);
 
 struct SimulatorOptions {
   Fidelity fidelity = Fidelity::kSwitched;

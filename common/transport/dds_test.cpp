@@ -64,9 +64,14 @@ TEST(Dds, WriterToReaderAcrossTwoParticipantsAndPartitionsSeparate) {
     });
   }
   EXPECT_EQ(got, 1234u);
+  // The other partition's reader waits as long as the matching one needed and more: a
+  // sample that does not come in 500 ms after the first one arrived is not coming.
   int seen_by_other = 0;
-  other->take(
-      4, [&](const buckrl_msg_LearnerStats&, const SampleMeta& m) { seen_by_other += m.valid; });
+  for (int i = 0; i < 5; ++i) {
+    other->wait(100ms);
+    other->take(
+        4, [&](const buckrl_msg_LearnerStats&, const SampleMeta& m) { seen_by_other += m.valid; });
+  }
   EXPECT_EQ(seen_by_other, 0);
   EXPECT_GE(r->status().matched_writers, 1u);
 }

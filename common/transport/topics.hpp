@@ -1,14 +1,18 @@
 #pragma once
 /// buckrl's DDS topics: names, types and the QoS chosen for each, and the run partition.
 ///
-/// | topic | type | QoS (writer and reader) | why |
-/// | buckrl_weights | Weights | reliable, transient-local, keep-last 1 | late joiners get the
-/// newest | | buckrl_transitions | TransitionBatch | reliable, keep-last 256 per actor, volatile |
-/// an actor never blocks on a slow learner: the oldest unsent batch is dropped, visible as a gap in
-/// `seq` | | buckrl_actor_stats | ActorStats | reliable, keep-last 1 per actor, automatic
-/// liveliness 1 s | a dead actor is reported about 1 s after it dies | | buckrl_learner_stats |
-/// LearnerStats | reliable, keep-last 1, liveliness 1 s | | | buckrl_eval | EvalResult | reliable,
-/// transient-local, keep-last 8 | the last evaluations for late monitors |
+/// Topic, type: QoS (the same on writer and reader); why.
+/// - buckrl_weights, Weights: reliable, transient-local, keep-last 1;
+///   late joiners get the newest.
+/// - buckrl_transitions, TransitionBatch: reliable, volatile, keep-last 256 per actor;
+///   an actor never blocks on a slow learner: the oldest unsent batch is dropped, visible as
+///   a gap in `seq`.
+/// - buckrl_actor_stats, ActorStats: reliable, keep-last 1 per actor, automatic liveliness 1 s;
+///   a dead actor is reported about 1 s after it dies.
+/// - buckrl_learner_stats, LearnerStats: reliable, keep-last 1, liveliness 1 s;
+///   the same for the learner.
+/// - buckrl_eval, EvalResult: reliable, transient-local, keep-last 8;
+///   the last evaluations for late monitors.
 ///
 /// Every publisher and subscriber carries the partition "buckrl.RUN_ID": runs with different
 /// run ids never exchange data even on one domain (each sample's run_id is checked too).
