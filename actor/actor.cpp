@@ -6,17 +6,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <deque>
-#include <functional>
-#include <random>
 #include <thread>
 
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
+#include "rl/collector.hpp"
 #include "rl/converter_env.hpp"
 #include "rl/critic.hpp"
-#include "rl/nstep.hpp"
-#include "config/run_config.hpp"
 #include "service/rate.hpp"
 #include "service/wire.hpp"
 #include "transport/topics.hpp"
@@ -53,11 +49,7 @@ int run_actor(const ActorOptions& o) {
   rl::ConverterEnv env(c.env, c.observation, c.reward, actions, c.plant, c.randomize, c.vref_v,
                        seed);
   const int n_env = env.num_envs(), dim = env.obs_dim();
-  std::vector<rl::NStepAccumulator> nstep;
-  for (int i = 0; i < n_env; ++i) nstep.emplace_back(c.dqn.n_step, c.dqn.gamma, dim);
-  std::mt19937_64 rng(seed ^ 0x5bd1e995ULL);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::uniform_int_distribution<int> any(0, actions.size() - 1);
+  rl::ExperienceCollector collector(env, c.dqn.n_step, c.dqn.gamma, seed ^ 0x5bd1e995ULL);
 
   transport::Participant pp(o.service.domain, o.service.net,
                             fmt::format("buckrl-actor-{}", o.actor_index));
@@ -81,17 +73,11 @@ int run_actor(const ActorOptions& o) {
 
   service::BatchBuilder builder(dim, static_cast<std::size_t>(o.batch_transitions));
   buckrl_msg_TransitionBatch msg{};
-  std::uint64_t seq = 0, version = 0, learner_version = 0, env_steps = 0, episodes = 0;
+  std::uint64_t seq = 0, version = 0, learner_version = 0;
   std::uint64_t sent = 0, failures = 0, rejected_weights = 0;
-  std::deque<double> returns;
   const std::string host = service::host_name();
 
-  env.reset_all();
-  Eigen::MatrixXf prev(dim, n_env);
-  rl::Matrix q_next, q_prev, q_one;
-  std::vector<std::int32_t> act(n_env);
-  std::vector<rl::EpisodeEnd> ended;
-  ended.reserve(n_env);
+  std::vector<float> priority;
   std::vector<std::uint16_t> lane_plant(n_env);
   for (int i = 0; i < n_env; ++i) lane_plant[i] = builder.add_plant(env.plant(i));
 
@@ -116,12 +102,10 @@ int run_actor(const ActorOptions& o) {
     service::copy_string(s.run_id, sizeof s.run_id, o.service.run_id);
     service::copy_string(s.host, sizeof s.host, host);
     s.pid = static_cast<int32_t>(::getpid());
-    s.env_steps = env_steps;
-    s.episodes = episodes;
+    s.env_steps = collector.env_steps();
+    s.episodes = collector.episodes();
     s.env_steps_per_s = sps;
-    double mr = 0;
-    for (double r : returns) mr += r;
-    s.mean_return = returns.empty() ? 0.0 : mr / returns.size();
+    s.mean_return = collector.mean_return();
     s.epsilon = epsilon;
     s.weights_version = version;
     s.staleness = static_cast<int64_t>(learner_version) - static_cast<int64_t>(version);
@@ -138,21 +122,6 @@ int run_actor(const ActorOptions& o) {
       ++failures;  // reliable writer timed out: the batch is dropped, counted, never retried
     builder.clear();
     for (int i = 0; i < n_env; ++i) lane_plant[i] = builder.add_plant(env.plant(i));
-  };
-
-  // Per-step scratch for the initial priority |Q(s,a) - (r + discount max Q(s'))|.
-  // One emitter for every lane (no allocation per step); the lane it serves is set before use.
-  int emit_lane = 0;
-  bool emit_term = false, emit_trunc = false;
-  const std::function<void(const rl::NStepTransition&)> emit = [&](const rl::NStepTransition& t) {
-    const Eigen::Map<const rl::Matrix> s(t.obs, dim, 1), s2(t.next_obs, dim, 1);
-    online->q_all(s, q_one);
-    target->q_all(s2, q_next);
-    const float y = t.reward + t.discount * q_next.col(0).maxCoeff();
-    const float p = std::abs(q_one(t.action, 0) - y);
-    builder.add(t, std::isfinite(p) ? p : 0.0f, emit_term && t.discount == 0.0f, emit_trunc,
-                lane_plant[emit_lane]);
-    if (builder.full()) flush();
   };
 
   if (!o.quiet)
@@ -176,42 +145,28 @@ int run_actor(const ActorOptions& o) {
   std::uint64_t steps_at_stats = 0;
   const auto throttle_epoch = Clock::now();
   while (!service::stop_flag().load()) {
-    if (o.max_env_steps && env_steps >= o.max_env_steps) break;
+    if (o.max_env_steps && collector.env_steps() >= o.max_env_steps) break;
     poll_weights();
     poll_learner();
     const double sleep_s = throttle.charge(
         std::chrono::duration<double>(Clock::now() - throttle_epoch).count(), n_env);
     if (sleep_s > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
-    prev = env.last().obs;
-    online->q_all(prev, q_prev);
-    for (int i = 0; i < n_env; ++i) {
-      Eigen::Index a;
-      q_prev.col(i).maxCoeff(&a);
-      act[i] = unit(rng) < epsilon ? any(rng) : static_cast<std::int32_t>(a);
+    const rl::CollectedStep& got = collector.step(*online, epsilon);
+    // Initial priorities |Q(s,a) - (r + discount max Q_target(s'))|, batched over the step.
+    collector.initial_priorities(*online, *target, priority);
+    for (int k = 0; k < got.size; ++k) {
+      builder.add(got.view(k), priority[k], got.terminated[k], got.truncated[k],
+                  lane_plant[got.lane[k]]);
+      if (builder.full()) flush();
     }
-    ended.clear();
-    env.step(act, &ended);
-    const rl::EnvStep& st = env.last();
-    for (int i = 0; i < n_env; ++i) {
-      emit_lane = i;
-      emit_term = st.terminated[i];
-      emit_trunc = st.truncated[i];
-      nstep[i].add(prev.col(i).data(), act[i], st.reward[i], st.final_obs.col(i).data(),
-                   st.terminated[i], st.truncated[i], emit);
-    }
-    for (const auto& e : ended) {
+    for (const auto& e : collector.ended())
       lane_plant[e.lane] = builder.add_plant(env.plant(e.lane));  // the lane's new episode
-      returns.push_back(e.return_sum);
-      if (returns.size() > 100) returns.pop_front();
-      ++episodes;
-    }
-    env_steps += n_env;
     const auto now = Clock::now();
     const double dt = std::chrono::duration<double>(now - last_stats).count();
     if (dt >= o.stats_period_s) {
-      publish_stats((env_steps - steps_at_stats) / dt);
+      publish_stats((collector.env_steps() - steps_at_stats) / dt);
       last_stats = now;
-      steps_at_stats = env_steps;
+      steps_at_stats = collector.env_steps();
     }
   }
   flush();
@@ -219,7 +174,7 @@ int run_actor(const ActorOptions& o) {
   if (!o.quiet)
     fmt::print(stderr,
                "buckrl-actor {}: stopped after {} env steps, {} batches sent, {} dropped at send\n",
-               o.actor_index, env_steps, sent, failures);
+               o.actor_index, collector.env_steps(), sent, failures);
   return 0;
 }
 

@@ -14,8 +14,8 @@
 #include <thread>
 
 #include "buckrl.h"
-#include "config/toml_reader.hpp"
 #include "config/run_config.hpp"
+#include "config/toml_reader.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
 

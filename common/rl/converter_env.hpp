@@ -55,6 +55,7 @@ class ConverterEnv {
 
   int num_envs() const { return env_.num_envs; }
   int obs_dim() const { return obs_dim_; }
+  const ActionSpace& actions() const { return actions_; }
   double agent_dt_s() const { return env_.periods_per_step * sim_.period_s(); }
   const EnvStep& last() const { return out_; }
   /// Resets every lane; fills last().obs.

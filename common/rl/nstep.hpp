@@ -9,7 +9,7 @@
 /// thread-safe.
 
 #include <cstdint>
-#include <functional>
+#include <cstring>
 #include <vector>
 
 namespace buckrl::rl {
@@ -20,22 +20,37 @@ struct NStepTransition {
   float reward;
   float discount;
   const float* next_obs;
+  bool terminated;  ///< the episode terminated inside the window (discount is then 0)
+  bool truncated;   ///< the episode was cut by its time limit at the window's end
 };
 
 class NStepAccumulator {
  public:
   NStepAccumulator(int n, double gamma, int obs_dim);
 
-  /// Adds one step; calls `emit` for every transition that is complete.
+  /// Adds one step; calls `emit(const NStepTransition&)` for every transition that is complete
+  /// (the pointers are valid during the call only).
+  template <class Emit>
   void add(const float* obs, std::int32_t action, float reward, const float* next_obs,
-           bool terminated, bool truncated,
-           const std::function<void(const NStepTransition&)>& emit);
+           bool terminated, bool truncated, Emit&& emit) {
+    const int slot = (head_ + count_) % n_;
+    std::memcpy(&obs_[static_cast<std::size_t>(slot) * dim_], obs, sizeof(float) * dim_);
+    action_[slot] = action;
+    reward_[slot] = reward;
+    ++count_;
+    if (terminated || truncated) {
+      while (count_ > 0) emit(front(next_obs, terminated, truncated));
+      head_ = 0;
+      return;
+    }
+    if (count_ == n_) emit(front(next_obs, false, false));
+  }
   /// Drops pending steps (e.g. after an actor restart).
   void clear() { count_ = 0; }
 
  private:
-  void emit_front(const float* bootstrap_obs, bool terminal,
-                  const std::function<void(const NStepTransition&)>& emit);
+  /// The oldest pending step's transition, bootstrapping from `bootstrap_obs`; pops it.
+  NStepTransition front(const float* bootstrap_obs, bool terminal, bool truncated);
 
   int n_;
   double gamma_;

@@ -10,6 +10,7 @@ namespace {
 struct Out {
   float obs, reward, discount, next;
   std::int32_t action;
+  bool terminated, truncated;
 };
 
 // Feeds a hand-made trajectory: observation k is the float k, reward k is 1, 2, 4, 8, ...
@@ -22,10 +23,24 @@ std::vector<Out> run(int n, double gamma, int steps, bool terminate, bool trunca
     const bool last = k == steps - 1;
     acc.add(&obs[k], k, float(1 << k), &obs[k + 1], last && terminate, last && truncate,
             [&](const NStepTransition& t) {
-              out.push_back({t.obs[0], t.reward, t.discount, t.next_obs[0], t.action});
+              out.push_back({t.obs[0], t.reward, t.discount, t.next_obs[0], t.action, t.terminated,
+                             t.truncated});
             });
   }
   return out;
+}
+
+// The flags say why a window ended: only the windows flushed at the episode's end carry them.
+TEST(NStep, FlagsMarkTheWindowsFlushedAtTheEnd) {
+  for (bool terminate : {true, false}) {
+    const auto out = run(3, 0.5, 5, terminate, !terminate);
+    ASSERT_EQ(out.size(), 5u);
+    for (std::size_t k = 0; k < out.size(); ++k) {
+      const bool flushed = k >= 2;  // steps 2, 3, 4 were pending when the episode ended
+      EXPECT_EQ(out[k].terminated, flushed && terminate) << k;
+      EXPECT_EQ(out[k].truncated, flushed && !terminate) << k;
+    }
+  }
 }
 
 TEST(NStep, ThreeStepReturnsWithTermination) {

@@ -86,10 +86,10 @@ std::uint16_t BatchBuilder::add_plant(const sim::PlantDraw& d) {
   return static_cast<std::uint16_t>(plants_.size() - 1);
 }
 
-void BatchBuilder::add(const rl::NStepTransition& t, float priority, bool terminated,
-                       bool truncated, std::uint16_t plant_slot) {
-  obs_.insert(obs_.end(), t.obs, t.obs + dim_);
-  next_.insert(next_.end(), t.next_obs, t.next_obs + dim_);
+void BatchBuilder::add(const rl::TransitionView& t, float priority, bool terminated, bool truncated,
+                       std::uint16_t plant_slot) {
+  obs_.insert(obs_.end(), t.obs.begin(), t.obs.begin() + dim_);
+  next_.insert(next_.end(), t.next_obs.begin(), t.next_obs.begin() + dim_);
   action_.push_back(t.action);
   reward_.push_back(t.reward);
   discount_.push_back(t.discount);

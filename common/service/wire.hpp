@@ -11,7 +11,6 @@
 #include "buckrl.h"
 #include "rl/critic.hpp"
 #include "rl/dqn.hpp"
-#include "rl/nstep.hpp"
 #include "rl/replay.hpp"
 #include "sim/plant_sampler.hpp"
 
@@ -31,7 +30,7 @@ class BatchBuilder {
   bool full() const { return size() >= capacity_; }
   void clear();
   /// `plant_slot` indexes plants added with add_plant.
-  void add(const rl::NStepTransition& t, float priority, bool terminated, bool truncated,
+  void add(const rl::TransitionView& t, float priority, bool terminated, bool truncated,
            std::uint16_t plant_slot);
   std::uint16_t add_plant(const sim::PlantDraw& d);
   void view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id, const std::string& run_id,

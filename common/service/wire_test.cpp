@@ -19,7 +19,7 @@ struct Fixture {
     d.p_cpl_w = 450.0;
     const auto slot = builder.add_plant(d);
     for (int i = 0; i < 4; ++i)
-      builder.add({o.data(), i % 3, 0.5f * i, 0.81f, x.data()}, 0.25f, false, i == 3, slot);
+      builder.add({o, i % 3, 0.5f * i, 0.81f, x}, 0.25f, false, i == 3, slot);
     builder.view(msg, 7, "run-a", kMdp, 42, 9);
   }
 };

@@ -15,6 +15,7 @@
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
 #include "rl/checkpoint.hpp"
+#include "rl/collector.hpp"
 #include "rl/converter_env.hpp"
 #include "rl/dqn.hpp"
 #include "rl/nstep.hpp"
@@ -105,12 +106,7 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   }
   rl::ConverterEnv env(c.env, c.observation, c.reward, actions, c.plant, c.randomize, c.vref_v,
                        c.seed + (env_steps > 0 ? env_steps : 0));
-  const int n_env = env.num_envs(), dim = env.obs_dim();
-  std::vector<rl::NStepAccumulator> nstep;
-  for (int i = 0; i < n_env; ++i) nstep.emplace_back(c.dqn.n_step, c.dqn.gamma, dim);
-  std::mt19937_64 rng(c.seed ^ 0xabcdefULL);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::uniform_int_distribution<int> any_action(0, actions.size() - 1);
+  rl::ExperienceCollector collector(env, c.dqn.n_step, c.dqn.gamma, c.seed ^ 0xabcdefULL);
 
   const fs::path ckpt = run / "policy.ckpt";
   auto save = [&] {
@@ -124,17 +120,12 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   std::ofstream curves(run / "curves.csv");
   curves << kCurvesHeader << "\n";
 
-  env.reset_all();
-  Eigen::MatrixXf prev_obs(dim, n_env);
-  std::vector<std::int32_t> act(n_env), greedy;
-  std::vector<rl::EpisodeEnd> ended;
-  ended.reserve(n_env);
-  std::deque<double> recent_returns;
   rl::Batch batch;
   rl::Vector td;
   double owed = 0.0, loss_sum = 0.0, q_sum = 0.0, gn_sum = 0.0;
   long loss_n = 0;
-  std::uint64_t episodes = 0, last_log = env_steps, last_ckpt_update = dqn.updates();
+  const std::uint64_t resumed_steps = env_steps;
+  std::uint64_t last_log = env_steps, last_ckpt_update = dqn.updates();
   double last_log_t = 0.0;
   std::uint64_t last_log_updates = dqn.updates();
   TrainSummary sum;
@@ -144,36 +135,18 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
     const double f = std::min(1.0, static_cast<double>(env_steps) / c.train.epsilon_decay_steps);
     return c.train.epsilon_start + f * (c.train.epsilon_end - c.train.epsilon_start);
   };
-  auto emit = [&](const rl::NStepTransition& t) {
-    rl::TransitionView v{{t.obs, static_cast<std::size_t>(dim)},
-                         t.action,
-                         t.reward,
-                         t.discount,
-                         {t.next_obs, static_cast<std::size_t>(dim)}};
-    const rl::Status s = replay.insert(v);
-    if (!s.ok) throw std::runtime_error("replay insert: " + s.message);
-    owed += c.train.updates_per_insert;
-  };
 
   while (env_steps < c.train.total_env_steps) {
     if (o.stop && o.stop->load()) break;
     if (c.train.time_limit_s > 0.0 && elapsed() > c.train.time_limit_s) break;
     const double eps = epsilon();
-    prev_obs = env.last().obs;
-    dqn.greedy(prev_obs, greedy);
-    for (int i = 0; i < n_env; ++i) act[i] = unit(rng) < eps ? any_action(rng) : greedy[i];
-    ended.clear();
-    env.step(act, &ended);
-    const rl::EnvStep& s = env.last();
-    for (int i = 0; i < n_env; ++i)
-      nstep[i].add(prev_obs.col(i).data(), act[i], s.reward[i], s.final_obs.col(i).data(),
-                   s.terminated[i], s.truncated[i], emit);
-    env_steps += n_env;
-    for (const auto& e : ended) {
-      recent_returns.push_back(e.return_sum);
-      if (recent_returns.size() > 100) recent_returns.pop_front();
-      ++episodes;
+    const rl::CollectedStep& got = collector.step(dqn.online(), eps);
+    for (int k = 0; k < got.size; ++k) {
+      const rl::Status s = replay.insert(got.view(k));
+      if (!s.ok) throw std::runtime_error("replay insert: " + s.message);
+      owed += c.train.updates_per_insert;
     }
+    env_steps = resumed_steps + collector.env_steps();
     // Rate limiter: train only as much as the inserts pay for, once the replay is warm.
     while (owed >= 1.0 && replay.size() >= std::max<std::uint64_t>(c.train.min_replay, 1)) {
       owed -= 1.0;
@@ -200,15 +173,13 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
     if (env_steps - last_log >= c.train.log_every_steps || env_steps >= c.train.total_env_steps) {
       const double now = elapsed();
       const double dt = std::max(now - last_log_t, 1e-9);
-      double mean_ret = 0.0;
-      for (double r : recent_returns) mean_ret += r;
-      if (!recent_returns.empty()) mean_ret /= static_cast<double>(recent_returns.size());
+      const double mean_ret = collector.mean_return();
       const double sps = (env_steps - last_log) / dt;
       const double ups = (dqn.updates() - last_log_updates) / dt;
       const double loss = loss_n ? loss_sum / loss_n : 0.0, mq = loss_n ? q_sum / loss_n : 0.0;
       curves << fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},{:.6g}\n",
-                            env_steps, dqn.updates(), now, sps, ups, loss, mq, episodes, mean_ret,
-                            eps, replay.size(), loss_n ? gn_sum / loss_n : 0.0);
+                            env_steps, dqn.updates(), now, sps, ups, loss, mq, collector.episodes(),
+                            mean_ret, eps, replay.size(), loss_n ? gn_sum / loss_n : 0.0);
       curves.flush();
       if (!o.quiet)
         fmt::print(
@@ -233,7 +204,7 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   sum.wall_s = elapsed();
   sum.env_steps_per_s = env_steps / std::max(sum.wall_s, 1e-9);
   sum.updates_per_s = dqn.updates() / std::max(sum.wall_s, 1e-9);
-  sum.episodes = episodes;
+  sum.episodes = collector.episodes();
   sum.checkpoint = ckpt.string();
   sum.best_checkpoint = selector.has_best() ? selector.best_path() : ckpt.string();
   sum.best_validation_score = selector.best_score();

@@ -42,7 +42,7 @@ void publisher(const std::string& run, int batch, double seconds) {
   const auto plant = b.add_plant(d);
   for (int i = 0; i < batch; ++i) {
     for (int k = 0; k < kDim; ++k) o[k] = u(rng), x[k] = u(rng);
-    b.add({o.data(), i % kActions, u(rng), 0.9f, x.data()}, 0.5f, false, false, plant);
+    b.add({o, i % kActions, u(rng), 0.9f, x}, 0.5f, false, false, plant);
   }
   buckrl_msg_TransitionBatch m{};
   // Wait for the reader, then stream.
