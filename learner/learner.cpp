@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <vector>
 
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
@@ -17,10 +18,9 @@
 #include "eval/runner.hpp"
 #include "rl/checkpoint.hpp"
 #include "rl/dqn.hpp"
+#include "rl/learner_core.hpp"
 #include "rl/policy.hpp"
 #include "rl/replay.hpp"
-#include "config/run_config.hpp"
-#include "service/rate.hpp"
 #include "service/wire.hpp"
 #include "train/policy_io.hpp"
 #include "train/selector.hpp"
@@ -64,8 +64,11 @@ int run_learner(const LearnerOptions& o) {
   const rl::ActionSpace actions(c.actions);
   const rl::Architecture arch = config::architecture(c);
   const std::uint64_t mdp = config::mdp_fingerprint(c);
-  rl::Dqn dqn(c.dqn, rl::make_critic(arch, actions.features(), c.seed));
-  rl::PrioritizedReplay replay(c.replay, arch.obs_dim, c.seed + 7777);
+  rl::LearnerCoreConfig core_config = train::learner_core_config(c);
+  core_config.max_owed_updates = o.max_owed_updates;
+  rl::LearnerCore core(core_config, rl::make_critic(arch, actions.features(), c.seed));
+  rl::Dqn& dqn = core.dqn();
+  rl::PrioritizedReplay& replay = core.replay();
   std::uint64_t resumed_steps = 0;
   if (!o.resume.empty()) resumed_steps = rl::load_checkpoint(o.resume, dqn, &replay).env_steps;
 
@@ -92,11 +95,7 @@ int run_learner(const LearnerOptions& o) {
 
   std::map<std::int32_t, ActorInfo> actors;
   std::uint64_t inserted = 0, rejected = 0, dropped = 0;
-  service::RateLimiter limiter(c.train.updates_per_insert, c.train.min_replay, o.max_owed_updates);
-  double loss_sum = 0.0, q_sum = 0.0;
-  long loss_n = 0;
-  rl::Batch batch;
-  rl::Vector td;
+  const rl::RateLimiter& limiter = core.limiter();
   const auto t0 = Clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
 
@@ -123,6 +122,7 @@ int run_learner(const LearnerOptions& o) {
   std::ofstream evals(fs::path(o.run_dir) / "evals.csv");
   evals << "elapsed_s,updates,weights_version,scenario,better,tied,worse,beats_pi\n";
   bool beaten = false;
+  std::vector<char> json_buf;
   auto evaluate = [&] {
     auto policy = train::greedy_policy(c, dqn.online());
     for (std::size_t k = 0; k < paper.size(); ++k) {
@@ -135,7 +135,10 @@ int run_learner(const LearnerOptions& o) {
       e.weights_version = version;
       e.updates = dqn.updates();
       service::copy_string(e.scenario, sizeof e.scenario, sc.name);
-      e.json = const_cast<char*>(json.c_str());
+      // The IDL's unbounded string is a char*: write from an owned, writable copy.
+      json_buf.assign(json.begin(), json.end());
+      json_buf.push_back('\0');
+      e.json = json_buf.data();
       w_eval.write(e);
       const eval::Comparison cmp = eval::compare_metrics(res[0].metrics, res[1].metrics);
       evals << fmt::format("{:.1f},{},{},{},{},{},{},{}\n", elapsed(), dqn.updates(), version,
@@ -181,8 +184,9 @@ int run_learner(const LearnerOptions& o) {
     s.replay_size = replay.size();
     s.updates_per_s = dt > 0 ? (dqn.updates() - upd_at_stats) / dt : 0.0;
     s.inserts_per_s = dt > 0 ? (inserted - ins_at_stats) / dt : 0.0;
-    s.loss = loss_n ? loss_sum / loss_n : 0.0;
-    s.mean_q = loss_n ? q_sum / loss_n : 0.0;
+    const rl::UpdateMeans means = core.take_means();
+    s.loss = means.loss;
+    s.mean_q = means.mean_q;
     s.weights_version = version;
     s.rejected = rejected;
     s.dropped = dropped;
@@ -195,14 +199,12 @@ int run_learner(const LearnerOptions& o) {
     double ret = 0.0, eps = 0.0;
     for (const auto& [id, re] : actor_return_eps) ret += re.first, eps += re.second;
     const double na = std::max<double>(1.0, static_cast<double>(actor_return_eps.size()));
-    curves << fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},0\n",
-                          inserted, dqn.updates(), elapsed(), s.inserts_per_s, s.updates_per_s,
-                          s.loss, s.mean_q, actor_episodes, ret / na, eps / na, replay.size());
+    curves << train::format_curves_row({inserted, dqn.updates(), actor_episodes, replay.size(),
+                                        elapsed(), s.inserts_per_s, s.updates_per_s, means,
+                                        ret / na, eps / na});
     curves.flush();
     upd_at_stats = dqn.updates();
     ins_at_stats = inserted;
-    loss_sum = q_sum = 0.0;
-    loss_n = 0;
   };
 
   if (!o.quiet)
@@ -215,7 +217,7 @@ int run_learner(const LearnerOptions& o) {
     if (inserted >= max_inserted) break;
     if (time_limit > 0 && elapsed() > time_limit) break;
     if (!limiter.can_update(replay.size())) r_batch->wait(20ms);
-    // Every batch is taken (service::RateLimiter: a learner that paused ingest only made the
+    // Every batch is taken (rl::RateLimiter: a learner that paused ingest only made the
     // keep-last queues drop batches, a fifth of a 3 M run when this did). Ingest: validate
     // every sample before it touches the replay.
     r_batch->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
@@ -237,28 +239,21 @@ int run_learner(const LearnerOptions& o) {
       a.next_seq = b.seq + 1;
       a.acting_version = b.weights_version;
       ++a.batches;
-      const std::size_t n = service::insert_batch(b, replay);
-      inserted += n;
-      limiter.inserted(n, replay.size());
+      inserted += service::insert_batch(
+          b, [&](const rl::TransitionView& t, double p) { return core.insert(t, p); });
     });
     // Train under the rate limiter: only what the inserts paid for.
-    for (int k = 0; k < o.max_updates_per_round && limiter.can_update(replay.size()); ++k) {
-      limiter.updated();
-      replay.sample(c.train.batch_size, replay.beta(dqn.updates()), batch);
-      const rl::UpdateStats u = dqn.update(batch, td);
-      replay.update_priorities(batch.index, {td.data(), static_cast<std::size_t>(td.size())});
-      loss_sum += u.loss;
-      q_sum += u.mean_q;
-      ++loss_n;
-      if (dqn.updates() % static_cast<std::uint64_t>(o.publish_every_updates) == 0)
-        publish_weights();
+    const rl::Status trained = core.train(o.max_updates_per_round, [&](std::uint64_t updates) {
+      if (updates % static_cast<std::uint64_t>(o.publish_every_updates) == 0) publish_weights();
       selector.maybe_validate(dqn, resumed_steps + inserted);
       if (c.train.checkpoint_every_updates &&
-          dqn.updates() - last_ckpt >= c.train.checkpoint_every_updates) {
+          updates - last_ckpt >= c.train.checkpoint_every_updates) {
         save();
-        last_ckpt = dqn.updates();
+        last_ckpt = updates;
+        replay.check_and_rebuild();
       }
-    }
+    });
+    if (!trained.ok) throw std::runtime_error("buckrl-learner: " + trained.message);
     // Liveness: the stats topic's automatic liveliness tells when an actor's process is gone.
     r_astats->take(16, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
       if (m.valid) {

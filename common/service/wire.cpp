@@ -147,20 +147,6 @@ std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::strin
   return {};
 }
 
-std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, rl::PrioritizedReplay& replay) {
-  const std::size_t n = m.action._length, d = m.obs_dim;
-  std::size_t inserted = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    rl::TransitionView t{{m.obs._buffer + i * d, d},
-                         m.action._buffer[i],
-                         m.reward._buffer[i],
-                         m.discount._buffer[i],
-                         {m.next_obs._buffer + i * d, d}};
-    if (replay.insert(t, m.priority._buffer[i]).ok) ++inserted;
-  }
-  return inserted;
-}
-
 void WeightsView::view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t mdp,
                        std::uint64_t version, buckrl_msg_Weights& m) {
   copy_string(m.run_id, sizeof m.run_id, run_id);

@@ -51,8 +51,23 @@ std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::strin
                            std::uint64_t mdp, int obs_dim, int num_actions,
                            std::size_t max_count = 1 << 16);
 
-/// Inserts every transition of a validated batch; returns how many were inserted.
-std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, rl::PrioritizedReplay& replay);
+/// Offers every transition of a validated batch with its priority to `insert(const
+/// rl::TransitionView&, double priority) -> rl::Status` (rl::LearnerCore::insert, or a replay's);
+/// returns how many were accepted.
+template <class Insert>
+std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, Insert&& insert) {
+  const std::size_t n = m.action._length, d = m.obs_dim;
+  std::size_t accepted = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const rl::TransitionView t{{m.obs._buffer + i * d, d},
+                               m.action._buffer[i],
+                               m.reward._buffer[i],
+                               m.discount._buffer[i],
+                               {m.next_obs._buffer + i * d, d}};
+    if (insert(t, static_cast<double>(m.priority._buffer[i])).ok) ++accepted;
+  }
+  return accepted;
+}
 
 /// A Weights sample viewing `dqn`'s parameters.
 class WeightsView {

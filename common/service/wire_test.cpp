@@ -38,7 +38,9 @@ TEST(Wire, BuilderViewsItsBuffersAndValidates) {
   rl::ReplayConfig rc;
   rc.capacity = 16;
   rl::PrioritizedReplay replay(rc, kDim, 1);
-  EXPECT_EQ(insert_batch(f.msg, replay), 4u);
+  EXPECT_EQ(insert_batch(
+                f.msg, [&](const rl::TransitionView& t, double p) { return replay.insert(t, p); }),
+            4u);
   EXPECT_EQ(replay.row(2).reward, 1.0f);
   EXPECT_EQ(replay.row(2).next_obs[1], 0.5f);
   EXPECT_NEAR(replay.leaf_priority(0), 0.25, 1e-6);

@@ -51,6 +51,24 @@ double validation_score(const std::vector<eval::Scenario>& scenarios, control::C
   return score;
 }
 
+std::string format_curves_row(const CurvesRow& r) {
+  return fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},{:.6g}\n",
+                     r.env_steps, r.updates, r.wall_s, r.env_steps_per_s, r.updates_per_s,
+                     r.means.loss, r.means.mean_q, r.episodes, r.mean_return, r.epsilon,
+                     r.replay_size, r.means.grad_norm);
+}
+
+rl::LearnerCoreConfig learner_core_config(const config::RunConfig& c) {
+  rl::LearnerCoreConfig l;
+  l.dqn = c.dqn;
+  l.replay = c.replay;
+  l.replay_seed = c.seed + 7777;
+  l.batch_size = c.train.batch_size;
+  l.updates_per_insert = c.train.updates_per_insert;
+  l.min_replay = c.train.min_replay;
+  return l;
+}
+
 namespace {
 
 void write_text(const fs::path& p, const std::string& text) {
@@ -94,8 +112,9 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
 
   const rl::ActionSpace actions(c.actions);
   const rl::Architecture arch = config::architecture(c);
-  rl::Dqn dqn(c.dqn, rl::make_critic(arch, actions.features(), c.seed));
-  rl::PrioritizedReplay replay(c.replay, arch.obs_dim, c.seed + 7777);
+  rl::LearnerCore core(learner_core_config(c), rl::make_critic(arch, actions.features(), c.seed));
+  rl::Dqn& dqn = core.dqn();
+  rl::PrioritizedReplay& replay = core.replay();
   std::uint64_t env_steps = 0;
   if (!o.resume.empty()) {
     const rl::CheckpointMeta m = rl::load_checkpoint(o.resume, dqn, &replay);
@@ -120,10 +139,6 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   std::ofstream curves(run / "curves.csv");
   curves << kCurvesHeader << "\n";
 
-  rl::Batch batch;
-  rl::Vector td;
-  double owed = 0.0, loss_sum = 0.0, q_sum = 0.0, gn_sum = 0.0;
-  long loss_n = 0;
   const std::uint64_t resumed_steps = env_steps;
   std::uint64_t last_log = env_steps, last_ckpt_update = dqn.updates();
   double last_log_t = 0.0;
@@ -141,34 +156,21 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
     if (c.train.time_limit_s > 0.0 && elapsed() > c.train.time_limit_s) break;
     const double eps = epsilon();
     const rl::CollectedStep& got = collector.step(dqn.online(), eps);
-    for (int k = 0; k < got.size; ++k) {
-      const rl::Status s = replay.insert(got.view(k));
-      if (!s.ok) throw std::runtime_error("replay insert: " + s.message);
-      owed += c.train.updates_per_insert;
-    }
+    for (int k = 0; k < got.size; ++k)
+      if (const rl::Status s = core.insert(got.view(k)); !s.ok)
+        throw std::runtime_error("replay insert: " + s.message);
     env_steps = resumed_steps + collector.env_steps();
-    // Rate limiter: train only as much as the inserts pay for, once the replay is warm.
-    while (owed >= 1.0 && replay.size() >= std::max<std::uint64_t>(c.train.min_replay, 1)) {
-      owed -= 1.0;
-      const rl::Status st = replay.sample(c.train.batch_size, replay.beta(dqn.updates()), batch);
-      if (!st.ok) throw std::runtime_error("replay sample: " + st.message);
-      const rl::UpdateStats u = dqn.update(batch, td);
-      const rl::Status pu =
-          replay.update_priorities(batch.index, {td.data(), static_cast<std::size_t>(td.size())});
-      if (!pu.ok) throw std::runtime_error("priority update: " + pu.message);
-      loss_sum += u.loss;
-      q_sum += u.mean_q;
-      gn_sum += u.grad_norm;
-      ++loss_n;
+    // Train only as much as the inserts paid for, once the replay is warm (rl::RateLimiter).
+    const rl::Status st = core.train(std::numeric_limits<int>::max(), [&](std::uint64_t updates) {
       selector.maybe_validate(dqn, env_steps);
       if (c.train.checkpoint_every_updates > 0 &&
-          dqn.updates() - last_ckpt_update >= c.train.checkpoint_every_updates) {
+          updates - last_ckpt_update >= c.train.checkpoint_every_updates) {
         save();
-        last_ckpt_update = dqn.updates();
+        last_ckpt_update = updates;
         replay.check_and_rebuild();
       }
-    }
-    if (replay.size() < c.train.min_replay) owed = 0.0;  // no debt while warming up
+    });
+    if (!st.ok) throw std::runtime_error(st.message);
 
     if (env_steps - last_log >= c.train.log_every_steps || env_steps >= c.train.total_env_steps) {
       const double now = elapsed();
@@ -176,10 +178,10 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
       const double mean_ret = collector.mean_return();
       const double sps = (env_steps - last_log) / dt;
       const double ups = (dqn.updates() - last_log_updates) / dt;
-      const double loss = loss_n ? loss_sum / loss_n : 0.0, mq = loss_n ? q_sum / loss_n : 0.0;
-      curves << fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},{:.6g}\n",
-                            env_steps, dqn.updates(), now, sps, ups, loss, mq, collector.episodes(),
-                            mean_ret, eps, replay.size(), loss_n ? gn_sum / loss_n : 0.0);
+      const rl::UpdateMeans means = core.take_means();
+      const double loss = means.loss, mq = means.mean_q;
+      curves << format_curves_row({env_steps, dqn.updates(), collector.episodes(), replay.size(),
+                                   now, sps, ups, means, mean_ret, eps});
       curves.flush();
       if (!o.quiet)
         fmt::print(
@@ -191,8 +193,6 @@ TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
       last_log = env_steps;
       last_log_t = now;
       last_log_updates = dqn.updates();
-      loss_sum = q_sum = gn_sum = 0.0;
-      loss_n = 0;
     }
   }
   curves.close();

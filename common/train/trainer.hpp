@@ -17,6 +17,7 @@
 #include "control/controller.hpp"
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
+#include "rl/learner_core.hpp"
 
 namespace buckrl::train {
 
@@ -63,6 +64,17 @@ TrainSummary train_local(const config::RunConfig& config, const TrainOptions& op
 inline constexpr const char* kCurvesHeader =
     "env_steps,updates,wall_s,env_steps_per_s,updates_per_s,loss,mean_q,episodes,mean_return,"
     "epsilon,replay_size,grad_norm";
+/// One row of curves.csv: rates over the row's interval, means over its updates.
+struct CurvesRow {
+  std::uint64_t env_steps = 0, updates = 0, episodes = 0, replay_size = 0;
+  double wall_s = 0.0, env_steps_per_s = 0.0, updates_per_s = 0.0;
+  rl::UpdateMeans means;
+  double mean_return = 0.0, epsilon = 0.0;
+};
+/// The row as kCurvesHeader orders it, with the newline.
+std::string format_curves_row(const CurvesRow& r);
+/// The learner-core settings of run config `c` (the replay seed is c.seed + 7777).
+rl::LearnerCoreConfig learner_core_config(const config::RunConfig& c);
 /// Draws curves.csv as a PNG with gnuplot (return, loss, mean Q, epsilon and replay size);
 /// warns on stderr if gnuplot fails.
 void plot_curves(const std::string& csv_path, const std::string& png_path);

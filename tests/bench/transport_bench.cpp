@@ -79,7 +79,8 @@ double ingest(int batch, double seconds, std::uint64_t& dropped_out) {
       if (n == 0) first = Clock::now();
       if (b.seq > next_seq) dropped += b.seq - next_seq;
       next_seq = b.seq + 1;
-      n += service::insert_batch(b, replay);
+      n += service::insert_batch(
+          b, [&](const rl::TransitionView& t, double p) { return replay.insert(t, p); });
       last = Clock::now();
     });
   }
