@@ -184,8 +184,8 @@ TEST(Service, LearnerAndTwoActorsTrainAndTheEvaluationImproves) {
   const rl::ActionSpace actions(c.actions);
   rl::DqnPolicy untrained(c.observation, c.actions, c.env.periods_per_step, c.plant.period_s(),
                           rl::make_critic(config::architecture(c), actions.features(), c.seed));
-  const double s_trained = train::validation_score(val, *trained);
-  const double s_untrained = train::validation_score(val, untrained);
+  const double s_trained = train::validation_total_iae(val, *trained);
+  const double s_untrained = train::validation_total_iae(val, untrained);
   std::printf("validation IAE: trained %g, untrained %g\n", s_trained, s_untrained);
   EXPECT_LT(s_trained, 0.97 * s_untrained)
       << "trained " << s_trained << " untrained " << s_untrained;

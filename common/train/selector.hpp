@@ -6,7 +6,7 @@
 ///
 /// Score (lower is better), lexicographic: 10^4 per metric the policy loses to the Table II
 /// PI on the validation scenarios (eval::compare_metrics), 100 per metric it loses to the
-/// strongest baseline (eval::kStrongestBaseline), plus the total IAE (V s, validation_score).
+/// strongest baseline (eval::kStrongestBaseline), plus the total IAE (V s, validation_total_iae).
 /// The metric counts come first because IAE alone rewards a fast start-up whatever its
 /// overshoot, and ripple or offset hardly move it.
 

@@ -44,7 +44,8 @@ double validation_iae(const eval::Scenario& s, const eval::Evaluated& e) {
   return score;
 }
 
-double validation_score(const std::vector<eval::Scenario>& scenarios, control::Controller& policy) {
+double validation_total_iae(const std::vector<eval::Scenario>& scenarios,
+                            control::Controller& policy) {
   double score = 0.0;
   for (const auto& s : scenarios)
     score += validation_iae(s, eval::evaluate(s, policy, validation_options()));

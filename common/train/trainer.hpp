@@ -48,11 +48,13 @@ struct TrainSummary {
   double best_validation_score = 0.0;
 };
 
-/// Checkpoint-selection score of `policy` on `scenarios` (lower is better): the sum of IAE over
-/// every event (V s), plus 100 V for the remaining time of any run that collapses.
-double validation_score(const std::vector<eval::Scenario>& scenarios, control::Controller& policy);
+/// The IAE part of the checkpoint-selection score (train::CheckpointSelector adds the metrics
+/// lost to the baselines) of `policy` on `scenarios`: the sum of IAE over every event (V s),
+/// plus 100 V for the remaining time of any run that collapses. Lower is better.
+double validation_total_iae(const std::vector<eval::Scenario>& scenarios,
+                            control::Controller& policy);
 
-/// The IAE part of validation_score for one evaluated run of `s`.
+/// validation_total_iae for one evaluated run of `s`.
 double validation_iae(const eval::Scenario& s, const eval::Evaluated& e);
 
 /// The fast evaluation used for validation (RK4 switched model, one trace point per segment).
