@@ -45,7 +45,7 @@ struct ActorInfo {
   std::uint64_t batches = 0;
   std::uint64_t acting_version = 0;
   std::uint64_t episodes = 0;
-  dds_instance_handle_t stats_writer = 0;
+  std::uint64_t stats_writer = 0;  // transport::SampleMeta::writer of its stats
 };
 
 }  // namespace
@@ -264,16 +264,16 @@ int run_learner(const LearnerOptions& o) {
         a.alive = true;
         a.host = s.host;
         a.pid = s.pid;
-        a.stats_writer = m.publication_handle;
+        a.stats_writer = m.writer;
         actor_return_eps[s.actor_id] = {s.mean_return, s.epsilon};
         a.episodes = s.episodes;
         actor_episodes = 0;
         for (const auto& [id2, a2] : actors) actor_episodes += a2.episodes;
         return;
       }
-      if (m.instance_state == DDS_IST_ALIVE) return;
+      if (m.instance_alive) return;
       for (auto& [id, a] : actors)
-        if (a.alive && a.stats_writer == m.publication_handle) {
+        if (a.alive && a.stats_writer == m.writer) {
           a.alive = false;
           fmt::print(stderr,
                      "buckrl-learner: actor {} on {} (pid {}) is gone (liveliness lost); training "

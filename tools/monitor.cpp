@@ -110,7 +110,7 @@ int stats(const MonitorOptions& o, transport::Participant& pp) {
   bool have_l = false;
   std::map<int, buckrl_msg_ActorStats> actors;
   std::map<int, bool> alive;
-  std::map<dds_instance_handle_t, int> writer_of;
+  std::map<std::uint64_t, int> writer_of;  // SampleMeta::writer -> actor id
   const auto start = Clock::now();
   auto last = Clock::now();
   while (!service::stop_flag().load()) {
@@ -125,9 +125,9 @@ int stats(const MonitorOptions& o, transport::Participant& pp) {
       if (m.valid) {
         actors[s.actor_id] = s;
         alive[s.actor_id] = true;
-        writer_of[m.publication_handle] = s.actor_id;
-      } else if (m.instance_state != DDS_IST_ALIVE && writer_of.count(m.publication_handle)) {
-        alive[writer_of[m.publication_handle]] = false;
+        writer_of[m.writer] = s.actor_id;
+      } else if (!m.instance_alive && writer_of.count(m.writer)) {
+        alive[writer_of[m.writer]] = false;
       }
     });
     if (Clock::now() - last < 1s) continue;

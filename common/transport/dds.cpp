@@ -210,8 +210,8 @@ int ReaderBase::take_raw(int max, const std::function<void(const void*, const Sa
     SampleMeta m;
     m.valid = infos_[i].valid_data;
     m.source_timestamp_ns = infos_[i].source_timestamp;
-    m.publication_handle = infos_[i].publication_handle;
-    m.instance_state = infos_[i].instance_state;
+    m.writer = infos_[i].publication_handle;
+    m.instance_alive = infos_[i].instance_state == DDS_IST_ALIVE;
     if (m.valid) ++valid;
     fn(buffers_[i], m);
   }

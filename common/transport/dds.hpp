@@ -101,11 +101,12 @@ class TopicBase {
   std::string name_;
 };
 
+/// What came with a sample, in plain types so no DDS type leaves the transport layer.
 struct SampleMeta {
-  bool valid = false;
+  bool valid = false;  ///< carries data (else only a state change)
   std::int64_t source_timestamp_ns = 0;
-  dds_instance_handle_t publication_handle = 0;
-  dds_instance_state_t instance_state = DDS_IST_ALIVE;
+  std::uint64_t writer = 0;    ///< the writing DataWriter's handle, 0 if unknown
+  bool instance_alive = true;  ///< false once the instance's writers are all gone
 };
 
 /// Counts from the reader's liveliness and matching statuses.
