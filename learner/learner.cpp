@@ -66,16 +66,12 @@ class Learner {
         mdp_(config::mdp_fingerprint(c)),
         core_(core_config(c, o), rl::make_critic(arch_, actions_.features(), c.seed)),
         pp_(o.service.domain, o.service.net, "buckrl-learner"),
-        t_batch_(pp_),
-        t_weights_(pp_),
-        t_astats_(pp_),
-        t_lstats_(pp_),
-        t_eval_(pp_),
-        r_batch_(transport::make_reader(pp_, t_batch_, run_id_)),
-        r_astats_(transport::make_reader(pp_, t_astats_, run_id_)),
-        w_weights_(transport::make_writer(pp_, t_weights_, run_id_)),
-        w_lstats_(transport::make_writer(pp_, t_lstats_, run_id_)),
-        w_eval_(transport::make_writer(pp_, t_eval_, run_id_)),
+        topics_(pp_),
+        r_batch_(transport::make_reader(pp_, topics_.batches, run_id_)),
+        r_astats_(transport::make_reader(pp_, topics_.actor_stats, run_id_)),
+        w_weights_(transport::make_writer(pp_, topics_.weights, run_id_)),
+        w_lstats_(transport::make_writer(pp_, topics_.learner_stats, run_id_)),
+        w_eval_(transport::make_writer(pp_, topics_.evals, run_id_)),
         ckpt_(fs::path(o.run_dir) / "policy.ckpt"),
         host_(service::host_name()) {
     { std::ofstream(fs::path(o.run_dir) / "config.toml") << resolved_; }
@@ -352,11 +348,7 @@ class Learner {
   const std::uint64_t mdp_;
   rl::LearnerCore core_;
   transport::Participant pp_;
-  transport::Topic<buckrl_msg_TransitionBatch> t_batch_;
-  transport::Topic<buckrl_msg_Weights> t_weights_;
-  transport::Topic<buckrl_msg_ActorStats> t_astats_;
-  transport::Topic<buckrl_msg_LearnerStats> t_lstats_;
-  transport::Topic<buckrl_msg_EvalResult> t_eval_;
+  transport::Topics topics_;
   std::unique_ptr<transport::Reader<buckrl_msg_TransitionBatch>> r_batch_;
   std::unique_ptr<transport::Reader<buckrl_msg_ActorStats>> r_astats_;
   transport::Writer<buckrl_msg_Weights> w_weights_;

@@ -78,4 +78,16 @@ std::unique_ptr<Reader<T>> make_reader(Participant& p, Topic<T>& topic, const st
   return std::make_unique<Reader<T>>(p, topic, sub, Topic<T>::qos());
 }
 
+/// Every buckrl topic on one participant, created once: the learner, actors and monitor each
+/// read or write some of them. Must not outlive the participant.
+struct Topics {
+  explicit Topics(Participant& p)
+      : batches(p), weights(p), actor_stats(p), learner_stats(p), evals(p) {}
+  Topic<buckrl_msg_TransitionBatch> batches;
+  Topic<buckrl_msg_Weights> weights;
+  Topic<buckrl_msg_ActorStats> actor_stats;
+  Topic<buckrl_msg_LearnerStats> learner_stats;
+  Topic<buckrl_msg_EvalResult> evals;
+};
+
 }  // namespace buckrl::transport
