@@ -75,10 +75,9 @@ double DoubleLoopPi::update(const Measurement& m) {
 }
 
 double DoubleLoopPi::update_pinned(const Measurement& m, double iref_a) {
-  const double ev = c_.vref_v - m.vo_v;
   iref_a_ = std::clamp(iref_a, c_.current_min_a, c_.current_max_a);
+  // The voltage integral is set by the next update, from the iL (or resume_at) it sees then.
   resume_a_ = std::numeric_limits<double>::quiet_NaN();
-  voltage_integral_a_ = resume_integral(m, ev);
   track_on_update_ = true;
   const double ei = iref_a_ - m.il_a;
   current_integral_ = integrate_clamped(current_integral_, c_.kci * ei * c_.sample_period_s,
