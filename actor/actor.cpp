@@ -19,6 +19,7 @@
 #include "service/rate.hpp"
 #include "service/wire.hpp"
 #include "transport/topics.hpp"
+#include "util/seeds.hpp"
 
 namespace buckrl::actor {
 
@@ -45,11 +46,12 @@ class Actor {
         arch_(config::architecture(c)),
         mdp_(config::mdp_fingerprint(c)),
         // The same initial weights as the learner (same seed): version 0 is meaningful.
-        online_(rl::make_critic(arch_, actions_.features(), c.seed)),
+        online_(rl::make_critic(arch_, actions_.features(), util::critic_seed(c.seed))),
         target_(online_->clone()),
-        seed_(c.seed + 1'000'003ULL * static_cast<std::uint64_t>(o.actor_index + 1)),
-        env_(c.env, c.observation, c.reward, actions_, c.plant, c.randomize, c.vref_v, seed_),
-        collector_(env_, c.dqn.n_step, c.dqn.gamma, seed_ ^ 0x5bd1e995ULL),
+        seeds_(util::actor_seeds(c.seed, o.actor_index)),
+        env_(c.env, c.observation, c.reward, actions_, c.plant, c.randomize, c.vref_v,
+             seeds_.env_base),
+        collector_(env_, c.dqn.n_step, c.dqn.gamma, seeds_.exploration),
         pp_(o.service.domain, o.service.net, fmt::format("buckrl-actor-{}", o.actor_index)),
         topics_(pp_),
         w_batch_(transport::make_writer(pp_, topics_.batches, run_id_)),
@@ -194,7 +196,7 @@ class Actor {
   const rl::Architecture arch_;
   const std::uint64_t mdp_;
   std::unique_ptr<rl::Critic> online_, target_;
-  const std::uint64_t seed_;
+  const util::ProcessSeeds seeds_;
   rl::ConverterEnv env_;
   rl::ExperienceCollector collector_;
   transport::Participant pp_;

@@ -25,9 +25,10 @@
 #include "rl/replay.hpp"
 #include "service/wire.hpp"
 #include "train/policy_io.hpp"
-#include "train/selector.hpp"
+#include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
+#include "util/seeds.hpp"
 
 namespace buckrl::learner {
 
@@ -60,11 +61,13 @@ class Learner {
         run_id_(o.service.run_id),
         max_inserted_(o.max_inserted ? o.max_inserted : c.train.total_env_steps),
         time_limit_s_(o.time_limit_s >= 0 ? o.time_limit_s : c.train.time_limit_s),
-        resolved_(config::to_toml(c)),
         actions_(c.actions),
         arch_(config::architecture(c)),
         mdp_(config::mdp_fingerprint(c)),
-        core_(core_config(c, o), rl::make_critic(arch_, actions_.features(), c.seed)),
+        core_(core_config(c, o),
+              rl::make_critic(arch_, actions_.features(), util::critic_seed(c.seed))),
+        resumed_steps_(resume()),
+        folder_(c, o.run_dir, core_.dqn().updates()),
         pp_(o.service.domain, o.service.net, "buckrl-learner"),
         topics_(pp_),
         r_batch_(transport::make_reader(pp_, topics_.batches, run_id_)),
@@ -72,23 +75,9 @@ class Learner {
         w_weights_(transport::make_writer(pp_, topics_.weights, run_id_)),
         w_lstats_(transport::make_writer(pp_, topics_.learner_stats, run_id_)),
         w_eval_(transport::make_writer(pp_, topics_.evals, run_id_)),
-        ckpt_(fs::path(o.run_dir) / "policy.ckpt"),
-        host_(service::host_name()) {
-    { std::ofstream(fs::path(o.run_dir) / "config.toml") << resolved_; }
-    if (!o.resume.empty())
-      resumed_steps_ = rl::load_checkpoint(o.resume, core_.dqn(), &core_.replay()).env_steps;
-    selector_.emplace(c, resolved_, o.run_dir, core_.dqn().updates());
-    publish_weights();  // before the slow PI runs below: late joiners get version 1 at once
-    // The PI's runs do not change: evaluated once, beside every evaluation of the policy.
-    for (const auto& name : train::paper_scenarios()) {
-      paper_.push_back(eval::load_scenario(name));
-      paper_pi_.push_back(eval::evaluate_pi(paper_.back(), train::validation_options()));
-    }
-    last_ckpt_ = upd_at_stats_ = core_.dqn().updates();
-    evals_.open(fs::path(o.run_dir) / "evals.csv");
-    evals_ << "elapsed_s,updates,weights_version,scenario,better,tied,worse,beats_pi\n";
-    curves_.open(fs::path(o.run_dir) / "curves.csv");
-    curves_ << train::kCurvesHeader << "\n";
+        host_(service::host_name()),
+        upd_at_stats_(core_.dqn().updates()) {
+    publish_weights();  // late joiners get version 1 at once
   }
 
   int run() {
@@ -125,13 +114,11 @@ class Learner {
     w_weights_.write(wmsg_);
   }
 
-  void save() {
-    rl::CheckpointMeta m;
-    m.env_steps = resumed_steps_ + inserted_;
-    m.config_toml = resolved_;
-    rl::save_checkpoint(ckpt_.string(), core_.dqn(), m,
-                        c_.train.checkpoint_replay ? &core_.replay() : nullptr);
+  std::uint64_t resume() {
+    if (o_.resume.empty()) return 0;
+    return rl::load_checkpoint(o_.resume, core_.dqn(), &core_.replay()).env_steps;
   }
+  std::uint64_t env_steps() const { return resumed_steps_ + inserted_; }
 
   // Every batch is taken (rl::RateLimiter: a learner that paused ingest only made the
   // keep-last queues drop batches, a fifth of a 3 M run when this did). Every sample is
@@ -165,13 +152,7 @@ class Learner {
   void train_round() {
     const rl::Status st = core_.train(o_.max_updates_per_round, [&](std::uint64_t updates) {
       if (updates % static_cast<std::uint64_t>(o_.publish_every_updates) == 0) publish_weights();
-      selector_->maybe_validate(core_.dqn(), resumed_steps_ + inserted_);
-      if (c_.train.checkpoint_every_updates &&
-          updates - last_ckpt_ >= c_.train.checkpoint_every_updates) {
-        save();
-        last_ckpt_ = updates;
-        core_.replay().check_and_rebuild();
-      }
+      folder_.after_update(core_, env_steps());
     });
     if (!st.ok) throw std::runtime_error("buckrl-learner: " + st.message);
   }
@@ -254,10 +235,8 @@ class Learner {
     double ret = 0.0, eps = 0.0;
     for (const auto& [id, re] : actor_return_eps_) ret += re.first, eps += re.second;
     const double na = std::max<double>(1.0, static_cast<double>(actor_return_eps_.size()));
-    curves_ << train::format_curves_row({inserted_, dqn.updates(), actor_episodes_,
-                                         core_.replay().size(), elapsed(), s.inserts_per_s,
-                                         s.updates_per_s, means, ret / na, eps / na});
-    curves_.flush();
+    folder_.append_curves({inserted_, dqn.updates(), actor_episodes_, core_.replay().size(),
+                           elapsed(), s.inserts_per_s, s.updates_per_s, means, ret / na, eps / na});
     upd_at_stats_ = dqn.updates();
     ins_at_stats_ = inserted_;
   }
@@ -267,18 +246,10 @@ class Learner {
   // verdicts also go to evals.csv, and the first time the policy beats the PI on every metric
   // of paper-900w is logged.
   void evaluate() {
-    auto policy = train::greedy_policy(c_, core_.dqn().online());
-    for (std::size_t k = 0; k < paper_.size(); ++k) {
-      const eval::Scenario& sc = paper_[k];
-      const std::vector<eval::Evaluated> res{
-          eval::evaluate(sc, *policy, train::validation_options()), paper_pi_[k]};
-      publish_eval(sc, eval::to_json(sc, res).dump());
-      const eval::Comparison cmp = eval::compare_metrics(res[0].metrics, res[1].metrics);
-      evals_ << fmt::format("{:.1f},{},{},{},{},{},{},{}\n", elapsed(), core_.dqn().updates(),
-                            version_, sc.name, cmp.wins, cmp.ties, cmp.losses,
-                            cmp.beats_on_every_metric() ? 1 : 0);
-      evals_.flush();
-      if (sc.name == "paper-900w") log_eval(res, cmp);
+    for (const train::PaperEval& e :
+         folder_.evaluate_paper(core_.dqn().online(), elapsed(), core_.dqn().updates(), version_)) {
+      publish_eval(*e.scenario, eval::to_json(*e.scenario, e.results).dump());
+      if (e.scenario->name == "paper-900w") log_eval(e.results, e.against_pi);
     }
   }
 
@@ -318,20 +289,14 @@ class Learner {
 
   void finish() {
     publish_weights();
-    save();
-    selector_->validate(core_.dqn(), resumed_steps_ + inserted_);
-    if (!selector_->has_best())
-      fs::copy_file(ckpt_, selector_->best_path(), fs::copy_options::overwrite_existing);
     publish_stats(std::chrono::duration<double>(Clock::now() - last_stats_).count());
-    curves_.close();
-    train::plot_curves((fs::path(o_.run_dir) / "curves.csv").string(),
-                       (fs::path(o_.run_dir) / "curves.png").string());
+    folder_.finish(core_, env_steps());
     if (o_.quiet) return;
     fmt::print(stderr,
                "buckrl-learner: stopped: {} transitions in, {} updates, {} rejected, {} dropped, "
                "{:.1f} s; {}\n",
                inserted_, core_.dqn().updates(), rejected_, dropped_, elapsed(),
-               selector_->best_path());
+               folder_.best_checkpoint());
     for (const auto& [id, a] : actors_)
       fmt::print(stderr, "  actor {} on {} pid {}: {} batches, {} dropped, {} rejected, {}\n", id,
                  a.host, a.pid, a.batches, a.dropped, a.rejected, a.alive ? "alive" : "gone");
@@ -342,11 +307,12 @@ class Learner {
   const std::string run_id_;
   const std::uint64_t max_inserted_;
   const double time_limit_s_;
-  const std::string resolved_;
   const rl::ActionSpace actions_;
   const rl::Architecture arch_;
   const std::uint64_t mdp_;
   rl::LearnerCore core_;
+  const std::uint64_t resumed_steps_;
+  train::RunFolder folder_;
   transport::Participant pp_;
   transport::Topics topics_;
   std::unique_ptr<transport::Reader<buckrl_msg_TransitionBatch>> r_batch_;
@@ -354,25 +320,20 @@ class Learner {
   transport::Writer<buckrl_msg_Weights> w_weights_;
   transport::Writer<buckrl_msg_LearnerStats> w_lstats_;
   transport::Writer<buckrl_msg_EvalResult> w_eval_;
-  std::optional<train::CheckpointSelector> selector_;  // after a resume: from its update count
-  const fs::path ckpt_;
   const std::string host_;
   const Clock::time_point t0_ = Clock::now();
 
   service::WeightsView wview_;
   buckrl_msg_Weights wmsg_{};
-  std::uint64_t version_ = 0, resumed_steps_ = 0, last_ckpt_ = 0;
+  std::uint64_t version_ = 0;
   std::uint64_t inserted_ = 0, rejected_ = 0, dropped_ = 0;
   std::map<std::int32_t, ActorInfo> actors_;
   std::map<std::int32_t, std::pair<double, double>> actor_return_eps_;  // mean return, epsilon
   std::uint64_t actor_episodes_ = 0;
-  std::vector<eval::Scenario> paper_;
-  std::vector<eval::Evaluated> paper_pi_;
-  std::ofstream evals_, curves_;
   std::vector<char> json_buf_;
   bool beaten_ = false, first_update_seen_ = false, rate_published_ = false;
+  std::uint64_t upd_at_stats_, ins_at_stats_ = 0;
   Clock::time_point last_stats_, last_eval_;
-  std::uint64_t upd_at_stats_ = 0, ins_at_stats_ = 0;
 };
 
 }  // namespace

@@ -31,6 +31,7 @@
 #include "train/policy_io.hpp"
 #include "train/trainer.hpp"
 #include "transport/dds.hpp"
+#include "util/seeds.hpp"
 
 namespace {
 
@@ -253,7 +254,7 @@ int run_robustness(const RobustnessArgs& a) {
   }
   const config::RunConfig c = config::load_run_config(path, a.sets);
   const eval::Scenario base = eval::load_scenario(a.scenario);
-  const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
+  const std::uint64_t seed = util::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
   std::vector<std::unique_ptr<control::Controller>> ctrls;
   for (const auto& spec : a.controllers) ctrls.push_back(make_controller(spec, base));
@@ -383,7 +384,7 @@ int run_tune(const TuneArgs& a) {
   const config::RunConfig c = config::load_run_config(config_path);
   std::vector<eval::Scenario> cases;
   for (const std::string& n : train::paper_scenarios()) cases.push_back(eval::load_scenario(n));
-  const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
+  const std::uint64_t seed = util::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
   // The corners of (L, Vin) at both ends of C: the current loop's gain is largest at low L
   // and high Vin, the voltage loop's damping lowest at low C; a random draw rarely hits them.
@@ -474,7 +475,7 @@ int run_plants(const PlantsArgs& a) {
       config::load_run_config(a.config.empty() ? config::default_config_path() : a.config);
   if (a.count < 1) throw config::ConfigError("--count: must be >= 1");
   if (a.env_id < 0) throw config::ConfigError("--env-id: must be >= 0");
-  const std::uint64_t seed = config::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
+  const std::uint64_t seed = util::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
   nlohmann::json out = nlohmann::json::array();
   if (!a.json)

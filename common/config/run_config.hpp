@@ -49,7 +49,7 @@ struct TrainConfig {
 
 struct RunConfig {
   std::string file;
-  std::uint64_t seed = 1;      ///< Base seed; environment i uses seed + i.
+  std::uint64_t seed = 1;      ///< The run's seed; every stream derives from it (util/seeds.hpp).
   double vref_v = 100.0;       ///< Voltage reference (V).
   double p_cpl_w = 300.0;      ///< Nominal CPL power (W).
   sim::PlantParams plant;      ///< Nominal plant (Table I by default).
@@ -82,8 +82,5 @@ RunConfig load_run_config(const std::string& path);
 /// `path` (the default config if empty) with SECTION.KEY=VALUE overrides applied in order
 /// (config::apply_override) before validation. Throws ConfigError naming the file or override.
 RunConfig load_run_config(const std::string& path, const std::vector<std::string>& sets);
-
-/// Seed of environment `env_id` (EnvPool convention: base seed + env id).
-inline std::uint64_t env_seed(std::uint64_t base, std::uint64_t env_id) { return base + env_id; }
 
 }  // namespace buckrl::config

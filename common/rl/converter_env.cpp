@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "util/seeds.hpp"
+
 namespace buckrl::rl {
 
 std::string validate(const EnvConfig& c) {
@@ -34,9 +36,9 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
   sim_.set_period_s(nominal.period_s());
   steps_per_episode_ = std::max(1, static_cast<int>(std::lround(env.episode_s / agent_dt_s())));
   for (int i = 0; i < env.num_envs; ++i) {
-    samplers_.emplace_back(nominal, ranges, vref_v, seed + static_cast<std::uint64_t>(i));
-    // A second stream per lane for episode events, apart from the plant draws.
-    rngs_.emplace_back((seed + static_cast<std::uint64_t>(i)) ^ 0x9e3779b97f4a7c15ULL);
+    const auto lane = static_cast<std::uint64_t>(i);
+    samplers_.emplace_back(nominal, ranges, vref_v, util::env_seed(seed, lane));
+    rngs_.emplace_back(util::env_event_seed(seed, lane));
     builders_.emplace_back(obs);
     modulators_.emplace_back(actions.config(), vref_v, agent_dt_s());
   }

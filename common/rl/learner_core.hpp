@@ -68,6 +68,7 @@ class LearnerCore {
   Dqn& dqn() { return dqn_; }
   const Dqn& dqn() const { return dqn_; }
   PrioritizedReplay& replay() { return replay_; }
+  const PrioritizedReplay& replay() const { return replay_; }
   /// The limiter, with every accepted insert paid for.
   const RateLimiter& limiter() {
     settle();

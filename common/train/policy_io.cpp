@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "rl/checkpoint.hpp"
+#include "util/seeds.hpp"
 
 namespace buckrl::train {
 
@@ -27,7 +28,8 @@ std::unique_ptr<rl::DqnPolicy> greedy_policy(const config::RunConfig& c, const r
 std::unique_ptr<rl::DqnPolicy> load_policy(const std::string& path, std::string name) {
   const config::RunConfig c = checkpoint_config(path);
   const rl::ActionSpace actions(c.actions);
-  auto critic = rl::make_critic(config::architecture(c), actions.features(), c.seed);
+  auto critic =
+      rl::make_critic(config::architecture(c), actions.features(), util::critic_seed(c.seed));
   rl::Dqn dqn(c.dqn, std::move(critic));
   rl::load_checkpoint(path, dqn, nullptr);
   return greedy_policy(c, dqn.online(), std::move(name));

@@ -6,14 +6,37 @@
 #include <limits>
 
 #include "eval/baselines.hpp"
-#include "eval/report.hpp"
+#include "eval/runner.hpp"
 #include "rl/checkpoint.hpp"
 #include "train/policy_io.hpp"
-#include "train/trainer.hpp"
 
 namespace buckrl::train {
 
 namespace fs = std::filesystem;
+
+sim::SimulatorOptions validation_options() {
+  sim::SimulatorOptions opt;
+  opt.integrator = sim::IntegratorKind::kRk4;  // fast; agrees with CVODE to ~1e-3 V
+  opt.observe_per_segment = 1;
+  return opt;
+}
+
+double validation_iae(const eval::Scenario& s, const eval::Evaluated& e) {
+  double score = 0.0;
+  for (const auto& ev : e.metrics.events) score += ev.reached ? ev.iae_v_s : 0.0;
+  // A collapse costs as if the output sat 100 V off for the rest of the scenario.
+  if (e.run.status != eval::RunStatus::kOk && !e.run.trace.empty())
+    score += s.vref_v * (s.t_end_s - e.run.trace.back().t_s);
+  return score;
+}
+
+double validation_total_iae(const std::vector<eval::Scenario>& scenarios,
+                            control::Controller& policy) {
+  double score = 0.0;
+  for (const auto& s : scenarios)
+    score += validation_iae(s, eval::evaluate(s, policy, validation_options()));
+  return score;
+}
 
 CheckpointSelector::CheckpointSelector(const config::RunConfig& c, std::string resolved_toml,
                                        const std::string& run_dir, std::uint64_t start_updates)

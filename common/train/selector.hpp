@@ -16,11 +16,25 @@
 #include <vector>
 
 #include "config/run_config.hpp"
+#include "control/controller.hpp"
 #include "eval/metrics.hpp"
+#include "eval/report.hpp"
+#include "eval/runner.hpp"
 #include "eval/scenario.hpp"
 #include "rl/dqn.hpp"
 
 namespace buckrl::train {
+
+/// The fast evaluation used for validation (RK4 switched model, one trace point per segment).
+sim::SimulatorOptions validation_options();
+
+/// The IAE part of the selection score for one evaluated run of `s`: the sum of IAE over every
+/// event (V s), plus 100 V for the remaining time of a run that collapses. Lower is better.
+double validation_iae(const eval::Scenario& s, const eval::Evaluated& e);
+
+/// validation_iae of `policy` summed over `scenarios` (each run with validation_options()).
+double validation_total_iae(const std::vector<eval::Scenario>& scenarios,
+                            control::Controller& policy);
 
 class CheckpointSelector {
  public:

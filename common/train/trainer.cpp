@@ -2,68 +2,26 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <deque>
 #include <filesystem>
-#include <fstream>
 #include <limits>
-#include <random>
+#include <stdexcept>
 
-#include "eval/baselines.hpp"
-#include "eval/metrics.hpp"
-#include "eval/report.hpp"
-#include "eval/runner.hpp"
 #include "rl/checkpoint.hpp"
 #include "rl/collector.hpp"
 #include "rl/converter_env.hpp"
-#include "rl/dqn.hpp"
-#include "rl/nstep.hpp"
-#include "rl/policy.hpp"
-#include "rl/replay.hpp"
-#include "train/policy_io.hpp"
-#include "train/selector.hpp"
+#include "rl/mdp.hpp"
+#include "train/run_folder.hpp"
+#include "util/seeds.hpp"
 
 namespace buckrl::train {
-
-namespace fs = std::filesystem;
-
-sim::SimulatorOptions validation_options() {
-  sim::SimulatorOptions opt;
-  opt.integrator = sim::IntegratorKind::kRk4;  // fast; agrees with CVODE to ~1e-3 V
-  opt.observe_per_segment = 1;
-  return opt;
-}
-
-double validation_iae(const eval::Scenario& s, const eval::Evaluated& e) {
-  double score = 0.0;
-  for (const auto& ev : e.metrics.events) score += ev.reached ? ev.iae_v_s : 0.0;
-  // A collapse costs as if the output sat 100 V off for the rest of the scenario.
-  if (e.run.status != eval::RunStatus::kOk && !e.run.trace.empty())
-    score += s.vref_v * (s.t_end_s - e.run.trace.back().t_s);
-  return score;
-}
-
-double validation_total_iae(const std::vector<eval::Scenario>& scenarios,
-                            control::Controller& policy) {
-  double score = 0.0;
-  for (const auto& s : scenarios)
-    score += validation_iae(s, eval::evaluate(s, policy, validation_options()));
-  return score;
-}
-
-std::string format_curves_row(const CurvesRow& r) {
-  return fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},{:.6g}\n",
-                     r.env_steps, r.updates, r.wall_s, r.env_steps_per_s, r.updates_per_s,
-                     r.means.loss, r.means.mean_q, r.episodes, r.mean_return, r.epsilon,
-                     r.replay_size, r.means.grad_norm);
-}
 
 rl::LearnerCoreConfig learner_core_config(const config::RunConfig& c) {
   rl::LearnerCoreConfig l;
   l.dqn = c.dqn;
   l.replay = c.replay;
-  l.replay_seed = c.seed + 7777;
+  l.replay_seed = util::replay_seed(c.seed);
   l.batch_size = c.train.batch_size;
   l.updates_per_insert = c.train.updates_per_insert;
   l.min_replay = c.train.min_replay;
@@ -72,169 +30,141 @@ rl::LearnerCoreConfig learner_core_config(const config::RunConfig& c) {
 
 namespace {
 
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream f(p);
-  f << text;
-  if (!f) throw std::runtime_error(fmt::format("cannot write {}", p.string()));
-}
+using Clock = std::chrono::steady_clock;
+
+/// One local training run: collector -> learner core, in one thread.
+class LocalTrainer {
+ public:
+  LocalTrainer(const config::RunConfig& c, const TrainOptions& o)
+      : c_(c),
+        o_(o),
+        actions_(c.actions),
+        core_(learner_core_config(c), rl::make_critic(config::architecture(c), actions_.features(),
+                                                      util::critic_seed(c.seed))),
+        resumed_steps_(resume()),
+        seeds_(util::local_seeds(c.seed, resumed_steps_)),
+        env_(c.env, c.observation, c.reward, actions_, c.plant, c.randomize, c.vref_v,
+             seeds_.env_base),
+        collector_(env_, c.dqn.n_step, c.dqn.gamma, seeds_.exploration),
+        folder_(c, o.run_dir, core_.dqn().updates()),
+        env_steps_(resumed_steps_),
+        last_log_steps_(resumed_steps_),
+        last_log_updates_(core_.dqn().updates()) {}
+
+  TrainSummary run() {
+    while (env_steps_ < c_.train.total_env_steps) {
+      if (o_.stop && o_.stop->load()) break;
+      if (c_.train.time_limit_s > 0.0 && elapsed() > c_.train.time_limit_s) break;
+      step();
+      if (env_steps_ - last_log_steps_ >= c_.train.log_every_steps ||
+          env_steps_ >= c_.train.total_env_steps)
+        log_progress();
+    }
+    folder_.finish(core_, env_steps_);
+    return summary();
+  }
+
+ private:
+  double elapsed() const { return std::chrono::duration<double>(Clock::now() - t0_).count(); }
+
+  std::uint64_t resume() {
+    if (o_.resume.empty()) return 0;
+    const rl::CheckpointMeta m = rl::load_checkpoint(o_.resume, core_.dqn(), &core_.replay());
+    if (!o_.quiet)
+      fmt::print(stderr, "resumed {}: {} updates, {} env steps, replay {}\n", o_.resume, m.updates,
+                 m.env_steps, core_.replay().size());
+    return m.env_steps;
+  }
+
+  double epsilon() const {
+    const auto& t = c_.train;
+    if (t.epsilon_decay_steps == 0) return t.epsilon_end;
+    const double f = std::min(1.0, static_cast<double>(env_steps_) / t.epsilon_decay_steps);
+    return t.epsilon_start + f * (t.epsilon_end - t.epsilon_start);
+  }
+
+  // One step of every lane, its transitions into the replay, and as many updates as they paid
+  // for once the replay is warm (rl::RateLimiter).
+  void step() {
+    eps_ = epsilon();
+    const rl::CollectedStep& got = collector_.step(core_.dqn().online(), eps_);
+    for (int k = 0; k < got.size; ++k)
+      if (const rl::Status s = core_.insert(got.view(k)); !s.ok)
+        throw std::runtime_error("replay insert: " + s.message);
+    env_steps_ = resumed_steps_ + collector_.env_steps();
+    const rl::Status st = core_.train(std::numeric_limits<int>::max(), [&](std::uint64_t) {
+      folder_.after_update(core_, env_steps_);
+    });
+    if (!st.ok) throw std::runtime_error(st.message);
+  }
+
+  void log_progress() {
+    const double now = elapsed();
+    const double dt = std::max(now - last_log_t_, 1e-9);
+    const std::uint64_t updates = core_.dqn().updates();
+    CurvesRow row{env_steps_,
+                  updates,
+                  collector_.episodes(),
+                  core_.replay().size(),
+                  now,
+                  (env_steps_ - last_log_steps_) / dt,
+                  (updates - last_log_updates_) / dt,
+                  core_.take_means(),
+                  collector_.mean_return(),
+                  eps_};
+    folder_.append_curves(row);
+    if (!o_.quiet)
+      fmt::print(stderr,
+                 "[{:7.1f}s] steps {:>9}  {:>8.0f} steps/s  updates {:>7} ({:>6.0f}/s)  loss "
+                 "{:9.3g}  Q {:8.3f}  return {:9.2f}  eps {:.3f}  replay {}\n",
+                 now, env_steps_, row.env_steps_per_s, updates, row.updates_per_s, row.means.loss,
+                 row.means.mean_q, row.mean_return, eps_, row.replay_size);
+    last_mean_return_ = row.mean_return;
+    last_log_steps_ = env_steps_;
+    last_log_t_ = now;
+    last_log_updates_ = updates;
+  }
+
+  TrainSummary summary() const {
+    TrainSummary s;
+    s.env_steps = env_steps_;
+    s.updates = core_.dqn().updates();
+    s.wall_s = elapsed();
+    s.env_steps_per_s = s.env_steps / std::max(s.wall_s, 1e-9);
+    s.updates_per_s = s.updates / std::max(s.wall_s, 1e-9);
+    s.last_mean_return = last_mean_return_;
+    s.episodes = collector_.episodes();
+    s.checkpoint = folder_.checkpoint_path();
+    s.best_checkpoint = folder_.best_checkpoint();
+    s.best_validation_score = folder_.best_score();
+    return s;
+  }
+
+  const config::RunConfig& c_;
+  const TrainOptions& o_;
+  const Clock::time_point t0_ = Clock::now();
+  const rl::ActionSpace actions_;
+  rl::LearnerCore core_;
+  const std::uint64_t resumed_steps_;
+  const util::ProcessSeeds seeds_;
+  rl::ConverterEnv env_;
+  rl::ExperienceCollector collector_;
+  RunFolder folder_;
+  std::uint64_t env_steps_, last_log_steps_, last_log_updates_;
+  double last_log_t_ = 0.0, eps_ = 0.0, last_mean_return_ = 0.0;
+};
 
 }  // namespace
 
-void plot_curves(const std::string& csv_path, const std::string& png_path) {
-  const fs::path csv(csv_path), png(png_path);
-  const std::string gp = fmt::format(
-      "set terminal pngcairo size 1200,800 font 'Sans,10'\nset output '{1}'\n"
-      "set datafile separator ','\nset key autotitle columnhead\nset grid\n"
-      "set multiplot layout 2,2 title 'buckrl training curves'\n"
-      "set xlabel 'env steps'\n"
-      "plot '{0}' using 1:9 with lines lw 2 title 'mean episode return'\n"
-      "set logscale y\nplot '{0}' using 1:6 with lines lw 2 title 'TD loss'\nunset logscale y\n"
-      "plot '{0}' using 1:7 with lines lw 2 title 'mean Q'\n"
-      "plot '{0}' using 1:10 with lines lw 2 title 'epsilon', '{0}' using 1:($11/1e6) with lines "
-      "lw 2 title 'replay size (M)'\n"
-      "unset multiplot\n",
-      csv.string(), png.string());
-  const fs::path script = png.string() + ".gp";
-  write_text(script, gp);
-  const int rc = std::system(fmt::format("gnuplot '{}' 2>/dev/null", script.string()).c_str());
-  fs::remove(script);
-  if (rc != 0) fmt::print(stderr, "buckrl: warning: gnuplot could not draw {}\n", png.string());
-}
-
 TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  const fs::path run(o.run_dir);
-  fs::create_directories(run);
-  const std::string resolved = config::to_toml(c);
-  write_text(run / "config.toml", resolved);
-
-  const rl::ActionSpace actions(c.actions);
-  const rl::Architecture arch = config::architecture(c);
-  rl::LearnerCore core(learner_core_config(c), rl::make_critic(arch, actions.features(), c.seed));
-  rl::Dqn& dqn = core.dqn();
-  rl::PrioritizedReplay& replay = core.replay();
-  std::uint64_t env_steps = 0;
-  if (!o.resume.empty()) {
-    const rl::CheckpointMeta m = rl::load_checkpoint(o.resume, dqn, &replay);
-    env_steps = m.env_steps;
-    if (!o.quiet)
-      fmt::print(stderr, "resumed {}: {} updates, {} env steps, replay {}\n", o.resume, m.updates,
-                 m.env_steps, replay.size());
-  }
-  rl::ConverterEnv env(c.env, c.observation, c.reward, actions, c.plant, c.randomize, c.vref_v,
-                       c.seed + (env_steps > 0 ? env_steps : 0));
-  rl::ExperienceCollector collector(env, c.dqn.n_step, c.dqn.gamma, c.seed ^ 0xabcdefULL);
-
-  const fs::path ckpt = run / "policy.ckpt";
-  auto save = [&] {
-    rl::CheckpointMeta meta;
-    meta.env_steps = env_steps;
-    meta.config_toml = resolved;
-    rl::save_checkpoint(ckpt.string(), dqn, meta, c.train.checkpoint_replay ? &replay : nullptr);
-  };
-  CheckpointSelector selector(c, resolved, run.string(), dqn.updates());
-
-  std::ofstream curves(run / "curves.csv");
-  curves << kCurvesHeader << "\n";
-
-  const std::uint64_t resumed_steps = env_steps;
-  std::uint64_t last_log = env_steps, last_ckpt_update = dqn.updates();
-  double last_log_t = 0.0;
-  std::uint64_t last_log_updates = dqn.updates();
-  TrainSummary sum;
-
-  auto epsilon = [&] {
-    if (c.train.epsilon_decay_steps == 0) return c.train.epsilon_end;
-    const double f = std::min(1.0, static_cast<double>(env_steps) / c.train.epsilon_decay_steps);
-    return c.train.epsilon_start + f * (c.train.epsilon_end - c.train.epsilon_start);
-  };
-
-  while (env_steps < c.train.total_env_steps) {
-    if (o.stop && o.stop->load()) break;
-    if (c.train.time_limit_s > 0.0 && elapsed() > c.train.time_limit_s) break;
-    const double eps = epsilon();
-    const rl::CollectedStep& got = collector.step(dqn.online(), eps);
-    for (int k = 0; k < got.size; ++k)
-      if (const rl::Status s = core.insert(got.view(k)); !s.ok)
-        throw std::runtime_error("replay insert: " + s.message);
-    env_steps = resumed_steps + collector.env_steps();
-    // Train only as much as the inserts paid for, once the replay is warm (rl::RateLimiter).
-    const rl::Status st = core.train(std::numeric_limits<int>::max(), [&](std::uint64_t updates) {
-      selector.maybe_validate(dqn, env_steps);
-      if (c.train.checkpoint_every_updates > 0 &&
-          updates - last_ckpt_update >= c.train.checkpoint_every_updates) {
-        save();
-        last_ckpt_update = updates;
-        replay.check_and_rebuild();
-      }
-    });
-    if (!st.ok) throw std::runtime_error(st.message);
-
-    if (env_steps - last_log >= c.train.log_every_steps || env_steps >= c.train.total_env_steps) {
-      const double now = elapsed();
-      const double dt = std::max(now - last_log_t, 1e-9);
-      const double mean_ret = collector.mean_return();
-      const double sps = (env_steps - last_log) / dt;
-      const double ups = (dqn.updates() - last_log_updates) / dt;
-      const rl::UpdateMeans means = core.take_means();
-      const double loss = means.loss, mq = means.mean_q;
-      curves << format_curves_row({env_steps, dqn.updates(), collector.episodes(), replay.size(),
-                                   now, sps, ups, means, mean_ret, eps});
-      curves.flush();
-      if (!o.quiet)
-        fmt::print(
-            stderr,
-            "[{:7.1f}s] steps {:>9}  {:>8.0f} steps/s  updates {:>7} ({:>6.0f}/s)  loss {:9.3g}  "
-            "Q {:8.3f}  return {:9.2f}  eps {:.3f}  replay {}\n",
-            now, env_steps, sps, dqn.updates(), ups, loss, mq, mean_ret, eps, replay.size());
-      sum.last_mean_return = mean_ret;
-      last_log = env_steps;
-      last_log_t = now;
-      last_log_updates = dqn.updates();
-    }
-  }
-  curves.close();
-  save();
-  selector.validate(dqn, env_steps);
-  plot_curves((run / "curves.csv").string(), (run / "curves.png").string());
-  sum.env_steps = env_steps;
-  sum.updates = dqn.updates();
-  sum.wall_s = elapsed();
-  sum.env_steps_per_s = env_steps / std::max(sum.wall_s, 1e-9);
-  sum.updates_per_s = dqn.updates() / std::max(sum.wall_s, 1e-9);
-  sum.episodes = collector.episodes();
-  sum.checkpoint = ckpt.string();
-  sum.best_checkpoint = selector.has_best() ? selector.best_path() : ckpt.string();
-  sum.best_validation_score = selector.best_score();
+  TrainSummary sum = LocalTrainer(c, o).run();
   if (o.evaluate && !o.eval_scenarios.empty()) {
     const std::string table =
-        evaluate_against_pi(sum.best_checkpoint, o.eval_scenarios, (run / "eval").string());
+        evaluate_against_pi(sum.best_checkpoint, o.eval_scenarios,
+                            (std::filesystem::path(o.run_dir) / "eval").string());
     if (!o.quiet) fmt::print("{}", table);
   }
   return sum;
-}
-
-std::string evaluate_against_pi(const std::string& policy_ckpt,
-                                const std::vector<std::string>& scenarios,
-                                const std::string& out_dir) {
-  fs::create_directories(out_dir);
-  std::string table;
-  auto policy = load_policy(policy_ckpt);  // reset by every run
-  for (const auto& name : scenarios) {
-    const eval::Scenario s = eval::load_scenario(name);
-    const std::vector<eval::Evaluated> results{
-        eval::evaluate(s, *policy, {}), eval::evaluate_pi(s, {}),
-        eval::evaluate_baseline(eval::kStrongestBaseline, s, {})};
-    const fs::path base = fs::path(out_dir) / name;
-    eval::plot_runs(base.string() + ".png", s, results, {});
-    write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");
-    table += eval::format_table(s, results) + eval::format_verdicts(results);
-  }
-  write_text(fs::path(out_dir) / "summary.txt", table);
-  return table;
 }
 
 }  // namespace buckrl::train

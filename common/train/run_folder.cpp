@@ -1,0 +1,159 @@
+#include "train/run_folder.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
+
+#include "eval/baselines.hpp"
+#include "eval/runner.hpp"
+#include "rl/checkpoint.hpp"
+#include "train/policy_io.hpp"
+
+namespace buckrl::train {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream f(p);
+  f << text;
+  if (!f) throw std::runtime_error(fmt::format("cannot write {}", p.string()));
+}
+
+std::ofstream open_csv(const fs::path& p, const char* header) {
+  std::ofstream f(p);
+  f << header << std::endl;
+  if (!f) throw std::runtime_error(fmt::format("cannot write {}", p.string()));
+  return f;
+}
+
+void flush_or_throw(std::ofstream& f, const char* name) {
+  f.flush();
+  if (!f) throw std::runtime_error(fmt::format("cannot write {}", name));
+}
+
+}  // namespace
+
+std::string format_curves_row(const CurvesRow& r) {
+  return fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},{:.6g}\n",
+                     r.env_steps, r.updates, r.wall_s, r.env_steps_per_s, r.updates_per_s,
+                     r.means.loss, r.means.mean_q, r.episodes, r.mean_return, r.epsilon,
+                     r.replay_size, r.means.grad_norm);
+}
+
+RunFolder::RunFolder(const config::RunConfig& c, const std::string& dir,
+                     std::uint64_t start_updates)
+    : c_(c),
+      dir_(dir),
+      resolved_((fs::create_directories(dir), config::to_toml(c))),
+      ckpt_((fs::path(dir) / "policy.ckpt").string()),
+      selector_(c, resolved_, dir, start_updates),
+      last_ckpt_(start_updates) {
+  write_text(fs::path(dir) / "config.toml", resolved_);
+  curves_ = open_csv(fs::path(dir) / "curves.csv", kCurvesHeader);
+}
+
+std::string RunFolder::best_checkpoint() const {
+  return selector_.has_best() ? selector_.best_path() : ckpt_;
+}
+
+void RunFolder::after_update(rl::LearnerCore& core, std::uint64_t env_steps) {
+  selector_.maybe_validate(core.dqn(), env_steps);
+  const std::uint64_t updates = core.dqn().updates();
+  if (c_.train.checkpoint_every_updates > 0 &&
+      updates - last_ckpt_ >= c_.train.checkpoint_every_updates) {
+    save_checkpoint(core, env_steps);
+    last_ckpt_ = updates;
+    core.replay().check_and_rebuild();
+  }
+}
+
+void RunFolder::save_checkpoint(const rl::LearnerCore& core, std::uint64_t env_steps) const {
+  rl::CheckpointMeta meta;
+  meta.env_steps = env_steps;
+  meta.config_toml = resolved_;
+  rl::save_checkpoint(ckpt_, core.dqn(), meta,
+                      c_.train.checkpoint_replay ? &core.replay() : nullptr);
+}
+
+void RunFolder::append_curves(const CurvesRow& row) {
+  curves_ << format_curves_row(row);
+  flush_or_throw(curves_, "curves.csv");
+}
+
+const std::vector<PaperEval>& RunFolder::evaluate_paper(const rl::Critic& critic, double elapsed_s,
+                                                        std::uint64_t updates,
+                                                        std::uint64_t version) {
+  if (paper_.empty()) {  // the PI's runs do not change: made once, at the first evaluation
+    for (const auto& name : paper_scenarios()) paper_.push_back(eval::load_scenario(name));
+    for (const auto& s : paper_)
+      paper_evals_.push_back({&s, {{}, eval::evaluate_pi(s, validation_options())}, {}});
+    evals_ = open_csv(fs::path(dir_) / "evals.csv",
+                      "elapsed_s,updates,weights_version,scenario,better,tied,worse,beats_pi");
+  }
+  auto policy = greedy_policy(c_, critic);
+  for (PaperEval& e : paper_evals_) {
+    e.results[0] = eval::evaluate(*e.scenario, *policy, validation_options());
+    e.against_pi = eval::compare_metrics(e.results[0].metrics, e.results[1].metrics);
+    evals_ << fmt::format("{:.1f},{},{},{},{},{},{},{}\n", elapsed_s, updates, version,
+                          e.scenario->name, e.against_pi.wins, e.against_pi.ties,
+                          e.against_pi.losses, e.against_pi.beats_on_every_metric() ? 1 : 0);
+  }
+  flush_or_throw(evals_, "evals.csv");
+  return paper_evals_;
+}
+
+void RunFolder::finish(const rl::LearnerCore& core, std::uint64_t env_steps) {
+  save_checkpoint(core, env_steps);
+  selector_.validate(core.dqn(), env_steps);
+  if (!selector_.has_best())
+    fs::copy_file(ckpt_, selector_.best_path(), fs::copy_options::overwrite_existing);
+  curves_.close();
+  plot_curves((fs::path(dir_) / "curves.csv").string(), (fs::path(dir_) / "curves.png").string());
+}
+
+void plot_curves(const std::string& csv_path, const std::string& png_path) {
+  const fs::path csv(csv_path), png(png_path);
+  const std::string gp = fmt::format(
+      "set terminal pngcairo size 1200,800 font 'Sans,10'\nset output '{1}'\n"
+      "set datafile separator ','\nset key autotitle columnhead\nset grid\n"
+      "set multiplot layout 2,2 title 'buckrl training curves'\n"
+      "set xlabel 'env steps'\n"
+      "plot '{0}' using 1:9 with lines lw 2 title 'mean episode return'\n"
+      "set logscale y\nplot '{0}' using 1:6 with lines lw 2 title 'TD loss'\nunset logscale y\n"
+      "plot '{0}' using 1:7 with lines lw 2 title 'mean Q'\n"
+      "plot '{0}' using 1:10 with lines lw 2 title 'epsilon', '{0}' using 1:($11/1e6) with lines "
+      "lw 2 title 'replay size (M)'\n"
+      "unset multiplot\n",
+      csv.string(), png.string());
+  const fs::path script = png.string() + ".gp";
+  write_text(script, gp);
+  const int rc = std::system(fmt::format("gnuplot '{}' 2>/dev/null", script.string()).c_str());
+  fs::remove(script);
+  if (rc != 0) fmt::print(stderr, "buckrl: warning: gnuplot could not draw {}\n", png.string());
+}
+
+std::string evaluate_against_pi(const std::string& policy_ckpt,
+                                const std::vector<std::string>& scenarios,
+                                const std::string& out_dir) {
+  fs::create_directories(out_dir);
+  std::string table;
+  auto policy = load_policy(policy_ckpt);  // reset by every run
+  for (const auto& name : scenarios) {
+    const eval::Scenario s = eval::load_scenario(name);
+    const std::vector<eval::Evaluated> results{
+        eval::evaluate(s, *policy, {}), eval::evaluate_pi(s, {}),
+        eval::evaluate_baseline(eval::kStrongestBaseline, s, {})};
+    const fs::path base = fs::path(out_dir) / name;
+    eval::plot_runs(base.string() + ".png", s, results, {});
+    write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");
+    table += eval::format_table(s, results) + eval::format_verdicts(results);
+  }
+  write_text(fs::path(out_dir) / "summary.txt", table);
+  return table;
+}
+
+}  // namespace buckrl::train

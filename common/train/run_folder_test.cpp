@@ -1,0 +1,133 @@
+#include "train/run_folder.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "config/paths.hpp"
+#include "rl/checkpoint.hpp"
+#include "rl/critic.hpp"
+#include "rl/mdp.hpp"
+#include "train/policy_io.hpp"
+#include "train/trainer.hpp"
+
+namespace buckrl::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string temp_dir(const std::string& name) {
+  const fs::path p = fs::path(::testing::TempDir()) / (std::to_string(::getpid()) + "_rf_" + name);
+  fs::remove_all(p);
+  return p.string();
+}
+
+std::vector<std::string> lines(const fs::path& p) {
+  std::ifstream f(p);
+  std::vector<std::string> out;
+  for (std::string l; std::getline(f, l);) out.push_back(l);
+  return out;
+}
+
+config::RunConfig small() {
+  config::RunConfig c = config::load_run_config(config::default_config_path());
+  c.replay.capacity = 2000;
+  c.train.min_replay = 64;
+  c.train.batch_size = 16;
+  c.train.updates_per_insert = 1.0;
+  c.train.checkpoint_every_updates = 25;
+  c.train.validate_every_updates = 0;  // selection off: finish() must still leave best.ckpt
+  return c;
+}
+
+/// A learner core filled with `n` made-up transitions of `c`'s observation size, so that train
+/// runs n updates.
+struct Core {
+  explicit Core(const config::RunConfig& c)
+      : actions(c.actions),
+        core(learner_core_config(c),
+             rl::make_critic(config::architecture(c), actions.features(), c.seed)),
+        obs(c.observation.features.size(), 0.1f) {}
+  void fill_and_train(int n, RunFolder& folder) {
+    for (int i = 0; i < n; ++i)
+      ASSERT_TRUE(core.insert({obs, i % actions.size(), 0.01f * i, 0.9f, obs}).ok);
+    ASSERT_TRUE(core.train(std::numeric_limits<int>::max(),
+                           [&](std::uint64_t) { folder.after_update(core, 1000); })
+                    .ok);
+  }
+  rl::ActionSpace actions;
+  rl::LearnerCore core;
+  std::vector<float> obs;
+};
+
+TEST(RunFolder, WritesTheResolvedConfigThatLoadsBackToTheSameMdp) {
+  const config::RunConfig c = small();
+  const std::string dir = temp_dir("config");
+  const RunFolder folder(c, dir, 0);
+  const config::RunConfig back = config::load_run_config(dir + "/config.toml");
+  EXPECT_EQ(config::mdp_fingerprint(back), config::mdp_fingerprint(c));
+  EXPECT_EQ(config::to_toml(back), folder.resolved_toml());
+  EXPECT_EQ(lines(fs::path(dir) / "curves.csv"), std::vector<std::string>{kCurvesHeader});
+}
+
+TEST(RunFolder, SavesPolicyCkptEveryPeriodAndBestCkptAtTheEnd) {
+  const config::RunConfig c = small();
+  const std::string dir = temp_dir("ckpt");
+  RunFolder folder(c, dir, 0);
+  Core core(c);
+  core.fill_and_train(40, folder);  // 64 warm-up inserts buy nothing: no update yet
+  EXPECT_FALSE(fs::exists(folder.checkpoint_path()));
+  core.fill_and_train(40, folder);  // 80 inserts, warm after 64 -> 80 updates paid
+  ASSERT_GE(core.core.dqn().updates(), 25u);
+  ASSERT_TRUE(fs::exists(folder.checkpoint_path()));
+  rl::Dqn loaded(c.dqn, rl::make_critic(config::architecture(c), core.actions.features(), 9));
+  const rl::CheckpointMeta m = rl::load_checkpoint(folder.checkpoint_path(), loaded, nullptr);
+  EXPECT_EQ(m.updates % 25, 0u);  // written at a period boundary
+  EXPECT_EQ(m.env_steps, 1000u);
+  EXPECT_EQ(m.config_toml, folder.resolved_toml());
+  folder.append_curves({10, 20, 1, 30, 0.5, 1.0, 2.0, {}, -1.5, 0.1});
+  folder.finish(core.core, 2000);
+  EXPECT_EQ(folder.best_checkpoint(), dir + "/best.ckpt");
+  EXPECT_TRUE(fs::exists(dir + "/best.ckpt"));  // nothing validated: a copy of the last
+  EXPECT_EQ(rl::load_checkpoint(dir + "/best.ckpt", loaded, nullptr).env_steps, 2000u);
+  const auto curves = lines(fs::path(dir) / "curves.csv");
+  ASSERT_EQ(curves.size(), 2u);
+  EXPECT_EQ(curves[1].substr(0, 12), "10,20,0.500,");
+}
+
+TEST(RunFolder, EvaluatesThePaperScenariosBesideThePiIntoEvalsCsv) {
+  const config::RunConfig c = small();
+  const std::string dir = temp_dir("evals");
+  RunFolder folder(c, dir, 0);
+  Core core(c);
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "evals.csv"));  // only once something is evaluated
+  for (std::uint64_t version : {1u, 2u}) {
+    const auto& evals = folder.evaluate_paper(core.core.dqn().online(), 1.5, 7, version);
+    ASSERT_EQ(evals.size(), paper_scenarios().size());
+    for (std::size_t k = 0; k < evals.size(); ++k) {
+      EXPECT_EQ(evals[k].scenario->name, paper_scenarios()[k]);
+      ASSERT_EQ(evals[k].results.size(), 2u);
+      EXPECT_EQ(evals[k].results[1].run.controller, "pi");
+      const auto& cmp = evals[k].against_pi;
+      EXPECT_EQ(cmp.wins + cmp.ties + cmp.losses, static_cast<int>(cmp.metrics.size()));
+    }
+  }
+  const auto rows = lines(fs::path(dir) / "evals.csv");
+  ASSERT_EQ(rows.size(), 1 + 2 * paper_scenarios().size());
+  EXPECT_EQ(rows[1].substr(0, 9), "1.5,7,1,p");
+  EXPECT_EQ(rows.back().substr(0, 19), "1.5,7,2,paper-900w,");
+}
+
+TEST(RunFolder, RefusesAFolderItCannotWrite) {
+  const std::string file = temp_dir("not_a_dir");
+  std::ofstream(file) << "x";
+  EXPECT_ANY_THROW(RunFolder(small(), file, 0));
+}
+
+}  // namespace
+}  // namespace buckrl::train
