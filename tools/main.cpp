@@ -611,6 +611,16 @@ int main(int argc, char** argv) {
   mon->add_flag("--full", mo.full, "echo: whole arrays instead of summaries");
   mon->add_flag("--json", mo.json, "topics: JSON");
 
+  std::string cfg_what, cfg_path;
+  std::vector<std::string> cfg_sets;
+  CLI::App* cf = app.add_subcommand(
+      "config", "keys: every run-config key with its unit and range | show: a config resolved");
+  cf->add_option("what", cfg_what, "keys or show")
+      ->required()
+      ->check(CLI::IsMember({"keys", "show"}));
+  cf->add_option("--config", cfg_path, "show: the config (default: deploy/configs/default.toml)");
+  cf->add_option("--set", cfg_sets, "show: override a key, e.g. --set dqn.lr=1e-4");
+
   TrainArgs ta;
   CLI::App* tr = app.add_subcommand("train", "train a DQN controller and score it against the PI");
   tr->add_flag("--local", ta.local,
@@ -652,6 +662,15 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*tr) return run_train(ta);
+    if (*cf) {
+      if (cfg_what == "keys") {
+        fmt::print("{}", config::key_reference());
+        return 0;
+      }
+      const config::RunConfig c = config::load_run_config(cfg_path, cfg_sets);
+      fmt::print("{}# mdp fingerprint {:016x}\n", config::to_toml(c), config::mdp_fingerprint(c));
+      return 0;
+    }
     if (*mon) {
       service::install_signal_handlers();
       return tools::run_monitor(mo);

@@ -1,32 +1,99 @@
 #include "config/loaders.hpp"
 
+#include <array>
 #include <limits>
 
 namespace buckrl::config {
 
+namespace {
+
+using P = sim::PlantParams;
+// load_resistance_ohm is read by hand: 0 in a file means no resistive load (inf in PlantParams).
+const Key<P> kPlantKeys[] = {
+    {.name = "vin_v",
+     .member = &P::vin_v,
+     .unit = "V",
+     .lo = 0,
+     .hi = 1e5,
+     .lo_open = true,
+     .doc = "input voltage"},
+    {.name = "inductance_h",
+     .member = &P::inductance_h,
+     .unit = "H",
+     .lo = 0,
+     .hi = 10,
+     .lo_open = true,
+     .doc = "L"},
+    {.name = "capacitance_f",
+     .member = &P::capacitance_f,
+     .unit = "F",
+     .lo = 0,
+     .hi = 10,
+     .lo_open = true,
+     .doc = "C"},
+    {.name = "inductor_resistance_ohm",
+     .member = &P::inductor_resistance_ohm,
+     .unit = "ohm",
+     .lo = 0,
+     .hi = 1e3,
+     .doc = "series resistance of L"},
+    {.name = "cpl_vmin_v",
+     .member = &P::cpl_vmin_v,
+     .unit = "V",
+     .lo = 0,
+     .hi = 1e5,
+     .lo_open = true,
+     .doc = "below this the CPL draws as a resistor"},
+    // The upper bound keeps a scenario's period count (and so its run time) bounded.
+    {.name = "switching_frequency_hz",
+     .member = &P::switching_frequency_hz,
+     .unit = "Hz",
+     .lo = 100,
+     .hi = 2e6,
+     .doc = "PWM frequency (also the control rate)"},
+    {.name = "topology",
+     .member = enum_member<P, &P::topology, sim::kTopologyNames>(),
+     .doc = "low-side switch or diode"},
+};
+
+using Pi = control::PiConfig;
+const Key<Pi> kPiKeys[] = {
+    {.name = "kvp", .member = &Pi::kvp, .unit = "A/V", .lo = 0, .doc = "voltage loop P"},
+    {.name = "kvi", .member = &Pi::kvi, .unit = "A/(V s)", .lo = 0, .doc = "voltage loop I"},
+    {.name = "kcp", .member = &Pi::kcp, .unit = "1/A", .lo = 0, .doc = "current loop P"},
+    {.name = "kci", .member = &Pi::kci, .unit = "1/(A s)", .lo = 0, .doc = "current loop I"},
+    {.name = "current_max_a",
+     .member = &Pi::current_max_a,
+     .unit = "A",
+     .doc = "current reference clamp, upper"},
+    {.name = "current_min_a",
+     .member = &Pi::current_min_a,
+     .unit = "A",
+     .doc = "current reference clamp, lower"},
+};
+
+}  // namespace
+
+std::span<const Key<sim::PlantParams>> plant_keys() { return kPlantKeys; }
+std::span<const Key<control::PiConfig>> pi_keys() { return kPiKeys; }
+
 sim::PlantParams read_plant(TableReader& t, const sim::PlantParams& defaults) {
   sim::PlantParams p = defaults;
-  p.vin_v = t.number("vin_v", p.vin_v);
-  p.inductance_h = t.number("inductance_h", p.inductance_h);
-  p.capacitance_f = t.number("capacitance_f", p.capacitance_f);
+  read_keys(t, p, plant_keys());
   const double r = t.number("load_resistance_ohm", 0.0);
-  if (r < 0.0) t.fail("load_resistance_ohm", "must be > 0, or 0 for no resistive load");
+  if (!(r >= 0.0) || !std::isfinite(r))
+    t.fail("load_resistance_ohm", "must be > 0, or 0 for no resistive load");
   if (t.has("load_resistance_ohm"))
     p.load_resistance_ohm = r == 0.0 ? std::numeric_limits<double>::infinity() : r;
-  p.inductor_resistance_ohm = t.number("inductor_resistance_ohm", p.inductor_resistance_ohm);
-  p.cpl_vmin_v = t.number("cpl_vmin_v", p.cpl_vmin_v);
-  p.switching_frequency_hz = t.number("switching_frequency_hz", p.switching_frequency_hz);
-  const std::string topo =
-      t.string("topology", p.topology == sim::Topology::kDiode ? "diode" : "synchronous");
-  if (topo == "synchronous")
-    p.topology = sim::Topology::kSynchronous;
-  else if (topo == "diode")
-    p.topology = sim::Topology::kDiode;
-  else
-    t.fail("topology", "expected \"synchronous\" or \"diode\", got \"" + topo + "\"");
   t.refuse(sim::validate(p));
   t.finish();
   return p;
+}
+
+void write_plant(toml::table& out, const sim::PlantParams& p) {
+  write_keys(out, p, plant_keys());
+  out.insert("load_resistance_ohm",
+             std::isfinite(p.load_resistance_ohm) ? p.load_resistance_ohm : 0.0);
 }
 
 sim::PlantRanges read_ranges(TableReader& t, const sim::PlantParams& nominal, double p_cpl_w) {
@@ -47,13 +114,18 @@ sim::PlantRanges read_ranges(TableReader& t, const sim::PlantParams& nominal, do
   return r;
 }
 
+void write_ranges(toml::table& out, const sim::PlantRanges& r) {
+  auto pair = [](const sim::Range& x) { return toml::array{x.lo, x.hi}; };
+  out.insert("vin_v", pair(r.vin_v));
+  out.insert("inductance_h", pair(r.inductance_h));
+  out.insert("capacitance_f", pair(r.capacitance_f));
+  out.insert("p_cpl_w", pair(r.p_cpl_w));
+  out.insert("max_steady_duty", r.max_steady_duty);
+  if (r.resistive_load) out.insert("load_resistance_ohm", pair(r.load_resistance_ohm));
+}
+
 control::PiConfig read_pi(TableReader& t, control::PiConfig c) {
-  c.kvp = t.number("kvp", c.kvp);
-  c.kvi = t.number("kvi", c.kvi);
-  c.kcp = t.number("kcp", c.kcp);
-  c.kci = t.number("kci", c.kci);
-  c.current_max_a = t.number("current_max_a", c.current_max_a);
-  c.current_min_a = t.number("current_min_a", c.current_min_a);
+  read_keys(t, c, pi_keys());
   t.refuse(control::validate(c));
   t.finish();
   return c;

@@ -1,6 +1,9 @@
 #pragma once
 /// Typed sections shared by config and scenario files: [plant], [randomize], [pi].
 
+#include <span>
+
+#include "config/schema.hpp"
 #include "config/toml_reader.hpp"
 #include "control/pi.hpp"
 #include "sim/plant.hpp"
@@ -9,15 +12,23 @@
 
 namespace buckrl::config {
 
-/// Keys: vin_v, inductance_h, capacitance_f, load_resistance_ohm (0 or absent = none),
-/// inductor_resistance_ohm, cpl_vmin_v, switching_frequency_hz, topology ("synchronous"|"diode").
+/// The [plant] keys but load_resistance_ohm (0 or absent = none, read by read_plant).
+std::span<const Key<sim::PlantParams>> plant_keys();
+/// The [pi] keys; the cascade law of [actions] takes the first five with the prefix "cascade_".
+std::span<const Key<control::PiConfig>> pi_keys();
+
+/// Keys: plant_keys() and load_resistance_ohm. Throws ConfigError naming the key.
 sim::PlantParams read_plant(TableReader& t, const sim::PlantParams& defaults);
+/// Every [plant] key of `p`, loadable by read_plant.
+void write_plant(toml::table& out, const sim::PlantParams& p);
 
 /// Keys: each of vin_v, inductance_h, capacitance_f, load_resistance_ohm, p_cpl_w as a number or
 /// [low, high]; max_steady_duty. Defaults are the nominal values (no randomization).
 sim::PlantRanges read_ranges(TableReader& t, const sim::PlantParams& nominal, double p_cpl_w);
+/// Every [randomize] key of `r` as [low, high], loadable by read_ranges.
+void write_ranges(toml::table& out, const sim::PlantRanges& r);
 
-/// Keys: kvp, kvi, kcp, kci, current_max_a, current_min_a (Table II defaults).
+/// Keys: pi_keys() (Table II defaults). Throws ConfigError naming the key.
 control::PiConfig read_pi(TableReader& t, control::PiConfig defaults);
 
 }  // namespace buckrl::config

@@ -66,6 +66,8 @@ struct RunConfig {
 
 /// The resolved config as TOML: every key with its value, loadable by load_run_config.
 std::string to_toml(const RunConfig& c);
+/// Every key of a run config, one line each: section.key, unit, allowed values, meaning.
+std::string key_reference();
 /// The critic architecture that `c` implies (observation size, action count).
 rl::Architecture architecture(const RunConfig& c);
 /// FNV-1a of what defines the MDP beyond its sizes: the [observation], [actions] and [reward]

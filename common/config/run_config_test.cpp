@@ -17,6 +17,40 @@ std::string write(const std::string& name, const std::string& text) {
   return path;
 }
 
+// The key reference and the writer come from the same tables: every key any shipped config
+// resolves to is in the reference (the randomize ranges are described as one line).
+TEST(RunConfig, KeyReferenceNamesEveryResolvedKey) {
+  const std::string ref = key_reference();
+  int keys = 0;
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(BUCKRL_DATA_DIR) + "/configs")) {
+    const toml::table t = toml::parse(to_toml(load_run_config(e.path().string())));
+    for (const auto& [section, table] : t) {
+      if (section.str() == "randomize") continue;
+      for (const auto& [key, value] : *table.as_table()) {
+        const std::string name = std::string(section.str()) + "." + std::string(key.str()) + " ";
+        EXPECT_NE(ref.find(name), std::string::npos) << name << " missing from key_reference()";
+        ++keys;
+      }
+    }
+  }
+  EXPECT_GT(keys, 250);
+}
+
+TEST(RunConfig, RefusesAbsurdSizesThatWouldHangARun) {
+  for (const char* set : {"env.periods_per_step=1000000000", "env.episode_s=1e-9",
+                          "plant.switching_frequency_hz=1e12", "replay.capacity=1000000000"}) {
+    try {
+      load_run_config("", {set});
+      ADD_FAILURE() << set << " was accepted";
+    } catch (const ConfigError& e) {
+      const std::string key = std::string(set).substr(0, std::string(set).find('='));
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("must be"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(RunConfig, DefaultConfigLoads) {
   const RunConfig c = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/default.toml");
   EXPECT_EQ(c.plant.inductance_h, 2e-3);

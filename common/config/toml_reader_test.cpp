@@ -62,7 +62,7 @@ TEST(ReadPlant, RefusesNonPhysicalValues) {
   TableReader r(t, "p.toml", "plant");
   const std::string e = error_of([&] { read_plant(r, {}); });
   EXPECT_NE(e.find("plant.inductance_h"), std::string::npos) << e;
-  EXPECT_NE(e.find("> 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("must be in (0, 10], got -0.002"), std::string::npos) << e;
 }
 
 TEST(ReadPlant, ParsesTopologyAndResistance) {

@@ -7,20 +7,6 @@
 
 namespace buckrl::eval {
 
-std::string_view to_string(RunStatus s) {
-  switch (s) {
-    case RunStatus::kOk:
-      return "ok";
-    case RunStatus::kCollapsed:
-      return "collapsed";
-    case RunStatus::kDiverged:
-      return "diverged";
-    case RunStatus::kSolverFailed:
-      return "solver_failed";
-  }
-  return "?";
-}
-
 RunResult run_scenario(const Scenario& s, control::Controller& controller,
                        const sim::SimulatorOptions& options) {
   const auto start = std::chrono::steady_clock::now();

@@ -1,12 +1,14 @@
 #pragma once
 /// Runs one controller on one scenario and records the trajectory.
 
+#include <array>
 #include <string>
 #include <vector>
 
 #include "control/controller.hpp"
 #include "eval/scenario.hpp"
 #include "sim/simulator.hpp"
+#include "util/enum_names.hpp"
 
 namespace buckrl::eval {
 
@@ -22,7 +24,12 @@ enum class RunStatus {
   kDiverged,      ///< Non-finite or absurd state (|vo| > 3 Vin or |iL| > 1 kA).
   kSolverFailed,  ///< The integrator reported an error.
 };
-std::string_view to_string(RunStatus s);
+inline constexpr std::array<util::EnumName<RunStatus>, 4> kRunStatusNames{
+    {{RunStatus::kOk, "ok"},
+     {RunStatus::kCollapsed, "collapsed"},
+     {RunStatus::kDiverged, "diverged"},
+     {RunStatus::kSolverFailed, "solver_failed"}}};
+inline std::string_view to_string(RunStatus s) { return util::name_of(kRunStatusNames, s); }
 
 struct RunResult {
   std::string controller;

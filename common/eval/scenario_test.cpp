@@ -88,7 +88,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"missing", "[[load]]\nt_s = 0.0\np_w = 300.0\n", "t_end_s", "missing"},
         BadCase{"nonnumeric", std::string("t_end_s = 'long'\n"), "t_end_s", "expected a number"},
         BadCase{"negative_l", std::string(kGood) + "[plant]\ninductance_h = -2e-3\n",
-                "plant.inductance_h", "> 0"},
+                "plant.inductance_h", "must be in (0, 10], got -0.002"},
         BadCase{"nan_c", std::string(kGood) + "[plant]\ncapacitance_f = nan\n",
                 "plant.capacitance_f", "NaN"},
         BadCase{"vin_low", std::string(kGood) + "[plant]\nvin_v = 90.0\n", "plant.vin_v",

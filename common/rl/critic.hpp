@@ -12,10 +12,13 @@
 /// allocation once a batch size has been seen; deterministic for a given seed.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "util/enum_names.hpp"
 
 namespace buckrl::rl {
 
@@ -24,6 +27,8 @@ using Vector = Eigen::VectorXf;
 using IndexVector = Eigen::Matrix<std::int32_t, Eigen::Dynamic, 1>;
 
 enum class CriticKind : std::uint32_t { kPaper = 1, kMlp = 2 };
+inline constexpr std::array<util::EnumName<CriticKind>, 2> kCriticKindNames{
+    {{CriticKind::kPaper, "paper"}, {CriticKind::kMlp, "mlp"}}};
 
 /// What a parameter vector means; weights whose descriptor differs are refused.
 struct Architecture {

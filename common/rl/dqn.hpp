@@ -5,12 +5,14 @@
 /// learner. Contract: `update` is O(batch x actions x width), allocation-free after the first
 /// call at a batch size, deterministic, not thread-safe.
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
 
 #include "rl/critic.hpp"
 #include "rl/replay.hpp"
+#include "util/enum_names.hpp"
 
 namespace buckrl::rl {
 
@@ -26,6 +28,8 @@ struct DqnConfig {
   double tau = 1e-3;             ///< Polyak smoothing (the authors' 1e-3).
   double adam_beta1 = 0.9, adam_beta2 = 0.999, adam_eps = 1e-8;
 };
+inline constexpr std::array<util::EnumName<DqnConfig::Loss>, 2> kLossNames{
+    {{DqnConfig::Loss::kHuber, "huber"}, {DqnConfig::Loss::kMse, "mse"}}};
 std::string validate(const DqnConfig& c);
 
 struct UpdateStats {

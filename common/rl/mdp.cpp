@@ -10,29 +10,6 @@
 
 namespace buckrl::rl {
 
-namespace {
-const std::map<std::string, Feature>& feature_names() {
-  static const std::map<std::string, Feature> m{
-      {"vo", Feature::kVo}, {"vo_delay", Feature::kVoDelay},     {"dvo_dt", Feature::kDvoDt},
-      {"e", Feature::kE},   {"e_delay", Feature::kEDelay},       {"de_dt", Feature::kDeDt},
-      {"il", Feature::kIl}, {"e_integral", Feature::kEIntegral}, {"prev_duty", Feature::kPrevDuty}};
-  return m;
-}
-}  // namespace
-
-bool parse_feature(const std::string& name, Feature& out) {
-  auto it = feature_names().find(name);
-  if (it == feature_names().end()) return false;
-  out = it->second;
-  return true;
-}
-
-std::string to_string(Feature f) {
-  for (const auto& [n, v] : feature_names())
-    if (v == f) return n;
-  return "?";
-}
-
 std::string validate(const ObservationConfig& c) {
   if (c.features.empty()) return "features: at least one feature";
   for (auto [n, v] : {std::pair{"vo_scale_v", c.vo_scale_v},

@@ -11,6 +11,7 @@
 
 #include "control/controller.hpp"
 #include "control/pi.hpp"
+#include "util/enum_names.hpp"
 
 namespace buckrl::rl {
 
@@ -26,8 +27,17 @@ enum class Feature {
   kEIntegral,  ///< integral of e dt / e_int_scale, clipped to +-e_clip
   kPrevDuty,   ///< duty applied in the last step, in [0, 1]
 };
-bool parse_feature(const std::string& name, Feature& out);
-std::string to_string(Feature f);
+inline constexpr std::array<util::EnumName<Feature>, 9> kFeatureNames{
+    {{Feature::kVo, "vo"},
+     {Feature::kVoDelay, "vo_delay"},
+     {Feature::kDvoDt, "dvo_dt"},
+     {Feature::kE, "e"},
+     {Feature::kEDelay, "e_delay"},
+     {Feature::kDeDt, "de_dt"},
+     {Feature::kIl, "il"},
+     {Feature::kEIntegral, "e_integral"},
+     {Feature::kPrevDuty, "prev_duty"}}};
+inline std::string_view to_string(Feature f) { return util::name_of(kFeatureNames, f); }
 
 struct ObservationConfig {
   std::vector<Feature> features{Feature::kVo, Feature::kVoDelay, Feature::kDvoDt,
@@ -122,6 +132,12 @@ struct ActionConfig {
   static ActionConfig paper_carrier();
   static ActionConfig authors_duties();  ///< 0.44:0.01:0.55
 };
+inline constexpr std::array<util::EnumName<ActionConfig::Mode>, 2> kActionModeNames{
+    {{ActionConfig::Mode::kCarrier, "carrier"}, {ActionConfig::Mode::kDuty, "duty"}}};
+inline constexpr std::array<util::EnumName<ActionConfig::Signal>, 3> kSignalNames{
+    {{ActionConfig::Signal::kConstant, "constant"},
+     {ActionConfig::Signal::kFeedback, "feedback"},
+     {ActionConfig::Signal::kCascade, "cascade"}}};
 std::string validate(const ActionConfig& c);
 
 class ActionSpace {

@@ -2,7 +2,7 @@ add_library(buckrl_sim
   plant.cpp schedule.cpp integrator.cpp simulator.cpp batched.cpp plant_sampler.cpp)
 target_include_directories(buckrl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(buckrl_sim
-  PUBLIC Eigen3::Eigen fmt::fmt
+  PUBLIC buckrl_util Eigen3::Eigen fmt::fmt
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared)
 
 buckrl_test(sim_test

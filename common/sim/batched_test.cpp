@@ -43,7 +43,7 @@ void run_scalar(IntegratorKind kind, Fidelity f, int lanes, int periods,
   }
 }
 
-void run_batched(Fidelity f, int lanes, int periods, BatchedBuck& b) {
+void run_batched(Fidelity /*f*/, int lanes, int periods, BatchedBuck& b) {
   for (int i = 0; i < lanes; ++i) {
     b.set_plant(i, lane_plant(i));
     b.set_load_w(i, 100.0);

@@ -1,8 +1,11 @@
 #pragma once
-/// The two plant models a converter can be simulated with (simulator.cpp implements the
-/// parsing), apart from the simulator so the batched kernel needs only this.
+/// The two plant models a converter can be simulated with apart from the simulator so the batched
+/// kernel needs only this.
 
+#include <array>
 #include <string_view>
+
+#include "util/enum_names.hpp"
 
 namespace buckrl::sim {
 
@@ -10,8 +13,12 @@ enum class Fidelity {
   kSwitched,  ///< The switch is on for d T from each period start (trailing-edge carrier PWM).
   kAveraged,  ///< mu = d over the period (state-space averaged model).
 };
+inline constexpr std::array<util::EnumName<Fidelity>, 2> kFidelityNames{
+    {{Fidelity::kSwitched, "switched"}, {Fidelity::kAveraged, "averaged"}}};
 /// "switched" or "averaged"; false (and `out` unchanged) otherwise.
-bool parse_fidelity(std::string_view text, Fidelity& out);
-std::string_view to_string(Fidelity f);
+inline bool parse_fidelity(std::string_view text, Fidelity& out) {
+  return util::parse_name(kFidelityNames, text, out);
+}
+inline std::string_view to_string(Fidelity f) { return util::name_of(kFidelityNames, f); }
 
 }  // namespace buckrl::sim

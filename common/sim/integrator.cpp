@@ -11,32 +11,8 @@
 
 namespace buckrl::sim {
 
-bool parse_integrator_kind(std::string_view text, IntegratorKind& out) {
-  if (text == "cvode")
-    out = IntegratorKind::kCvode;
-  else if (text == "erk")
-    out = IntegratorKind::kErk;
-  else if (text == "rk4")
-    out = IntegratorKind::kRk4;
-  else
-    return false;
-  return true;
-}
-
-std::string_view to_string(IntegratorKind kind) {
-  switch (kind) {
-    case IntegratorKind::kCvode:
-      return "cvode";
-    case IntegratorKind::kErk:
-      return "erk";
-    case IntegratorKind::kRk4:
-      return "rk4";
-  }
-  return "?";
-}
-
 namespace detail {
-double conduction_event(const PlantParams& p, const SegmentInput& u, const PlantState& x) {
+double conduction_event(const PlantParams& /*p*/, const SegmentInput& u, const PlantState& x) {
   if (!x.dcm) return x.il_a;
   return u.mu * u.vin_v - x.vo_v;
 }

@@ -6,11 +6,13 @@
 /// at every call, so no method integrates across a jump. The diode topology's discontinuous
 /// conduction is a state event found inside a segment (root finding or interpolation).
 
+#include <array>
 #include <memory>
 #include <string>
 #include <string_view>
 
 #include "sim/plant.hpp"
+#include "util/enum_names.hpp"
 
 namespace buckrl::sim {
 
@@ -20,9 +22,17 @@ enum class IntegratorKind {
   kRk4,    ///< Fixed-step classical RK4 with a fixed number of substeps per segment.
 };
 
+inline constexpr std::array<util::EnumName<IntegratorKind>, 3> kIntegratorNames{
+    {{IntegratorKind::kCvode, "cvode"},
+     {IntegratorKind::kErk, "erk"},
+     {IntegratorKind::kRk4, "rk4"}}};
 /// Parses "cvode", "erk", "rk4"; returns false on anything else.
-bool parse_integrator_kind(std::string_view text, IntegratorKind& out);
-std::string_view to_string(IntegratorKind kind);
+inline bool parse_integrator_kind(std::string_view text, IntegratorKind& out) {
+  return util::parse_name(kIntegratorNames, text, out);
+}
+inline std::string_view to_string(IntegratorKind kind) {
+  return util::name_of(kIntegratorNames, kind);
+}
 
 struct IntegratorOptions {
   double rtol = 1e-10;      ///< Relative tolerance (CVODE, ERK).

@@ -7,9 +7,12 @@
 /// scalar integrators (CVODE, ARKODE, RK4) and the batched Eigen kernel share it.
 
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
+
+#include "util/enum_names.hpp"
 
 namespace buckrl::sim {
 
@@ -17,6 +20,8 @@ enum class Topology {
   kSynchronous,  ///< Low-side switch: iL may go negative, always continuous conduction.
   kDiode,        ///< Low-side diode: iL clamped at 0, discontinuous conduction possible.
 };
+inline constexpr std::array<util::EnumName<Topology>, 2> kTopologyNames{
+    {{Topology::kSynchronous, "synchronous"}, {Topology::kDiode, "diode"}}};
 
 /// Physical parameters of one converter. All SI units.
 struct PlantParams {

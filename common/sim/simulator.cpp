@@ -4,20 +4,6 @@
 
 namespace buckrl::sim {
 
-bool parse_fidelity(std::string_view text, Fidelity& out) {
-  if (text == "switched")
-    out = Fidelity::kSwitched;
-  else if (text == "averaged")
-    out = Fidelity::kAveraged;
-  else
-    return false;
-  return true;
-}
-
-std::string_view to_string(Fidelity f) {
-  return f == Fidelity::kSwitched ? "switched" : "averaged";
-}
-
 Simulator::Simulator(const PlantParams& plant, StepSchedule load_w, StepSchedule vin_v,
                      const SimulatorOptions& options)
     : plant_(plant),
