@@ -1,13 +1,9 @@
 // buckrl-actor: one actor process of a distributed training run.
-#include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
 
 #include "actor/actor.hpp"
-#include "config/toml_reader.hpp"
-#include "rl/checkpoint.hpp"
 #include "service/cli.hpp"
-#include "transport/dds.hpp"
 
 int main(int argc, char** argv) {
   using namespace buckrl;
@@ -22,25 +18,20 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   double eps = -1;
   app.add_option("--epsilon", eps,
-                 "fixed exploration rate (default: Ape-X 0.4^(1 + 7 i / (N - 1)))");
+                 "fixed exploration rate (default: Ape-X 0.4^(1 + 7 i / (N - 1)))")
+      ->check(service::finite_in(0, 1));
   int envs = 0;
-  app.add_option("--envs", envs, "environments in this process (default: env.num_envs)");
+  app.add_option("--envs", envs, "environments in this process (default: env.num_envs)")
+      ->check(CLI::Range(1, 65536));
   app.add_option("--batch", o.batch_transitions, "transitions per published batch")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1 << 20));
   app.add_option("--max-env-steps", o.max_env_steps,
                  "stop after this many env steps (0 = until stopped)");
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
   if (eps >= 0) o.epsilon = eps;
   if (envs > 0) o.num_envs = envs;
-  if (o.batch_transitions < 1) {
-    fmt::print(stderr, "buckrl-actor: --batch must be >= 1\n");
-    return 2;
-  }
   service::install_signal_handlers();
   return service::run_guarded("buckrl-actor", [&] { return actor::run_actor(o); });
 }

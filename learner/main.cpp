@@ -15,21 +15,19 @@ int main(int argc, char** argv) {
   app.add_option("--max-transitions", o.max_inserted,
                  "stop after this many transitions (default: train.total_env_steps)");
   app.add_option("--time-limit", o.time_limit_s,
-                 "stop after this many seconds (default: train.time_limit_s)");
+                 "stop after this many seconds (default: train.time_limit_s)")
+      ->check(service::finite_in(0, 1e7));
   app.add_option("--publish-every", o.publish_every_updates,
                  "publish online weights every K updates")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1'000'000));
   app.add_option("--eval-every", o.eval_every_s,
                  "seconds between evaluations on paper-900w (0 = off)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(service::finite_in(0, 1e7));
   app.add_option("--resume", o.resume, "resume from a checkpoint");
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
   service::install_signal_handlers();
   return service::run_guarded("buckrl-learner", [&] { return learner::run_learner(o); });
 }

@@ -29,8 +29,11 @@ Result run(const std::string& args) {
   // One pair of files per process: CTest runs these cases in parallel.
   const fs::path out = dir / ("cli_out_" + std::to_string(::getpid()) + ".txt");
   const fs::path err = dir / ("cli_err_" + std::to_string(::getpid()) + ".txt");
-  const std::string cmd =
-      std::string(BUCKRL_BIN) + " " + args + " >" + out.string() + " 2>" + err.string();
+  // "buckrl-actor ..." and "buckrl-learner ...": the sibling binaries.
+  const std::string bin = args.starts_with("buckrl-")
+                              ? (fs::path(BUCKRL_BIN).parent_path() / "").string()
+                              : std::string(BUCKRL_BIN) + " ";
+  const std::string cmd = bin + args + " >" + out.string() + " 2>" + err.string();
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
 }
@@ -194,6 +197,20 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"controller_file_malformed", "eval -c pi:" + write("c.toml", "[pi]\nkvp = -1.0\n"),
             "kvp"},
         Bad{"tune_budget_zero", "tune -o /nonexistent/x.toml --budget 0", "budget"},
+        Bad{"config_show_bad_set", "config show --set dqn.lr=2", "dqn.lr: must be in (0, 1]"},
+        Bad{"train_huge_step", "train --local --set env.periods_per_step=1000000000",
+            "env.periods_per_step: must be in [1, 1000], got 1000000000"},
+        Bad{"train_tiny_episode", "train --local --set env.episode_s=1e-9",
+            "env.episode_s: must be at least one agent step"},
+        Bad{"train_huge_frequency", "train --local --set plant.switching_frequency_hz=1e12",
+            "plant.switching_frequency_hz: must be in [100, 2000000]"},
+        Bad{"actor_epsilon_nan", "buckrl-actor --epsilon nan", "--epsilon: nan is not a number"},
+        Bad{"actor_envs_zero", "buckrl-actor --envs 0", "--envs"},
+        Bad{"actor_envs_negative", "buckrl-actor --envs -3", "--envs"},
+        Bad{"learner_time_limit_nan", "buckrl-learner --time-limit nan", "--time-limit"},
+        Bad{"learner_eval_every_negative", "buckrl-learner --eval-every -1", "--eval-every"},
+        Bad{"learner_publish_every_zero", "buckrl-learner --publish-every 0",
+            "not in range 1 to 1000000"},
         Bad{"train_bad_feature", "train --local --set observation.features=[\\\"voltage\\\"]",
             "unknown feature"}),
     [](const auto& info) { return std::string(info.param.name); });

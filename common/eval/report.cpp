@@ -89,23 +89,22 @@ std::string format_table(const Scenario& s, const std::vector<Evaluated>& result
 
 nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results) {
   nlohmann::json j;
-  j["scenario"] = {
-      {"name", s.name},
-      {"file", s.file},
-      {"t_end_s", s.t_end_s},
-      {"vref_v", s.vref_v},
-      {"plant",
-       {{"vin_v", s.plant.vin_v},
-        {"inductance_h", s.plant.inductance_h},
-        {"capacitance_f", s.plant.capacitance_f},
-        {"load_resistance_ohm", std::isfinite(s.plant.load_resistance_ohm)
-                                    ? nlohmann::json(s.plant.load_resistance_ohm)
-                                    : nlohmann::json(nullptr)},
-        {"inductor_resistance_ohm", s.plant.inductor_resistance_ohm},
-        {"cpl_vmin_v", s.plant.cpl_vmin_v},
-        {"switching_frequency_hz", s.plant.switching_frequency_hz},
-        {"topology", s.plant.topology == sim::Topology::kDiode ? "diode" : "synchronous"}}},
-      {"current_max_a", s.current_max_a}};
+  j["scenario"] = {{"name", s.name},
+                   {"file", s.file},
+                   {"t_end_s", s.t_end_s},
+                   {"vref_v", s.vref_v},
+                   {"plant",
+                    {{"vin_v", s.plant.vin_v},
+                     {"inductance_h", s.plant.inductance_h},
+                     {"capacitance_f", s.plant.capacitance_f},
+                     {"load_resistance_ohm", std::isfinite(s.plant.load_resistance_ohm)
+                                                 ? nlohmann::json(s.plant.load_resistance_ohm)
+                                                 : nlohmann::json(nullptr)},
+                     {"inductor_resistance_ohm", s.plant.inductor_resistance_ohm},
+                     {"cpl_vmin_v", s.plant.cpl_vmin_v},
+                     {"switching_frequency_hz", s.plant.switching_frequency_hz},
+                     {"topology", util::name_of(sim::kTopologyNames, s.plant.topology)}}},
+                   {"current_max_a", s.current_max_a}};
   j["results"] = nlohmann::json::array();
   for (const auto& r : results) {
     nlohmann::json ev = nlohmann::json::array();

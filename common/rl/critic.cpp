@@ -12,8 +12,7 @@ std::string Architecture::describe() const {
   std::string h;
   for (int x : hidden) h += (h.empty() ? "" : "-") + std::to_string(x);
   return fmt::format("{} obs={} actions={} action_dim={} hidden={}",
-                     kind == CriticKind::kPaper ? "paper" : "mlp", obs_dim, num_actions, action_dim,
-                     h);
+                     util::name_of(kCriticKindNames, kind), obs_dim, num_actions, action_dim, h);
 }
 
 std::string Architecture::validate() const {

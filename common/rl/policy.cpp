@@ -25,11 +25,6 @@ void DqnPolicy::reset() {
   duty_ = 0.0;
 }
 
-void DqnPolicy::set_epsilon(double epsilon, std::uint64_t seed) {
-  epsilon_ = epsilon;
-  rng_.seed(seed);
-}
-
 void DqnPolicy::hold_action(int a) {
   if (a < -1 || a >= actions_.size())
     throw std::out_of_range("policy: action " + std::to_string(a) + " is not in [0, " +
@@ -47,8 +42,6 @@ double DqnPolicy::update(const control::Measurement& m) {
     int a;
     if (held_ >= 0) {
       a = held_;
-    } else if (epsilon_ > 0.0 && std::uniform_real_distribution<double>(0, 1)(rng_) < epsilon_) {
-      a = std::uniform_int_distribution<int>(0, actions_.size() - 1)(rng_);
     } else {
       critic_->q_all(obs_, q_);
       Eigen::Index best;

@@ -1,9 +1,9 @@
 #pragma once
 /// A trained DQN as a voltage controller: the same `control::Controller` interface as the PI,
-/// so `buckrl eval` scores both identically. Greedy (epsilon 0) by default.
+/// so `buckrl eval` scores both identically. Greedy: exploration belongs to training
+/// (rl::ExperienceCollector).
 
 #include <memory>
-#include <random>
 #include <string>
 
 #include "control/controller.hpp"
@@ -23,8 +23,6 @@ class DqnPolicy final : public control::Controller {
   std::string name() const override { return name_; }
   const ActionSpace& actions() const { return actions_; }
   Critic& critic() { return *critic_; }
-  /// Explore with probability `epsilon` (uniform random action), seeded.
-  void set_epsilon(double epsilon, std::uint64_t seed);
   /// Ablation: always take action `a` (its carrier law alone, no decisions); -1 = greedy.
   /// Throws std::out_of_range for an action outside [0, size).
   void hold_action(int a);
@@ -40,9 +38,7 @@ class DqnPolicy final : public control::Controller {
   Matrix obs_, q_;
   int calls_ = 0;
   double duty_ = 0.0;
-  double epsilon_ = 0.0;
   int held_ = -1;
-  std::mt19937_64 rng_;
 };
 
 }  // namespace buckrl::rl

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "config/toml_reader.hpp"
 #include "rl/checkpoint.hpp"
 #include "transport/dds.hpp"
@@ -20,6 +22,26 @@ void add_service_options(CLI::App& app, ServiceOptions& o) {
       ->delimiter(',');
   app.add_option("--interface", o.net.interface,
                  "network interface for DDS (default: loopback when no peers)");
+}
+
+std::optional<int> parse_cli(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  return std::nullopt;
+}
+
+CLI::Validator finite_in(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v) || v < lo || v > hi)
+          return fmt::format("{} is not a number in [{:g}, {:g}]", text, lo, hi);
+        return {};
+      },
+      fmt::format("in [{:g}, {:g}]", lo, hi));
 }
 
 int run_guarded(const char* program, const std::function<int()>& body) {

@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "service/process.hpp"
@@ -11,6 +12,14 @@ namespace buckrl::service {
 
 /// --config, --set, --run-id, --domain, --peers, --interface.
 void add_service_options(CLI::App& app, ServiceOptions& o);
+
+/// Parses the command line; on --help returns 0, on a bad option prints CLI11's message and
+/// returns 2 (the exit code of bad input); nullopt when the program should go on.
+std::optional<int> parse_cli(CLI::App& app, int argc, char** argv);
+
+/// A number in [lo, hi] (NaN and infinities refused, unlike CLI::Range); the message names
+/// the range as written here.
+CLI::Validator finite_in(double lo, double hi);
 
 /// Runs `body`, mapping bad input (config, checkpoint, CLI) to exit 2 and other failures
 /// (DDS, I/O) to exit 1, each with a message prefixed by `program`.

@@ -38,18 +38,32 @@ void take_all(dds_entity_t reader, Fn&& fn) {
   }
 }
 
+/// A reader of one builtin topic, deleted on every path out of discover().
+class BuiltinReader {
+ public:
+  BuiltinReader(Participant& p, dds_entity_t topic, const char* what)
+      : h_(check(dds_create_reader(p.handle(), topic, nullptr, nullptr), what)) {}
+  ~BuiltinReader() {
+    if (const dds_return_t rc = dds_delete(h_); rc < 0)
+      fmt::print(stderr, "buckrl: dds_delete (builtin reader): {}\n", dds_strretcode(rc));
+  }
+  BuiltinReader(const BuiltinReader&) = delete;
+  BuiltinReader& operator=(const BuiltinReader&) = delete;
+  operator dds_entity_t() const { return h_; }
+
+ private:
+  dds_entity_t h_;
+};
+
 }  // namespace
 
 Discovery discover(Participant& p, std::chrono::milliseconds settle) {
-  const dds_entity_t rp =
-      check(dds_create_reader(p.handle(), DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
-            "dds_create_reader (DCPSParticipant)");
-  const dds_entity_t rw =
-      check(dds_create_reader(p.handle(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr),
-            "dds_create_reader (DCPSPublication)");
-  const dds_entity_t rr =
-      check(dds_create_reader(p.handle(), DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr),
-            "dds_create_reader (DCPSSubscription)");
+  const BuiltinReader rp(p, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT,
+                         "dds_create_reader (DCPSParticipant)");
+  const BuiltinReader rw(p, DDS_BUILTIN_TOPIC_DCPSPUBLICATION,
+                         "dds_create_reader (DCPSPublication)");
+  const BuiltinReader rr(p, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION,
+                         "dds_create_reader (DCPSSubscription)");
   std::this_thread::sleep_for(settle);
   Discovery d;
   take_all(rp, [&](void* s) {
@@ -89,9 +103,6 @@ Discovery discover(Participant& p, std::chrono::milliseconds settle) {
   };
   endpoints(rw, true);
   endpoints(rr, false);
-  dds_delete(rp);
-  dds_delete(rw);
-  dds_delete(rr);
   return d;
 }
 
