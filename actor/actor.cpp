@@ -122,22 +122,29 @@ class Actor {
   void poll_learner() {
     r_lstats_->take(4, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
       if (!m.valid || run_id_ != s.run_id) return;
-      throttle_.on_learner(s.updates_per_s, s.owed_updates, s.max_owed_updates, s.actors_alive);
+      throttle_.on_learner(s.updates_per_s, s.owed_updates, s.max_owed_updates, s.actors_alive,
+                           s.actors_gone);
     });
   }
 
   void poll_weights() {
     r_weights_->take(4, [&](const buckrl_msg_Weights& w, const transport::SampleMeta& m) {
       if (!m.valid) return;
-      const std::string why = service::validate_weights(w, run_id_, arch_, mdp_);
+      // A refused sample changes nothing: the actor keeps acting on the last good weights.
+      const std::string why = service::validate_weights(w, run_id_, *online_, mdp_);
       if (!why.empty()) {
         if (rejected_weights_++ == 0)
           fmt::print(stderr, "buckrl-actor {}: refusing weights: {}\n", o_.actor_index, why);
         return;
       }
-      learner_version_ = std::max(learner_version_, w.version);
-      if (w.version < version_ && version_ != 0) return;
+      if (service::newer_weights(w.learner_epoch, w.version, heard_epoch_, heard_version_))
+        heard_epoch_ = w.learner_epoch, heard_version_ = w.version;
+      if (!service::newer_weights(w.learner_epoch, w.version, epoch_, version_)) return;
+      if (w.learner_epoch != epoch_ && epoch_ != 0 && !o_.quiet)
+        fmt::print(stderr, "buckrl-actor {}: a new learner (epoch {}): taking its weights v{}\n",
+                   o_.actor_index, w.learner_epoch, w.version);
       service::load_weights(w, *online_, target_.get());
+      epoch_ = w.learner_epoch;
       version_ = w.version;
     });
   }
@@ -162,7 +169,7 @@ class Actor {
 
   void flush() {
     if (builder_.size() == 0) return;
-    builder_.view(msg_, o_.actor_index, run_id_, mdp_, seq_++, version_);
+    builder_.view(msg_, o_.actor_index, incarnation_, run_id_, mdp_, seq_++, version_);
     if (w_batch_.write(msg_))
       ++sent_;
     else
@@ -183,7 +190,10 @@ class Actor {
     s.mean_return = collector_.mean_return();
     s.epsilon = epsilon_;
     s.weights_version = version_;
-    s.staleness = static_cast<int64_t>(learner_version_) - static_cast<int64_t>(version_);
+    // Every valid newer sample is taken, so the newest heard is the acting learner's: the
+    // staleness is the versions published since the acting one was taken and not yet seen here.
+    s.staleness = static_cast<int64_t>(heard_version_) - static_cast<int64_t>(version_);
+    s.incarnation = incarnation_;
     s.batches_sent = sent_;
     s.send_failures = failures_;
     w_stats_.write(s);
@@ -209,7 +219,8 @@ class Actor {
   service::BatchBuilder builder_;
   const std::string host_;
   buckrl_msg_TransitionBatch msg_{};
-  std::uint64_t seq_ = 0, version_ = 0, learner_version_ = 0;
+  const std::uint64_t incarnation_ = service::process_start_ns();
+  std::uint64_t seq_ = 0, epoch_ = 0, version_ = 0, heard_epoch_ = 0, heard_version_ = 0;
   std::uint64_t sent_ = 0, failures_ = 0, rejected_weights_ = 0;
   std::vector<float> priority_;
   std::vector<std::uint16_t> lane_plant_;

@@ -42,8 +42,9 @@ struct ActorInfo {
   std::string host;
   std::int32_t pid = 0;
   bool alive = false;
+  std::uint64_t incarnation = 0;  ///< the actor process whose batches are being counted
   std::uint64_t next_seq = 0;
-  std::uint64_t dropped = 0;
+  std::uint64_t dropped = 0;  ///< in this incarnation
   std::uint64_t rejected = 0;
   std::uint64_t batches = 0;
   std::uint64_t acting_version = 0;
@@ -110,7 +111,7 @@ class Learner {
   double elapsed() const { return std::chrono::duration<double>(Clock::now() - t0_).count(); }
 
   void publish_weights() {
-    wview_.view(core_.dqn(), run_id_, mdp_, ++version_, wmsg_);
+    wview_.view(core_.dqn(), run_id_, mdp_, epoch_, ++version_, wmsg_);
     w_weights_.write(wmsg_);
   }
 
@@ -126,9 +127,11 @@ class Learner {
   void ingest() {
     r_batch_->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
       if (!m.valid) return;
-      ActorInfo& a = actors_[b.actor_id];
+      ActorInfo* known = actor(b.actor_id);
+      if (!known) return;
+      ActorInfo& a = *known;
       const std::string why =
-          service::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions);
+          service::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions, bounds_);
       if (!why.empty()) {
         ++rejected_;
         if (a.rejected++ == 0)
@@ -136,16 +139,51 @@ class Learner {
                      why);
         return;
       }
-      if (b.seq > a.next_seq) {  // keep-last dropped batches on the way: count, carry on
-        a.dropped += b.seq - a.next_seq;
-        dropped_ += b.seq - a.next_seq;
-      }
-      a.next_seq = b.seq + 1;
+      if (!count_sequence(a, b)) return;
       a.acting_version = b.weights_version;
       ++a.batches;
       inserted_ += service::insert_batch(
           b, [&](const rl::TransitionView& t, double p) { return core_.insert(t, p); });
     });
+  }
+
+  // The per-actor table is bounded: ids beyond it (forged, or a misconfigured fleet) are
+  // refused and counted, never allocated.
+  ActorInfo* actor(std::int32_t id) {
+    constexpr std::size_t kMaxActors = 1024;
+    if (auto it = actors_.find(id); it != actors_.end()) return &it->second;
+    if (id >= 0 && actors_.size() < kMaxActors) return &actors_[id];
+    if (unknown_ids_++ == 0)
+      fmt::print(stderr, "buckrl-learner: refusing actor id {} (ids 0 and up, {} at the most)\n",
+                 id, kMaxActors);
+    ++rejected_;
+    return nullptr;
+  }
+
+  // Gaps in an incarnation's sequence are batches the keep-last queues dropped: counted, and
+  // training carries on. A new incarnation (the actor restarted, or this learner is new to
+  // it) starts counting at its first batch. A jump no queue could cause is refused.
+  bool count_sequence(ActorInfo& a, const buckrl_msg_TransitionBatch& b) {
+    constexpr std::uint64_t kMaxGap = 1'000'000;  // batches; far beyond any queue's depth
+    if (b.incarnation != a.incarnation) {
+      if (a.incarnation != 0 && !o_.quiet)
+        fmt::print(stderr, "buckrl-learner: actor {} restarted (incarnation {})\n", b.actor_id,
+                   b.incarnation);
+      a.incarnation = b.incarnation;
+      a.next_seq = b.seq;
+      a.dropped = 0;
+    }
+    if (b.seq < a.next_seq || b.seq - a.next_seq > kMaxGap) {
+      ++rejected_;
+      if (a.rejected++ == 0)
+        fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: sequence {} after {}\n",
+                   b.actor_id, b.seq, a.next_seq);
+      return false;
+    }
+    a.dropped += b.seq - a.next_seq;
+    dropped_ += b.seq - a.next_seq;
+    a.next_seq = b.seq + 1;
+    return true;
   }
 
   // Only what the inserts paid for, at most max_updates_per_round between two ingests.
@@ -161,7 +199,9 @@ class Learner {
   void liveliness() {
     r_astats_->take(16, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
       if (m.valid) {
-        ActorInfo& a = actors_[s.actor_id];
+        ActorInfo* known = actor(s.actor_id);
+        if (!known) return;
+        ActorInfo& a = *known;
         if (!a.alive && !o_.quiet)
           fmt::print(stderr, "buckrl-learner: actor {} on {} (pid {}) joined\n", s.actor_id, s.host,
                      s.pid);
@@ -226,9 +266,11 @@ class Learner {
     s.weights_version = version_;
     s.rejected = rejected_;
     s.dropped = dropped_;
-    std::uint32_t alive = 0;
-    for (const auto& [id, a] : actors_) alive += a.alive;
+    std::uint32_t alive = 0, gone = 0;
+    for (const auto& [id, a] : actors_) (a.alive ? alive : gone) += 1;
     s.actors_alive = alive;
+    s.actors_gone = gone;
+    s.learner_epoch = epoch_;
     s.owed_updates = core_.limiter().owed();
     s.max_owed_updates = core_.limiter().max_owed();
     w_lstats_.write(s);
@@ -310,6 +352,7 @@ class Learner {
   const rl::ActionSpace actions_;
   const rl::Architecture arch_;
   const std::uint64_t mdp_;
+  const service::BatchBounds bounds_ = service::batch_bounds(c_);
   rl::LearnerCore core_;
   const std::uint64_t resumed_steps_;
   train::RunFolder folder_;
@@ -325,8 +368,9 @@ class Learner {
 
   service::WeightsView wview_;
   buckrl_msg_Weights wmsg_{};
+  const std::uint64_t epoch_ = service::process_start_ns();
   std::uint64_t version_ = 0;
-  std::uint64_t inserted_ = 0, rejected_ = 0, dropped_ = 0;
+  std::uint64_t inserted_ = 0, rejected_ = 0, dropped_ = 0, unknown_ids_ = 0;
   std::map<std::int32_t, ActorInfo> actors_;
   std::map<std::int32_t, std::pair<double, double>> actor_return_eps_;  // mean return, epsilon
   std::uint64_t actor_episodes_ = 0;

@@ -246,6 +246,12 @@ int ActionSpace::nearest(double d) const {
   return best;
 }
 
+double reward_bound(const RewardConfig& c, double vref_v) {
+  const double e_max = std::max(std::fabs(vref_v - c.v_low_v), std::fabs(c.v_high_v - vref_v));
+  return std::max({c.beta / c.e_floor_v, c.alpha * e_max, c.termination_penalty}) +
+         c.duty_change_penalty;
+}
+
 std::string validate(const RewardConfig& c) {
   if (!(c.alpha >= 0.0) || !(c.beta >= 0.0)) return "alpha and beta must be >= 0";
   if (!(c.eps_v > 0.0)) return "eps_v must be > 0";

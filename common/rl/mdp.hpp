@@ -227,6 +227,11 @@ struct RewardConfig {
 };
 std::string validate(const RewardConfig& c);
 
+/// The largest |reward| of one agent step under `c` with reference `vref_v`: the bonus
+/// beta / e_floor, the error cost alpha |e| up to the termination bounds, or the termination
+/// penalty, plus the largest duty-change cost (|d_t - d_t-1| <= 1).
+double reward_bound(const RewardConfig& c, double vref_v);
+
 inline double reward(const RewardConfig& c, double e_v) {
   const double a = std::abs(e_v);
   if (a < c.eps_v) return c.beta / std::max(a, c.e_floor_v);

@@ -67,7 +67,9 @@ TEST(DqnPolicy, ActsGreedilyOnTheObservationOncePerAgentStep) {
     }
     const double got = p.update(traj[k]);
     ASSERT_DOUBLE_EQ(got, duty) << "period " << k;
-    if (k % kPeriodsPerStep != 0) EXPECT_EQ(got, last) << "changed between agent steps";
+    if (k % kPeriodsPerStep != 0) {
+      EXPECT_EQ(got, last) << "changed between agent steps";
+    }
     distinct += got != last;
     last = got;
   }

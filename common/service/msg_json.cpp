@@ -40,6 +40,7 @@ nlohmann::json to_json(const buckrl_msg_TransitionBatch& m, bool full) {
   }
   return {{"actor_id", m.actor_id},
           {"run_id", m.run_id},
+          {"incarnation", m.incarnation},
           {"seq", m.seq},
           {"weights_version", m.weights_version},
           {"mdp", fmt::format("{:016x}", m.mdp)},
@@ -58,6 +59,7 @@ nlohmann::json to_json(const buckrl_msg_Weights& m, bool full) {
   nlohmann::json hidden = nlohmann::json::array();
   for (uint32_t i = 0; i < m.arch.hidden._length; ++i) hidden.push_back(m.arch.hidden._buffer[i]);
   return {{"run_id", m.run_id},
+          {"learner_epoch", m.learner_epoch},
           {"version", m.version},
           {"target_version", m.target_version},
           {"updates", m.updates},
@@ -84,6 +86,7 @@ nlohmann::json to_json(const buckrl_msg_ActorStats& m, bool) {
           {"epsilon", m.epsilon},
           {"weights_version", m.weights_version},
           {"staleness", m.staleness},
+          {"incarnation", m.incarnation},
           {"batches_sent", m.batches_sent},
           {"send_failures", m.send_failures}};
 }
@@ -103,6 +106,8 @@ nlohmann::json to_json(const buckrl_msg_LearnerStats& m, bool) {
           {"rejected", m.rejected},
           {"dropped", m.dropped},
           {"actors_alive", m.actors_alive},
+          {"actors_gone", m.actors_gone},
+          {"learner_epoch", m.learner_epoch},
           {"owed_updates", m.owed_updates},
           {"max_owed_updates", m.max_owed_updates}};
 }

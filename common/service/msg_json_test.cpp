@@ -29,7 +29,7 @@ struct Batch {
     const std::uint16_t slot = builder.add_plant(plant);
     builder.add({o1, 1, -0.25f, 0.9f, next}, 1.0f, false, false, slot);
     builder.add({o2, 2, 0.5f, 0.0f, next}, 2.0f, true, false, slot);
-    builder.view(m, 3, "exp1", 0xabcULL, 42, 7);
+    builder.view(m, 3, 1, "exp1", 0xabcULL, 42, 7);
   }
 };
 
@@ -75,7 +75,7 @@ TEST(MsgJson, WireBytesGrowWithThePayload) {
   Batch b;
   const std::size_t two = wire_bytes(b.m);
   b.builder.add({b.o1, 0, 0.0f, 0.9f, b.next}, 1.0f, false, false, 0);
-  b.builder.view(b.m, 3, "exp1", 0xabcULL, 43, 7);
+  b.builder.view(b.m, 3, 1, "exp1", 0xabcULL, 43, 7);
   // One more transition: 2 x 3 observation floats, action, reward, discount, priority, flag,
   // plant index.
   EXPECT_EQ(wire_bytes(b.m), two + 6 * 4 + 4 + 4 + 4 + 4 + 1 + 2);

@@ -12,15 +12,15 @@ ActorThrottle::ActorThrottle(double updates_per_insert, int num_actors, double b
 }
 
 void ActorThrottle::on_learner(double updates_per_s, double owed, double max_owed,
-                               std::uint32_t actors_alive) {
+                               std::uint32_t actors_alive, std::uint32_t actors_gone) {
   if (!(updates_per_s > 0.0)) {
     allowed_ = 0.0;
     return;
   }
   const double debt = max_owed > 0.0 ? owed / max_owed : 0.0;
   const double share = std::clamp(1.2 - debt, 0.05, 1.2);
-  const double actors =
-      std::max({1.0, static_cast<double>(actors_alive), static_cast<double>(num_actors_)});
+  const double unheard = static_cast<double>(num_actors_) - static_cast<double>(actors_gone);
+  const double actors = std::max({1.0, static_cast<double>(actors_alive), unheard});
   allowed_ = share * updates_per_s / per_insert_ / actors;
 }
 

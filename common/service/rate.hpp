@@ -16,10 +16,13 @@ class ActorThrottle {
 
   /// A LearnerStats sample. Allowed env steps/s = share x updates_per_s / updates_per_insert /
   /// actors, share = clamp(1.2 - owed / max_owed, 0.05, 1.2): 20 % over the learner's pace
-  /// when it owes nothing, 5 % at the buffer's edge; actors = max(1, alive, num_actors), since
-  /// the learner may not have heard every actor yet. A learner not yet training
-  /// (updates_per_s <= 0) leaves the actor unthrottled.
-  void on_learner(double updates_per_s, double owed, double max_owed, std::uint32_t actors_alive);
+  /// when it owes nothing, 5 % at the buffer's edge. actors = max(1, alive, num_actors - gone):
+  /// the learner may not have heard every launched actor yet, but one it saw die no longer
+  /// shares, so the survivors take up its share at once (dividing by the launched count made
+  /// each period allow 0.6 x the last: 6000 -> 63 updates/s within 4 s of one death). A
+  /// learner not yet training (updates_per_s <= 0) leaves the actor unthrottled.
+  void on_learner(double updates_per_s, double owed, double max_owed, std::uint32_t actors_alive,
+                  std::uint32_t actors_gone);
   /// 0 = unthrottled.
   double allowed_steps_per_s() const { return allowed_; }
   /// Charges `steps` env steps taken at `now_s` (a monotonic clock, s) and returns how long the

@@ -2,8 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
+
+#include "config/run_config.hpp"
 
 namespace buckrl::service {
 
@@ -99,9 +102,10 @@ void BatchBuilder::add(const rl::TransitionView& t, float priority, bool termina
 }
 
 void BatchBuilder::view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id,
-                        const std::string& run_id, std::uint64_t mdp, std::uint64_t seq,
-                        std::uint64_t weights_version) {
+                        std::uint64_t incarnation, const std::string& run_id, std::uint64_t mdp,
+                        std::uint64_t seq, std::uint64_t weights_version) {
   m.actor_id = actor_id;
+  m.incarnation = incarnation;
   copy_string(m.run_id, sizeof m.run_id, run_id);
   m.mdp = mdp;
   m.seq = seq;
@@ -118,8 +122,24 @@ void BatchBuilder::view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id,
   point(m.plants, plants_);
 }
 
+BatchBounds batch_bounds(const config::RunConfig& c) {
+  BatchBounds b;
+  b.reward_abs = 1.01 * c.dqn.n_step * rl::reward_bound(c.reward, c.vref_v);
+  return b;
+}
+
+namespace {
+template <class Seq>
+bool all_within(const Seq& s, double bound) {
+  for (uint32_t i = 0; i < s._length; ++i)
+    if (!(std::fabs(s._buffer[i]) <= bound)) return false;
+  return true;
+}
+}  // namespace
+
 std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
-                           std::uint64_t mdp, int obs_dim, int num_actions, std::size_t max_count) {
+                           std::uint64_t mdp, int obs_dim, int num_actions,
+                           const BatchBounds& bounds, std::size_t max_count) {
   if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
   if (m.mdp != mdp) return mdp_mismatch(m.mdp, mdp, "the learner's");
   if (m.obs_dim != static_cast<uint32_t>(obs_dim))
@@ -134,6 +154,10 @@ std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::strin
     return "field lengths disagree with the transition count";
   if (!all_finite(m.obs) || !all_finite(m.next_obs) || !all_finite(m.reward))
     return "non-finite observation or reward";
+  if (!all_within(m.obs, bounds.obs_abs) || !all_within(m.next_obs, bounds.obs_abs))
+    return fmt::format("an observation beyond +-{:g}", bounds.obs_abs);
+  if (!all_within(m.reward, bounds.reward_abs))
+    return fmt::format("a reward beyond +-{:g}, the bound of this run's reward", bounds.reward_abs);
   for (std::size_t i = 0; i < n; ++i) {
     if (m.action._buffer[i] < 0 || m.action._buffer[i] >= num_actions)
       return fmt::format("action {} out of range [0, {})", m.action._buffer[i], num_actions);
@@ -142,14 +166,17 @@ std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::strin
     const float p = m.priority._buffer[i];
     if (!std::isfinite(p) || p < 0.0f)
       return fmt::format("priority {} is NaN, infinite or negative", p);
+    if (p > bounds.priority_max)
+      return fmt::format("priority {:g} beyond {:g}", p, bounds.priority_max);
     if (m.plant_index._buffer[i] >= m.plants._length) return "plant index out of range";
   }
   return {};
 }
 
 void WeightsView::view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t mdp,
-                       std::uint64_t version, buckrl_msg_Weights& m) {
+                       std::uint64_t epoch, std::uint64_t version, buckrl_msg_Weights& m) {
   copy_string(m.run_id, sizeof m.run_id, run_id);
+  m.learner_epoch = epoch;
   m.version = version;
   m.target_version = dqn.target_version();
   m.updates = dqn.updates();
@@ -165,16 +192,27 @@ void WeightsView::view(const rl::Dqn& dqn, const std::string& run_id, std::uint6
 }
 
 std::string validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
-                             const rl::Architecture& arch, std::uint64_t mdp) {
+                             const rl::Critic& critic, std::uint64_t mdp) {
+  const rl::Architecture& arch = critic.arch();
   if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
   if (m.arch.mdp != mdp) return mdp_mismatch(m.arch.mdp, mdp, "this process's");
   const rl::Architecture got = from_msg(m.arch);
   if (!(got == arch))
     return fmt::format("architecture [{}] differs from this process's [{}]", got.describe(),
                        arch.describe());
-  if (m.online._length != m.target._length) return "online and target sizes differ";
+  if (m.online._length != critic.num_params() || m.target._length != critic.num_params())
+    return fmt::format("{} online and {} target parameters, the critic has {}", m.online._length,
+                       m.target._length, critic.num_params());
   if (!all_finite(m.online) || !all_finite(m.target)) return "non-finite weights";
   return {};
+}
+
+std::uint64_t process_start_ns() {
+  static const std::uint64_t start =
+      static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                     std::chrono::system_clock::now().time_since_epoch())
+                                     .count());
+  return start;
 }
 
 void load_weights(const buckrl_msg_Weights& m, rl::Critic& online, rl::Critic* target) {

@@ -9,6 +9,10 @@
 #include <vector>
 
 #include "buckrl.h"
+
+namespace buckrl::config {
+struct RunConfig;
+}
 #include "rl/critic.hpp"
 #include "rl/dqn.hpp"
 #include "rl/replay.hpp"
@@ -33,8 +37,9 @@ class BatchBuilder {
   void add(const rl::TransitionView& t, float priority, bool terminated, bool truncated,
            std::uint16_t plant_slot);
   std::uint16_t add_plant(const sim::PlantDraw& d);
-  void view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id, const std::string& run_id,
-            std::uint64_t mdp, std::uint64_t seq, std::uint64_t weights_version);
+  void view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id, std::uint64_t incarnation,
+            const std::string& run_id, std::uint64_t mdp, std::uint64_t seq,
+            std::uint64_t weights_version);
 
  private:
   int dim_;
@@ -46,10 +51,22 @@ class BatchBuilder {
   std::vector<buckrl_msg_PlantDraw> plants_;
 };
 
+/// The largest magnitudes a batch of the run's MDP can hold; finite values beyond them are
+/// poison (a forged or broken sample) and refuse the batch.
+struct BatchBounds {
+  double reward_abs = 1e6;    ///< |n-step reward|
+  double obs_abs = 1e6;       ///< |observation feature|
+  double priority_max = 1e6;  ///< initial |TD error|
+};
+/// The bounds of run config `c`: n_step times the largest per-step |reward| its reward
+/// section allows (rl::reward_bound), with 1 % to spare; observations and priorities at
+/// 1e6 (scaled features are O(1), and |TD| is bounded by 2 |r| / (1 - gamma) once trained).
+BatchBounds batch_bounds(const config::RunConfig& c);
+
 /// Why `m` must be refused, or empty. `mdp`, `num_actions`, `obs_dim` are the learner's.
 std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
                            std::uint64_t mdp, int obs_dim, int num_actions,
-                           std::size_t max_count = 1 << 16);
+                           const BatchBounds& bounds = {}, std::size_t max_count = 1 << 16);
 
 /// Offers every transition of a validated batch with its priority to `insert(const
 /// rl::TransitionView&, double priority) -> rl::Status` (rl::LearnerCore::insert, or a replay's);
@@ -72,16 +89,30 @@ std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, Insert&& insert) {
 /// A Weights sample viewing `dqn`'s parameters.
 class WeightsView {
  public:
-  void view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t mdp, std::uint64_t version,
-            buckrl_msg_Weights& m);
+  /// `epoch`: the learner's (learner_epoch()); `version`: +1 per publication within it.
+  void view(const rl::Dqn& dqn, const std::string& run_id, std::uint64_t mdp, std::uint64_t epoch,
+            std::uint64_t version, buckrl_msg_Weights& m);
 
  private:
   std::vector<int32_t> hidden_;
 };
 
-/// Why weights `m` cannot be used by a critic of `arch` on run `run_id`, or empty.
+/// Why weights `m` cannot be used by `critic` (its architecture and parameter count) on run
+/// `run_id` with MDP fingerprint `mdp`, or empty. A refused sample changes nothing.
 std::string validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
-                             const rl::Architecture& arch, std::uint64_t mdp);
+                             const rl::Critic& critic, std::uint64_t mdp);
+
+/// Whether weights of (`epoch`, `version`) replace those held, (`held_epoch`, `held_version`):
+/// a newer learner's always (a restarted learner counts versions from 1 again), the same
+/// learner's only when newer. Nothing held (epoch 0) takes anything.
+inline bool newer_weights(std::uint64_t epoch, std::uint64_t version, std::uint64_t held_epoch,
+                          std::uint64_t held_version) {
+  return epoch > held_epoch || (epoch == held_epoch && version > held_version);
+}
+
+/// A process's start time in ns since 1970: the learner's epoch and the actor's incarnation.
+/// Larger for a process started later on any host whose clock is synchronized.
+std::uint64_t process_start_ns();
 
 /// Copies validated weights into `online` (and `target` if non-null).
 void load_weights(const buckrl_msg_Weights& m, rl::Critic& online, rl::Critic* target);

@@ -20,7 +20,7 @@ struct Fixture {
     const auto slot = builder.add_plant(d);
     for (int i = 0; i < 4; ++i)
       builder.add({o, i % 3, 0.5f * i, 0.81f, x}, 0.25f, false, i == 3, slot);
-    builder.view(msg, 7, "run-a", kMdp, 42, 9);
+    builder.view(msg, 7, 1, "run-a", kMdp, 42, 9);
   }
 };
 
@@ -83,21 +83,40 @@ TEST(Wire, WeightsRoundTripAndMismatchesAreRefused) {
   rl::Dqn dqn(rl::DqnConfig{}, rl::make_critic(arch, feats, 1));
   WeightsView v;
   buckrl_msg_Weights m{};
-  v.view(dqn, "run-a", kMdp, 5, m);
-  EXPECT_EQ(validate_weights(m, "run-a", arch, kMdp), "");
-  EXPECT_NE(validate_weights(m, "run-a", arch, kMdp + 1).find("MDP fingerprint"),
-            std::string::npos);
+  v.view(dqn, "run-a", kMdp, 77, 5, m);
+  EXPECT_EQ(m.learner_epoch, 77u);
   auto other = rl::make_critic(arch, feats, 2), other_target = other->clone();
+  EXPECT_EQ(validate_weights(m, "run-a", *other, kMdp), "");
+  EXPECT_NE(validate_weights(m, "run-a", *other, kMdp + 1).find("MDP fingerprint"),
+            std::string::npos);
   ASSERT_NE(other->params(), dqn.online().params());
   load_weights(m, *other, other_target.get());
   EXPECT_EQ(other->params(), dqn.online().params());
   EXPECT_EQ(other_target->params(), dqn.target().params());
-  EXPECT_NE(validate_weights(m, "run-b", arch, kMdp).find("run id"), std::string::npos);
+  EXPECT_NE(validate_weights(m, "run-b", *other, kMdp).find("run id"), std::string::npos);
   rl::Architecture mlp{rl::CriticKind::kMlp, kDim, 3, 1, {16}};
-  EXPECT_NE(validate_weights(m, "run-a", mlp, kMdp).find("architecture"), std::string::npos);
+  EXPECT_NE(
+      validate_weights(m, "run-a", *rl::make_critic(mlp, feats, 1), kMdp).find("architecture"),
+      std::string::npos);
+  // The right architecture with a wrong length (a forged sample) is refused, not loaded.
+  const auto full = m.online._length;
+  m.online._length = m.target._length = full - 1;
+  EXPECT_NE(validate_weights(m, "run-a", *other, kMdp).find("parameters, the critic has"),
+            std::string::npos);
+  m.online._length = m.target._length = full;
   dqn.online().params()[0] = std::nanf("");
-  v.view(dqn, "run-a", kMdp, 6, m);
-  EXPECT_NE(validate_weights(m, "run-a", arch, kMdp).find("non-finite"), std::string::npos);
+  v.view(dqn, "run-a", kMdp, 77, 6, m);
+  EXPECT_NE(validate_weights(m, "run-a", *other, kMdp).find("non-finite"), std::string::npos);
+}
+
+// A restarted learner's weights are taken whatever their version; an older learner's never.
+TEST(Wire, NewerWeightsComeFromALaterLearnerOrALaterVersion) {
+  EXPECT_TRUE(newer_weights(5, 1, 0, 0));      // nothing held
+  EXPECT_TRUE(newer_weights(5, 3, 5, 2));      // same learner, newer version
+  EXPECT_FALSE(newer_weights(5, 2, 5, 2));     // the same sample again
+  EXPECT_FALSE(newer_weights(5, 1, 5, 900));   // same learner, older
+  EXPECT_TRUE(newer_weights(6, 1, 5, 900));    // restarted learner, version 1
+  EXPECT_FALSE(newer_weights(4, 1000, 5, 1));  // an older learner, however high its version
 }
 
 }  // namespace

@@ -50,7 +50,7 @@ void publisher(const std::string& run, int batch, double seconds) {
   const auto end = Clock::now() + std::chrono::duration<double>(seconds);
   std::uint64_t seq = 0;
   while (Clock::now() < end) {
-    b.view(m, 0, run, kMdp, seq++, 1);
+    b.view(m, 0, 1, run, kMdp, seq++, 1);
     w.write(m);
   }
 }
@@ -103,7 +103,7 @@ void weights_latency() {
     while (w.matched_readers() == 0) std::this_thread::sleep_for(10ms);
     std::this_thread::sleep_for(200ms);
     for (int k = 1; k <= 200; ++k) {
-      v.view(dqn, run, kMdp, k, m);
+      v.view(dqn, run, kMdp, service::process_start_ns(), k, m);
       w.write(m);
       std::this_thread::sleep_for(5ms);
     }
