@@ -23,6 +23,7 @@
 #include "rl/learner_core.hpp"
 #include "rl/policy.hpp"
 #include "rl/replay.hpp"
+#include "service/actor_table.hpp"
 #include "service/wire.hpp"
 #include "train/policy_io.hpp"
 #include "train/run_folder.hpp"
@@ -37,20 +38,6 @@ using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-struct ActorInfo {
-  std::string host;
-  std::int32_t pid = 0;
-  bool alive = false;
-  std::uint64_t incarnation = 0;  ///< the actor process whose batches are being counted
-  std::uint64_t next_seq = 0;
-  std::uint64_t dropped = 0;  ///< in this incarnation
-  std::uint64_t rejected = 0;
-  std::uint64_t batches = 0;
-  std::uint64_t acting_version = 0;
-  std::uint64_t episodes = 0;
-  std::uint64_t stats_writer = 0;  // transport::SampleMeta::writer of its stats
-};
 
 /// One learner process: the learning core fed by the transitions topic, publishing weights,
 /// stats and evaluations. Each member function is one duty of the loop in run().
@@ -127,63 +114,36 @@ class Learner {
   void ingest() {
     r_batch_->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
       if (!m.valid) return;
-      ActorInfo* known = actor(b.actor_id);
-      if (!known) return;
-      ActorInfo& a = *known;
-      const std::string why =
+      service::ActorInfo* a = actor(b.actor_id);
+      if (!a) return;
+      std::string why =
           service::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions, bounds_);
-      if (!why.empty()) {
-        ++rejected_;
-        if (a.rejected++ == 0)
-          fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: {}\n", b.actor_id,
-                     why);
-        return;
+      if (why.empty()) {
+        const service::SequenceVerdict v =
+            actors_.on_batch(*a, b.incarnation, b.seq, b.weights_version);
+        if (v.restarted && !o_.quiet)
+          fmt::print(stderr, "buckrl-learner: actor {} restarted (incarnation {})\n", b.actor_id,
+                     b.incarnation);
+        if (v.accepted) {
+          inserted_ += service::insert_batch(
+              b, [&](const rl::TransitionView& t, double p) { return core_.insert(t, p); });
+          return;
+        }
+        why = v.why;
+      } else {
+        actors_.on_refused(*a);
       }
-      if (!count_sequence(a, b)) return;
-      a.acting_version = b.weights_version;
-      ++a.batches;
-      inserted_ += service::insert_batch(
-          b, [&](const rl::TransitionView& t, double p) { return core_.insert(t, p); });
+      if (a->rejected == 1)
+        fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: {}\n", b.actor_id, why);
     });
   }
 
-  // The per-actor table is bounded: ids beyond it (forged, or a misconfigured fleet) are
-  // refused and counted, never allocated.
-  ActorInfo* actor(std::int32_t id) {
-    constexpr std::size_t kMaxActors = 1024;
-    if (auto it = actors_.find(id); it != actors_.end()) return &it->second;
-    if (id >= 0 && actors_.size() < kMaxActors) return &actors_[id];
-    if (unknown_ids_++ == 0)
-      fmt::print(stderr, "buckrl-learner: refusing actor id {} (ids 0 and up, {} at the most)\n",
-                 id, kMaxActors);
-    ++rejected_;
-    return nullptr;
-  }
-
-  // Gaps in an incarnation's sequence are batches the keep-last queues dropped: counted, and
-  // training carries on. A new incarnation (the actor restarted, or this learner is new to
-  // it) starts counting at its first batch. A jump no queue could cause is refused.
-  bool count_sequence(ActorInfo& a, const buckrl_msg_TransitionBatch& b) {
-    constexpr std::uint64_t kMaxGap = 1'000'000;  // batches; far beyond any queue's depth
-    if (b.incarnation != a.incarnation) {
-      if (a.incarnation != 0 && !o_.quiet)
-        fmt::print(stderr, "buckrl-learner: actor {} restarted (incarnation {})\n", b.actor_id,
-                   b.incarnation);
-      a.incarnation = b.incarnation;
-      a.next_seq = b.seq;
-      a.dropped = 0;
-    }
-    if (b.seq < a.next_seq || b.seq - a.next_seq > kMaxGap) {
-      ++rejected_;
-      if (a.rejected++ == 0)
-        fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: sequence {} after {}\n",
-                   b.actor_id, b.seq, a.next_seq);
-      return false;
-    }
-    a.dropped += b.seq - a.next_seq;
-    dropped_ += b.seq - a.next_seq;
-    a.next_seq = b.seq + 1;
-    return true;
+  service::ActorInfo* actor(std::int32_t id) {
+    service::ActorInfo* a = actors_.find_or_add(id);
+    if (!a && unknown_ids_++ == 0)
+      fmt::print(stderr, "buckrl-learner: refusing actor id {} (the table is full or it is < 0)\n",
+                 id);
+    return a;
   }
 
   // Only what the inserts paid for, at most max_updates_per_round between two ingests.
@@ -199,31 +159,22 @@ class Learner {
   void liveliness() {
     r_astats_->take(16, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
       if (m.valid) {
-        ActorInfo* known = actor(s.actor_id);
-        if (!known) return;
-        ActorInfo& a = *known;
-        if (!a.alive && !o_.quiet)
+        service::ActorInfo* a = actor(s.actor_id);
+        if (a &&
+            actors_.on_stats(*a, s.host, s.pid, s.episodes, s.mean_return, s.epsilon, m.writer) &&
+            !o_.quiet)
           fmt::print(stderr, "buckrl-learner: actor {} on {} (pid {}) joined\n", s.actor_id, s.host,
                      s.pid);
-        a.alive = true;
-        a.host = s.host;
-        a.pid = s.pid;
-        a.stats_writer = m.writer;
-        actor_return_eps_[s.actor_id] = {s.mean_return, s.epsilon};
-        a.episodes = s.episodes;
-        actor_episodes_ = 0;
-        for (const auto& [id2, a2] : actors_) actor_episodes_ += a2.episodes;
         return;
       }
       if (m.instance_alive) return;
-      for (auto& [id, a] : actors_)
-        if (a.alive && a.stats_writer == m.writer) {
-          a.alive = false;
-          fmt::print(stderr,
-                     "buckrl-learner: actor {} on {} (pid {}) is gone (liveliness lost); training "
-                     "continues\n",
-                     id, a.host, a.pid);
-        }
+      for (std::int32_t id : actors_.on_writer_gone(m.writer)) {
+        const service::ActorInfo& a = actors_.actors().at(id);
+        fmt::print(stderr,
+                   "buckrl-learner: actor {} on {} (pid {}) is gone (liveliness lost); training "
+                   "continues\n",
+                   id, a.host, a.pid);
+      }
     });
   }
 
@@ -264,21 +215,17 @@ class Learner {
     s.loss = means.loss;
     s.mean_q = means.mean_q;
     s.weights_version = version_;
-    s.rejected = rejected_;
-    s.dropped = dropped_;
-    std::uint32_t alive = 0, gone = 0;
-    for (const auto& [id, a] : actors_) (a.alive ? alive : gone) += 1;
-    s.actors_alive = alive;
-    s.actors_gone = gone;
+    s.rejected = actors_.refused();
+    s.dropped = actors_.dropped();
+    s.actors_alive = actors_.alive();
+    s.actors_gone = actors_.gone();
     s.learner_epoch = epoch_;
     s.owed_updates = core_.limiter().owed();
     s.max_owed_updates = core_.limiter().max_owed();
     w_lstats_.write(s);
-    double ret = 0.0, eps = 0.0;
-    for (const auto& [id, re] : actor_return_eps_) ret += re.first, eps += re.second;
-    const double na = std::max<double>(1.0, static_cast<double>(actor_return_eps_.size()));
-    folder_.append_curves({inserted_, dqn.updates(), actor_episodes_, core_.replay().size(),
-                           elapsed(), s.inserts_per_s, s.updates_per_s, means, ret / na, eps / na});
+    folder_.append_curves({inserted_, dqn.updates(), actors_.episodes(), core_.replay().size(),
+                           elapsed(), s.inserts_per_s, s.updates_per_s, means,
+                           actors_.mean_return(), actors_.mean_epsilon()});
     upd_at_stats_ = dqn.updates();
     ins_at_stats_ = inserted_;
   }
@@ -337,9 +284,9 @@ class Learner {
     fmt::print(stderr,
                "buckrl-learner: stopped: {} transitions in, {} updates, {} rejected, {} dropped, "
                "{:.1f} s; {}\n",
-               inserted_, core_.dqn().updates(), rejected_, dropped_, elapsed(),
+               inserted_, core_.dqn().updates(), actors_.refused(), actors_.dropped(), elapsed(),
                folder_.best_checkpoint());
-    for (const auto& [id, a] : actors_)
+    for (const auto& [id, a] : actors_.actors())
       fmt::print(stderr, "  actor {} on {} pid {}: {} batches, {} dropped, {} rejected, {}\n", id,
                  a.host, a.pid, a.batches, a.dropped, a.rejected, a.alive ? "alive" : "gone");
   }
@@ -370,10 +317,8 @@ class Learner {
   buckrl_msg_Weights wmsg_{};
   const std::uint64_t epoch_ = service::process_start_ns();
   std::uint64_t version_ = 0;
-  std::uint64_t inserted_ = 0, rejected_ = 0, dropped_ = 0, unknown_ids_ = 0;
-  std::map<std::int32_t, ActorInfo> actors_;
-  std::map<std::int32_t, std::pair<double, double>> actor_return_eps_;  // mean return, epsilon
-  std::uint64_t actor_episodes_ = 0;
+  std::uint64_t inserted_ = 0, unknown_ids_ = 0;
+  service::ActorTable actors_;
   std::vector<char> json_buf_;
   bool beaten_ = false, first_update_seen_ = false, rate_published_ = false;
   std::uint64_t upd_at_stats_, ins_at_stats_ = 0;

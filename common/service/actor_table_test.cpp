@@ -1,0 +1,81 @@
+#include "service/actor_table.hpp"
+
+#include <gtest/gtest.h>
+
+namespace buckrl::service {
+namespace {
+
+TEST(ActorTable, CountsGapsAsDropsWithinAnIncarnation) {
+  ActorTable t;
+  ActorInfo& a = *t.find_or_add(0);
+  EXPECT_TRUE(t.on_batch(a, 111, 0, 1).accepted);
+  EXPECT_TRUE(t.on_batch(a, 111, 1, 1).accepted);
+  const SequenceVerdict v = t.on_batch(a, 111, 5, 2);  // 2, 3, 4 lost on the way
+  EXPECT_TRUE(v.accepted);
+  EXPECT_EQ(v.dropped, 3u);
+  EXPECT_EQ(t.dropped(), 3u);
+  EXPECT_EQ(a.batches, 3u);
+  EXPECT_EQ(a.acting_version, 2u);
+}
+
+// A new learner meets an actor mid-run (its seq at 15406), or an actor restarts (seq 0 again):
+// neither counts the batches before it as dropped.
+TEST(ActorTable, ANewIncarnationStartsCountingAtItsFirstBatch) {
+  ActorTable t;
+  ActorInfo& a = *t.find_or_add(3);
+  EXPECT_EQ(t.on_batch(a, 111, 15406, 1).dropped, 0u);
+  EXPECT_FALSE(t.on_batch(a, 111, 15406, 1).restarted);
+  const SequenceVerdict restarted = t.on_batch(a, 222, 0, 1);
+  EXPECT_TRUE(restarted.accepted);
+  EXPECT_TRUE(restarted.restarted);
+  EXPECT_EQ(t.dropped(), 0u);
+}
+
+TEST(ActorTable, RefusesRepeatsStepsBackAndForgedJumps) {
+  ActorTable t;
+  ActorInfo& a = *t.find_or_add(1);
+  ASSERT_TRUE(t.on_batch(a, 9, 10, 1).accepted);
+  EXPECT_FALSE(t.on_batch(a, 9, 10, 1).accepted);  // the same again
+  EXPECT_FALSE(t.on_batch(a, 9, 4, 1).accepted);   // back
+  const SequenceVerdict forged = t.on_batch(a, 9, std::uint64_t{1} << 62, 1);
+  EXPECT_FALSE(forged.accepted);
+  EXPECT_NE(forged.why.find("sequence"), std::string::npos);
+  EXPECT_EQ(t.dropped(), 0u);  // was 4.6e18
+  EXPECT_EQ(t.refused(), 3u);
+  EXPECT_EQ(a.rejected, 3u);
+  EXPECT_TRUE(t.on_batch(a, 9, 11 + ActorTable::kMaxGap, 1).accepted);  // the largest gap
+}
+
+TEST(ActorTable, IsBoundedAndRefusesNegativeIds) {
+  ActorTable t(2);
+  EXPECT_NE(t.find_or_add(0), nullptr);
+  EXPECT_NE(t.find_or_add(7), nullptr);
+  EXPECT_NE(t.find_or_add(0), nullptr);  // known ids still found
+  EXPECT_EQ(t.find_or_add(8), nullptr);
+  EXPECT_EQ(t.find_or_add(-1), nullptr);
+  EXPECT_EQ(t.actors().size(), 2u);
+  EXPECT_EQ(t.refused(), 2u);
+}
+
+TEST(ActorTable, JoinsLeavesAndReturns) {
+  ActorTable t;
+  ActorInfo& a = *t.find_or_add(0);
+  ActorInfo& b = *t.find_or_add(1);
+  EXPECT_EQ(t.gone(), 0u);  // known by batches only: neither alive nor gone
+  EXPECT_TRUE(t.on_stats(a, "h", 10, 5, -2.0, 0.4, 1001));
+  EXPECT_FALSE(t.on_stats(a, "h", 10, 6, -1.0, 0.4, 1001));  // already alive
+  EXPECT_TRUE(t.on_stats(b, "h", 11, 4, -3.0, 0.1, 1002));
+  EXPECT_EQ(t.alive(), 2u);
+  EXPECT_EQ(t.episodes(), 10u);
+  EXPECT_DOUBLE_EQ(t.mean_return(), -2.0);
+  EXPECT_DOUBLE_EQ(t.mean_epsilon(), 0.25);
+  EXPECT_EQ(t.on_writer_gone(1002), std::vector<std::int32_t>{1});
+  EXPECT_TRUE(t.on_writer_gone(1002).empty());  // told once
+  EXPECT_EQ(t.alive(), 1u);
+  EXPECT_EQ(t.gone(), 1u);
+  EXPECT_TRUE(t.on_stats(b, "h", 12, 0, 0.0, 0.1, 1003));  // restarted: joins again
+  EXPECT_EQ(t.gone(), 0u);
+}
+
+}  // namespace
+}  // namespace buckrl::service
