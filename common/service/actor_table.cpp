@@ -82,19 +82,11 @@ std::uint64_t ActorTable::episodes() const {
   return n;
 }
 
-double ActorTable::mean_return() const {
+double ActorTable::mean_of(double ActorInfo::*field) const {
   double sum = 0.0;
   int n = 0;
   for (const auto& [id, a] : actors_)
-    if (a.stats_writer != 0) sum += a.mean_return, ++n;
-  return n ? sum / n : 0.0;
-}
-
-double ActorTable::mean_epsilon() const {
-  double sum = 0.0;
-  int n = 0;
-  for (const auto& [id, a] : actors_)
-    if (a.stats_writer != 0) sum += a.epsilon, ++n;
+    if (a.stats_writer != 0) sum += a.*field, ++n;
   return n ? sum / n : 0.0;
 }
 

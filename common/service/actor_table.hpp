@@ -67,13 +67,15 @@ class ActorTable {
   std::uint32_t gone() const;
   std::uint64_t episodes() const;
   /// Means over the actors that sent stats (0 if none).
-  double mean_return() const;
-  double mean_epsilon() const;
+  double mean_return() const { return mean_of(&ActorInfo::mean_return); }
+  double mean_epsilon() const { return mean_of(&ActorInfo::epsilon); }
   std::uint64_t dropped() const { return dropped_; }
   std::uint64_t refused() const { return refused_; }
   const std::map<std::int32_t, ActorInfo>& actors() const { return actors_; }
 
  private:
+  double mean_of(double ActorInfo::*field) const;
+
   std::size_t max_actors_;
   std::map<std::int32_t, ActorInfo> actors_;
   std::uint64_t dropped_ = 0, refused_ = 0;
