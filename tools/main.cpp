@@ -25,6 +25,7 @@
 #include "eval/scenario.hpp"
 #include "eval/tuner.hpp"
 #include "rl/checkpoint.hpp"
+#include "service/cli.hpp"
 #include "sim/plant_sampler.hpp"
 #include "tools/launcher.hpp"
 #include "tools/monitor.hpp"
@@ -603,11 +604,15 @@ int main(int argc, char** argv) {
   mon->add_option("--domain", mo.service.domain, "DDS domain id")
       ->capture_default_str()
       ->check(CLI::Range(0, 232));
-  mon->add_option("--peers", mo.service.net.peers, "unicast discovery peers")->delimiter(',');
+  mon->add_option("--peers", mo.service.net.peers, "unicast discovery peers")
+      ->delimiter(',')
+      ->check(service::peer_validator());
   mon->add_option("--interface", mo.service.net.interface, "network interface for DDS");
   mon->add_option("--duration", mo.duration_s,
-                  "stop after this many seconds (topics: discovery time, default 2)");
-  mon->add_option("-n,--count", mo.count, "echo: stop after this many samples");
+                  "stop after this many seconds (topics: discovery time, default 2)")
+      ->check(service::finite_in(0, 1e7));
+  mon->add_option("-n,--count", mo.count, "echo: stop after this many samples")
+      ->check(CLI::NonNegativeNumber);
   mon->add_flag("--full", mo.full, "echo: whole arrays instead of summaries");
   mon->add_flag("--json", mo.json, "topics: JSON");
 
@@ -631,7 +636,9 @@ int main(int argc, char** argv) {
   tr->add_option("--domain", ta.service.domain, "DDS domain id")
       ->capture_default_str()
       ->check(CLI::Range(0, 232));
-  tr->add_option("--peers", ta.service.net.peers, "unicast discovery peers")->delimiter(',');
+  tr->add_option("--peers", ta.service.net.peers, "unicast discovery peers")
+      ->delimiter(',')
+      ->check(service::peer_validator());
   tr->add_option("--interface", ta.service.net.interface, "network interface for DDS");
   tr->add_option("--config", ta.config, "run configuration (default: deploy/configs/default.toml)");
   tr->add_option("--run-dir", ta.run_dir, "output folder (default: runs/DATE-TIME)");

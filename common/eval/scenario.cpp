@@ -87,7 +87,10 @@ Scenario load_scenario(const std::string& name_or_path, const Overrides& overrid
   s.name = root.string("name", fs::path(path).stem().string());
   s.description = root.string("description", "");
   s.t_end_s = root.required_number("t_end_s");
-  if (!(s.t_end_s > 0.0) || !std::isfinite(s.t_end_s)) root.fail("t_end_s", "must be > 0");
+  // Bounded so one scenario's trace (a point per period) stays in memory: 60 s at 2 MHz is
+  // 1.2e8 periods.
+  if (!(s.t_end_s > 0.0 && s.t_end_s <= 60.0))
+    root.fail("t_end_s", fmt::format("must be in (0, 60] s, got {}", s.t_end_s));
   s.vref_v = root.number("vref_v", s.vref_v);
   s.current_max_a = root.number("current_max_a", s.current_max_a);
   if (!(s.current_max_a > 0.0) || !std::isfinite(s.current_max_a))

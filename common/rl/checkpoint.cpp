@@ -117,9 +117,24 @@ Architecture get_arch(Reader& r) {
 /// Reads the whole file and verifies its length, magic, version and checksum; returns the
 /// bytes (parse_meta reads on from the start).
 std::vector<std::uint8_t> read_verified(const std::string& path) {
+  // The magic is checked before anything large is read: /dev/zero or a multi-GB stray file is
+  // refused at once instead of being read whole.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw CheckpointError(fmt::format(
+        "{}: {}", path, std::filesystem::exists(path, ec) ? "not a regular file" : "no such file"));
+  const auto size = std::filesystem::file_size(path, ec);
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw CheckpointError(fmt::format("{}: cannot open checkpoint", path));
-  std::vector<std::uint8_t> b((std::istreambuf_iterator<char>(f)), {});
+  if (!f || ec) throw CheckpointError(fmt::format("{}: cannot open checkpoint", path));
+  char head[sizeof(kMagic)] = {};
+  if (!f.read(head, sizeof head) || std::memcmp(head, kMagic, sizeof(kMagic)) != 0)
+    throw CheckpointError(fmt::format("{}: not a buckrl checkpoint (bad magic)", path));
+  std::vector<std::uint8_t> b(size);
+  std::memcpy(b.data(), head, sizeof head);
+  f.read(reinterpret_cast<char*>(b.data()) + sizeof head,
+         static_cast<std::streamsize>(size - sizeof head));
+  if (static_cast<std::size_t>(f.gcount()) != size - sizeof head)
+    throw CheckpointError(fmt::format("{}: corrupt checkpoint: could not read it whole", path));
   if (b.size() < sizeof(kMagic) + 8 + 8)
     throw CheckpointError(
         fmt::format("{}: corrupt checkpoint: truncated ({} bytes)", path, b.size()));

@@ -10,6 +10,10 @@
 
 namespace buckrl::service {
 
+CLI::Validator peer_validator() {
+  return CLI::Validator([](std::string& p) { return transport::validate_peer(p); }, "ADDRESS|HOST");
+}
+
 void add_service_options(CLI::App& app, ServiceOptions& o) {
   app.add_option("--config", o.config, "run configuration (default: deploy/configs/default.toml)");
   app.add_option("--set", o.sets, "override a config key: SECTION.KEY=VALUE");
@@ -19,7 +23,8 @@ void add_service_options(CLI::App& app, ServiceOptions& o) {
       ->capture_default_str()
       ->check(CLI::Range(0, 232));
   app.add_option("--peers", o.net.peers, "unicast discovery peers, e.g. --peers 10.0.0.1,10.0.0.2")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(peer_validator());
   app.add_option("--interface", o.net.interface,
                  "network interface for DDS (default: loopback when no peers)");
 }

@@ -10,6 +10,9 @@
 
 namespace buckrl::service {
 
+/// Refuses a --peers entry transport::validate_peer refuses (empty, malformed, unresolvable).
+CLI::Validator peer_validator();
+
 /// --config, --set, --run-id, --domain, --peers, --interface.
 void add_service_options(CLI::App& app, ServiceOptions& o);
 

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
@@ -30,12 +31,29 @@ std::ofstream open_csv(const fs::path& p, const char* header) {
   return f;
 }
 
+// Half-written checkpoints of a crashed run (the atomic save writes NAME.tmp, then renames).
+void remove_stale_tmp(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.path().extension() == ".tmp" && e.is_regular_file(ec)) {
+      fmt::print(stderr, "buckrl: removing {} (left by a run that stopped mid-write)\n",
+                 e.path().string());
+      fs::remove(e.path(), ec);
+    }
+}
+
 void flush_or_throw(std::ofstream& f, const char* name) {
   f.flush();
   if (!f) throw std::runtime_error(fmt::format("cannot write {}", name));
 }
 
 }  // namespace
+
+void copy_atomically(const std::string& from, const std::string& to) {
+  const std::string tmp = to + ".tmp";
+  fs::copy_file(from, tmp, fs::copy_options::overwrite_existing);
+  fs::rename(tmp, to);
+}
 
 std::string format_curves_row(const CurvesRow& r) {
   return fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},{:.6g}\n",
@@ -52,6 +70,7 @@ RunFolder::RunFolder(const config::RunConfig& c, const std::string& dir,
       ckpt_((fs::path(dir) / "policy.ckpt").string()),
       selector_(c, resolved_, dir, start_updates),
       last_ckpt_(start_updates) {
+  remove_stale_tmp(dir);
   write_text(fs::path(dir) / "config.toml", resolved_);
   curves_ = open_csv(fs::path(dir) / "curves.csv", kCurvesHeader);
 }
@@ -68,6 +87,9 @@ void RunFolder::after_update(rl::LearnerCore& core, std::uint64_t env_steps) {
     save_checkpoint(core, env_steps);
     last_ckpt_ = updates;
     core.replay().check_and_rebuild();
+    // Until a validation writes best.ckpt it is the last weights: a run killed before its
+    // first validation (or with validation off) still leaves one to evaluate.
+    if (!std::isfinite(selector_.best_score())) copy_atomically(ckpt_, selector_.best_path());
   }
 }
 
@@ -109,8 +131,7 @@ const std::vector<PaperEval>& RunFolder::evaluate_paper(const rl::Critic& critic
 void RunFolder::finish(const rl::LearnerCore& core, std::uint64_t env_steps) {
   save_checkpoint(core, env_steps);
   selector_.validate(core.dqn(), env_steps);
-  if (!selector_.has_best())
-    fs::copy_file(ckpt_, selector_.best_path(), fs::copy_options::overwrite_existing);
+  if (!std::isfinite(selector_.best_score())) copy_atomically(ckpt_, selector_.best_path());
   curves_.close();
   plot_curves((fs::path(dir_) / "curves.csv").string(), (fs::path(dir_) / "curves.png").string());
 }

@@ -55,8 +55,9 @@ struct PaperEval {
 
 class RunFolder {
  public:
-  /// Creates `dir` and writes config.toml; `start_updates` is the update count a resumed run
-  /// starts from (validation and checkpoint periods count from it).
+  /// Creates `dir`, removes the *.tmp files a crashed run left, and writes config.toml;
+  /// `start_updates` is the update count a resumed run starts from (validation and checkpoint
+  /// periods count from it).
   RunFolder(const config::RunConfig& c, const std::string& dir, std::uint64_t start_updates);
 
   const std::string& dir() const { return dir_; }
@@ -69,7 +70,8 @@ class RunFolder {
 
   /// Call after every update: validates when train.validate_every_updates have passed, and
   /// writes policy.ckpt when train.checkpoint_every_updates have (then checks the replay's
-  /// sum tree, rl::PrioritizedReplay::check_and_rebuild).
+  /// sum tree, rl::PrioritizedReplay::check_and_rebuild, and copies it to best.ckpt while no
+  /// validation has written one).
   void after_update(rl::LearnerCore& core, std::uint64_t env_steps);
   /// Writes policy.ckpt now (with the replay if train.checkpoint_replay); atomic on disk.
   void save_checkpoint(const rl::LearnerCore& core, std::uint64_t env_steps) const;
@@ -81,7 +83,8 @@ class RunFolder {
   const std::vector<PaperEval>& evaluate_paper(const rl::Critic& critic, double elapsed_s,
                                                std::uint64_t updates, std::uint64_t version);
   /// The end of a run: policy.ckpt, a last validation, best.ckpt (a copy of policy.ckpt if no
-  /// validation ran) and curves.png (a warning on stderr if gnuplot cannot draw it).
+  /// validation ran, as after every periodic checkpoint until one does) and curves.png (a
+  /// warning on stderr if gnuplot cannot draw it).
   void finish(const rl::LearnerCore& core, std::uint64_t env_steps);
 
  private:
@@ -93,6 +96,10 @@ class RunFolder {
   std::vector<eval::Scenario> paper_;
   std::vector<PaperEval> paper_evals_;
 };
+
+/// Copies `from` to `to` through `to`.tmp and a rename: `to` is whole or absent. Throws
+/// std::filesystem::filesystem_error.
+void copy_atomically(const std::string& from, const std::string& to);
 
 /// Draws a curves.csv as a PNG with gnuplot (return, loss, mean Q, epsilon and replay size);
 /// warns on stderr if gnuplot fails.

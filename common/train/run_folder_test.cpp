@@ -85,6 +85,8 @@ TEST(RunFolder, SavesPolicyCkptEveryPeriodAndBestCkptAtTheEnd) {
   core.fill_and_train(40, folder);  // 80 inserts, warm after 64 -> 80 updates paid
   ASSERT_GE(core.core.dqn().updates(), 25u);
   ASSERT_TRUE(fs::exists(folder.checkpoint_path()));
+  // Killed now, before any validation, the run still has a best.ckpt to evaluate.
+  EXPECT_TRUE(fs::exists(dir + "/best.ckpt"));
   rl::Dqn loaded(c.dqn, rl::make_critic(config::architecture(c), core.actions.features(), 9));
   const rl::CheckpointMeta m = rl::load_checkpoint(folder.checkpoint_path(), loaded, nullptr);
   EXPECT_EQ(m.updates % 25, 0u);  // written at a period boundary
@@ -121,6 +123,18 @@ TEST(RunFolder, EvaluatesThePaperScenariosBesideThePiIntoEvalsCsv) {
   ASSERT_EQ(rows.size(), 1 + 2 * paper_scenarios().size());
   EXPECT_EQ(rows[1].substr(0, 9), "1.5,7,1,p");
   EXPECT_EQ(rows.back().substr(0, 19), "1.5,7,2,paper-900w,");
+}
+
+TEST(RunFolder, RemovesTheTmpFilesACrashLeftAndNothingElse) {
+  const std::string dir = temp_dir("tmp");
+  fs::create_directories(dir);
+  std::ofstream(dir + "/policy.ckpt.tmp") << "half a checkpoint";
+  std::ofstream(dir + "/best.ckpt.tmp") << "half";
+  std::ofstream(dir + "/notes.txt") << "mine";
+  const RunFolder folder(small(), dir, 0);
+  EXPECT_FALSE(fs::exists(dir + "/policy.ckpt.tmp"));
+  EXPECT_FALSE(fs::exists(dir + "/best.ckpt.tmp"));
+  EXPECT_TRUE(fs::exists(dir + "/notes.txt"));
 }
 
 TEST(RunFolder, RefusesAFolderItCannotWrite) {

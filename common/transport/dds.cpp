@@ -1,7 +1,11 @@
 #include "transport/dds.hpp"
 
 #include <fmt/format.h>
+#include <netdb.h>
+#include <sys/socket.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -60,6 +64,38 @@ Qos& Qos::resource_limits(int max_samples, int max_instances, int max_per_instan
 Qos& Qos::userdata(const std::string& text) {
   dds_qset_userdata(qos_, text.data(), text.size());
   return *this;
+}
+
+std::string validate_peer(const std::string& peer) {
+  if (peer.empty()) return "an empty peer (two commas, or a trailing one?)";
+  if (peer.size() > 253)
+    return fmt::format("peer \"{}...\" is longer than 253 characters", peer.substr(0, 20));
+  for (char ch : peer)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '-' && ch != ':')
+      return fmt::format("peer \"{}\" holds '{}': not an address or host name", peer, ch);
+  const bool dotted = std::all_of(peer.begin(), peer.end(), [](char ch) {
+    return std::isdigit(static_cast<unsigned char>(ch)) || ch == '.';
+  });
+  if (dotted) {
+    int parts = 0;
+    for (std::size_t at = 0; at <= peer.size();) {
+      const std::size_t dot = std::min(peer.find('.', at), peer.size());
+      const std::string part = peer.substr(at, dot - at);
+      if (part.empty() || part.size() > 3 || std::stoi(part) > 255)
+        return fmt::format("peer \"{}\" is not an IPv4 address", peer);
+      ++parts;
+      at = dot + 1;
+    }
+    if (parts != 4) return fmt::format("peer \"{}\" is not an IPv4 address", peer);
+    return {};
+  }
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  addrinfo* found = nullptr;
+  const int rc = getaddrinfo(peer.c_str(), nullptr, &hints, &found);
+  if (found) freeaddrinfo(found);
+  if (rc != 0) return fmt::format("peer \"{}\" does not resolve: {}", peer, gai_strerror(rc));
+  return {};
 }
 
 std::string cyclone_config_xml(const NetworkConfig& net) {

@@ -71,6 +71,11 @@ struct NetworkConfig {
   bool loopback_default = true;     ///< With no peers/interface: lo + peer 127.0.0.1.
 };
 
+/// Why `peer` cannot be a discovery peer, or empty: it must be an IPv4 address (each part at
+/// most 255) or a host name that resolves (getaddrinfo), at most 253 characters of letters,
+/// digits, '.', '-' and ':'. Cyclone itself would warn and go on discovering nobody.
+std::string validate_peer(const std::string& peer);
+
 /// The Cyclone XML config that `net` implies (empty when CYCLONEDDS_URI decides).
 std::string cyclone_config_xml(const NetworkConfig& net);
 
