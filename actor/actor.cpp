@@ -70,7 +70,7 @@ class Actor {
       fmt::print(stderr, "buckrl-actor {}/{}: run {} domain {}, {} envs, epsilon {:.4f}, pid {}\n",
                  o_.actor_index, o_.num_actors, run_id_, o_.service.domain, env_.num_envs(),
                  epsilon_, ::getpid());
-    wait_for_consumer();
+    if (!wait_for_consumer()) return lost_learner("no learner matched");
     auto last_stats = Clock::now();
     std::uint64_t steps_at_stats = 0;
     const auto throttle_epoch = Clock::now();
@@ -78,6 +78,10 @@ class Actor {
       if (o_.max_env_steps && collector_.env_steps() >= o_.max_env_steps) break;
       poll_weights();
       poll_learner();
+      if (learner_silent()) {
+        flush();
+        return lost_learner("no learner heard from");
+      }
       const double sleep_s = throttle_.charge(
           std::chrono::duration<double>(Clock::now() - throttle_epoch).count(), env_.num_envs());
       if (sleep_s > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
@@ -104,10 +108,13 @@ class Actor {
   // Volatile transitions written before any reader matched are lost, and the learner counts
   // them as dropped: at full speed that was a fifth of a 3 M-transition run. So produce
   // nothing until a consumer (the learner, or a monitor) is matched; Ctrl-C still stops.
-  void wait_for_consumer() {
+  bool wait_for_consumer() {
     const auto wait_start = Clock::now();
     bool told = false;
     while (w_batch_.matched_readers() == 0 && !service::stop_flag().load()) {
+      if (o_.learner_timeout_s > 0 &&
+          Clock::now() - wait_start > std::chrono::duration<double>(o_.learner_timeout_s))
+        return false;
       if (!o_.quiet && !told && Clock::now() - wait_start > 2s) {
         fmt::print(stderr, "buckrl-actor {}: waiting for a learner on run {} (domain {})\n",
                    o_.actor_index, run_id_, o_.service.domain);
@@ -115,6 +122,21 @@ class Actor {
       }
       std::this_thread::sleep_for(10ms);
     }
+    heard_learner_ = Clock::now();
+    return true;
+  }
+
+  // The learner's stats come twice a second; silence beyond the timeout means it is gone
+  // (killed, or its host unreachable) and no new one has come up.
+  bool learner_silent() const {
+    return o_.learner_timeout_s > 0 &&
+           Clock::now() - heard_learner_ > std::chrono::duration<double>(o_.learner_timeout_s);
+  }
+
+  int lost_learner(const char* what) {
+    fmt::print(stderr, "buckrl-actor {}: {} for {:g} s on run {} (--learner-timeout): exiting\n",
+               o_.actor_index, what, o_.learner_timeout_s, run_id_);
+    return 3;
   }
 
   // Backpressure without blocking: once the learner trains, produce no faster than this
@@ -122,6 +144,7 @@ class Actor {
   void poll_learner() {
     r_lstats_->take(4, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
       if (!m.valid || run_id_ != s.run_id) return;
+      heard_learner_ = Clock::now();
       throttle_.on_learner(s.updates_per_s, s.owed_updates, s.max_owed_updates, s.actors_alive,
                            s.actors_gone);
     });
@@ -219,6 +242,7 @@ class Actor {
   service::BatchBuilder builder_;
   const std::string host_;
   buckrl_msg_TransitionBatch msg_{};
+  Clock::time_point heard_learner_ = Clock::now();
   const std::uint64_t incarnation_ = service::process_start_ns();
   std::uint64_t seq_ = 0, epoch_ = 0, version_ = 0, heard_epoch_ = 0, heard_version_ = 0;
   std::uint64_t sent_ = 0, failures_ = 0, rejected_weights_ = 0;

@@ -21,6 +21,9 @@ struct ActorOptions {
   int batch_transitions = 256;      ///< Transitions per published batch.
   std::uint64_t max_env_steps = 0;  ///< Stop after this many steps (0 = until stopped).
   double stats_period_s = 0.5;
+  /// Exit (code 3) after this long without a learner: none matched yet, or none heard from
+  /// since the last one (its stats come twice a second). 0 = wait for ever.
+  double learner_timeout_s = 60.0;
   bool quiet = false;
 };
 

@@ -29,5 +29,6 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
   if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
   service::install_signal_handlers();
+  service::die_with_parent();
   return service::run_guarded("buckrl-learner", [&] { return learner::run_learner(o); });
 }

@@ -350,6 +350,83 @@ TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
   EXPECT_LT(t.dropped, 100) << second.log();  // was every batch the first learner had taken
 }
 
+/// Whether process `pid` is gone (or a zombie waiting for a parent that is not this test).
+bool gone(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return true;
+  const auto close = line.rfind(')');
+  return close != std::string::npos && close + 2 < line.size() && line[close + 2] == 'Z';
+}
+
+bool all_gone_within(const std::vector<pid_t>& pids, std::chrono::seconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (std::all_of(pids.begin(), pids.end(), gone)) return true;
+    std::this_thread::sleep_for(100ms);
+  }
+  return false;
+}
+
+// `buckrl train` restarts an actor killed under it with the same index, and when the launcher
+// itself is killed -9 its learner (with a final checkpoint) and actors stop too.
+TEST(Launcher, RestartsAKilledActorAndItsChildrenDieWithIt) {
+  const std::string run = unique("launch");
+  const fs::path dir = temp("launch");
+  Child launcher(
+      {BUCKRL_BIN, "train", "--actors", "2", "--run-id", run, "--run-dir", (dir / "run").string(),
+       "--no-eval", "--set", "train.total_env_steps=100000000", "--set", "train.min_replay=2000"},
+      dir / "launcher.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 2 && s.updates > 0; }, 60s))
+      << launcher.log();
+  int learner = 0, a0 = 0, a1 = 0;
+  const std::string log = launcher.log();
+  const auto at = log.find("learner pid ");
+  ASSERT_NE(at, std::string::npos) << log;
+  ASSERT_EQ(
+      std::sscanf(log.c_str() + at, "learner pid %d, 2 actors pids %d, %d", &learner, &a0, &a1), 3)
+      << log;
+  kill(a1, SIGKILL);
+  ASSERT_TRUE(obs.until(
+      [&](const auto&) { return launcher.log().find("restarted as pid") != std::string::npos; },
+      15s))
+      << launcher.log();
+  int a1_again = 0;
+  const std::string after = launcher.log();
+  ASSERT_EQ(
+      std::sscanf(after.c_str() + after.find("restarted as pid"), "restarted as pid %d", &a1_again),
+      1);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 2; }, 30s));
+  launcher.signal(SIGKILL);
+  EXPECT_EQ(launcher.wait(5s), 128 + SIGKILL);
+  EXPECT_TRUE(all_gone_within({learner, a0, a1_again}, 30s))
+      << "children outlived the launcher: " << learner << " " << a0 << " " << a1_again;
+  EXPECT_TRUE(fs::exists(dir / "run" / "policy.ckpt"));  // the learner stopped cleanly
+  for (pid_t p : {learner, a0, a1_again})
+    if (!gone(p)) kill(p, SIGKILL);
+}
+
+// An actor whose learner is gone waits --learner-timeout seconds, then exits 3 saying why.
+TEST(Service, AnActorWhoseLearnerIsGoneExitsAfterItsTimeout) {
+  const std::string run = unique("orphan");
+  const fs::path dir = temp("orphan");
+  Child learner(learner_args(run, dir, "100000000"), dir / "learner.log");
+  std::vector<std::string> args = actor_args(run, 0, 1);
+  args.insert(args.end(), {"--learner-timeout", "3"});
+  Child actor(args, dir / "actor.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 1; }, 60s)) << learner.log();
+  learner.signal(SIGKILL);
+  EXPECT_EQ(learner.wait(5s), 128 + SIGKILL);
+  const auto killed = std::chrono::steady_clock::now();
+  EXPECT_EQ(actor.wait(20s), 3) << actor.log();
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  EXPECT_GE(waited, 2.0);
+  EXPECT_NE(actor.log().find("no learner heard from for 3 s"), std::string::npos) << actor.log();
+}
+
 TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {
   const std::string run = unique("mon");
   const fs::path dir = temp("mon");

@@ -34,14 +34,14 @@ std::string executable_dir() {
 
 namespace {
 
-pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+pid_t spawn(const std::vector<std::string>& args, const std::string& log, bool append) {
   std::vector<char*> argv;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | (append ? O_APPEND : O_TRUNC), 0644);
   posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
   pid_t pid = 0;
   const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
@@ -49,6 +49,12 @@ pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
   if (rc != 0)
     throw std::runtime_error(fmt::format("cannot start {}: {}", args[0], std::strerror(rc)));
   return pid;
+}
+
+std::string exit_text(int status) {
+  if (WIFEXITED(status)) return fmt::format("exit code {}", WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return fmt::format("signal {}", WTERMSIG(status));
+  return "an unknown status";
 }
 
 std::vector<std::string> service_args(const service::ServiceOptions& s) {
@@ -65,6 +71,158 @@ std::vector<std::string> service_args(const service::ServiceOptions& s) {
   return a;
 }
 
+/// One `buckrl train` run: the learner and the actors it starts, watched until the learner
+/// stops. Dead actors are restarted with the same index (RLlib's recreate-failed-workers), at
+/// most kMaxRestarts times each; when none is left the run is stopped.
+class Launch {
+ public:
+  static constexpr int kMaxRestarts = 3;
+
+  Launch(const LaunchOptions& o, const config::RunConfig& c)
+      : o_(o), c_(c), bin_(executable_dir()), actors_(static_cast<std::size_t>(o.num_actors)) {}
+
+  int run() {
+    // Children get SIGTERM if this process dies, even by kill -9 (service::die_with_parent).
+    setenv(service::kParentPidEnv, std::to_string(::getpid()).c_str(), 1);
+    std::vector<std::string> largs{bin_ + "/buckrl-learner", "--run-dir", o_.run_dir};
+    for (auto& a : service_args(o_.service)) largs.push_back(a);
+    if (o_.time_limit_s > 0)
+      largs.insert(largs.end(), {"--time-limit", fmt::format("{}", o_.time_limit_s)});
+    if (!o_.resume.empty()) largs.insert(largs.end(), {"--resume", o_.resume});
+    learner_ = spawn(largs, (fs::path(o_.run_dir) / "learner.log").string(), false);
+    std::string pids;
+    for (int i = 0; i < o_.num_actors; ++i) {
+      actors_[i].pid = start_actor(i, false);
+      pids += fmt::format("{}{}", i ? ", " : "", actors_[i].pid);
+    }
+    fmt::print(stderr,
+               "buckrl train: run {} in {}: learner pid {}, {} actors pids {} (logs in the run "
+               "folder)\n",
+               o_.service.run_id, o_.run_dir, learner_, o_.num_actors, pids);
+    watch();
+    for (auto& a : actors_)
+      if (a.pid > 0) kill(a.pid, SIGTERM);
+    for (auto& a : actors_)
+      if (a.pid > 0) waitpid(a.pid, nullptr, 0);
+    return finish();
+  }
+
+ private:
+  struct ActorProcess {
+    pid_t pid = -1;  ///< -1 once it is gone for good
+    int restarts = 0;
+  };
+
+  pid_t start_actor(int i, bool append) {
+    std::vector<std::string> args{bin_ + "/buckrl-actor", "--actor-index", std::to_string(i),
+                                  "--num-actors", std::to_string(o_.num_actors)};
+    for (auto& a : service_args(o_.service)) args.push_back(a);
+    return spawn(args, (fs::path(o_.run_dir) / fmt::format("actor-{}.log", i)).string(), append);
+  }
+
+  // Until the learner exits: forward Ctrl-C, restart dead actors, show progress.
+  void watch() {
+    transport::Participant pp(o_.service.domain, o_.service.net, "buckrl-train");
+    transport::Topic<buckrl_msg_LearnerStats> t_l(pp);
+    transport::Topic<buckrl_msg_ActorStats> t_a(pp);
+    auto r_l = transport::make_reader(pp, t_l, o_.service.run_id);
+    auto r_a = transport::make_reader(pp, t_a, o_.service.run_id);
+    auto last_print = std::chrono::steady_clock::now();
+    for (;;) {
+      if ((service::stop_flag().load() || no_actor_left_) && !stopping_) {
+        fmt::print(stderr, "buckrl train: stopping (final checkpoint follows)\n");
+        kill(learner_, SIGTERM);
+        stopping_ = true;
+      }
+      if (waitpid(learner_, &learner_status_, WNOHANG) == learner_) break;
+      if (!stopping_) check_actors();
+      r_l->wait(200ms);
+      r_l->take(8, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
+        if (m.valid) last_ = s;
+      });
+      r_a->take(64, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
+        if (!m.valid) return;
+        actor_sps_[s.actor_id] = s.env_steps_per_s;
+        actor_return_[s.actor_id] = s.mean_return;
+      });
+      if (!o_.quiet && std::chrono::steady_clock::now() - last_print > 2s) {
+        print_progress();
+        last_print = std::chrono::steady_clock::now();
+      }
+    }
+  }
+
+  void check_actors() {
+    int left = 0;
+    for (int i = 0; i < o_.num_actors; ++i) {
+      ActorProcess& a = actors_[i];
+      int st = 0;
+      if (a.pid > 0 && waitpid(a.pid, &st, WNOHANG) == a.pid) {
+        if (a.restarts < kMaxRestarts) {
+          ++a.restarts;
+          const pid_t old = a.pid;
+          a.pid = start_actor(i, true);
+          fmt::print(stderr,
+                     "buckrl train: actor {} (pid {}) ended with {}; restarted as pid {} ({} of {} "
+                     "restarts)\n",
+                     i, old, exit_text(st), a.pid, a.restarts, kMaxRestarts);
+        } else {
+          fmt::print(stderr,
+                     "buckrl train: actor {} (pid {}) ended with {} after {} restarts; not "
+                     "restarting it\n",
+                     i, a.pid, exit_text(st), kMaxRestarts);
+          a.pid = -1;
+        }
+      }
+      left += a.pid > 0;
+    }
+    if (left == 0 && !no_actor_left_) {
+      no_actor_left_ = true;
+      fmt::print(stderr,
+                 "buckrl train: every actor is gone and none can be restarted (see the "
+                 "actor-*.log files); ending the run\n");
+    }
+  }
+
+  void print_progress() {
+    double sps = 0, ret = 0;
+    for (auto& [id, v] : actor_sps_) sps += v;
+    for (auto& [id, v] : actor_return_) ret += v / actor_return_.size();
+    fmt::print(stderr,
+               "transitions {:>9} / {}  {:>7.0f}/s in  updates {:>7} ({:>5.0f}/s)  loss {:8.3g}  "
+               "Q {:7.3f}  return {:8.2f}  actors {}/{} ({:.0f} steps/s)  dropped {}  rejected "
+               "{}\n",
+               last_.inserted, c_.train.total_env_steps, last_.inserts_per_s, last_.updates,
+               last_.updates_per_s, last_.loss, last_.mean_q, ret, last_.actors_alive,
+               o_.num_actors, sps, last_.dropped, last_.rejected);
+  }
+
+  int finish() {
+    if (!WIFEXITED(learner_status_) || WEXITSTATUS(learner_status_) != 0) {
+      fmt::print(stderr, "buckrl train: the learner failed with {} (see {}/learner.log)\n",
+                 exit_text(learner_status_), o_.run_dir);
+      return 1;
+    }
+    const std::string best = (fs::path(o_.run_dir) / "best.ckpt").string();
+    fmt::print("trained: {} transitions, {} updates; best checkpoint {}\n", last_.inserted,
+               last_.updates, best);
+    if (o_.evaluate)
+      fmt::print("{}", train::evaluate_against_pi(best, train::paper_scenarios(),
+                                                  (fs::path(o_.run_dir) / "eval").string()));
+    return no_actor_left_ ? 1 : 0;
+  }
+
+  const LaunchOptions& o_;
+  const config::RunConfig& c_;
+  const std::string bin_;
+  std::vector<ActorProcess> actors_;
+  pid_t learner_ = -1;
+  int learner_status_ = 0;
+  bool stopping_ = false, no_actor_left_ = false;
+  buckrl_msg_LearnerStats last_{};
+  std::map<int, double> actor_sps_, actor_return_;
+};
+
 }  // namespace
 
 int launch_training(const LaunchOptions& o) {
@@ -75,81 +233,7 @@ int launch_training(const LaunchOptions& o) {
   if (o.num_actors < 1 || o.num_actors > 64)
     throw config::ConfigError("--actors must be in [1, 64]");
   fs::create_directories(o.run_dir);
-  const std::string bin = executable_dir();
-  std::vector<std::string> largs{bin + "/buckrl-learner", "--run-dir", o.run_dir};
-  for (auto& a : service_args(o.service)) largs.push_back(a);
-  if (o.time_limit_s > 0)
-    largs.insert(largs.end(), {"--time-limit", fmt::format("{}", o.time_limit_s)});
-  const pid_t learner = spawn(largs, (fs::path(o.run_dir) / "learner.log").string());
-  std::vector<pid_t> actors;
-  for (int i = 0; i < o.num_actors; ++i) {
-    std::vector<std::string> aargs{bin + "/buckrl-actor", "--actor-index", std::to_string(i),
-                                   "--num-actors", std::to_string(o.num_actors)};
-    for (auto& a : service_args(o.service)) aargs.push_back(a);
-    actors.push_back(spawn(aargs, (fs::path(o.run_dir) / fmt::format("actor-{}.log", i)).string()));
-  }
-  fmt::print(stderr,
-             "buckrl train: run {} in {}: learner pid {}, {} actors (logs in the run folder)\n",
-             o.service.run_id, o.run_dir, learner, o.num_actors);
-
-  // One progress display from the run's statistics topics.
-  transport::Participant pp(o.service.domain, o.service.net, "buckrl-train");
-  transport::Topic<buckrl_msg_LearnerStats> t_l(pp);
-  transport::Topic<buckrl_msg_ActorStats> t_a(pp);
-  auto r_l = transport::make_reader(pp, t_l, o.service.run_id);
-  auto r_a = transport::make_reader(pp, t_a, o.service.run_id);
-  buckrl_msg_LearnerStats last{};
-  std::map<int, double> actor_sps, actor_return;
-  bool forwarded = false;
-  int learner_status = 0;
-  auto last_print = std::chrono::steady_clock::now();
-  for (;;) {
-    if (service::stop_flag().load() && !forwarded) {
-      fmt::print(stderr, "buckrl train: stopping (final checkpoint follows)\n");
-      kill(learner, SIGTERM);
-      forwarded = true;
-    }
-    const pid_t done = waitpid(learner, &learner_status, WNOHANG);
-    if (done == learner) break;
-    r_l->wait(200ms);
-    r_l->take(8, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
-      if (m.valid) last = s;
-    });
-    r_a->take(64, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
-      if (!m.valid) return;
-      actor_sps[s.actor_id] = s.env_steps_per_s;
-      actor_return[s.actor_id] = s.mean_return;
-    });
-    if (!o.quiet && std::chrono::steady_clock::now() - last_print > 2s) {
-      double sps = 0, ret = 0;
-      for (auto& [id, v] : actor_sps) sps += v;
-      for (auto& [id, v] : actor_return) ret += v / actor_return.size();
-      fmt::print(stderr,
-                 "transitions {:>9} / {}  {:>7.0f}/s in  updates {:>7} ({:>5.0f}/s)  loss {:8.3g}  "
-                 "Q {:7.3f}  "
-                 "return {:8.2f}  actors {}/{} ({:.0f} steps/s)  dropped {}  rejected {}\n",
-                 last.inserted, c.train.total_env_steps, last.inserts_per_s, last.updates,
-                 last.updates_per_s, last.loss, last.mean_q, ret, last.actors_alive, o.num_actors,
-                 sps, last.dropped, last.rejected);
-      last_print = std::chrono::steady_clock::now();
-    }
-  }
-  for (pid_t a : actors) kill(a, SIGTERM);
-  for (pid_t a : actors) {
-    int st = 0;
-    waitpid(a, &st, 0);
-  }
-  if (!WIFEXITED(learner_status) || WEXITSTATUS(learner_status) != 0) {
-    fmt::print(stderr, "buckrl train: the learner failed (see {}/learner.log)\n", o.run_dir);
-    return 1;
-  }
-  const std::string best = (fs::path(o.run_dir) / "best.ckpt").string();
-  fmt::print("trained: {} transitions, {} updates; best checkpoint {}\n", last.inserted,
-             last.updates, best);
-  if (o.evaluate)
-    fmt::print("{}", train::evaluate_against_pi(best, train::paper_scenarios(),
-                                                (fs::path(o.run_dir) / "eval").string()));
-  return 0;
+  return Launch(o, c).run();
 }
 
 }  // namespace buckrl::tools

@@ -1,6 +1,7 @@
 #pragma once
 /// `buckrl train`: one learner and N actor processes on this host, one progress display from
-/// their DDS statistics, Ctrl-C forwarded, and the evaluation against the PI at the end.
+/// their DDS statistics, Ctrl-C forwarded, dead actors restarted (a bounded number of times),
+/// children that die with it, and the evaluation against the PI at the end.
 
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@ struct LaunchOptions {
   bool evaluate = true;
   bool quiet = false;
   double time_limit_s = 0.0;  ///< 0 = train.time_limit_s / total_env_steps decide.
+  std::string resume;         ///< Checkpoint the learner resumes from (empty = a fresh run).
 };
 
 int launch_training(const LaunchOptions& o);

@@ -181,6 +181,7 @@ int run_train(const TrainArgs& a) {
     lo.run_dir = run_dir;
     lo.evaluate = !a.no_eval;
     lo.quiet = a.quiet;
+    lo.resume = a.resume;
     service::install_signal_handlers();
     return tools::launch_training(lo);
   }

@@ -1,8 +1,11 @@
 #include "service/process.hpp"
 
+#include <sys/prctl.h>
 #include <unistd.h>
 
 #include <csignal>
+#include <cstdlib>
+#include <string>
 
 namespace buckrl::service {
 
@@ -21,6 +24,15 @@ void install_signal_handlers() {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+}
+
+void die_with_parent() {
+  const char* parent = std::getenv(kParentPidEnv);
+  if (!parent || !*parent) return;
+  const long expected = std::strtol(parent, nullptr, 10);
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  // The parent may have died before prctl: then this process is already an orphan.
+  if (getppid() != static_cast<pid_t>(expected)) raise(SIGTERM);
 }
 
 std::string host_name() {

@@ -24,4 +24,11 @@ std::atomic<bool>& stop_flag();
 void install_signal_handlers();
 std::string host_name();
 
+/// The environment variable by which `buckrl train` tells its children its pid.
+inline constexpr const char* kParentPidEnv = "BUCKRL_PARENT_PID";
+/// When kParentPidEnv is set (by the launcher): this process gets SIGTERM (a clean stop, with
+/// the learner's final checkpoint) when that parent dies, even by kill -9. Call after
+/// install_signal_handlers.
+void die_with_parent();
+
 }  // namespace buckrl::service
