@@ -27,6 +27,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(fmt REQUIRED)
 find_package(NLopt REQUIRED)
+find_package(Threads REQUIRED)
 
 # Where scenario and config files live; the CLI also honours BUCKRL_DATA_DIR at run time.
 set(BUCKRL_DATA_DIR "${CMAKE_SOURCE_DIR}/deploy")

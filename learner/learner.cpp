@@ -104,7 +104,13 @@ class Learner {
 
   std::uint64_t resume() {
     if (o_.resume.empty()) return 0;
-    return rl::load_checkpoint(o_.resume, core_.dqn(), &core_.replay()).env_steps;
+    const rl::CheckpointMeta m = rl::load_checkpoint(o_.resume, core_.dqn(), &core_.replay());
+    fmt::print(stderr,
+               "buckrl-learner: resumed {}: weights, Adam state and {} updates, {} env steps, {}\n",
+               o_.resume, m.updates, m.env_steps,
+               m.has_replay ? fmt::format("replay of {} transitions", core_.replay().size())
+                            : std::string("no replay (the run had train.checkpoint_replay off)"));
+    return m.env_steps;
   }
   std::uint64_t env_steps() const { return resumed_steps_ + inserted_; }
 
@@ -289,6 +295,12 @@ class Learner {
     for (const auto& [id, a] : actors_.actors())
       fmt::print(stderr, "  actor {} on {} pid {}: {} batches, {} dropped, {} rejected, {}\n", id,
                  a.host, a.pid, a.batches, a.dropped, a.rejected, a.alive ? "alive" : "gone");
+    const train::RunFolder::Stalls& st = folder_.checkpoint_stalls();
+    if (st.count > 0)
+      fmt::print(stderr,
+                 "  periodic checkpoints: {}, training held up {:.1f} ms each at most, {:.1f} ms "
+                 "on average (written in the background)\n",
+                 st.count, 1e3 * st.max_s, 1e3 * st.total_s / st.count);
   }
 
   const LearnerOptions& o_;

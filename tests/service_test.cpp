@@ -323,19 +323,27 @@ TEST(Service, AKilledActorIsReportedAndTrainingContinues) {
 TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
   const std::string run = unique("relearn");
   const fs::path dir = temp("relearn");
-  auto first = std::make_unique<Child>(learner_args(run, dir / "a", "100000000"), dir / "la.log");
+  std::vector<std::string> first_args = learner_args(run, dir / "a", "100000000");
+  first_args.insert(first_args.end(), {"--set", "train.checkpoint_every_updates=500"});
+  auto first = std::make_unique<Child>(first_args, dir / "la.log");
   std::vector<std::string> args = actor_args(run, 0, 1);
   args.pop_back();  // not quiet: the actor logs taking a new learner's weights
   Child actor(args, dir / "actor.log");
   Observer obs(run);
-  ASSERT_TRUE(
-      obs.until([](const auto& s) { return s.updates > 500 && s.weights_version > 5; }, 60s))
+  ASSERT_TRUE(obs.until(
+      [&](const auto& s) {
+        return s.updates > 1200 && s.weights_version > 5 && fs::exists(dir / "a" / "policy.ckpt");
+      },
+      60s))
       << first->log();
   const std::uint64_t old_epoch = obs.last.learner_epoch;
   first->signal(SIGKILL);
   EXPECT_EQ(first->wait(5s), 128 + SIGKILL);
   first.reset();
-  Child second(learner_args(run, dir / "b", "100000000"), dir / "lb.log");
+  // The new learner resumes the dead one's last checkpoint into the same folder.
+  std::vector<std::string> second_args = learner_args(run, dir / "a", "100000000");
+  second_args.insert(second_args.end(), {"--resume", (dir / "a" / "policy.ckpt").string()});
+  Child second(second_args, dir / "lb.log");
   ASSERT_TRUE(obs.until(
       [&](const auto& s) { return s.learner_epoch > old_epoch && s.inserted > 20000; }, 60s))
       << second.log();
@@ -348,6 +356,16 @@ TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
   const LearnerTotals t = learner_totals(second.log());
   EXPECT_EQ(t.rejected, 0) << second.log();
   EXPECT_LT(t.dropped, 100) << second.log();  // was every batch the first learner had taken
+  // It said what it restored: the replay too, not only the weights.
+  EXPECT_NE(second.log().find("resumed"), std::string::npos) << second.log();
+  EXPECT_NE(second.log().find("replay of"), std::string::npos) << second.log();
+  EXPECT_EQ(second.log().find("replay of 0 transitions"), std::string::npos) << second.log();
+  // Its curves continue the first learner's: one header, rows from both.
+  std::ifstream curves(dir / "a" / "curves.csv");
+  int headers = 0, rows = 0;
+  for (std::string l; std::getline(curves, l);) (l.starts_with("env_steps,") ? headers : rows)++;
+  EXPECT_EQ(headers, 1);
+  EXPECT_GT(rows, 1);
 }
 
 /// Whether process `pid` is gone (or a zombie waiting for a parent that is not this test).

@@ -39,7 +39,9 @@ struct TrainConfig {
   std::uint64_t epsilon_decay_steps = 500'000;
   std::uint64_t log_every_steps = 50'000;
   std::uint64_t checkpoint_every_updates = 20'000;
-  bool checkpoint_replay = false;  ///< Keep the replay in checkpoints (large).
+  /// Keep the replay in policy.ckpt, so a resume restores it (about 70 MB per million
+  /// transitions; periodic checkpoints are written in a background thread).
+  bool checkpoint_replay = true;
   /// Checkpoint selection: every this many updates the greedy policy runs the validation
   /// scenarios (switched model, RK4) and the best so far is kept as best.ckpt. 0 = off.
   std::uint64_t validate_every_updates = 10'000;

@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "util/fnv1a.hpp"
@@ -18,8 +20,11 @@ namespace {
 
 constexpr char kMagic[8] = {'B', 'U', 'C', 'K', 'R', 'L', 'C', 'K'};
 
+/// Appends to a caller's buffer, so a writer that checkpoints often reuses its memory (a
+/// fresh 70 MB buffer costs more in page faults than the copy into it).
 class Writer {
  public:
+  explicit Writer(std::vector<std::uint8_t>& out) : buf_(out) { buf_.clear(); }
   template <class T>
   void put(const T& v) {
     const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
@@ -39,9 +44,18 @@ class Writer {
     bytes(p, n * sizeof(T));
   }
   std::vector<std::uint8_t>& buf() { return buf_; }
+  void reserve(std::size_t n) { buf_.reserve(n); }
+  /// A u64 count and room for `n` values of T, returned for the caller to fill in place.
+  template <class T>
+  T* array_in_place(std::size_t n) {
+    put<std::uint64_t>(n);
+    const std::size_t at = buf_.size();
+    buf_.resize(at + n * sizeof(T));
+    return reinterpret_cast<T*>(buf_.data() + at);
+  }
 
  private:
-  std::vector<std::uint8_t> buf_;
+  std::vector<std::uint8_t>& buf_;
 };
 
 class Reader {
@@ -169,9 +183,16 @@ CheckpointMeta parse_meta(Reader& r) {
 
 }  // namespace
 
-void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMeta& meta,
-                     const PrioritizedReplay* replay) {
-  Writer w;
+namespace {
+
+// Everything but the checksum, which the background writer adds off the training thread.
+void serialize_body(const Dqn& dqn, const CheckpointMeta& meta, const PrioritizedReplay* replay,
+                    std::vector<std::uint8_t>& out) {
+  Writer w(out);
+  // One allocation: the replay's rows are most of a large checkpoint.
+  const std::size_t row = replay ? 2 * replay->obs_dim() * sizeof(float) + 20 : 0;
+  w.reserve(4096 + meta.config_toml.size() + 16 * dqn.online().num_params() +
+            (replay ? replay->size() * row + replay->rng_state().size() : 0));
   w.bytes(kMagic, sizeof(kMagic));
   w.put<std::uint32_t>(kCheckpointVersion);
   put_arch(w, dqn.online().arch());
@@ -193,34 +214,52 @@ void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMe
     w.put<std::uint64_t>(replay->inserted());
     w.put<double>(replay->max_priority());
     w.put<std::int32_t>(replay->obs_dim());
-    std::vector<float> obs(n * dim), next(n * dim), reward(n), discount(n);
-    std::vector<std::int32_t> action(n);
-    std::vector<double> pr(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      const TransitionView t = replay->row(i);
-      std::copy(t.obs.begin(), t.obs.end(), obs.begin() + i * dim);
-      std::copy(t.next_obs.begin(), t.next_obs.end(), next.begin() + i * dim);
-      reward[i] = t.reward;
-      discount[i] = t.discount;
-      action[i] = t.action;
-      pr[i] = replay->leaf_priority(i);
-    }
-    w.array(obs.data(), n * dim);
-    w.array(next.data(), n * dim);
-    w.array(action.data(), n);
-    w.array(reward.data(), n);
-    w.array(discount.data(), n);
-    w.array(pr.data(), n);
+    // Gathered from the replay's rows straight into the output, column by column.
+    auto column = [&](auto* out, auto&& get) {
+      for (std::size_t i = 0; i < n; ++i) get(i, out);
+    };
+    float* obs = w.array_in_place<float>(n * dim);
+    column(obs, [&](std::size_t i, float* o) {
+      std::memcpy(o + i * dim, replay->row(i).obs.data(), dim * sizeof(float));
+    });
+    float* next = w.array_in_place<float>(n * dim);
+    column(next, [&](std::size_t i, float* o) {
+      std::memcpy(o + i * dim, replay->row(i).next_obs.data(), dim * sizeof(float));
+    });
+    std::int32_t* action = w.array_in_place<std::int32_t>(n);
+    column(action, [&](std::size_t i, std::int32_t* o) { o[i] = replay->row(i).action; });
+    float* reward = w.array_in_place<float>(n);
+    column(reward, [&](std::size_t i, float* o) { o[i] = replay->row(i).reward; });
+    float* discount = w.array_in_place<float>(n);
+    column(discount, [&](std::size_t i, float* o) { o[i] = replay->row(i).discount; });
+    double* pr = w.array_in_place<double>(n);
+    column(pr, [&](std::size_t i, double* o) { o[i] = replay->leaf_priority(i); });
     w.string(replay->rng_state());
   }
-  const std::uint64_t sum = util::fnv1a64(w.buf().data(), w.buf().size());
-  w.put(sum);
+}
 
+void seal(std::vector<std::uint8_t>& bytes) {
+  const std::uint64_t sum = util::fnv1a64(bytes.data(), bytes.size());
+  const auto* p = reinterpret_cast<const std::uint8_t*>(&sum);
+  bytes.insert(bytes.end(), p, p + sizeof sum);
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> serialize_checkpoint(const Dqn& dqn, const CheckpointMeta& meta,
+                                               const PrioritizedReplay* replay) {
+  std::vector<std::uint8_t> b;
+  serialize_body(dqn, meta, replay, b);
+  seal(b);
+  return b;
+}
+
+void write_checkpoint_file(const std::string& path, const std::vector<std::uint8_t>& bytes) {
   const std::string tmp = path + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) throw std::runtime_error(fmt::format("{}: cannot write checkpoint", tmp));
   const bool ok =
-      std::fwrite(w.buf().data(), 1, w.buf().size(), f) == w.buf().size() && std::fflush(f) == 0;
+      std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0;
   if (std::fclose(f) != 0 || !ok) {
     std::remove(tmp.c_str());
     throw std::runtime_error(fmt::format("{}: error writing checkpoint", tmp));
@@ -229,6 +268,37 @@ void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMe
   std::filesystem::rename(tmp, path, ec);
   if (ec)
     throw std::runtime_error(fmt::format("{}: cannot rename to {}: {}", tmp, path, ec.message()));
+}
+
+void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMeta& meta,
+                     const PrioritizedReplay* replay) {
+  write_checkpoint_file(path, serialize_checkpoint(dqn, meta, replay));
+}
+
+CheckpointWriter::~CheckpointWriter() {
+  if (thread_.joinable()) thread_.join();
+}
+
+void CheckpointWriter::wait() {
+  if (thread_.joinable()) thread_.join();
+  if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+}
+
+double CheckpointWriter::save(const std::string& path, const Dqn& dqn, const CheckpointMeta& meta,
+                              const PrioritizedReplay* replay) {
+  wait();
+  const auto t0 = std::chrono::steady_clock::now();
+  serialize_body(dqn, meta, replay, bytes_);
+  const double stall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  thread_ = std::thread([this, path] {
+    try {
+      seal(bytes_);
+      write_checkpoint_file(path, bytes_);
+    } catch (...) {
+      error_ = std::current_exception();
+    }
+  });
+  return stall;
 }
 
 CheckpointMeta read_checkpoint_meta(const std::string& path) {

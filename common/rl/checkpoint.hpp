@@ -11,8 +11,11 @@
 /// and reports which failed.
 
 #include <cstdint>
+#include <exception>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "rl/critic.hpp"
 #include "rl/dqn.hpp"
@@ -42,6 +45,35 @@ struct CheckpointMeta {
 /// failure; the previous file under `path` is left intact.
 void save_checkpoint(const std::string& path, const Dqn& dqn, const CheckpointMeta& meta,
                      const PrioritizedReplay* replay);
+
+/// The bytes save_checkpoint writes (checksum included). O(parameters + replay size).
+std::vector<std::uint8_t> serialize_checkpoint(const Dqn& dqn, const CheckpointMeta& meta,
+                                               const PrioritizedReplay* replay);
+/// Writes `bytes` to PATH.tmp, flushes and renames it over `path`. Throws std::runtime_error
+/// naming the path; the previous file under `path` is left intact.
+void write_checkpoint_file(const std::string& path, const std::vector<std::uint8_t>& bytes);
+
+/// Checkpoints without stalling training on the disk: `save` serializes in the caller's thread
+/// (the only stall: a copy of the weights and the replay) and writes in a background thread.
+/// Contract: one writer per file; not thread-safe itself; a failed write is rethrown by the
+/// next `save` or `wait`; the destructor waits for the write in flight.
+class CheckpointWriter {
+ public:
+  CheckpointWriter() = default;
+  CheckpointWriter(const CheckpointWriter&) = delete;
+  CheckpointWriter& operator=(const CheckpointWriter&) = delete;
+  ~CheckpointWriter();
+  /// Waits for the previous write, serializes, starts writing; returns the stall (s).
+  double save(const std::string& path, const Dqn& dqn, const CheckpointMeta& meta,
+              const PrioritizedReplay* replay);
+  /// Waits for the write in flight; rethrows its failure.
+  void wait();
+
+ private:
+  std::vector<std::uint8_t> bytes_;
+  std::thread thread_;
+  std::exception_ptr error_;
+};
 
 /// Reads only the metadata (architecture, counters, config) after verifying the whole file.
 /// Throws CheckpointError with the path and the reason.

@@ -150,3 +150,33 @@ TEST(Checkpoint, FailedSaveLeavesThePreviousFileIntact) {
 
 }  // namespace
 }  // namespace buckrl::rl
+
+namespace buckrl::rl {
+namespace {
+
+// The background writer writes the very bytes save_checkpoint writes, again and again into the
+// same file, and a failed write surfaces at the next wait.
+TEST(CheckpointWriter, WritesWhatSaveWritesAndReportsFailures) {
+  Fixture f(3);
+  f.train(5);
+  CheckpointMeta meta;
+  meta.env_steps = 77;
+  meta.config_toml = "x = 1\n";
+  const std::string sync = temp("sync.ckpt"), bg = temp("bg.ckpt");
+  save_checkpoint(sync, *f.dqn, meta, f.replay.get());
+  CheckpointWriter w;
+  for (int k = 0; k < 3; ++k) {
+    const double stall = w.save(bg, *f.dqn, meta, f.replay.get());
+    EXPECT_GE(stall, 0.0);
+  }
+  w.wait();
+  EXPECT_EQ(slurp(bg), slurp(sync));
+  EXPECT_EQ(serialize_checkpoint(*f.dqn, meta, f.replay.get()).size(), slurp(sync).size());
+  w.save("/nonexistent-dir/x.ckpt", *f.dqn, meta, nullptr);
+  EXPECT_THROW(w.wait(), std::runtime_error);
+  EXPECT_NO_THROW(w.wait());          // reported once
+  EXPECT_EQ(slurp(bg), slurp(sync));  // the earlier file is untouched
+}
+
+}  // namespace
+}  // namespace buckrl::rl

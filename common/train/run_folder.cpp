@@ -49,12 +49,6 @@ void flush_or_throw(std::ofstream& f, const char* name) {
 
 }  // namespace
 
-void copy_atomically(const std::string& from, const std::string& to) {
-  const std::string tmp = to + ".tmp";
-  fs::copy_file(from, tmp, fs::copy_options::overwrite_existing);
-  fs::rename(tmp, to);
-}
-
 std::string format_curves_row(const CurvesRow& r) {
   return fmt::format("{},{},{:.3f},{:.1f},{:.1f},{:.6g},{:.6g},{},{:.6g},{:.4f},{},{:.6g}\n",
                      r.env_steps, r.updates, r.wall_s, r.env_steps_per_s, r.updates_per_s,
@@ -72,7 +66,11 @@ RunFolder::RunFolder(const config::RunConfig& c, const std::string& dir,
       last_ckpt_(start_updates) {
   remove_stale_tmp(dir);
   write_text(fs::path(dir) / "config.toml", resolved_);
-  curves_ = open_csv(fs::path(dir) / "curves.csv", kCurvesHeader);
+  const fs::path curves = fs::path(dir) / "curves.csv";
+  if (start_updates > 0 && fs::exists(curves))  // a resumed run continues its curves
+    curves_.open(curves, std::ios::app);
+  else
+    curves_ = open_csv(curves, kCurvesHeader);
 }
 
 std::string RunFolder::best_checkpoint() const {
@@ -84,12 +82,20 @@ void RunFolder::after_update(rl::LearnerCore& core, std::uint64_t env_steps) {
   const std::uint64_t updates = core.dqn().updates();
   if (c_.train.checkpoint_every_updates > 0 &&
       updates - last_ckpt_ >= c_.train.checkpoint_every_updates) {
-    save_checkpoint(core, env_steps);
-    last_ckpt_ = updates;
     core.replay().check_and_rebuild();
-    // Until a validation writes best.ckpt it is the last weights: a run killed before its
-    // first validation (or with validation off) still leaves one to evaluate.
-    if (!std::isfinite(selector_.best_score())) copy_atomically(ckpt_, selector_.best_path());
+    rl::CheckpointMeta meta;
+    meta.env_steps = env_steps;
+    meta.config_toml = resolved_;
+    const double stall = writer_.save(ckpt_, core.dqn(), meta,
+                                      c_.train.checkpoint_replay ? &core.replay() : nullptr);
+    stalls_.count += 1;
+    stalls_.total_s += stall;
+    stalls_.max_s = std::max(stalls_.max_s, stall);
+    last_ckpt_ = updates;
+    // Until a validation writes best.ckpt it is the last weights (without the replay): a run
+    // killed before its first validation, or with validation off, still has one to evaluate.
+    if (!std::isfinite(selector_.best_score()))
+      rl::save_checkpoint(selector_.best_path(), core.dqn(), meta, nullptr);
   }
 }
 
@@ -129,9 +135,15 @@ const std::vector<PaperEval>& RunFolder::evaluate_paper(const rl::Critic& critic
 }
 
 void RunFolder::finish(const rl::LearnerCore& core, std::uint64_t env_steps) {
+  writer_.wait();
   save_checkpoint(core, env_steps);
   selector_.validate(core.dqn(), env_steps);
-  if (!std::isfinite(selector_.best_score())) copy_atomically(ckpt_, selector_.best_path());
+  if (!std::isfinite(selector_.best_score())) {
+    rl::CheckpointMeta meta;
+    meta.env_steps = env_steps;
+    meta.config_toml = resolved_;
+    rl::save_checkpoint(selector_.best_path(), core.dqn(), meta, nullptr);
+  }
   curves_.close();
   plot_curves((fs::path(dir_) / "curves.csv").string(), (fs::path(dir_) / "curves.png").string());
 }

@@ -22,6 +22,7 @@
 #include "eval/compare.hpp"
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
+#include "rl/checkpoint.hpp"
 #include "rl/learner_core.hpp"
 #include "train/selector.hpp"
 
@@ -73,6 +74,8 @@ class RunFolder {
   /// sum tree, rl::PrioritizedReplay::check_and_rebuild, and copies it to best.ckpt while no
   /// validation has written one).
   void after_update(rl::LearnerCore& core, std::uint64_t env_steps);
+  /// Waits for the periodic checkpoint being written in the background; rethrows its failure.
+  void wait_for_checkpoint() { writer_.wait(); }
   /// Writes policy.ckpt now (with the replay if train.checkpoint_replay); atomic on disk.
   void save_checkpoint(const rl::LearnerCore& core, std::uint64_t env_steps) const;
   /// Appends a row to curves.csv and flushes it.
@@ -87,6 +90,14 @@ class RunFolder {
   /// warning on stderr if gnuplot cannot draw it).
   void finish(const rl::LearnerCore& core, std::uint64_t env_steps);
 
+  /// How long the periodic checkpoints held up training (serializing; the disk write runs in
+  /// a background thread, rl::CheckpointWriter).
+  struct Stalls {
+    int count = 0;
+    double total_s = 0.0, max_s = 0.0;
+  };
+  const Stalls& checkpoint_stalls() const { return stalls_; }
+
  private:
   const config::RunConfig& c_;
   std::string dir_, resolved_, ckpt_;
@@ -95,11 +106,9 @@ class RunFolder {
   std::ofstream curves_, evals_;
   std::vector<eval::Scenario> paper_;
   std::vector<PaperEval> paper_evals_;
+  rl::CheckpointWriter writer_;
+  Stalls stalls_;
 };
-
-/// Copies `from` to `to` through `to`.tmp and a rename: `to` is whole or absent. Throws
-/// std::filesystem::filesystem_error.
-void copy_atomically(const std::string& from, const std::string& to);
 
 /// Draws a curves.csv as a PNG with gnuplot (return, loss, mean Q, epsilon and replay size);
 /// warns on stderr if gnuplot fails.

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -84,11 +87,16 @@ TEST(RunFolder, SavesPolicyCkptEveryPeriodAndBestCkptAtTheEnd) {
   EXPECT_FALSE(fs::exists(folder.checkpoint_path()));
   core.fill_and_train(40, folder);  // 80 inserts, warm after 64 -> 80 updates paid
   ASSERT_GE(core.core.dqn().updates(), 25u);
+  folder.wait_for_checkpoint();
   ASSERT_TRUE(fs::exists(folder.checkpoint_path()));
+  EXPECT_GE(folder.checkpoint_stalls().count, 1);
   // Killed now, before any validation, the run still has a best.ckpt to evaluate.
   EXPECT_TRUE(fs::exists(dir + "/best.ckpt"));
   rl::Dqn loaded(c.dqn, rl::make_critic(config::architecture(c), core.actions.features(), 9));
-  const rl::CheckpointMeta m = rl::load_checkpoint(folder.checkpoint_path(), loaded, nullptr);
+  rl::PrioritizedReplay replay(c.replay, static_cast<int>(core.obs.size()), 1);
+  const rl::CheckpointMeta m = rl::load_checkpoint(folder.checkpoint_path(), loaded, &replay);
+  EXPECT_TRUE(m.has_replay);  // train.checkpoint_replay is on by default
+  EXPECT_EQ(replay.size(), core.core.replay().size());
   EXPECT_EQ(m.updates % 25, 0u);  // written at a period boundary
   EXPECT_EQ(m.env_steps, 1000u);
   EXPECT_EQ(m.config_toml, folder.resolved_toml());
@@ -123,6 +131,36 @@ TEST(RunFolder, EvaluatesThePaperScenariosBesideThePiIntoEvalsCsv) {
   ASSERT_EQ(rows.size(), 1 + 2 * paper_scenarios().size());
   EXPECT_EQ(rows[1].substr(0, 9), "1.5,7,1,p");
   EXPECT_EQ(rows.back().substr(0, 19), "1.5,7,2,paper-900w,");
+}
+
+// Resuming into the same folder appends to curves.csv and validation.csv and keeps the best
+// score, so the first validation after the resume does not overwrite a better best.ckpt.
+TEST(RunFolder, AResumedRunAppendsItsLogsAndKeepsItsBest) {
+  config::RunConfig c = small();
+  c.train.validate_every_updates = 20;
+  c.train.validation_scenarios = {"val-step-d"};
+  const std::string dir = temp_dir("resume");
+  Core core(c);
+  double best = 0.0;
+  {
+    RunFolder first(c, dir, 0);
+    core.fill_and_train(100, first);
+    first.append_curves({100, core.core.dqn().updates(), 0, 100, 1.0, 1.0, 1.0, {}, 0.0, 0.1});
+    first.finish(core.core, 100);
+    best = first.best_score();
+  }
+  ASSERT_TRUE(std::isfinite(best));
+  RunFolder again(c, dir, core.core.dqn().updates());
+  EXPECT_EQ(again.best_score(), best);
+  again.append_curves({200, core.core.dqn().updates(), 0, 100, 2.0, 1.0, 1.0, {}, 0.0, 0.1});
+  for (const char* f : {"curves.csv", "validation.csv"}) {
+    const auto rows = lines(fs::path(dir) / f);
+    EXPECT_EQ(std::count_if(rows.begin(), rows.end(),
+                            [](const std::string& l) { return !l.empty() && !std::isdigit(l[0]); }),
+              1)
+        << f << ": one header";
+    EXPECT_GE(rows.size(), 3u) << f;
+  }
 }
 
 TEST(RunFolder, RemovesTheTmpFilesACrashLeftAndNothingElse) {

@@ -2,8 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
 
 #include "eval/baselines.hpp"
 #include "eval/runner.hpp"
@@ -53,10 +56,33 @@ CheckpointSelector::CheckpointSelector(const config::RunConfig& c, std::string r
         eval::evaluate_baseline(eval::kStrongestBaseline, scenarios_.back(), validation_options())
             .metrics);
   }
-  if (enabled()) {
-    log_.open(fs::path(run_dir) / "validation.csv");
+  if (!enabled()) return;
+  const fs::path csv = fs::path(run_dir) / "validation.csv";
+  // A resumed run appends to its folder's log and keeps its best: the first validation after
+  // the resume must beat the best before it to replace best.ckpt.
+  if (start_updates > 0 && fs::exists(csv) && fs::exists(best_path_)) {
+    best_score_ = best_logged_score(csv.string());
+    log_.open(csv, std::ios::app);
+  } else {
+    log_.open(csv);
     log_ << "updates,env_steps,score,losses_to_pi,losses_to_strongest,iae_v_s,best\n";
   }
+}
+
+double best_logged_score(const std::string& csv_path) {
+  std::ifstream f(csv_path);
+  std::string line;
+  std::getline(f, line);  // header
+  double best = std::numeric_limits<double>::infinity();
+  while (std::getline(f, line)) {
+    // updates,env_steps,score,losses_to_pi,losses_to_strongest,iae_v_s,best
+    std::stringstream row(line);
+    std::string field[7];
+    int n = 0;
+    while (n < 7 && std::getline(row, field[n], ',')) ++n;
+    if (n == 7 && field[6] == "1") best = std::min(best, std::strtod(field[2].c_str(), nullptr));
+  }
+  return best;
 }
 
 void CheckpointSelector::maybe_validate(const rl::Dqn& dqn, std::uint64_t env_steps) {
@@ -88,7 +114,8 @@ void CheckpointSelector::validate(const rl::Dqn& dqn, std::uint64_t env_steps) {
     meta.config_toml = resolved_;
     rl::save_checkpoint(best_path_, dqn, meta, nullptr);
   }
-  log_ << fmt::format("{},{},{:.6g},{},{},{:.6g},{}\n", dqn.updates(), env_steps, score, losses,
+  // The score exactly (shortest round-trip form): a resume reads the best back from here.
+  log_ << fmt::format("{},{},{},{},{},{:.6g},{}\n", dqn.updates(), env_steps, score, losses,
                       losses_strongest, iae, better ? 1 : 0);
   log_.flush();
 }

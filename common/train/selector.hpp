@@ -36,9 +36,14 @@ double validation_iae(const eval::Scenario& s, const eval::Evaluated& e);
 double validation_total_iae(const std::vector<eval::Scenario>& scenarios,
                             control::Controller& policy);
 
+/// The lowest score validation.csv at `csv_path` marks as a new best; infinity if none.
+double best_logged_score(const std::string& csv_path);
+
 class CheckpointSelector {
  public:
-  /// `resolved_toml` goes into best.ckpt; `start_updates` is where counting starts (resume).
+  /// `resolved_toml` goes into best.ckpt; `start_updates` is where counting starts. A resumed
+  /// run (start_updates > 0) into a folder that holds validation.csv and best.ckpt appends
+  /// to the log and keeps that best score.
   CheckpointSelector(const config::RunConfig& c, std::string resolved_toml,
                      const std::string& run_dir, std::uint64_t start_updates);
 

@@ -3,9 +3,14 @@
 // replay insert / sample / priority-update rates at capacity 1e6.
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <cstdio>
 #include <random>
+#include <string>
 
+#include "rl/checkpoint.hpp"
 #include "rl/critic.hpp"
 #include "rl/dqn.hpp"
 #include "rl/mdp.hpp"
@@ -138,5 +143,37 @@ void BM_ReplayInsert(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_ReplayInsert);
+
+// A learner checkpoint with a full 1e6 replay: what training waits for with
+// rl::CheckpointWriter (serializing; the checksum and the file are written in the background)
+// against a synchronous rl::save_checkpoint. Their ratio is the stall the background write
+// leaves on the training thread.
+void BM_CheckpointStall(benchmark::State& state) {
+  const bool synchronous = state.range(0) == 1;
+  const rl::ActionSpace space(rl::ActionConfig::paper_carrier());
+  rl::Dqn dqn(rl::DqnConfig{}, rl::make_critic(arch_of(0, space.size()), space.features(), 1));
+  rl::CheckpointMeta meta;
+  meta.config_toml = std::string(4000, '#');
+  const std::string path = "/tmp/buckrl-bench-" + std::to_string(::getpid()) + ".ckpt";
+  rl::CheckpointWriter writer;
+  for (auto _ : state) {
+    if (synchronous) {
+      const auto t0 = std::chrono::steady_clock::now();
+      rl::save_checkpoint(path, dqn, meta, &full_replay());
+      state.SetIterationTime(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    } else {
+      state.SetIterationTime(writer.save(path, dqn, meta, &full_replay()));
+      writer.wait();  // not counted: the training thread would be training meanwhile
+    }
+  }
+  std::remove(path.c_str());
+}
+BENCHMARK(BM_CheckpointStall)
+    ->ArgName("synchronous")
+    ->Arg(0)
+    ->Arg(1)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
