@@ -18,7 +18,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libnlopt-dev
-  gnuplot-nox
+  gnuplot-nox openssl
 )
 
 log() { printf 'buckrl.sh: %s\n' "$*" >&2; }

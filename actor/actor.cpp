@@ -17,6 +17,7 @@
 #include "rl/converter_env.hpp"
 #include "rl/critic.hpp"
 #include "service/rate.hpp"
+#include "service/security.hpp"
 #include "service/wire.hpp"
 #include "transport/topics.hpp"
 #include "util/seeds.hpp"
@@ -257,6 +258,7 @@ int run_actor(const ActorOptions& o) {
   if (o.num_envs) c.env.num_envs = *o.num_envs;
   if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
     throw config::ConfigError("--run-id: " + e);
+  service::require_keystore(o.service.net);
   if (o.actor_index < 0 || o.actor_index >= o.num_actors)
     throw config::ConfigError(fmt::format("--actor-index {} must be in [0, --num-actors {})",
                                           o.actor_index, o.num_actors));

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
   if (eps >= 0) o.epsilon = eps;
   if (envs > 0) o.num_envs = envs;
+  o.service.net.security_role = "actor";
   service::install_signal_handlers();
   service::die_with_parent();
   return service::run_guarded("buckrl-actor", [&] { return actor::run_actor(o); });

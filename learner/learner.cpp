@@ -24,6 +24,7 @@
 #include "rl/policy.hpp"
 #include "rl/replay.hpp"
 #include "service/actor_table.hpp"
+#include "service/security.hpp"
 #include "service/wire.hpp"
 #include "train/policy_io.hpp"
 #include "train/run_folder.hpp"
@@ -343,6 +344,7 @@ int run_learner(const LearnerOptions& o) {
   const config::RunConfig c = config::load_run_config(o.service.config, o.service.sets);
   if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
     throw config::ConfigError("--run-id: " + e);
+  service::require_keystore(o.service.net);
   fs::create_directories(o.run_dir);
   Learner learner(o, c);
   return learner.run();

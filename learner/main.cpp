@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   app.add_option("--resume", o.resume, "resume from a checkpoint");
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
   if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
+  o.service.net.security_role = "learner";
   service::install_signal_handlers();
   service::die_with_parent();
   return service::run_guarded("buckrl-learner", [&] { return learner::run_learner(o); });

@@ -6,11 +6,16 @@ add_dependencies(cli_test buckrl)
 add_executable(buckrl-bench bench/main.cpp bench/sim_bench.cpp bench/rl_bench.cpp)
 target_link_libraries(buckrl-bench PRIVATE buckrl_eval buckrl_rl benchmark::benchmark fmt::fmt)
 
+# A stranger's participant for the security tests.
+add_executable(buckrl-forge forge.cpp)
+target_link_libraries(buckrl-forge PRIVATE buckrl_service CLI11::CLI11 fmt::fmt)
+
 # Real learner and actor processes over Cyclone DDS on loopback.
 buckrl_test(service_test SOURCES service_test.cpp LIBS buckrl_service buckrl_train LABELS integration TIMEOUT 900)
 target_compile_definitions(service_test PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>"
-  BUCKRL_LEARNER="$<TARGET_FILE:buckrl-learner>" BUCKRL_ACTOR="$<TARGET_FILE:buckrl-actor>")
-add_dependencies(service_test buckrl buckrl-learner buckrl-actor)
+  BUCKRL_LEARNER="$<TARGET_FILE:buckrl-learner>" BUCKRL_ACTOR="$<TARGET_FILE:buckrl-actor>"
+  BUCKRL_FORGE="$<TARGET_FILE:buckrl-forge>")
+add_dependencies(service_test buckrl buckrl-learner buckrl-actor buckrl-forge)
 
 add_executable(buckrl-bench-transport bench/transport_bench.cpp)
 target_link_libraries(buckrl-bench-transport PRIVATE buckrl_service fmt::fmt)

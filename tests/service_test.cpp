@@ -115,12 +115,13 @@ std::vector<std::string> actor_args(const std::string& run, int i, int n) {
 
 /// Watches a run's statistics from this test process.
 struct Observer {
-  transport::Participant pp{0, {}, "buckrl-test"};
+  transport::Participant pp;
   transport::Topic<buckrl_msg_LearnerStats> tl{pp};
   std::unique_ptr<transport::Reader<buckrl_msg_LearnerStats>> rl;
   buckrl_msg_LearnerStats last{};
   bool heard = false;
-  explicit Observer(const std::string& run) : rl(transport::make_reader(pp, tl, run)) {}
+  explicit Observer(const std::string& run, const transport::NetworkConfig& net = {})
+      : pp(0, net, "buckrl-test"), rl(transport::make_reader(pp, tl, run)) {}
   /// Polls until `pred(last)` or timeout.
   template <class P>
   bool until(P pred, std::chrono::seconds timeout) {
@@ -443,6 +444,96 @@ TEST(Service, AnActorWhoseLearnerIsGoneExitsAfterItsTimeout) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
   EXPECT_GE(waited, 2.0);
   EXPECT_NE(actor.log().find("no learner heard from for 3 s"), std::string::npos) << actor.log();
+}
+
+transport::NetworkConfig secure(const fs::path& keystore, const std::string& role) {
+  transport::NetworkConfig net;
+  net.security_dir = keystore.string();
+  net.security_role = role;
+  return net;
+}
+
+// With a keystore the run trains as before; a participant without credentials sees nothing of
+// it; an actor's credentials cannot publish weights or learner stats, the monitor's nothing.
+TEST(Security, OnlyCredentialedRolesTakePartAndOnlyInTheirRoles) {
+  const std::string run = unique("secure");
+  const fs::path dir = temp("secure");
+  Child init({BUCKRL_BIN, "security", "init", (dir / "ks").string()}, dir / "init.log");
+  ASSERT_EQ(init.wait(60s), 0) << init.log();
+  std::vector<std::string> largs = learner_args(run, dir / "run", "100000000");
+  largs.insert(largs.end(), {"--security", (dir / "ks").string()});
+  Child learner(largs, dir / "learner.log");
+  std::vector<std::string> aargs = actor_args(run, 0, 1);
+  aargs.insert(aargs.end(), {"--security", (dir / "ks").string()});
+  Child actor(aargs, dir / "actor.log");
+  Observer monitor(run, secure(dir / "ks", "monitor"));
+  ASSERT_TRUE(monitor.until([](const auto& s) { return s.inserted > 20000 && s.updates > 0; }, 60s))
+      << learner.log() << actor.log();
+  // A process without credentials (one process: Cyclone wants one security setting per domain
+  // in a process) hears nothing of the run.
+  Child stranger({BUCKRL_BIN, "monitor", "stats", "--run-id", run, "--duration", "3"},
+                 dir / "stranger.log");
+  EXPECT_EQ(stranger.wait(30s), 0) << stranger.log();
+  EXPECT_NE(stranger.log().find("learner: not heard yet"), std::string::npos) << stranger.log();
+  EXPECT_EQ(stranger.log().find("updates"), std::string::npos) << stranger.log();
+  // Strangers in processes of their own: an actor's credentials may write transitions but not
+  // weights or learner stats; the monitor's nothing; no credentials: writes go nowhere.
+  auto forge = [&](const std::string& role, const std::string& name) {
+    std::vector<std::string> args{BUCKRL_FORGE, "--run-id", run, "--seconds", "2"};
+    if (!role.empty())
+      args.insert(args.end(), {"--security", (dir / "ks").string(), "--role", role});
+    args.insert(args.end(), {"weights", "learner_stats", "transitions"});
+    Child f(args, dir / (name + ".log"));
+    EXPECT_EQ(f.wait(60s), 0) << f.log();
+    return f.log();
+  };
+  const std::string as_actor = forge("actor", "forge-actor");
+  EXPECT_NE(as_actor.find("buckrl_weights: refused"), std::string::npos) << as_actor;
+  EXPECT_NE(as_actor.find("buckrl_learner_stats: refused"), std::string::npos) << as_actor;
+  EXPECT_NE(as_actor.find("buckrl_transitions: wrote"), std::string::npos) << as_actor;
+  const std::string as_monitor = forge("monitor", "forge-monitor");
+  EXPECT_EQ(as_monitor.find("wrote"), std::string::npos) << as_monitor;
+  const std::string anonymous = forge("", "forge-anonymous");
+  EXPECT_NE(anonymous.find("buckrl_weights: wrote"), std::string::npos) << anonymous;
+  // The forged weights (version 1e9 from an epoch beyond any learner's) never reached the
+  // actor, and the forged learner stats never throttled it.
+  ASSERT_TRUE(monitor.until([](const auto&) { return true; }, 5s));
+  EXPECT_LT(monitor.last.weights_version, 1'000'000'000u);
+  learner.signal(SIGTERM);
+  EXPECT_EQ(learner.wait(30s), 0);
+  actor.signal(SIGTERM);
+  EXPECT_EQ(actor.wait(10s), 0);
+  // What an actor's credentials may write is still validated: the forged batches were refused.
+  EXPECT_NE(learner.log().find("rejected a batch from actor 900"), std::string::npos)
+      << learner.log();
+  EXPECT_EQ(learner.log().find("rejected a batch from actor 0"), std::string::npos)
+      << learner.log();
+}
+
+// A missing keystore file and a document signed by another CA stop a process at start, exit 2,
+// naming the file.
+TEST(Security, ABadKeystoreIsRefusedAtStartNamingTheFile) {
+  const fs::path dir = temp("badks");
+  Child a({BUCKRL_BIN, "security", "init", (dir / "a").string()}, dir / "a.log");
+  Child b({BUCKRL_BIN, "security", "init", (dir / "b").string()}, dir / "b.log");
+  ASSERT_EQ(a.wait(60s), 0);
+  ASSERT_EQ(b.wait(60s), 0);
+  fs::copy_file(dir / "b" / "permissions_learner.p7s", dir / "a" / "permissions_learner.p7s",
+                fs::copy_options::overwrite_existing);
+  std::vector<std::string> args = learner_args(unique("badks"), dir / "run", "1000");
+  args.insert(args.end(), {"--security", (dir / "a").string()});
+  Child foreign(args, dir / "foreign.log");
+  EXPECT_EQ(foreign.wait(30s), 2);
+  EXPECT_NE(foreign.log().find("permissions_learner.p7s: not signed by the permissions CA"),
+            std::string::npos)
+      << foreign.log();
+  fs::remove(dir / "a" / "actor_key.pem");
+  std::vector<std::string> aargs = actor_args(unique("badks"), 0, 1);
+  aargs.insert(aargs.end(), {"--security", (dir / "a").string()});
+  Child missing(aargs, dir / "missing.log");
+  EXPECT_EQ(missing.wait(30s), 2);
+  EXPECT_NE(missing.log().find("actor_key.pem: missing or unreadable"), std::string::npos)
+      << missing.log();
 }
 
 TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {

@@ -16,6 +16,7 @@
 #include "buckrl.h"
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
+#include "service/security.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
 
@@ -68,6 +69,7 @@ std::vector<std::string> service_args(const service::ServiceOptions& s) {
     a.insert(a.end(), {"--peers", p});
   }
   if (!s.net.interface.empty()) a.insert(a.end(), {"--interface", s.net.interface});
+  if (!s.net.security_dir.empty()) a.insert(a.end(), {"--security", s.net.security_dir});
   return a;
 }
 
@@ -122,7 +124,9 @@ class Launch {
 
   // Until the learner exits: forward Ctrl-C, restart dead actors, show progress.
   void watch() {
-    transport::Participant pp(o_.service.domain, o_.service.net, "buckrl-train");
+    transport::NetworkConfig net = o_.service.net;
+    net.security_role = "monitor";  // the display only reads
+    transport::Participant pp(o_.service.domain, net, "buckrl-train");
     transport::Topic<buckrl_msg_LearnerStats> t_l(pp);
     transport::Topic<buckrl_msg_ActorStats> t_a(pp);
     auto r_l = transport::make_reader(pp, t_l, o_.service.run_id);
@@ -232,6 +236,11 @@ int launch_training(const LaunchOptions& o) {
     throw config::ConfigError("--run-id: " + e);
   if (o.num_actors < 1 || o.num_actors > 64)
     throw config::ConfigError("--actors must be in [1, 64]");
+  for (const auto& role : service::security_roles()) {
+    transport::NetworkConfig net = o.service.net;
+    net.security_role = role;
+    service::require_keystore(net);  // every role it starts, before anything starts
+  }
   fs::create_directories(o.run_dir);
   return Launch(o, c).run();
 }

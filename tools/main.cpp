@@ -26,6 +26,7 @@
 #include "eval/tuner.hpp"
 #include "rl/checkpoint.hpp"
 #include "service/cli.hpp"
+#include "service/security.hpp"
 #include "sim/plant_sampler.hpp"
 #include "tools/launcher.hpp"
 #include "tools/monitor.hpp"
@@ -609,6 +610,8 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->check(service::peer_validator());
   mon->add_option("--interface", mo.service.net.interface, "network interface for DDS");
+  mon->add_option("--security", mo.service.net.security_dir,
+                  "DDS Security keystore (its monitor role: reads only)");
   mon->add_option("--duration", mo.duration_s,
                   "stop after this many seconds (topics: discovery time, default 2)")
       ->check(service::finite_in(0, 1e7));
@@ -616,6 +619,16 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   mon->add_flag("--full", mo.full, "echo: whole arrays instead of summaries");
   mon->add_flag("--json", mo.json, "topics: JSON");
+
+  std::string sec_what, sec_dir;
+  int sec_days = 365;
+  CLI::App* se = app.add_subcommand(
+      "security", "init DIR: a DDS Security keystore (CAs, role certificates, signed permissions)");
+  se->add_option("what", sec_what, "init")->required()->check(CLI::IsMember({"init"}));
+  se->add_option("dir", sec_dir, "the keystore folder (new)")->required();
+  se->add_option("--days", sec_days, "certificate validity")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 36500));
 
   std::string cfg_what, cfg_path;
   std::vector<std::string> cfg_sets;
@@ -641,6 +654,8 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->check(service::peer_validator());
   tr->add_option("--interface", ta.service.net.interface, "network interface for DDS");
+  tr->add_option("--security", ta.service.net.security_dir,
+                 "DDS Security keystore for the learner, the actors and the display");
   tr->add_option("--config", ta.config, "run configuration (default: deploy/configs/default.toml)");
   tr->add_option("--run-dir", ta.run_dir, "output folder (default: runs/DATE-TIME)");
   tr->add_option(
@@ -670,6 +685,12 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*tr) return run_train(ta);
+    if (*se) {
+      service::init_keystore(sec_dir, sec_days);
+      fmt::print("keystore in {}: identity and permissions CAs, roles {}; pass --security {}\n",
+                 sec_dir, "learner, actor, monitor", sec_dir);
+      return 0;
+    }
     if (*cf) {
       if (cfg_what == "keys") {
         fmt::print("{}", config::key_reference());

@@ -8,6 +8,7 @@
 
 #include "config/toml_reader.hpp"
 #include "service/msg_json.hpp"
+#include "service/security.hpp"
 #include "transport/discovery.hpp"
 #include "transport/topics.hpp"
 
@@ -160,7 +161,10 @@ int stats(const MonitorOptions& o, transport::Participant& pp) {
 int run_monitor(const MonitorOptions& o) {
   if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
     throw config::ConfigError("--run-id: " + e);
-  transport::Participant pp(o.service.domain, o.service.net, "buckrl-monitor");
+  transport::NetworkConfig net = o.service.net;
+  net.security_role = "monitor";
+  service::require_keystore(net);
+  transport::Participant pp(o.service.domain, net, "buckrl-monitor");
   if (o.command == "topics") return topics(o, pp);
   if (o.command == "stats") return stats(o, pp);
   const bool hz = o.command == "hz";

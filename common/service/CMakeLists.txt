@@ -1,4 +1,4 @@
-add_library(buckrl_service wire.cpp process.cpp cli.cpp msg_json.cpp rate.cpp actor_table.cpp)
+add_library(buckrl_service wire.cpp process.cpp cli.cpp msg_json.cpp rate.cpp actor_table.cpp security.cpp)
 target_include_directories(buckrl_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(buckrl_service PUBLIC buckrl_transport buckrl_rl buckrl_config CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 

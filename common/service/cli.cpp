@@ -27,6 +27,9 @@ void add_service_options(CLI::App& app, ServiceOptions& o) {
       ->check(peer_validator());
   app.add_option("--interface", o.net.interface,
                  "network interface for DDS (default: loopback when no peers)");
+  app.add_option("--security", o.net.security_dir,
+                 "DDS Security keystore (`buckrl security init DIR`): authenticated, access-"
+                 "controlled, encrypted");
 }
 
 std::optional<int> parse_cli(CLI::App& app, int argc, char** argv) {

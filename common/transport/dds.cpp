@@ -61,6 +61,37 @@ Qos& Qos::resource_limits(int max_samples, int max_instances, int max_per_instan
   dds_qset_resource_limits(qos_, max_samples, max_instances, max_per_instance);
   return *this;
 }
+Qos& Qos::property(const std::string& name, const std::string& value) {
+  dds_qset_prop(qos_, name.c_str(), value.c_str());
+  return *this;
+}
+
+std::vector<std::string> security_files(const std::string& dir, const std::string& role) {
+  return {dir + "/identity_ca.pem",      dir + "/" + role + "_cert.pem",
+          dir + "/" + role + "_key.pem", dir + "/permissions_ca.pem",
+          dir + "/governance.p7s",       dir + "/permissions_" + role + ".p7s"};
+}
+
+std::vector<std::pair<std::string, std::string>> security_properties(const std::string& dir,
+                                                                     const std::string& role) {
+  const std::vector<std::string> f = security_files(dir, role);
+  return {{"dds.sec.auth.library.path", "dds_security_auth"},
+          {"dds.sec.auth.library.init", "init_authentication"},
+          {"dds.sec.auth.library.finalize", "finalize_authentication"},
+          {"dds.sec.crypto.library.path", "dds_security_crypto"},
+          {"dds.sec.crypto.library.init", "init_crypto"},
+          {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+          {"dds.sec.access.library.path", "dds_security_ac"},
+          {"dds.sec.access.library.init", "init_access_control"},
+          {"dds.sec.access.library.finalize", "finalize_access_control"},
+          {"dds.sec.auth.identity_ca", "file:" + f[0]},
+          {"dds.sec.auth.identity_certificate", "file:" + f[1]},
+          {"dds.sec.auth.private_key", "file:" + f[2]},
+          {"dds.sec.access.permissions_ca", "file:" + f[3]},
+          {"dds.sec.access.governance", "file:" + f[4]},
+          {"dds.sec.access.permissions", "file:" + f[5]}};
+}
+
 Qos& Qos::userdata(const std::string& text) {
   dds_qset_userdata(qos_, text.data(), text.size());
   return *this;
@@ -158,6 +189,9 @@ Participant::Participant(std::uint32_t domain_id, const NetworkConfig& net,
   acquire_domain(domain_id, cyclone_config_xml(net));
   Qos q;
   q.userdata(process_name);
+  if (!net.security_dir.empty())
+    for (const auto& [name, value] : security_properties(net.security_dir, net.security_role))
+      q.property(name, value);
   pp_ = dds_create_participant(domain_id, q.get(), nullptr);
   if (pp_ < 0) {
     release_domain(domain_id);

@@ -18,6 +18,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace buckrl::transport {
@@ -55,6 +56,7 @@ class Qos {
   Qos& liveliness_automatic(std::chrono::nanoseconds lease);
   Qos& resource_limits(int max_samples, int max_instances, int max_samples_per_instance);
   Qos& userdata(const std::string& text);
+  Qos& property(const std::string& name, const std::string& value);
   const dds_qos_t* get() const { return qos_; }
 
  private:
@@ -69,7 +71,19 @@ struct NetworkConfig {
   std::string interface;            ///< Network interface name or address; empty = loopback.
   int max_participant_index = 120;  ///< Raised from Cyclone's 9: >10 processes per host.
   bool loopback_default = true;     ///< With no peers/interface: lo + peer 127.0.0.1.
+  /// DDS Security: the keystore `buckrl security init` wrote, and this process's role in it
+  /// (learner, actor or monitor). Empty dir = security off.
+  std::string security_dir;
+  std::string security_role;
 };
+
+/// The files of role `role` in keystore `dir`, in the order security_properties uses them:
+/// identity CA, certificate, private key, permissions CA, governance, permissions.
+std::vector<std::string> security_files(const std::string& dir, const std::string& role);
+/// The participant QoS properties (dds.sec.*) that turn on Cyclone's authentication, access
+/// control and cryptography plugins with role `role`'s files of keystore `dir`.
+std::vector<std::pair<std::string, std::string>> security_properties(const std::string& dir,
+                                                                     const std::string& role);
 
 /// Why `peer` cannot be a discovery peer, or empty: it must be an IPv4 address (each part at
 /// most 255) or a host name that resolves (getaddrinfo), at most 253 characters of letters,
