@@ -38,7 +38,9 @@ struct TrainConfig {
   double epsilon_end = 0.1;  ///< Table II's epsilon.
   std::uint64_t epsilon_decay_steps = 500'000;
   std::uint64_t log_every_steps = 50'000;
-  std::uint64_t checkpoint_every_updates = 20'000;
+  /// With the replay in every checkpoint (70 MB per million transitions), about once per
+  /// 10-15 s of training at the default's 7-10 k updates/s.
+  std::uint64_t checkpoint_every_updates = 100'000;
   /// Keep the replay in policy.ckpt, so a resume restores it (about 70 MB per million
   /// transitions; periodic checkpoints are written in a background thread).
   bool checkpoint_replay = true;

@@ -189,10 +189,11 @@ namespace {
 void serialize_body(const Dqn& dqn, const CheckpointMeta& meta, const PrioritizedReplay* replay,
                     std::vector<std::uint8_t>& out) {
   Writer w(out);
-  // One allocation: the replay's rows are most of a large checkpoint.
+  // One allocation, for a full replay: a writer that reuses its buffer then never grows it
+  // again as the replay fills (each growth costs a fresh buffer's page faults).
   const std::size_t row = replay ? 2 * replay->obs_dim() * sizeof(float) + 20 : 0;
   w.reserve(4096 + meta.config_toml.size() + 16 * dqn.online().num_params() +
-            (replay ? replay->size() * row + replay->rng_state().size() : 0));
+            (replay ? replay->capacity() * row + replay->rng_state().size() + 64 : 0));
   w.bytes(kMagic, sizeof(kMagic));
   w.put<std::uint32_t>(kCheckpointVersion);
   put_arch(w, dqn.online().arch());
