@@ -63,7 +63,8 @@ RunFolder::RunFolder(const config::RunConfig& c, const std::string& dir,
       resolved_((fs::create_directories(dir), config::to_toml(c))),
       ckpt_((fs::path(dir) / "policy.ckpt").string()),
       selector_(c, resolved_, dir, start_updates),
-      last_ckpt_(start_updates) {
+      last_ckpt_(start_updates),
+      last_check_(start_updates) {
   remove_stale_tmp(dir);
   write_text(fs::path(dir) / "config.toml", resolved_);
   const fs::path curves = fs::path(dir) / "curves.csv";
@@ -80,9 +81,14 @@ std::string RunFolder::best_checkpoint() const {
 void RunFolder::after_update(rl::LearnerCore& core, std::uint64_t env_steps) {
   selector_.maybe_validate(core.dqn(), env_steps);
   const std::uint64_t updates = core.dqn().updates();
-  if (c_.train.checkpoint_every_updates > 0 &&
-      updates - last_ckpt_ >= c_.train.checkpoint_every_updates) {
+  const std::uint64_t every = c_.train.checkpoint_every_updates;
+  // The sum tree's float drift is corrected at least every 20 000 updates (the checkpoint
+  // period it shared until checkpoints grew the replay): seeded runs stay as they were.
+  if (every > 0 && updates - last_check_ >= std::min<std::uint64_t>(every, kTreeCheckEvery)) {
     core.replay().check_and_rebuild();
+    last_check_ = updates;
+  }
+  if (every > 0 && updates - last_ckpt_ >= every) {
     rl::CheckpointMeta meta;
     meta.env_steps = env_steps;
     meta.config_toml = resolved_;

@@ -70,9 +70,9 @@ class RunFolder {
   double best_score() const { return selector_.best_score(); }
 
   /// Call after every update: validates when train.validate_every_updates have passed, and
-  /// writes policy.ckpt when train.checkpoint_every_updates have (then checks the replay's
-  /// sum tree, rl::PrioritizedReplay::check_and_rebuild, and copies it to best.ckpt while no
-  /// validation has written one).
+  /// writes policy.ckpt when train.checkpoint_every_updates have (and best.ckpt while no
+  /// validation has written one), and checks the replay's sum tree
+  /// (rl::PrioritizedReplay::check_and_rebuild) every min(checkpoint period, 20 000) updates.
   void after_update(rl::LearnerCore& core, std::uint64_t env_steps);
   /// Waits for the periodic checkpoint being written in the background; rethrows its failure.
   void wait_for_checkpoint() { writer_.wait(); }
@@ -102,7 +102,8 @@ class RunFolder {
   const config::RunConfig& c_;
   std::string dir_, resolved_, ckpt_;
   CheckpointSelector selector_;
-  std::uint64_t last_ckpt_;
+  static constexpr std::uint64_t kTreeCheckEvery = 20'000;
+  std::uint64_t last_ckpt_, last_check_;
   std::ofstream curves_, evals_;
   std::vector<eval::Scenario> paper_;
   std::vector<PaperEval> paper_evals_;
