@@ -2,7 +2,8 @@
 // batches (or weights) over Cyclone DDS on loopback; this process ingests them exactly as the
 // learner does (validate, insert into a 1e6 prioritized replay) and reports the rate. Also the
 // weights broadcast latency (write -> take, same host clock). Prints figures and ratios against
-// the 500 k transitions/s target.
+// the 500 k transitions/s target, with DDS Security off and then on (a keystore made
+// for the run), and the ratios of the two.
 #include <fmt/format.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <random>
 #include <thread>
 #include <vector>
@@ -18,6 +20,7 @@
 #include "rl/critic.hpp"
 #include "rl/nstep.hpp"
 #include "rl/replay.hpp"
+#include "service/security.hpp"
 #include "service/wire.hpp"
 #include "transport/topics.hpp"
 
@@ -28,10 +31,24 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr int kDim = 6, kActions = 18;
+
+/// Security off (domain 0), or on with a fresh keystore (its own domain, since Cyclone wants one
+/// security setting per domain within a process).
+struct Mode {
+  std::uint32_t domain = 0;
+  std::string keystore;
+} g_mode;
+
+transport::NetworkConfig net(const char* role) {
+  transport::NetworkConfig n;
+  n.security_dir = g_mode.keystore;
+  n.security_role = role;
+  return n;
+}
 constexpr std::uint64_t kMdp = 0x6275636b726cULL;  // any fingerprint, the same on both ends
 
 void publisher(const std::string& run, int batch, double seconds) {
-  transport::Participant pp(0, {}, "bench-publisher");
+  transport::Participant pp(g_mode.domain, net("actor"), "bench-publisher");
   transport::Topic<buckrl_msg_TransitionBatch> t(pp);
   auto w = transport::make_writer(pp, t, run);
   service::BatchBuilder b(kDim, batch);
@@ -62,7 +79,7 @@ double ingest(int batch, double seconds, std::uint64_t& dropped_out) {
     publisher(run, batch, seconds);
     _exit(0);
   }
-  transport::Participant pp(0, {}, "bench-learner");
+  transport::Participant pp(g_mode.domain, net("learner"), "bench-learner");
   transport::Topic<buckrl_msg_TransitionBatch> t(pp);
   auto r = transport::make_reader(pp, t, run);
   rl::ReplayConfig rc;
@@ -89,12 +106,13 @@ double ingest(int batch, double seconds, std::uint64_t& dropped_out) {
   return dt > 0 ? n / dt : 0.0;
 }
 
-void weights_latency() {
+/// Median weights latency (us), 0 if nothing arrived.
+double weights_latency() {
   const std::string run = fmt::format("benchw-{}", ::getpid());
   const pid_t child = fork();
   rl::Architecture arch{rl::CriticKind::kMlp, kDim, kActions, 1, {64, 64}};
   if (child == 0) {
-    transport::Participant pp(0, {}, "bench-weights-publisher");
+    transport::Participant pp(g_mode.domain, net("learner"), "bench-weights-publisher");
     transport::Topic<buckrl_msg_Weights> t(pp);
     auto w = transport::make_writer(pp, t, run);
     rl::Dqn dqn(rl::DqnConfig{}, rl::make_critic(arch, rl::Matrix::Zero(kActions, 1), 1));
@@ -110,7 +128,7 @@ void weights_latency() {
     std::this_thread::sleep_for(500ms);
     _exit(0);
   }
-  transport::Participant pp(0, {}, "bench-weights-reader");
+  transport::Participant pp(g_mode.domain, net("actor"), "bench-weights-reader");
   transport::Topic<buckrl_msg_Weights> t(pp);
   auto r = transport::make_reader(pp, t, run);
   std::vector<double> lat;
@@ -128,26 +146,49 @@ void weights_latency() {
   std::sort(lat.begin(), lat.end());
   if (lat.empty()) {
     fmt::print("weights broadcast: nothing received\n");
-    return;
+    return 0.0;
   }
   fmt::print(
       "weights broadcast ({} KB, MLP 64-64 online + target): median {:.0f} us, p90 {:.0f} us over "
       "{} versions\n",
       bytes / 1024, lat[lat.size() / 2], lat[lat.size() * 9 / 10], lat.size());
+  return lat[lat.size() / 2];
+}
+
+struct Figures {
+  double ingest_256 = 0.0, weights_median_us = 0.0;
+};
+
+Figures run_all() {
+  Figures f;
+  for (int batch : {64, 256, 1024}) {
+    std::uint64_t dropped = 0;
+    const double rate = ingest(batch, 3.0, dropped);
+    if (batch == 256) f.ingest_256 = rate;
+    fmt::print(
+        "ingest, batches of {:>4}: {:>9.0f} transitions/s into a 1e6 replay ({:.2f} x the 500 k/s "
+        "target), {} batches dropped by keep-last\n",
+        batch, rate, rate / 500e3, dropped);
+  }
+  f.weights_median_us = weights_latency();
+  return f;
 }
 
 }  // namespace
 
 int main() {
-  for (int batch : {64, 256, 1024}) {
-    std::uint64_t dropped = 0;
-    const double rate = ingest(batch, 3.0, dropped);
-    fmt::print(
-        "ingest, batches of {:>4}: {:>9.0f} transitions/s into a 1e6 replay ({:.2f} x the 500 k/s "
-        "target), "
-        "{} batches dropped by keep-last\n",
-        batch, rate, rate / 500e3, dropped);
-  }
-  weights_latency();
+  fmt::print("security off:\n");
+  const Figures off = run_all();
+  // The same with DDS Security (authentication, access control, encrypted data), a keystore
+  // made for this run.
+  g_mode.domain = 7;
+  g_mode.keystore = fmt::format("/tmp/buckrl-bench-keystore-{}", ::getpid());
+  service::init_keystore(g_mode.keystore, 2);
+  fmt::print("security on ({}):\n", g_mode.keystore);
+  const Figures on = run_all();
+  std::filesystem::remove_all(g_mode.keystore);
+  fmt::print("security on / off: ingest at batch 256 {:.2f} x, weights median latency {:.2f} x\n",
+             off.ingest_256 > 0 ? on.ingest_256 / off.ingest_256 : 0.0,
+             off.weights_median_us > 0 ? on.weights_median_us / off.weights_median_us : 0.0);
   return 0;
 }
