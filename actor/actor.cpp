@@ -72,6 +72,7 @@ class Actor {
                  o_.actor_index, o_.num_actors, run_id_, o_.service.domain, env_.num_envs(),
                  epsilon_, ::getpid());
     if (!wait_for_consumer()) return lost_learner("no learner matched");
+    publish_stats(0.0);  // the announcement: the learner takes batches of announced actors only
     auto last_stats = Clock::now();
     std::uint64_t steps_at_stats = 0;
     const auto throttle_epoch = Clock::now();

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -84,6 +85,7 @@ class Learner {
       ingest();
       train_round();
       liveliness();
+      retry_held();
       periodic(Clock::now());
     }
     finish();
@@ -123,26 +125,67 @@ class Learner {
       if (!m.valid) return;
       service::ActorInfo* a = actor(b.actor_id);
       if (!a) return;
-      std::string why =
-          service::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions, bounds_);
-      if (why.empty()) {
-        const service::SequenceVerdict v =
-            actors_.on_batch(*a, b.incarnation, b.seq, b.weights_version);
-        if (v.restarted && !o_.quiet)
-          fmt::print(stderr, "buckrl-learner: actor {} restarted (incarnation {})\n", b.actor_id,
-                     b.incarnation);
-        if (v.accepted) {
-          inserted_ += service::insert_batch(
-              b, [&](const rl::TransitionView& t, double p) { return core_.insert(t, p); });
-          return;
-        }
-        why = v.why;
-      } else {
-        actors_.on_refused(*a);
-      }
-      if (a->rejected == 1)
-        fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: {}\n", b.actor_id, why);
+      if (service::ActorTable::announced(*a, b.incarnation))
+        take_batch(*a, b);
+      else
+        hold(b);
     });
+  }
+
+  void take_batch(service::ActorInfo& a, const buckrl_msg_TransitionBatch& b) {
+    std::string why =
+        service::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions, bounds_);
+    if (why.empty()) {
+      const service::SequenceVerdict v =
+          actors_.on_batch(a, b.incarnation, b.seq, b.weights_version);
+      if (v.restarted && !o_.quiet)
+        fmt::print(stderr, "buckrl-learner: actor {} restarted (incarnation {})\n", b.actor_id,
+                   b.incarnation);
+      if (v.accepted) {
+        inserted_ += service::insert_batch(
+            b, [&](const rl::TransitionView& t, double p) { return core_.insert(t, p); });
+        return;
+      }
+      why = v.why;
+    } else {
+      actors_.on_refused(a);
+    }
+    if (a.rejected == 1)
+      fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: {}\n", b.actor_id, why);
+  }
+
+  // A batch from an actor process whose stats have not announced it yet waits (its
+  // announcement may be on its way: the two topics are not ordered), for kHoldS at most.
+  void hold(const buckrl_msg_TransitionBatch& b) {
+    if (held_.size() >= kMaxHeld) refuse_held("the queue of unannounced batches is full");
+    held_.push_back(service::copy_batch(b));
+    held_.back().received_s = elapsed();
+  }
+
+  void retry_held() {
+    while (!held_.empty()) {
+      service::OwnedBatch& h = held_.front();
+      service::ActorInfo* a = actor(h.msg.actor_id);
+      if (a && service::ActorTable::announced(*a, h.msg.incarnation)) {
+        take_batch(*a, h.msg);
+        held_.pop_front();
+      } else if (elapsed() - h.received_s > kHoldS) {
+        refuse_held("its actor never announced itself");
+      } else {
+        break;  // in arrival order: the later ones are younger
+      }
+    }
+  }
+
+  void refuse_held(const char* why) {
+    const buckrl_msg_TransitionBatch& b = held_.front().msg;
+    if (service::ActorInfo* a = actor(b.actor_id)) {
+      actors_.on_refused(*a);
+      if (a->rejected == 1)
+        fmt::print(stderr, "buckrl-learner: rejected a batch from actor {} (incarnation {}): {}\n",
+                   b.actor_id, b.incarnation, why);
+    }
+    held_.pop_front();
   }
 
   service::ActorInfo* actor(std::int32_t id) {
@@ -168,7 +211,8 @@ class Learner {
       if (m.valid) {
         service::ActorInfo* a = actor(s.actor_id);
         if (a &&
-            actors_.on_stats(*a, s.host, s.pid, s.episodes, s.mean_return, s.epsilon, m.writer) &&
+            actors_.on_stats(*a, s.incarnation, s.host, s.pid, s.episodes, s.mean_return, s.epsilon,
+                             m.writer) &&
             !o_.quiet)
           fmt::print(stderr, "buckrl-learner: actor {} on {} (pid {}) joined\n", s.actor_id, s.host,
                      s.pid);
@@ -284,6 +328,7 @@ class Learner {
   }
 
   void finish() {
+    while (!held_.empty()) refuse_held("the run ended before its actor announced itself");
     publish_weights();
     publish_stats(std::chrono::duration<double>(Clock::now() - last_stats_).count());
     folder_.finish(core_, env_steps());
@@ -330,6 +375,9 @@ class Learner {
   buckrl_msg_Weights wmsg_{};
   const std::uint64_t epoch_ = service::process_start_ns();
   std::uint64_t version_ = 0;
+  static constexpr std::size_t kMaxHeld = 64;  // batches
+  static constexpr double kHoldS = 2.0;
+  std::deque<service::OwnedBatch> held_;
   std::uint64_t inserted_ = 0, unknown_ids_ = 0;
   service::ActorTable actors_;
   std::vector<char> json_buf_;

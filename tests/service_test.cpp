@@ -503,8 +503,10 @@ TEST(Security, OnlyCredentialedRolesTakePartAndOnlyInTheirRoles) {
   EXPECT_EQ(learner.wait(30s), 0);
   actor.signal(SIGTERM);
   EXPECT_EQ(actor.wait(10s), 0);
-  // What an actor's credentials may write is still validated: the forged batches were refused.
-  EXPECT_NE(learner.log().find("rejected a batch from actor 900"), std::string::npos)
+  // What an actor's credentials may write is still checked: batches of an actor process that
+  // never announced itself on the stats topic are held (2 s, 64 at most), then refused.
+  EXPECT_NE(learner.log().find("rejected a batch from actor 900 (incarnation 0)"),
+            std::string::npos)
       << learner.log();
   EXPECT_EQ(learner.log().find("rejected a batch from actor 0"), std::string::npos)
       << learner.log();

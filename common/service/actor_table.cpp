@@ -40,10 +40,11 @@ void ActorTable::on_refused(ActorInfo& a) {
   ++refused_;
 }
 
-bool ActorTable::on_stats(ActorInfo& a, const std::string& host, std::int32_t pid,
-                          std::uint64_t episodes, double mean_return, double epsilon,
-                          std::uint64_t writer) {
-  const bool joined = !a.alive;
+bool ActorTable::on_stats(ActorInfo& a, std::uint64_t incarnation, const std::string& host,
+                          std::int32_t pid, std::uint64_t episodes, double mean_return,
+                          double epsilon, std::uint64_t writer) {
+  const bool joined = !a.alive || a.announced != incarnation;
+  a.announced = incarnation;
   a.alive = true;
   a.host = host;
   a.pid = pid;

@@ -27,6 +27,7 @@ struct ActorInfo {
   std::uint64_t episodes = 0;
   double mean_return = 0.0, epsilon = 0.0;
   std::uint64_t stats_writer = 0;  ///< transport::SampleMeta::writer of its stats
+  std::uint64_t announced = 0;     ///< the incarnation its stats announced (0 = none yet)
 };
 
 /// What became of one batch's sequence number.
@@ -56,9 +57,14 @@ class ActorTable {
   /// A batch of `a` refused by validation.
   void on_refused(ActorInfo& a);
 
-  /// A stats sample of `a` from DDS writer `writer`; returns true when `a` (re)joined.
-  bool on_stats(ActorInfo& a, const std::string& host, std::int32_t pid, std::uint64_t episodes,
-                double mean_return, double epsilon, std::uint64_t writer);
+  /// A stats sample of `a`'s process `incarnation` from DDS writer `writer`; returns true when
+  /// `a` (re)joined.
+  bool on_stats(ActorInfo& a, std::uint64_t incarnation, const std::string& host, std::int32_t pid,
+                std::uint64_t episodes, double mean_return, double epsilon, std::uint64_t writer);
+  /// Whether batches of actor `a`'s process `incarnation` may be taken: its stats announced it.
+  static bool announced(const ActorInfo& a, std::uint64_t incarnation) {
+    return incarnation != 0 && a.announced == incarnation;
+  }
   /// Liveliness of stats writer `writer` was lost: the ids of the actors that went.
   std::vector<std::int32_t> on_writer_gone(std::uint64_t writer);
 

@@ -62,9 +62,12 @@ TEST(ActorTable, JoinsLeavesAndReturns) {
   ActorInfo& a = *t.find_or_add(0);
   ActorInfo& b = *t.find_or_add(1);
   EXPECT_EQ(t.gone(), 0u);  // known by batches only: neither alive nor gone
-  EXPECT_TRUE(t.on_stats(a, "h", 10, 5, -2.0, 0.4, 1001));
-  EXPECT_FALSE(t.on_stats(a, "h", 10, 6, -1.0, 0.4, 1001));  // already alive
-  EXPECT_TRUE(t.on_stats(b, "h", 11, 4, -3.0, 0.1, 1002));
+  EXPECT_FALSE(ActorTable::announced(a, 77));
+  EXPECT_TRUE(t.on_stats(a, 77, "h", 10, 5, -2.0, 0.4, 1001));
+  EXPECT_FALSE(t.on_stats(a, 77, "h", 10, 6, -1.0, 0.4, 1001));  // already alive
+  EXPECT_TRUE(ActorTable::announced(a, 77));
+  EXPECT_FALSE(ActorTable::announced(a, 78));  // another process under the same id
+  EXPECT_TRUE(t.on_stats(b, 88, "h", 11, 4, -3.0, 0.1, 1002));
   EXPECT_EQ(t.alive(), 2u);
   EXPECT_EQ(t.episodes(), 10u);
   EXPECT_DOUBLE_EQ(t.mean_return(), -2.0);
@@ -73,7 +76,8 @@ TEST(ActorTable, JoinsLeavesAndReturns) {
   EXPECT_TRUE(t.on_writer_gone(1002).empty());  // told once
   EXPECT_EQ(t.alive(), 1u);
   EXPECT_EQ(t.gone(), 1u);
-  EXPECT_TRUE(t.on_stats(b, "h", 12, 0, 0.0, 0.1, 1003));  // restarted: joins again
+  EXPECT_TRUE(t.on_stats(b, 99, "h", 12, 0, 0.0, 0.1, 1003));  // restarted: joins again
+  EXPECT_TRUE(ActorTable::announced(b, 99));
   EXPECT_EQ(t.gone(), 0u);
 }
 

@@ -122,6 +122,27 @@ void BatchBuilder::view(buckrl_msg_TransitionBatch& m, std::int32_t actor_id,
   point(m.plants, plants_);
 }
 
+OwnedBatch copy_batch(const buckrl_msg_TransitionBatch& m) {
+  OwnedBatch o;
+  o.msg = m;  // the scalars and fixed strings; the sequences are pointed at the copies below
+  auto take = [](auto& dst, const auto& seq, auto& field) {
+    dst.assign(seq._buffer, seq._buffer + seq._length);
+    field._buffer = dst.data();
+    field._length = field._maximum = static_cast<uint32_t>(dst.size());
+    field._release = false;
+  };
+  take(o.obs, m.obs, o.msg.obs);
+  take(o.next_obs, m.next_obs, o.msg.next_obs);
+  take(o.action, m.action, o.msg.action);
+  take(o.reward, m.reward, o.msg.reward);
+  take(o.discount, m.discount, o.msg.discount);
+  take(o.flags, m.flags, o.msg.flags);
+  take(o.priority, m.priority, o.msg.priority);
+  take(o.plant_index, m.plant_index, o.msg.plant_index);
+  take(o.plants, m.plants, o.msg.plants);
+  return o;
+}
+
 BatchBounds batch_bounds(const config::RunConfig& c) {
   BatchBounds b;
   b.reward_abs = 1.01 * c.dqn.n_step * rl::reward_bound(c.reward, c.vref_v);

@@ -68,6 +68,24 @@ std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::strin
                            std::uint64_t mdp, int obs_dim, int num_actions,
                            const BatchBounds& bounds = {}, std::size_t max_count = 1 << 16);
 
+/// A batch copied out of DDS's loan, for the learner to hold until its actor has announced
+/// itself. `msg` views the vectors below; moving keeps it valid, copying is not allowed.
+struct OwnedBatch {
+  buckrl_msg_TransitionBatch msg{};
+  std::vector<float> obs, next_obs, reward, discount, priority;
+  std::vector<std::int32_t> action;
+  std::vector<std::uint8_t> flags;
+  std::vector<std::uint16_t> plant_index;
+  std::vector<buckrl_msg_PlantDraw> plants;
+  double received_s = 0.0;  ///< on the holder's clock
+  OwnedBatch() = default;
+  OwnedBatch(OwnedBatch&&) = default;
+  OwnedBatch& operator=(OwnedBatch&&) = default;
+  OwnedBatch(const OwnedBatch&) = delete;
+};
+/// A deep copy of `m` (O(transitions)).
+OwnedBatch copy_batch(const buckrl_msg_TransitionBatch& m);
+
 /// Offers every transition of a validated batch with its priority to `insert(const
 /// rl::TransitionView&, double priority) -> rl::Status` (rl::LearnerCore::insert, or a replay's);
 /// returns how many were accepted.

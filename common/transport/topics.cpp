@@ -26,7 +26,8 @@ void topic_qos<buckrl_msg_TransitionBatch>(Qos& q) {
 }
 template <>
 void topic_qos<buckrl_msg_ActorStats>(Qos& q) {
-  q.reliable(100ms).volatile_durability().keep_last(1).liveliness_automatic(1s);
+  // Transient-local: a learner that matches late still gets every actor's announcement.
+  q.reliable(100ms).transient_local().keep_last(1).liveliness_automatic(1s);
 }
 template <>
 void topic_qos<buckrl_msg_LearnerStats>(Qos& q) {

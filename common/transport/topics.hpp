@@ -7,8 +7,10 @@
 /// - buckrl_transitions, TransitionBatch: reliable, volatile, keep-last 256 per actor;
 ///   an actor never blocks on a slow learner: the oldest unsent batch is dropped, visible as
 ///   a gap in `seq`.
-/// - buckrl_actor_stats, ActorStats: reliable, keep-last 1 per actor, automatic liveliness 1 s;
-///   a dead actor is reported about 1 s after it dies.
+/// - buckrl_actor_stats, ActorStats: reliable, transient-local, keep-last 1 per actor,
+///   automatic liveliness 1 s; an actor's first sample announces it (the learner takes batches
+///   only from announced actor incarnations), and a dead actor is reported about 1 s after it
+///   dies.
 /// - buckrl_learner_stats, LearnerStats: reliable, keep-last 1, liveliness 1 s;
 ///   the same for the learner.
 /// - buckrl_eval, EvalResult: reliable, transient-local, keep-last 8;
