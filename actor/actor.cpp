@@ -113,7 +113,10 @@ class Actor {
   bool wait_for_consumer() {
     const auto wait_start = Clock::now();
     bool told = false;
-    while (w_batch_.matched_readers() == 0 && !service::stop_flag().load()) {
+    // Both: batches written before their reader matched are lost, and the announcement (the
+    // first stats sample) must reach the learner before its batches are refused.
+    while ((w_batch_.matched_readers() == 0 || w_stats_.matched_readers() == 0) &&
+           !service::stop_flag().load()) {
       if (o_.learner_timeout_s > 0 &&
           Clock::now() - wait_start > std::chrono::duration<double>(o_.learner_timeout_s))
         return false;

@@ -125,11 +125,13 @@ class Learner {
       if (!m.valid) return;
       service::ActorInfo* a = actor(b.actor_id);
       if (!a) return;
-      if (service::ActorTable::announced(*a, b.incarnation))
+      // Behind held batches of the same actor, in order, or the sequence would step back.
+      if (service::ActorTable::announced(*a, b.incarnation) && !held_of_.contains(b.actor_id))
         take_batch(*a, b);
       else
         hold(b);
     });
+    retry_held();
   }
 
   void take_batch(service::ActorInfo& a, const buckrl_msg_TransitionBatch& b) {
@@ -160,32 +162,47 @@ class Learner {
     if (held_.size() >= kMaxHeld) refuse_held("the queue of unannounced batches is full");
     held_.push_back(service::copy_batch(b));
     held_.back().received_s = elapsed();
+    ++held_of_[b.actor_id];
   }
 
+  void pop_held() {
+    const std::int32_t id = held_.front().msg.actor_id;
+    if (--held_of_[id] == 0) held_of_.erase(id);
+    held_.pop_front();
+  }
+
+  // Every held batch whose actor has announced itself is taken, in arrival order per actor
+  // (one actor's held batches cannot hold up another's); those older than kHoldS are refused.
   void retry_held() {
-    while (!held_.empty()) {
-      service::OwnedBatch& h = held_.front();
-      service::ActorInfo* a = actor(h.msg.actor_id);
-      if (a && service::ActorTable::announced(*a, h.msg.incarnation)) {
-        take_batch(*a, h.msg);
-        held_.pop_front();
-      } else if (elapsed() - h.received_s > kHoldS) {
-        refuse_held("its actor never announced itself");
-      } else {
-        break;  // in arrival order: the later ones are younger
+    for (auto it = held_.begin(); it != held_.end();) {
+      const buckrl_msg_TransitionBatch& b = it->msg;
+      service::ActorInfo* a = actor(b.actor_id);
+      const bool ready = a && service::ActorTable::announced(*a, b.incarnation);
+      if (!ready && elapsed() - it->received_s <= kHoldS) {
+        ++it;
+        continue;
       }
+      if (ready)
+        take_batch(*a, b);
+      else
+        refuse(b, "its actor never announced itself");
+      if (--held_of_[b.actor_id] == 0) held_of_.erase(b.actor_id);
+      it = held_.erase(it);
     }
   }
 
-  void refuse_held(const char* why) {
-    const buckrl_msg_TransitionBatch& b = held_.front().msg;
+  void refuse(const buckrl_msg_TransitionBatch& b, const char* why) {
     if (service::ActorInfo* a = actor(b.actor_id)) {
       actors_.on_refused(*a);
       if (a->rejected == 1)
         fmt::print(stderr, "buckrl-learner: rejected a batch from actor {} (incarnation {}): {}\n",
                    b.actor_id, b.incarnation, why);
     }
-    held_.pop_front();
+  }
+
+  void refuse_held(const char* why) {
+    refuse(held_.front().msg, why);
+    pop_held();
   }
 
   service::ActorInfo* actor(std::int32_t id) {
@@ -375,9 +392,12 @@ class Learner {
   buckrl_msg_Weights wmsg_{};
   const std::uint64_t epoch_ = service::process_start_ns();
   std::uint64_t version_ = 0;
-  static constexpr std::size_t kMaxHeld = 64;  // batches
-  static constexpr double kHoldS = 2.0;
+  // An actor's announcement can trail its first batches by seconds with DDS Security (each
+  // topic's secure matching is its own): room for about 15 MB of batches.
+  static constexpr std::size_t kMaxHeld = 1024;  // batches
+  static constexpr double kHoldS = 5.0;
   std::deque<service::OwnedBatch> held_;
+  std::map<std::int32_t, int> held_of_;  // held batches per actor id
   std::uint64_t inserted_ = 0, unknown_ids_ = 0;
   service::ActorTable actors_;
   std::vector<char> json_buf_;

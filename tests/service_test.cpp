@@ -243,9 +243,12 @@ TEST(Service, TwoRunsOnOneHostNeverSeeEachOthersTransitions) {
   Child learner_a(learner_args(run_a, dir / "a", "100000000"), dir / "la.log");
   Child actor_b(actor_args(run_b, 0, 1), dir / "ab.log");  // same domain, other run
   Observer obs(run_a);
-  // Run b's own consumer: an actor publishes only once a reader of its run has matched.
+  // Run b's own consumer: an actor publishes only once readers of its run's batches and
+  // stats have matched.
   transport::Topic<buckrl_msg_TransitionBatch> t_batch(obs.pp);
   auto reader_b = transport::make_reader(obs.pp, t_batch, run_b);
+  transport::Topic<buckrl_msg_ActorStats> t_stats(obs.pp);
+  auto stats_b = transport::make_reader(obs.pp, t_stats, run_b);
   ASSERT_TRUE(obs.until([](const auto&) { return true; }, 30s)) << learner_a.log();
   // Give run b's actor time to publish plenty; run a's learner must take none of it.
   std::uint64_t batches_b = 0;
@@ -345,11 +348,19 @@ TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
   std::vector<std::string> second_args = learner_args(run, dir / "a", "100000000");
   second_args.insert(second_args.end(), {"--resume", (dir / "a" / "policy.ckpt").string()});
   Child second(second_args, dir / "lb.log");
-  ASSERT_TRUE(obs.until(
-      [&](const auto& s) { return s.learner_epoch > old_epoch && s.inserted > 20000; }, 60s))
+  // The new learner publishes its weights before its first stats; by a second after those the
+  // actor has taken them.
+  ASSERT_TRUE(obs.until([&](const auto& s) { return s.learner_epoch > old_epoch; }, 60s))
       << second.log();
-  // Within the time the new learner took to ingest 20 k transitions the actor took its weights.
+  const auto heard = std::chrono::steady_clock::now();
+  while (actor.log().find("a new learner (epoch") == std::string::npos &&
+         std::chrono::steady_clock::now() - heard < 5s)
+    std::this_thread::sleep_for(20ms);
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - heard).count();
   EXPECT_NE(actor.log().find("a new learner (epoch"), std::string::npos) << actor.log();
+  EXPECT_LT(took, 1.0);
+  ASSERT_TRUE(obs.until([&](const auto& s) { return s.inserted > 20000; }, 60s)) << second.log();
   second.signal(SIGTERM);
   ASSERT_EQ(second.wait(30s), 0);
   actor.signal(SIGTERM);
@@ -424,6 +435,38 @@ TEST(Launcher, RestartsAKilledActorAndItsChildrenDieWithIt) {
   EXPECT_TRUE(fs::exists(dir / "run" / "policy.ckpt"));  // the learner stopped cleanly
   for (pid_t p : {learner, a0, a1_again})
     if (!gone(p)) kill(p, SIGKILL);
+}
+
+// An actor killed more often than the launcher restarts it: the run ends by itself, saying so,
+// with exit code 1, and the learner's final checkpoint.
+TEST(Launcher, EndsTheRunWhenNoActorCanBeRestarted) {
+  const std::string run = unique("noactor");
+  const fs::path dir = temp("noactor");
+  Child launcher(
+      {BUCKRL_BIN, "train", "--actors", "1", "--run-id", run, "--run-dir", (dir / "run").string(),
+       "--no-eval", "--set", "train.total_env_steps=100000000", "--set", "train.min_replay=2000"},
+      dir / "launcher.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 1; }, 60s)) << launcher.log();
+  const std::string first = launcher.log();
+  int pid = 0;
+  ASSERT_EQ(std::sscanf(first.c_str() + first.find("actors pids "), "actors pids %d", &pid), 1);
+  for (int kill_no = 1; kill_no <= 4; ++kill_no) {
+    kill(pid, SIGKILL);
+    if (kill_no == 4) break;
+    const std::string mark = fmt::format("({} of 3 restarts)", kill_no);
+    ASSERT_TRUE(
+        obs.until([&](const auto&) { return launcher.log().find(mark) != std::string::npos; }, 30s))
+        << launcher.log();
+    const std::string log = launcher.log();
+    const auto at = log.rfind("restarted as pid ");
+    ASSERT_EQ(std::sscanf(log.c_str() + at, "restarted as pid %d", &pid), 1);
+  }
+  EXPECT_EQ(launcher.wait(60s), 1) << launcher.log();
+  const std::string log = launcher.log();
+  EXPECT_NE(log.find("every actor is gone and none can be restarted"), std::string::npos) << log;
+  EXPECT_NE(log.find("after 3 restarts; not restarting it"), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(dir / "run" / "policy.ckpt"));
 }
 
 // An actor whose learner is gone waits --learner-timeout seconds, then exits 3 saying why.
@@ -504,7 +547,7 @@ TEST(Security, OnlyCredentialedRolesTakePartAndOnlyInTheirRoles) {
   actor.signal(SIGTERM);
   EXPECT_EQ(actor.wait(10s), 0);
   // What an actor's credentials may write is still checked: batches of an actor process that
-  // never announced itself on the stats topic are held (2 s, 64 at most), then refused.
+  // never announced itself on the stats topic are held (5 s, 1024 at most), then refused.
   EXPECT_NE(learner.log().find("rejected a batch from actor 900 (incarnation 0)"),
             std::string::npos)
       << learner.log();
@@ -536,6 +579,23 @@ TEST(Security, ABadKeystoreIsRefusedAtStartNamingTheFile) {
   EXPECT_EQ(missing.wait(30s), 2);
   EXPECT_NE(missing.log().find("actor_key.pem: missing or unreadable"), std::string::npos)
       << missing.log();
+  // An expired certificate: the monitor's of keystore b, re-issued for 0 days.
+  const std::string b_dir = (dir / "b").string();
+  ASSERT_EQ(std::system(fmt::format("cd '{0}' && openssl req -new -key monitor_key.pem -sha256 "
+                                    "-subj '/O=buckrl/CN=monitor' -out m.csr 2>/dev/null && "
+                                    "openssl x509 -req -in m.csr -CA identity_ca.pem -CAkey "
+                                    "identity_ca_key.pem -CAcreateserial -sha256 -days 0 -out "
+                                    "monitor_cert.pem 2>/dev/null",
+                                    b_dir)
+                            .c_str()),
+            0);
+  std::this_thread::sleep_for(1100ms);  // notAfter is the second it was issued in
+  Child expired(
+      {BUCKRL_BIN, "monitor", "stats", "--run-id", "x", "--security", b_dir, "--duration", "1"},
+      dir / "expired.log");
+  EXPECT_EQ(expired.wait(30s), 2);
+  EXPECT_NE(expired.log().find("monitor_cert.pem: the certificate has expired"), std::string::npos)
+      << expired.log();
 }
 
 TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {

@@ -187,10 +187,11 @@ std::string check_keystore(const std::string& dir, const std::string& role) {
     fs::remove(log);
     return r;
   };
-  if (!ok(fmt::format("openssl verify -CAfile '{}' '{}'", f[0], f[1])))
-    return fmt::format("{}: not signed by the identity CA {}", f[1], f[0]);
+  // Expiry first: `openssl verify` fails an expired certificate too, for another reason.
   if (!ok(fmt::format("openssl x509 -checkend 0 -noout -in '{}'", f[1])))
     return fmt::format("{}: the certificate has expired", f[1]);
+  if (!ok(fmt::format("openssl verify -CAfile '{}' '{}'", f[0], f[1])))
+    return fmt::format("{}: not signed by the identity CA {}", f[1], f[0]);
   for (const std::string& doc : {f[4], f[5]})
     if (!ok(fmt::format("openssl smime -verify -in '{}' -CAfile '{}' -out /dev/null", doc, f[3])))
       return fmt::format("{}: not signed by the permissions CA {}", doc, f[3]);

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+
+#include "config/run_config.hpp"
 
 namespace buckrl::service {
 namespace {
@@ -44,6 +47,35 @@ TEST(Wire, BuilderViewsItsBuffersAndValidates) {
   EXPECT_EQ(replay.row(2).reward, 1.0f);
   EXPECT_EQ(replay.row(2).next_obs[1], 0.5f);
   EXPECT_NEAR(replay.leaf_priority(0), 0.25, 1e-6);
+}
+
+// Finite poison (the attack that drove the loss to 2.3e29): values beyond what the run's MDP
+// can produce refuse the batch.
+TEST(Wire, PoisonBeyondTheMdpsBoundsIsRefused) {
+  const BatchBounds bounds{10.0, 100.0, 50.0};
+  auto reason = [&](const std::function<void(Fixture&)>& spoil) {
+    Fixture f;
+    spoil(f);
+    return validate_batch(f.msg, "run-a", kMdp, kDim, 3, bounds);
+  };
+  EXPECT_EQ(reason([](Fixture&) {}), "");
+  EXPECT_NE(reason([](Fixture& f) { f.msg.reward._buffer[1] = 1e30f; }).find("a reward beyond"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.obs._buffer[0] = 1e30f; }).find("an observation"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.next_obs._buffer[3] = -1e30f; }).find("observation"),
+            std::string::npos);
+  EXPECT_NE(reason([](Fixture& f) { f.msg.priority._buffer[0] = 3e38f; }).find("priority"),
+            std::string::npos);
+}
+
+// The default config's bounds: n-step x the largest per-step reward, with 1 % to spare.
+TEST(Wire, BatchBoundsFollowTheRewardSection) {
+  config::RunConfig c = config::load_run_config(config::default_config_path());
+  const BatchBounds b = batch_bounds(c);
+  EXPECT_NEAR(b.reward_abs, 1.01 * c.dqn.n_step * rl::reward_bound(c.reward, c.vref_v), 1e-9);
+  EXPECT_GE(rl::reward_bound(c.reward, c.vref_v), c.reward.termination_penalty);
+  EXPECT_GE(rl::reward_bound(c.reward, c.vref_v), c.reward.beta / c.reward.e_floor_v);
 }
 
 TEST(Wire, HostileBatchesAreRefusedWithTheReason) {
