@@ -28,10 +28,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1 << 20));
   app.add_option("--max-env-steps", o.max_env_steps,
                  "stop after this many env steps (0 = until stopped)");
-  app.add_option("--learner-timeout", o.learner_timeout_s,
-                 "exit (code 3) after this many seconds without a learner (0 = never)")
-      ->capture_default_str()
-      ->check(service::finite_in(0, 1e7));
+  service::add_seconds(app, "--learner-timeout", o.learner_timeout_s,
+                       "exit (code 3) after this many seconds without a learner (0 = never)");
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
   if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
   if (eps >= 0) o.epsilon = eps;

@@ -21,10 +21,8 @@ int main(int argc, char** argv) {
                  "publish online weights every K updates")
       ->capture_default_str()
       ->check(CLI::Range(1, 1'000'000));
-  app.add_option("--eval-every", o.eval_every_s,
-                 "seconds between evaluations on paper-900w (0 = off)")
-      ->capture_default_str()
-      ->check(service::finite_in(0, 1e7));
+  service::add_seconds(app, "--eval-every", o.eval_every_s,
+                       "seconds between evaluations on paper-900w (0 = off)");
   app.add_option("--resume", o.resume, "resume from a checkpoint");
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
   if (auto rc = service::parse_cli(app, argc, argv)) return *rc;

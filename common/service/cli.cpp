@@ -52,6 +52,11 @@ CLI::Validator finite_in(double lo, double hi) {
       fmt::format("in [{:g}, {:g}]", lo, hi));
 }
 
+CLI::Option* add_seconds(CLI::App& app, const std::string& name, double& value,
+                         const std::string& doc) {
+  return app.add_option(name, value, doc)->capture_default_str()->check(finite_in(0, 1e7));
+}
+
 int run_guarded(const char* program, const std::function<int()>& body) {
   try {
     return body();

@@ -24,6 +24,10 @@ std::optional<int> parse_cli(CLI::App& app, int argc, char** argv);
 /// the range as written here.
 CLI::Validator finite_in(double lo, double hi);
 
+/// A duration option in seconds, its default shown, refused unless in [0, 1e7].
+CLI::Option* add_seconds(CLI::App& app, const std::string& name, double& value,
+                         const std::string& doc);
+
 /// Runs `body`, mapping bad input (config, checkpoint, CLI) to exit 2 and other failures
 /// (DDS, I/O) to exit 1, each with a message prefixed by `program`.
 int run_guarded(const char* program, const std::function<int()>& body);
