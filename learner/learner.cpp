@@ -165,10 +165,12 @@ class Learner {
     ++held_of_[b.actor_id];
   }
 
-  void pop_held() {
-    const std::int32_t id = held_.front().msg.actor_id;
+  // Removes a held batch and its count; returns the next one.
+  std::deque<service::OwnedBatch>::iterator erase_held(
+      std::deque<service::OwnedBatch>::iterator it) {
+    const std::int32_t id = it->msg.actor_id;
     if (--held_of_[id] == 0) held_of_.erase(id);
-    held_.pop_front();
+    return held_.erase(it);
   }
 
   // Every held batch whose actor has announced itself is taken, in arrival order per actor
@@ -186,8 +188,7 @@ class Learner {
         take_batch(*a, b);
       else
         refuse(b, "its actor never announced itself");
-      if (--held_of_[b.actor_id] == 0) held_of_.erase(b.actor_id);
-      it = held_.erase(it);
+      it = erase_held(it);
     }
   }
 
@@ -202,7 +203,7 @@ class Learner {
 
   void refuse_held(const char* why) {
     refuse(held_.front().msg, why);
-    pop_held();
+    erase_held(held_.begin());
   }
 
   service::ActorInfo* actor(std::int32_t id) {

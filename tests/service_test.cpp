@@ -384,6 +384,33 @@ TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
   EXPECT_GT(rows, 1);
 }
 
+/// `buckrl train` with `actors` actors on run `run`, its folder under `dir`, training for good.
+std::vector<std::string> train_args(const std::string& run, const fs::path& dir, int actors) {
+  return {BUCKRL_BIN,
+          "train",
+          "--actors",
+          std::to_string(actors),
+          "--run-id",
+          run,
+          "--run-dir",
+          (dir / "run").string(),
+          "--no-eval",
+          "--set",
+          "train.total_env_steps=100000000",
+          "--set",
+          "train.min_replay=2000"};
+}
+
+/// The pid of the launcher's latest actor restart in its log, 0 if none.
+int restarted_pid(const std::string& launcher_log) {
+  const auto at = launcher_log.rfind("restarted as pid ");
+  int pid = 0;
+  if (at == std::string::npos ||
+      std::sscanf(launcher_log.c_str() + at, "restarted as pid %d", &pid) != 1)
+    return 0;
+  return pid;
+}
+
 /// Whether process `pid` is gone (or a zombie waiting for a parent that is not this test).
 bool gone(pid_t pid) {
   std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
@@ -407,10 +434,7 @@ bool all_gone_within(const std::vector<pid_t>& pids, std::chrono::seconds timeou
 TEST(Launcher, RestartsAKilledActorAndItsChildrenDieWithIt) {
   const std::string run = unique("launch");
   const fs::path dir = temp("launch");
-  Child launcher(
-      {BUCKRL_BIN, "train", "--actors", "2", "--run-id", run, "--run-dir", (dir / "run").string(),
-       "--no-eval", "--set", "train.total_env_steps=100000000", "--set", "train.min_replay=2000"},
-      dir / "launcher.log");
+  Child launcher(train_args(run, dir, 2), dir / "launcher.log");
   Observer obs(run);
   ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 2 && s.updates > 0; }, 60s))
       << launcher.log();
@@ -426,11 +450,8 @@ TEST(Launcher, RestartsAKilledActorAndItsChildrenDieWithIt) {
       [&](const auto&) { return launcher.log().find("restarted as pid") != std::string::npos; },
       15s))
       << launcher.log();
-  int a1_again = 0;
-  const std::string after = launcher.log();
-  ASSERT_EQ(
-      std::sscanf(after.c_str() + after.find("restarted as pid"), "restarted as pid %d", &a1_again),
-      1);
+  const int a1_again = restarted_pid(launcher.log());
+  ASSERT_GT(a1_again, 0) << launcher.log();
   ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 2; }, 30s));
   launcher.signal(SIGKILL);
   EXPECT_EQ(launcher.wait(5s), 128 + SIGKILL);
@@ -446,10 +467,7 @@ TEST(Launcher, RestartsAKilledActorAndItsChildrenDieWithIt) {
 TEST(Launcher, EndsTheRunWhenNoActorCanBeRestarted) {
   const std::string run = unique("noactor");
   const fs::path dir = temp("noactor");
-  Child launcher(
-      {BUCKRL_BIN, "train", "--actors", "1", "--run-id", run, "--run-dir", (dir / "run").string(),
-       "--no-eval", "--set", "train.total_env_steps=100000000", "--set", "train.min_replay=2000"},
-      dir / "launcher.log");
+  Child launcher(train_args(run, dir, 1), dir / "launcher.log");
   Observer obs(run);
   ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 1; }, 60s)) << launcher.log();
   const std::string first = launcher.log();
@@ -462,9 +480,8 @@ TEST(Launcher, EndsTheRunWhenNoActorCanBeRestarted) {
     ASSERT_TRUE(
         obs.until([&](const auto&) { return launcher.log().find(mark) != std::string::npos; }, 30s))
         << launcher.log();
-    const std::string log = launcher.log();
-    const auto at = log.rfind("restarted as pid ");
-    ASSERT_EQ(std::sscanf(log.c_str() + at, "restarted as pid %d", &pid), 1);
+    pid = restarted_pid(launcher.log());
+    ASSERT_GT(pid, 0) << launcher.log();
   }
   EXPECT_EQ(launcher.wait(60s), 1) << launcher.log();
   const std::string log = launcher.log();

@@ -173,13 +173,13 @@ void init_keystore(const std::string& dir_in, int valid_days) {
 std::string check_keystore(const std::string& dir, const std::string& role) {
   if (std::find(security_roles().begin(), security_roles().end(), role) == security_roles().end())
     return fmt::format("unknown security role \"{}\"", role);
-  for (const std::string& f : transport::security_files(dir, role)) {
-    std::ifstream in(f);
+  const std::vector<std::string> f = transport::security_files(dir, role);
+  for (const std::string& file : f) {
+    std::ifstream in(file);
     if (!in)
       return fmt::format("{}: missing or unreadable (make a keystore with `buckrl security init`)",
-                         f);
+                         file);
   }
-  const std::vector<std::string> f = transport::security_files(dir, role);
   const fs::path log =
       fs::temp_directory_path() / fmt::format("buckrl-security-{}.log", ::getpid());
   auto ok = [&](const std::string& cmd) {

@@ -74,6 +74,13 @@ RunFolder::RunFolder(const config::RunConfig& c, const std::string& dir,
     curves_ = open_csv(curves, kCurvesHeader);
 }
 
+rl::CheckpointMeta RunFolder::meta(std::uint64_t env_steps) const {
+  rl::CheckpointMeta m;
+  m.env_steps = env_steps;
+  m.config_toml = resolved_;
+  return m;
+}
+
 std::string RunFolder::best_checkpoint() const {
   return selector_.has_best() ? selector_.best_path() : ckpt_;
 }
@@ -89,11 +96,9 @@ void RunFolder::after_update(rl::LearnerCore& core, std::uint64_t env_steps) {
     last_check_ = updates;
   }
   if (every > 0 && updates - last_ckpt_ >= every) {
-    rl::CheckpointMeta meta;
-    meta.env_steps = env_steps;
-    meta.config_toml = resolved_;
-    const double stall = writer_.save(ckpt_, core.dqn(), meta,
-                                      c_.train.checkpoint_replay ? &core.replay() : nullptr);
+    const rl::CheckpointMeta m = meta(env_steps);
+    const double stall =
+        writer_.save(ckpt_, core.dqn(), m, c_.train.checkpoint_replay ? &core.replay() : nullptr);
     stalls_.count += 1;
     stalls_.total_s += stall;
     stalls_.max_s = std::max(stalls_.max_s, stall);
@@ -101,15 +106,12 @@ void RunFolder::after_update(rl::LearnerCore& core, std::uint64_t env_steps) {
     // Until a validation writes best.ckpt it is the last weights (without the replay): a run
     // killed before its first validation, or with validation off, still has one to evaluate.
     if (!std::isfinite(selector_.best_score()))
-      rl::save_checkpoint(selector_.best_path(), core.dqn(), meta, nullptr);
+      rl::save_checkpoint(selector_.best_path(), core.dqn(), m, nullptr);
   }
 }
 
 void RunFolder::save_checkpoint(const rl::LearnerCore& core, std::uint64_t env_steps) const {
-  rl::CheckpointMeta meta;
-  meta.env_steps = env_steps;
-  meta.config_toml = resolved_;
-  rl::save_checkpoint(ckpt_, core.dqn(), meta,
+  rl::save_checkpoint(ckpt_, core.dqn(), meta(env_steps),
                       c_.train.checkpoint_replay ? &core.replay() : nullptr);
 }
 
@@ -144,12 +146,8 @@ void RunFolder::finish(const rl::LearnerCore& core, std::uint64_t env_steps) {
   writer_.wait();
   save_checkpoint(core, env_steps);
   selector_.validate(core.dqn(), env_steps);
-  if (!std::isfinite(selector_.best_score())) {
-    rl::CheckpointMeta meta;
-    meta.env_steps = env_steps;
-    meta.config_toml = resolved_;
-    rl::save_checkpoint(selector_.best_path(), core.dqn(), meta, nullptr);
-  }
+  if (!std::isfinite(selector_.best_score()))
+    rl::save_checkpoint(selector_.best_path(), core.dqn(), meta(env_steps), nullptr);
   curves_.close();
   plot_curves((fs::path(dir_) / "curves.csv").string(), (fs::path(dir_) / "curves.png").string());
 }

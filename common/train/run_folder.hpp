@@ -99,6 +99,9 @@ class RunFolder {
   const Stalls& checkpoint_stalls() const { return stalls_; }
 
  private:
+  /// What every checkpoint of this run carries beside the weights.
+  rl::CheckpointMeta meta(std::uint64_t env_steps) const;
+
   const config::RunConfig& c_;
   std::string dir_, resolved_, ckpt_;
   CheckpointSelector selector_;
