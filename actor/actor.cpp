@@ -150,6 +150,7 @@ class Actor {
     r_lstats_->take(4, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
       if (!m.valid || run_id_ != s.run_id) return;
       heard_learner_ = Clock::now();
+      hear(s.learner_epoch, s.weights_version);
       throttle_.on_learner(s.updates_per_s, s.owed_updates, s.max_owed_updates, s.actors_alive,
                            s.actors_gone);
     });
@@ -165,8 +166,7 @@ class Actor {
           fmt::print(stderr, "buckrl-actor {}: refusing weights: {}\n", o_.actor_index, why);
         return;
       }
-      if (service::newer_weights(w.learner_epoch, w.version, heard_epoch_, heard_version_))
-        heard_epoch_ = w.learner_epoch, heard_version_ = w.version;
+      hear(w.learner_epoch, w.version);
       if (!service::newer_weights(w.learner_epoch, w.version, epoch_, version_)) return;
       if (w.learner_epoch != epoch_ && epoch_ != 0 && !o_.quiet)
         fmt::print(stderr, "buckrl-actor {}: a new learner (epoch {}): taking its weights v{}\n",
@@ -175,6 +175,12 @@ class Actor {
       epoch_ = w.learner_epoch;
       version_ = w.version;
     });
+  }
+
+  // The newest learner publication heard of, by weights or learner stats.
+  void hear(std::uint64_t epoch, std::uint64_t version) {
+    if (service::newer_weights(epoch, version, heard_epoch_, heard_version_))
+      heard_epoch_ = epoch, heard_version_ = version;
   }
 
   // One step of every lane; its transitions, with initial priorities
@@ -218,9 +224,10 @@ class Actor {
     s.mean_return = collector_.mean_return();
     s.epsilon = epsilon_;
     s.weights_version = version_;
-    // Every valid newer sample is taken, so the newest heard is the acting learner's: the
-    // staleness is the versions published since the acting one was taken and not yet seen here.
-    s.staleness = static_cast<int64_t>(heard_version_) - static_cast<int64_t>(version_);
+    // Against the learner's own count in its stats, so weights lost on the way or a learner
+    // whose weights never arrive show here.
+    s.staleness =
+        static_cast<int64_t>(service::staleness(epoch_, version_, heard_epoch_, heard_version_));
     s.incarnation = incarnation_;
     s.batches_sent = sent_;
     s.send_failures = failures_;

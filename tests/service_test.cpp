@@ -360,6 +360,28 @@ TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - heard).count();
   EXPECT_NE(actor.log().find("a new learner (epoch"), std::string::npos) << actor.log();
   EXPECT_LT(took, 1.0);
+  // Its staleness says how far it is behind the new learner: the version it claims as newest
+  // (its own + staleness) is at least what the learner's stats had announced a second earlier.
+  transport::Topic<buckrl_msg_ActorStats> ta(obs.pp);
+  auto ra = transport::make_reader(obs.pp, ta, run);
+  std::vector<std::pair<std::chrono::steady_clock::time_point, std::uint64_t>> announced;
+  int checked = 0;
+  const auto watch_from = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - watch_from < 5s) {
+    obs.until([](const auto&) { return true; }, 1s);
+    const auto now = std::chrono::steady_clock::now();
+    announced.emplace_back(now, obs.last.weights_version);
+    ra->take(16, [&](const buckrl_msg_ActorStats& a, const transport::SampleMeta& m) {
+      if (!m.valid || now - watch_from < 2s) return;  // older samples may be the dead learner's
+      std::uint64_t a_second_ago = 0;
+      for (const auto& [t, v] : announced)
+        if (now - t >= 1s) a_second_ago = v;
+      EXPECT_GE(a.staleness, 0);
+      EXPECT_GE(a.weights_version + static_cast<std::uint64_t>(a.staleness), a_second_ago);
+      ++checked;
+    });
+  }
+  EXPECT_GT(checked, 0);
   ASSERT_TRUE(obs.until([&](const auto& s) { return s.inserted > 20000; }, 60s)) << second.log();
   second.signal(SIGTERM);
   ASSERT_EQ(second.wait(30s), 0);
@@ -488,6 +510,38 @@ TEST(Launcher, EndsTheRunWhenNoActorCanBeRestarted) {
   EXPECT_NE(log.find("every actor is gone and none can be restarted"), std::string::npos) << log;
   EXPECT_NE(log.find("after 3 restarts; not restarting it"), std::string::npos) << log;
   EXPECT_TRUE(fs::exists(dir / "run" / "policy.ckpt"));
+}
+
+// `buckrl train --resume CKPT` hands the checkpoint to its learner: the resumed run goes on from
+// the stopped one's update count instead of starting at 0.
+TEST(Launcher, ResumeIsPassedToTheLearner) {
+  const std::string run = unique("relaunch");
+  const fs::path dir = temp("relaunch");
+  std::vector<std::string> args = train_args(run, dir, 1);
+  args.insert(args.end(), {"--set", "train.checkpoint_every_updates=500", "-q"});
+  {
+    Child first(args, dir / "first.log");
+    Observer obs(run);
+    ASSERT_TRUE(obs.until([](const auto& s) { return s.updates > 1500; }, 60s)) << first.log();
+    first.signal(SIGTERM);  // a clean stop: final checkpoint
+    ASSERT_EQ(first.wait(30s), 0) << first.log();
+  }
+  std::ifstream first_log(dir / "run" / "learner.log");
+  const LearnerTotals stopped =
+      learner_totals(std::string(std::istreambuf_iterator<char>(first_log), {}));
+  ASSERT_GT(stopped.updates, 1500);
+  args.insert(args.end(), {"--resume", (dir / "run" / "policy.ckpt").string()});
+  Child second(args, dir / "second.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto&) { return true; }, 60s)) << second.log();
+  EXPECT_GE(obs.last.updates, static_cast<std::uint64_t>(stopped.updates));
+  second.signal(SIGTERM);
+  EXPECT_EQ(second.wait(30s), 0) << second.log();
+  std::ifstream log(dir / "run" / "learner.log");
+  const std::string learner_log(std::istreambuf_iterator<char>(log), {});
+  EXPECT_NE(learner_log.find(fmt::format("Adam state and {} updates", stopped.updates)),
+            std::string::npos)
+      << learner_log;
 }
 
 // An actor whose learner is gone waits --learner-timeout seconds, then exits 3 saying why.

@@ -128,6 +128,17 @@ inline bool newer_weights(std::uint64_t epoch, std::uint64_t version, std::uint6
   return epoch > held_epoch || (epoch == held_epoch && version > held_version);
 }
 
+/// The versions the actor acting on (`epoch`, `version`) is behind the newest learner
+/// publication it has heard of (`newest_epoch`, `newest_version`, from weights or learner
+/// stats): their difference within one learner; every version of a newer learner (it counts
+/// from 1) when the actor still acts on an older one's. 0 when it has heard of nothing newer.
+inline std::uint64_t staleness(std::uint64_t epoch, std::uint64_t version,
+                               std::uint64_t newest_epoch, std::uint64_t newest_version) {
+  if (newest_epoch > epoch) return newest_version;
+  if (newest_epoch == epoch && newest_version > version) return newest_version - version;
+  return 0;
+}
+
 /// A process's start time in ns since 1970: the learner's epoch and the actor's incarnation.
 /// Larger for a process started later on any host whose clock is synchronized.
 std::uint64_t process_start_ns();

@@ -151,5 +151,15 @@ TEST(Wire, NewerWeightsComeFromALaterLearnerOrALaterVersion) {
   EXPECT_FALSE(newer_weights(4, 1000, 5, 1));  // an older learner, however high its version
 }
 
+// Staleness counts the versions the actor has not acted on, across a learner restart too.
+TEST(Wire, StalenessCountsUnactedVersionsAcrossALearnerRestart) {
+  EXPECT_EQ(staleness(5, 7, 5, 7), 0u);    // acting on the newest
+  EXPECT_EQ(staleness(5, 7, 5, 10), 3u);   // three publications not yet taken
+  EXPECT_EQ(staleness(5, 7, 5, 3), 0u);    // an older stats sample says nothing new
+  EXPECT_EQ(staleness(5, 900, 6, 4), 4u);  // a new learner's four versions, all unseen
+  EXPECT_EQ(staleness(6, 4, 5, 900), 0u);  // the dead learner's stats trail in
+  EXPECT_EQ(staleness(0, 0, 0, 0), 0u);    // nothing heard yet
+}
+
 }  // namespace
 }  // namespace buckrl::service
