@@ -17,6 +17,7 @@
 #include "rl/converter_env.hpp"
 #include "rl/critic.hpp"
 #include "service/rate.hpp"
+#include "service/index_assigner.hpp"
 #include "service/security.hpp"
 #include "service/wire.hpp"
 #include "transport/topics.hpp"
@@ -26,6 +27,7 @@ namespace buckrl::actor {
 
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
+constexpr std::int32_t kMaxAskedIndex = 1024;  // the learner's ActorTable holds no more
 
 double apex_epsilon(double base, int index, int count) {
   if (count <= 1) return base;
@@ -39,7 +41,8 @@ namespace {
 /// Each member function is one duty of the loop in run().
 class Actor {
  public:
-  Actor(const ActorOptions& o, const config::RunConfig& c, double epsilon)
+  Actor(const ActorOptions& o, const config::RunConfig& c, double epsilon,
+        transport::Participant& pp, transport::Topics& topics)
       : o_(o),
         run_id_(o.service.run_id),
         epsilon_(epsilon),
@@ -53,8 +56,8 @@ class Actor {
         env_(c.env, c.observation, c.reward, actions_, c.plant, c.randomize, c.vref_v,
              seeds_.env_base),
         collector_(env_, c.dqn.n_step, c.dqn.gamma, seeds_.exploration),
-        pp_(o.service.domain, o.service.net, fmt::format("buckrl-actor-{}", o.actor_index)),
-        topics_(pp_),
+        pp_(pp),
+        topics_(topics),
         w_batch_(transport::make_writer(pp_, topics_.batches, run_id_)),
         w_stats_(transport::make_writer(pp_, topics_.actor_stats, run_id_)),
         r_weights_(transport::make_reader(pp_, topics_.weights, run_id_)),
@@ -244,8 +247,8 @@ class Actor {
   const util::ProcessSeeds seeds_;
   rl::ConverterEnv env_;
   rl::ExperienceCollector collector_;
-  transport::Participant pp_;
-  transport::Topics topics_;
+  transport::Participant& pp_;
+  transport::Topics& topics_;
   transport::Writer<buckrl_msg_TransitionBatch> w_batch_;
   transport::Writer<buckrl_msg_ActorStats> w_stats_;
   std::unique_ptr<transport::Reader<buckrl_msg_Weights>> r_weights_;
@@ -262,21 +265,78 @@ class Actor {
   std::vector<std::uint16_t> lane_plant_;
 };
 
+// An actor started with --actor-index auto asks the learner on the join topic and waits for
+// its answer, at most --learner-timeout. The join sample is transient-local: a learner that
+// starts later still reads it.
+std::optional<service::IndexGrant> ask_for_index(const ActorOptions& o, transport::Participant& pp,
+                                                 transport::Topics& topics) {
+  const std::string& run_id = o.service.run_id;
+  auto w = transport::make_writer(pp, topics.joins, run_id);
+  auto r = transport::make_reader(pp, topics.assignments, run_id);
+  buckrl_msg_Join j{};
+  j.incarnation = service::process_start_ns();
+  service::copy_string(j.run_id, sizeof j.run_id, run_id);
+  service::copy_string(j.host, sizeof j.host, service::host_name());
+  j.pid = static_cast<int32_t>(::getpid());
+  w.write(j);
+  const auto start = Clock::now();
+  bool told = false;
+  std::optional<service::IndexGrant> got;
+  while (!got && !service::stop_flag().load()) {
+    if (o.learner_timeout_s > 0 &&
+        Clock::now() - start > std::chrono::duration<double>(o.learner_timeout_s)) {
+      fmt::print(stderr,
+                 "buckrl-actor: no learner gave an index for {:g} s on run {} "
+                 "(--learner-timeout): exiting\n",
+                 o.learner_timeout_s, run_id);
+      return std::nullopt;
+    }
+    if (!o.quiet && !told && Clock::now() - start > 2s) {
+      fmt::print(stderr, "buckrl-actor: waiting for a learner to give an index on run {}\n",
+                 run_id);
+      told = true;
+    }
+    r->wait(100ms);
+    r->take(16, [&](const buckrl_msg_Assignment& a, const transport::SampleMeta& m) {
+      if (!m.valid || a.incarnation != j.incarnation || run_id != a.run_id) return;
+      if (a.actor_index < 0 || a.actor_index >= kMaxAskedIndex ||
+          a.num_actors <= a.actor_index || a.num_actors > kMaxAskedIndex) {
+        fmt::print(stderr, "buckrl-actor: refusing assignment of index {} of {}\n",
+                   a.actor_index, a.num_actors);
+        return;
+      }
+      got = service::IndexGrant{a.actor_index, a.num_actors};
+    });
+  }
+  return got;
+}
+
 }  // namespace
 
-int run_actor(const ActorOptions& o) {
+int run_actor(const ActorOptions& given) {
+  ActorOptions o = given;
   config::RunConfig c = config::load_run_config(o.service.config, o.service.sets);
   if (o.num_envs) c.env.num_envs = *o.num_envs;
   if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
     throw config::ConfigError("--run-id: " + e);
   service::require_keystore(o.service.net);
-  if (o.actor_index < 0 || o.actor_index >= o.num_actors)
+  if (!o.ask_index && (o.actor_index < 0 || o.actor_index >= o.num_actors))
     throw config::ConfigError(fmt::format("--actor-index {} must be in [0, --num-actors {})",
                                           o.actor_index, o.num_actors));
+  transport::Participant pp(
+      o.service.domain, o.service.net,
+      o.ask_index ? std::string("buckrl-actor") : fmt::format("buckrl-actor-{}", o.actor_index));
+  transport::Topics topics(pp);
+  if (o.ask_index) {
+    const auto g = ask_for_index(o, pp, topics);
+    if (!g) return service::stop_flag().load() ? 0 : 3;
+    o.actor_index = g->index;
+    o.num_actors = g->num_actors;
+  }
   const double epsilon =
       o.epsilon.value_or(apex_epsilon(o.epsilon_base, o.actor_index, o.num_actors));
   if (!(epsilon >= 0.0 && epsilon <= 1.0)) throw config::ConfigError("--epsilon must be in [0, 1]");
-  Actor actor(o, c, epsilon);
+  Actor actor(o, c, epsilon, pp, topics);
   return actor.run();
 }
 

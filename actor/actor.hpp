@@ -15,6 +15,9 @@ struct ActorOptions {
   service::ServiceOptions service;
   int actor_index = 0;  ///< i in [0, num_actors): its epsilon and seeds depend on it.
   int num_actors = 1;
+  /// Ask the learner for an index and actor count (--actor-index auto): docker-compose
+  /// scales identical containers.
+  bool ask_index = false;
   std::optional<double> epsilon;  ///< Fixed epsilon; else Ape-X base^(1 + 7 i / (N - 1)).
   double epsilon_base = 0.4;
   std::optional<int> num_envs;      ///< Override of env.num_envs.

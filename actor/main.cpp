@@ -11,9 +11,21 @@ int main(int argc, char** argv) {
       "buckrl-actor: simulates randomized converters and streams transitions to the learner"};
   actor::ActorOptions o;
   service::add_service_options(app, o.service);
-  app.add_option("--actor-index", o.actor_index,
-                 "this actor's index i (its epsilon and seeds depend on it)")
-      ->capture_default_str();
+  std::string index = "0";
+  app.add_option("--actor-index", index,
+                 "this actor's index i (its epsilon and seeds depend on it), or auto: the "
+                 "learner gives the lowest free one and the actor count")
+      ->capture_default_str()
+      ->check([](const std::string& v) -> std::string {
+        if (v == "auto") return {};
+        try {
+          std::size_t used = 0;
+          const int i = std::stoi(v, &used);
+          if (used == v.size() && i >= 0) return {};
+        } catch (const std::exception&) {
+        }
+        return "must be auto or an index >= 0, not " + v;
+      });
   app.add_option("--num-actors", o.num_actors, "number of actors N in the run")
       ->capture_default_str();
   double eps = -1;
@@ -33,6 +45,8 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
   if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
   if (eps >= 0) o.epsilon = eps;
+  o.ask_index = index == "auto";
+  if (!o.ask_index) o.actor_index = std::stoi(index);
   if (envs > 0) o.num_envs = envs;
   o.service.net.security_role = "actor";
   service::install_signal_handlers();

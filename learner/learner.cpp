@@ -25,6 +25,7 @@
 #include "rl/policy.hpp"
 #include "rl/replay.hpp"
 #include "service/actor_table.hpp"
+#include "service/index_assigner.hpp"
 #include "service/security.hpp"
 #include "service/wire.hpp"
 #include "train/policy_io.hpp"
@@ -65,6 +66,9 @@ class Learner {
         w_weights_(transport::make_writer(pp_, topics_.weights, run_id_)),
         w_lstats_(transport::make_writer(pp_, topics_.learner_stats, run_id_)),
         w_eval_(transport::make_writer(pp_, topics_.evals, run_id_)),
+        r_join_(transport::make_reader(pp_, topics_.joins, run_id_)),
+        w_assign_(transport::make_writer(pp_, topics_.assignments, run_id_)),
+        assigner_(o.expected_actors),
         host_(service::host_name()),
         upd_at_stats_(core_.dqn().updates()) {
     publish_weights();  // late joiners get version 1 at once
@@ -85,6 +89,7 @@ class Learner {
       ingest();
       train_round();
       liveliness();
+      hand_out_indices();
       retry_held();
       periodic(Clock::now());
     }
@@ -234,17 +239,58 @@ class Learner {
             !o_.quiet)
           fmt::print(stderr, "buckrl-learner: actor {} on {} (pid {}) joined\n", s.actor_id, s.host,
                      s.pid);
+        assigner_.announced(s.actor_id, s.incarnation);
         return;
       }
       if (m.instance_alive) return;
       for (std::int32_t id : actors_.on_writer_gone(m.writer)) {
         const service::ActorInfo& a = actors_.actors().at(id);
+        if (auto inc = assigner_.release_index(id)) withdraw(*inc);
         fmt::print(stderr,
                    "buckrl-learner: actor {} on {} (pid {}) is gone (liveliness lost); training "
                    "continues\n",
                    id, a.host, a.pid);
       }
     });
+  }
+
+  // Actors started without an index ask on the join topic; each gets the lowest free one
+  // (service::IndexAssigner), so a restarted container takes its dead predecessor's.
+  void hand_out_indices() {
+    const double now_s = elapsed();
+    r_join_->take(16, [&](const buckrl_msg_Join& j, const transport::SampleMeta& m) {
+      if (!m.valid || run_id_ != j.run_id || j.incarnation == 0) return;
+      const auto g = assigner_.assign(j.incarnation, now_s, [&](std::int32_t i) {
+        const auto it = actors_.actors().find(i);
+        return it != actors_.actors().end() && it->second.alive;
+      });
+      if (!g) {  // the table is full: the actor times out and says so
+        if (refused_joins_++ == 0)
+          fmt::print(stderr, "buckrl-learner: refusing joins: {} indices are handed out\n",
+                     assigner_.grants());
+        return;
+      }
+      buckrl_msg_Assignment a{};
+      a.incarnation = j.incarnation;
+      service::copy_string(a.run_id, sizeof a.run_id, run_id_);
+      a.actor_index = g->index;
+      a.num_actors = g->num_actors;
+      a.learner_epoch = epoch_;
+      w_assign_.write(a);
+      if (!o_.quiet)
+        fmt::print(stderr, "buckrl-learner: gave index {} of {} to the actor on {} (pid {})\n",
+                   g->index, g->num_actors, j.host, j.pid);
+    });
+    for (std::uint64_t inc : assigner_.expire(now_s)) withdraw(inc);
+  }
+
+  // The assignment instance of a gone actor process is disposed, so the writer's history does
+  // not grow with restarts.
+  void withdraw(std::uint64_t incarnation) {
+    buckrl_msg_Assignment a{};
+    a.incarnation = incarnation;
+    service::copy_string(a.run_id, sizeof a.run_id, run_id_);
+    w_assign_.dispose(a);
   }
 
   // Stats every stats_period_s and evaluations every eval_every_s. The actors run unthrottled
@@ -386,6 +432,9 @@ class Learner {
   transport::Writer<buckrl_msg_Weights> w_weights_;
   transport::Writer<buckrl_msg_LearnerStats> w_lstats_;
   transport::Writer<buckrl_msg_EvalResult> w_eval_;
+  std::unique_ptr<transport::Reader<buckrl_msg_Join>> r_join_;
+  transport::Writer<buckrl_msg_Assignment> w_assign_;
+  service::IndexAssigner assigner_;
   const std::string host_;
   const Clock::time_point t0_ = Clock::now();
 
@@ -399,7 +448,7 @@ class Learner {
   static constexpr double kHoldS = 5.0;
   std::deque<service::OwnedBatch> held_;
   std::map<std::int32_t, int> held_of_;  // held batches per actor id
-  std::uint64_t inserted_ = 0, unknown_ids_ = 0;
+  std::uint64_t inserted_ = 0, unknown_ids_ = 0, refused_joins_ = 0;
   service::ActorTable actors_;
   std::vector<char> json_buf_;
   bool beaten_ = false, first_update_seen_ = false, rate_published_ = false;

@@ -24,6 +24,9 @@ struct LearnerOptions {
   double max_owed_updates = 5000;
   double stats_period_s = 0.5;
   double eval_every_s = 5.0;  ///< Greedy evaluation on the paper scenarios beside the PI (0 = off).
+  /// Actors that ask for an index (buckrl-actor --actor-index auto) get the lowest free one,
+  /// their epsilons spread over max(expected_actors, index + 1).
+  int expected_actors = 1;
   std::string resume;
   bool quiet = false;
 };

@@ -23,6 +23,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1'000'000));
   service::add_seconds(app, "--eval-every", o.eval_every_s,
                        "seconds between evaluations on paper-900w (0 = off)");
+  app.add_option("--expect-actors", o.expected_actors,
+                 "actors the epsilons of handed-out indices are spread over (--actor-index auto)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
   app.add_option("--resume", o.resume, "resume from a checkpoint");
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
   if (auto rc = service::parse_cli(app, argc, argv)) return *rc;

@@ -11,7 +11,7 @@ add_executable(buckrl-forge forge.cpp)
 target_link_libraries(buckrl-forge PRIVATE buckrl_service CLI11::CLI11 fmt::fmt)
 
 # Real learner and actor processes over Cyclone DDS on loopback.
-buckrl_test(service_test SOURCES service_test.cpp LIBS buckrl_service buckrl_train LABELS integration TIMEOUT 900)
+buckrl_test(service_test SOURCES service_test.cpp LIBS buckrl_service buckrl_train buckrl_actor LABELS integration TIMEOUT 900)
 target_compile_definitions(service_test PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>"
   BUCKRL_LEARNER="$<TARGET_FILE:buckrl-learner>" BUCKRL_ACTOR="$<TARGET_FILE:buckrl-actor>"
   BUCKRL_FORGE="$<TARGET_FILE:buckrl-forge>")

@@ -18,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "actor/actor.hpp"
 #include "buckrl.h"
 #include "config/run_config.hpp"
 #include "eval/compare.hpp"
@@ -319,6 +320,56 @@ TEST(Service, AKilledActorIsReportedAndTrainingContinues) {
   EXPECT_NE(log.find(fmt::format("actor 1 on")), std::string::npos);
   EXPECT_NE(log.find(fmt::format("(pid {}) is gone", a1.pid())), std::string::npos) << log;
   EXPECT_TRUE(fs::exists(dir / "policy.ckpt"));  // clean stop on SIGTERM: final checkpoint
+}
+
+// Actors started with --actor-index auto (identical docker-compose containers) are given
+// distinct indices and Ape-X epsilons by the learner, and a restarted one takes the index of
+// the actor that died.
+TEST(Service, ActorsAskingForAnIndexGetDistinctOnesAndARestartTakesTheDeadOnes) {
+  const std::string run = unique("autoidx");
+  const fs::path dir = temp("autoidx");
+  std::vector<std::string> l = learner_args(run, dir, "100000000");
+  l.insert(l.end(), {"--expect-actors", "2"});
+  Child learner(l, dir / "learner.log");
+  auto auto_actor = [&](const std::string& name) {
+    std::vector<std::string> a = actor_args(run, 0, 1);
+    a[4] = "auto";  // --actor-index auto; its --num-actors is the learner's to give
+    return std::make_unique<Child>(a, dir / name);
+  };
+  auto first = auto_actor("a.log");
+  auto second = auto_actor("b.log");
+  Observer obs(run);
+  transport::Topic<buckrl_msg_ActorStats> ta(obs.pp);
+  auto ra = transport::make_reader(obs.pp, ta, run);
+  std::map<std::int32_t, std::pair<pid_t, double>> seen;  // index -> (pid, epsilon)
+  auto watch = [&](auto done, std::chrono::seconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (!done() && std::chrono::steady_clock::now() < end) {
+      ra->wait(100ms);
+      ra->take(16, [&](const buckrl_msg_ActorStats& a, const transport::SampleMeta& m) {
+        if (m.valid) seen[a.actor_id] = {a.pid, a.epsilon};
+      });
+    }
+    return done();
+  };
+  ASSERT_TRUE(watch([&] { return seen.size() == 2; }, 60s)) << learner.log();
+  ASSERT_TRUE(seen.contains(0) && seen.contains(1)) << learner.log();
+  EXPECT_NE(seen[0].first, seen[1].first);
+  EXPECT_NEAR(seen[0].second, actor::apex_epsilon(0.4, 0, 2), 1e-9);
+  EXPECT_NEAR(seen[1].second, actor::apex_epsilon(0.4, 1, 2), 1e-9);
+  // Kill the one holding index 0; once the learner saw it go, a new asker takes index 0.
+  auto& dead = seen[0].first == first->pid() ? first : second;
+  dead->signal(SIGKILL);
+  ASSERT_TRUE(obs.until(
+      [&](const auto&) { return learner.log().find("is gone") != std::string::npos; }, 30s))
+      << learner.log();
+  auto third = auto_actor("c.log");
+  ASSERT_TRUE(watch([&] { return seen[0].first == third->pid(); }, 60s))
+      << learner.log() << third->log();
+  EXPECT_NEAR(seen[0].second, actor::apex_epsilon(0.4, 0, 2), 1e-9);
+  EXPECT_NE(learner.log().find("gave index 0 of 2"), std::string::npos) << learner.log();
+  learner.signal(SIGTERM);
+  EXPECT_EQ(learner.wait(30s), 0);
 }
 
 // A learner killed and replaced by a new one: the actor takes the new learner's weights at

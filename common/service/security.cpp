@@ -81,11 +81,13 @@ std::string permissions(const std::string& role, const std::string& subject, int
   const char* as = TopicTraits<buckrl_msg_ActorStats>::name;
   const char* ls = TopicTraits<buckrl_msg_LearnerStats>::name;
   const char* ev = TopicTraits<buckrl_msg_EvalResult>::name;
+  const char* jn = TopicTraits<buckrl_msg_Join>::name;
+  const char* asg = TopicTraits<buckrl_msg_Assignment>::name;
   std::vector<const char*> pub, sub;
-  if (role == "learner") pub = {w, ls, ev}, sub = {b, as};
+  if (role == "learner") pub = {w, ls, ev, asg}, sub = {b, as, jn};
   // Every process creates every buckrl topic (transport::Topics), which needs a rule on each.
-  if (role == "actor") pub = {b, as}, sub = {w, ls, ev};
-  if (role == "monitor") sub = {w, b, as, ls, ev};
+  if (role == "actor") pub = {b, as, jn}, sub = {w, ls, ev, asg};
+  if (role == "monitor") sub = {w, b, as, ls, ev, jn, asg};
   const std::time_t now = std::time(nullptr);
   std::tm utc{};
   gmtime_r(&now, &utc);

@@ -224,6 +224,13 @@ bool WriterBase::write_raw(const void* sample) {
   return true;
 }
 
+bool WriterBase::dispose_raw(const void* sample) {
+  last_rc_ = dds_dispose(writer_, sample);
+  if (last_rc_ == DDS_RETCODE_TIMEOUT) return false;
+  check(last_rc_, "dds_dispose");
+  return true;
+}
+
 std::uint32_t WriterBase::matched_readers() const {
   dds_publication_matched_status_t s;
   check(dds_get_publication_matched_status(writer_, &s), "dds_get_publication_matched_status");

@@ -143,6 +143,8 @@ class WriterBase {
   /// Writes one sample; returns false (and keeps the rc) on DDS_RETCODE_TIMEOUT, throws on
   /// other errors.
   bool write_raw(const void* sample);
+  /// Disposes the instance whose key `sample` holds (readers see it not alive); as write_raw.
+  bool dispose_raw(const void* sample);
   dds_return_t last_rc() const { return last_rc_; }
   std::uint32_t matched_readers() const;
   dds_instance_handle_t instance_handle() const;
@@ -157,6 +159,7 @@ class Writer : public WriterBase {
  public:
   using WriterBase::WriterBase;
   bool write(const T& sample) { return write_raw(&sample); }
+  bool dispose(const T& sample) { return dispose_raw(&sample); }
 };
 
 class ReaderBase {

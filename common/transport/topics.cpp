@@ -38,4 +38,13 @@ void topic_qos<buckrl_msg_EvalResult>(Qos& q) {
   q.reliable(1s).transient_local().keep_last(8);
 }
 
+template <>
+void topic_qos<buckrl_msg_Join>(Qos& q) {
+  q.reliable(1s).transient_local().keep_last(1);
+}
+template <>
+void topic_qos<buckrl_msg_Assignment>(Qos& q) {
+  q.reliable(1s).transient_local().keep_last(1);
+}
+
 }  // namespace buckrl::transport

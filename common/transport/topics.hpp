@@ -13,6 +13,10 @@
 ///   dies.
 /// - buckrl_learner_stats, LearnerStats: reliable, keep-last 1, liveliness 1 s;
 ///   the same for the learner.
+/// - buckrl_join, Join: reliable, transient-local, keep-last 1 per actor process; an actor
+///   without an index asks for one, and a learner that starts later still hears it.
+/// - buckrl_assignment, Assignment: reliable, transient-local, keep-last 1 per actor process;
+///   the learner's answer.
 /// - buckrl_eval, EvalResult: reliable, transient-local, keep-last 8;
 ///   the last evaluations for late monitors.
 ///
@@ -40,6 +44,8 @@ BUCKRL_TOPIC(buckrl_msg_TransitionBatch, "buckrl_transitions")
 BUCKRL_TOPIC(buckrl_msg_ActorStats, "buckrl_actor_stats")
 BUCKRL_TOPIC(buckrl_msg_LearnerStats, "buckrl_learner_stats")
 BUCKRL_TOPIC(buckrl_msg_EvalResult, "buckrl_eval")
+BUCKRL_TOPIC(buckrl_msg_Join, "buckrl_join")
+BUCKRL_TOPIC(buckrl_msg_Assignment, "buckrl_assignment")
 #undef BUCKRL_TOPIC
 
 std::string run_partition(const std::string& run_id);
@@ -84,12 +90,20 @@ std::unique_ptr<Reader<T>> make_reader(Participant& p, Topic<T>& topic, const st
 /// read or write some of them. Must not outlive the participant.
 struct Topics {
   explicit Topics(Participant& p)
-      : batches(p), weights(p), actor_stats(p), learner_stats(p), evals(p) {}
+      : batches(p),
+        weights(p),
+        actor_stats(p),
+        learner_stats(p),
+        evals(p),
+        joins(p),
+        assignments(p) {}
   Topic<buckrl_msg_TransitionBatch> batches;
   Topic<buckrl_msg_Weights> weights;
   Topic<buckrl_msg_ActorStats> actor_stats;
   Topic<buckrl_msg_LearnerStats> learner_stats;
   Topic<buckrl_msg_EvalResult> evals;
+  Topic<buckrl_msg_Join> joins;
+  Topic<buckrl_msg_Assignment> assignments;
 };
 
 }  // namespace buckrl::transport
