@@ -16,8 +16,8 @@
 #include "rl/collector.hpp"
 #include "rl/converter_env.hpp"
 #include "rl/critic.hpp"
-#include "service/rate.hpp"
 #include "service/index_assigner.hpp"
+#include "service/rate.hpp"
 #include "service/security.hpp"
 #include "service/wire.hpp"
 #include "transport/topics.hpp"
@@ -79,7 +79,7 @@ class Actor {
     auto last_stats = Clock::now();
     std::uint64_t steps_at_stats = 0;
     const auto throttle_epoch = Clock::now();
-    while (!service::stop_flag().load()) {
+    while (!service::stop_flag().load() && !run_over_) {
       if (o_.max_env_steps && collector_.env_steps() >= o_.max_env_steps) break;
       poll_weights();
       poll_learner();
@@ -154,6 +154,12 @@ class Actor {
       if (!m.valid || run_id_ != s.run_id) return;
       heard_learner_ = Clock::now();
       hear(s.learner_epoch, s.weights_version);
+      if (s.finished && !run_over_) {
+        run_over_ = true;
+        if (!o_.quiet)
+          fmt::print(stderr, "buckrl-actor {}: the learner finished the run: stopping\n",
+                     o_.actor_index);
+      }
       throttle_.on_learner(s.updates_per_s, s.owed_updates, s.max_owed_updates, s.actors_alive,
                            s.actors_gone);
     });
@@ -261,6 +267,7 @@ class Actor {
   const std::uint64_t incarnation_ = service::process_start_ns();
   std::uint64_t seq_ = 0, epoch_ = 0, version_ = 0, heard_epoch_ = 0, heard_version_ = 0;
   std::uint64_t sent_ = 0, failures_ = 0, rejected_weights_ = 0;
+  bool run_over_ = false;  // the learner said the run reached its budget
   std::vector<float> priority_;
   std::vector<std::uint16_t> lane_plant_;
 };
@@ -299,10 +306,10 @@ std::optional<service::IndexGrant> ask_for_index(const ActorOptions& o, transpor
     r->wait(100ms);
     r->take(16, [&](const buckrl_msg_Assignment& a, const transport::SampleMeta& m) {
       if (!m.valid || a.incarnation != j.incarnation || run_id != a.run_id) return;
-      if (a.actor_index < 0 || a.actor_index >= kMaxAskedIndex ||
-          a.num_actors <= a.actor_index || a.num_actors > kMaxAskedIndex) {
-        fmt::print(stderr, "buckrl-actor: refusing assignment of index {} of {}\n",
-                   a.actor_index, a.num_actors);
+      if (a.actor_index < 0 || a.actor_index >= kMaxAskedIndex || a.num_actors <= a.actor_index ||
+          a.num_actors > kMaxAskedIndex) {
+        fmt::print(stderr, "buckrl-actor: refusing assignment of index {} of {}\n", a.actor_index,
+                   a.num_actors);
         return;
       }
       got = service::IndexGrant{a.actor_index, a.num_actors};

@@ -83,8 +83,8 @@ class Learner {
                  max_inserted_, ::getpid());
     last_stats_ = last_eval_ = Clock::now();
     while (!service::stop_flag().load()) {
-      if (inserted_ >= max_inserted_) break;
-      if (time_limit_s_ > 0 && elapsed() > time_limit_s_) break;
+      completed_ = inserted_ >= max_inserted_ || (time_limit_s_ > 0 && elapsed() > time_limit_s_);
+      if (completed_) break;
       if (!core_.limiter().can_update(core_.replay().size())) r_batch_->wait(20ms);
       ingest();
       train_round();
@@ -315,9 +315,23 @@ class Learner {
     }
   }
 
-  void publish_stats(double dt) {
+  // The final evaluation of best.ckpt beside the Table II PI and the strongest baseline, in
+  // eval/ and report.txt of the run folder (docker-compose runs end with it in the volume).
+  void report() {
+    const std::string best = folder_.best_checkpoint();
+    const std::string table = train::evaluate_against_pi(best, train::paper_scenarios(),
+                                                         (fs::path(o_.run_dir) / "eval").string());
+    std::ofstream(fs::path(o_.run_dir) / "report.txt")
+        << "run " << run_id_ << ": " << inserted_ << " transitions, " << core_.dqn().updates()
+        << " updates; best checkpoint " << best << "\n"
+        << table;
+    fmt::print(stderr, "buckrl-learner: final report in {}/report.txt\n{}", o_.run_dir, table);
+  }
+
+  void publish_stats(double dt, bool finished = false) {
     const rl::Dqn& dqn = core_.dqn();
     buckrl_msg_LearnerStats s{};
+    s.finished = finished;
     service::copy_string(s.run_id, sizeof s.run_id, run_id_);
     service::copy_string(s.host, sizeof s.host, host_);
     s.pid = static_cast<int32_t>(::getpid());
@@ -394,8 +408,11 @@ class Learner {
   void finish() {
     while (!held_.empty()) refuse_held("the run ended before its actor announced itself");
     publish_weights();
-    publish_stats(std::chrono::duration<double>(Clock::now() - last_stats_).count());
+    // A run that reached its budget tells its actors to stop; one stopped by a signal does not,
+    // so they wait (--learner-timeout) for a learner resuming it.
+    publish_stats(std::chrono::duration<double>(Clock::now() - last_stats_).count(), completed_);
     folder_.finish(core_, env_steps());
+    if (completed_ && o_.final_report) report();
     if (o_.quiet) return;
     fmt::print(stderr,
                "buckrl-learner: stopped: {} transitions in, {} updates, {} rejected, {} dropped, "
@@ -451,7 +468,7 @@ class Learner {
   std::uint64_t inserted_ = 0, unknown_ids_ = 0, refused_joins_ = 0;
   service::ActorTable actors_;
   std::vector<char> json_buf_;
-  bool beaten_ = false, first_update_seen_ = false, rate_published_ = false;
+  bool beaten_ = false, first_update_seen_ = false, rate_published_ = false, completed_ = false;
   std::uint64_t upd_at_stats_, ins_at_stats_ = 0;
   Clock::time_point last_stats_, last_eval_;
 };

@@ -28,6 +28,8 @@ struct LearnerOptions {
   /// their epsilons spread over max(expected_actors, index + 1).
   int expected_actors = 1;
   std::string resume;
+  /// At the budget's end: evaluate best.ckpt on the paper scenarios into eval/ and report.txt.
+  bool final_report = false;
   bool quiet = false;
 };
 

@@ -28,6 +28,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1024));
   app.add_option("--resume", o.resume, "resume from a checkpoint");
+  app.add_flag("--final-report", o.final_report,
+               "when the budget is reached, score best.ckpt beside the PI into eval/ and "
+               "report.txt");
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
   if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
   o.service.net.security_role = "learner";

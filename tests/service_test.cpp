@@ -158,13 +158,18 @@ LearnerTotals learner_totals(const std::string& log) {
 TEST(Service, LearnerAndTwoActorsTrainAndTheEvaluationImproves) {
   const std::string run = unique("learn");
   const fs::path dir = temp("learn");
-  Child learner(learner_args(run, dir, "1500000"), dir / "learner.log");
+  std::vector<std::string> largs = learner_args(run, dir, "1500000");
+  largs.push_back("--final-report");
+  Child learner(largs, dir / "learner.log");
   Child a0(actor_args(run, 0, 2), dir / "a0.log"), a1(actor_args(run, 1, 2), dir / "a1.log");
   ASSERT_EQ(learner.wait(300s), 0) << learner.log();
-  a0.signal(SIGTERM);
-  a1.signal(SIGTERM);
-  EXPECT_EQ(a0.wait(10s), 0);
-  EXPECT_EQ(a1.wait(10s), 0);
+  // The run reached its budget: the learner's last stats tell the actors to stop.
+  EXPECT_EQ(a0.wait(15s), 0) << a0.log();
+  EXPECT_EQ(a1.wait(15s), 0) << a1.log();
+  std::ifstream report(dir / "report.txt");
+  const std::string report_text(std::istreambuf_iterator<char>(report), {});
+  EXPECT_NE(report_text.find("paper-900w"), std::string::npos) << report_text;
+  EXPECT_TRUE(fs::exists(dir / "eval" / "paper-900w.png"));
   const std::string log = learner.log();
   EXPECT_NE(log.find("actor 0 on"), std::string::npos) << log;
   EXPECT_NE(log.find("actor 1 on"), std::string::npos) << log;
@@ -767,6 +772,15 @@ TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {
   const auto s = nlohmann::json::parse(echo.log().substr(0, echo.log().find('\n')));
   EXPECT_EQ(s["actor_id"], 0);
   EXPECT_EQ(s["run_id"], run);
+  // The healthcheck: healthy while the learner ingests, unhealthy for a run nobody trains.
+  Child healthy({BUCKRL_BIN, "monitor", "health", "--run-id", run, "--duration", "20"},
+                dir / "health.log");
+  EXPECT_EQ(healthy.wait(30s), 0) << healthy.log();
+  EXPECT_NE(healthy.log().find("healthy: learner"), std::string::npos) << healthy.log();
+  Child nobody({BUCKRL_BIN, "monitor", "health", "--run-id", run + "-none", "--duration", "1"},
+               dir / "nobody.log");
+  EXPECT_EQ(nobody.wait(30s), 1) << nobody.log();
+  EXPECT_NE(nobody.log().find("unhealthy: no learner"), std::string::npos) << nobody.log();
 }
 
 TEST(Service, AnActorOfAnotherMdpIsRefusedBothWays) {

@@ -69,6 +69,7 @@ std::vector<std::string> service_args(const service::ServiceOptions& s) {
     a.insert(a.end(), {"--peers", p});
   }
   if (!s.net.interface.empty()) a.insert(a.end(), {"--interface", s.net.interface});
+  if (s.net.multicast) a.push_back("--multicast");
   if (!s.net.security_dir.empty()) a.insert(a.end(), {"--security", s.net.security_dir});
   return a;
 }

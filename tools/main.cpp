@@ -597,23 +597,21 @@ int main(int argc, char** argv) {
   tu->add_flag("-q,--quiet", ua.quiet, "no progress lines");
 
   tools::MonitorOptions mo;
-  CLI::App* mon =
-      app.add_subcommand("monitor", "watch a running run: topics | echo TOPIC | hz TOPIC | stats");
-  mon->add_option("command", mo.command, "topics, echo, hz or stats")->required();
+  CLI::App* mon = app.add_subcommand(
+      "monitor", "watch a running run: topics | echo TOPIC | hz TOPIC | stats | health");
+  mon->add_option("command", mo.command,
+                  "topics, echo, hz, stats, or health (exit 0 once the learner ingests: a "
+                  "container healthcheck)")
+      ->required();
   mon->add_option("topic", mo.topic,
-                  "for echo and hz: weights, transitions, actor_stats, learner_stats, eval");
+                  "for echo and hz: weights, transitions, actor_stats, learner_stats, eval, join, "
+                  "assignment");
   mon->add_option("--run-id", mo.service.run_id, "the run to attach to")->required();
-  mon->add_option("--domain", mo.service.domain, "DDS domain id")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 232));
-  mon->add_option("--peers", mo.service.net.peers, "unicast discovery peers")
-      ->delimiter(',')
-      ->check(service::peer_validator());
-  mon->add_option("--interface", mo.service.net.interface, "network interface for DDS");
-  mon->add_option("--security", mo.service.net.security_dir,
-                  "DDS Security keystore (its monitor role: reads only)");
+  service::add_network_options(*mon, mo.service,
+                               "DDS Security keystore (its monitor role: reads only)");
   mon->add_option("--duration", mo.duration_s,
-                  "stop after this many seconds (topics: discovery time, default 2)")
+                  "stop after this many seconds (topics: discovery time, default 2; health: "
+                  "wait at most, default 10)")
       ->check(service::finite_in(0, 1e7));
   mon->add_option("-n,--count", mo.count, "echo: stop after this many samples")
       ->check(CLI::NonNegativeNumber);
@@ -647,15 +645,8 @@ int main(int argc, char** argv) {
   tr->add_option("--actors", ta.actors, "actor processes")->capture_default_str();
   ta.service.run_id.clear();
   tr->add_option("--run-id", ta.service.run_id, "run id (default: run-DATE-TIME)");
-  tr->add_option("--domain", ta.service.domain, "DDS domain id")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 232));
-  tr->add_option("--peers", ta.service.net.peers, "unicast discovery peers")
-      ->delimiter(',')
-      ->check(service::peer_validator());
-  tr->add_option("--interface", ta.service.net.interface, "network interface for DDS");
-  tr->add_option("--security", ta.service.net.security_dir,
-                 "DDS Security keystore for the learner, the actors and the display");
+  service::add_network_options(*tr, ta.service,
+                               "DDS Security keystore for the learner, the actors and the display");
   tr->add_option("--config", ta.config, "run configuration (default: deploy/configs/default.toml)");
   tr->add_option("--run-dir", ta.run_dir, "output folder (default: runs/DATE-TIME)");
   tr->add_option(

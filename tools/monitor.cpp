@@ -156,6 +156,35 @@ int stats(const MonitorOptions& o, transport::Participant& pp) {
   return 0;
 }
 
+// A container healthcheck: healthy (0) once the run's learner is heard ingesting transitions
+// within the duration; 1 otherwise, saying which.
+int health(const MonitorOptions& o, transport::Participant& pp) {
+  transport::Topic<buckrl_msg_LearnerStats> tl(pp);
+  auto rl = transport::make_reader(pp, tl, o.service.run_id);
+  const double within_s = o.duration_s > 0 ? o.duration_s : 10.0;
+  const auto start = Clock::now();
+  bool heard = false;
+  buckrl_msg_LearnerStats l{};
+  while (!service::stop_flag().load() &&
+         std::chrono::duration<double>(Clock::now() - start).count() < within_s) {
+    rl->wait(100ms);
+    rl->take(8, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
+      if (m.valid && o.service.run_id == s.run_id) l = s, heard = true;
+    });
+    if (heard && l.inserted > 0 && (l.inserts_per_s > 0 || l.finished)) {
+      fmt::print("healthy: learner {} pid {} ingests {:.0f} transitions/s ({} in, {} updates)\n",
+                 l.host, l.pid, l.inserts_per_s, l.inserted, l.updates);
+      return 0;
+    }
+  }
+  if (!heard)
+    fmt::print("unhealthy: no learner of run {} heard within {:g} s\n", o.service.run_id, within_s);
+  else
+    fmt::print("unhealthy: learner {} pid {} heard, not ingesting ({} in, actors alive {})\n",
+               l.host, l.pid, l.inserted, l.actors_alive);
+  return 1;
+}
+
 }  // namespace
 
 int run_monitor(const MonitorOptions& o) {
@@ -167,18 +196,22 @@ int run_monitor(const MonitorOptions& o) {
   transport::Participant pp(o.service.domain, net, "buckrl-monitor");
   if (o.command == "topics") return topics(o, pp);
   if (o.command == "stats") return stats(o, pp);
+  if (o.command == "health") return health(o, pp);
   const bool hz = o.command == "hz";
   if (o.command != "echo" && !hz)
     throw config::ConfigError(
-        fmt::format("monitor {}: expected topics, echo, hz or stats", o.command));
+        fmt::format("monitor {}: expected topics, echo, hz, stats or health", o.command));
   if (o.topic == "weights") return stream<buckrl_msg_Weights>(o, pp, hz);
   if (o.topic == "transitions") return stream<buckrl_msg_TransitionBatch>(o, pp, hz);
   if (o.topic == "actor_stats") return stream<buckrl_msg_ActorStats>(o, pp, hz);
   if (o.topic == "learner_stats") return stream<buckrl_msg_LearnerStats>(o, pp, hz);
   if (o.topic == "eval") return stream<buckrl_msg_EvalResult>(o, pp, hz);
-  throw config::ConfigError(fmt::format(
-      "monitor {}: unknown topic \"{}\" (weights, transitions, actor_stats, learner_stats, eval)",
-      o.command, o.topic));
+  if (o.topic == "join") return stream<buckrl_msg_Join>(o, pp, hz);
+  if (o.topic == "assignment") return stream<buckrl_msg_Assignment>(o, pp, hz);
+  throw config::ConfigError(
+      fmt::format("monitor {}: unknown topic \"{}\" (weights, transitions, actor_stats, "
+                  "learner_stats, eval, join, assignment)",
+                  o.command, o.topic));
 }
 
 }  // namespace buckrl::tools

@@ -14,11 +14,7 @@ CLI::Validator peer_validator() {
   return CLI::Validator([](std::string& p) { return transport::validate_peer(p); }, "ADDRESS|HOST");
 }
 
-void add_service_options(CLI::App& app, ServiceOptions& o) {
-  app.add_option("--config", o.config, "run configuration (default: deploy/configs/default.toml)");
-  app.add_option("--set", o.sets, "override a config key: SECTION.KEY=VALUE");
-  app.add_option("--run-id", o.run_id, "run id: runs with different ids never mix")
-      ->capture_default_str();
+void add_network_options(CLI::App& app, ServiceOptions& o, const std::string& security_doc) {
   app.add_option("--domain", o.domain, "DDS domain id")
       ->capture_default_str()
       ->check(CLI::Range(0, 232));
@@ -27,9 +23,20 @@ void add_service_options(CLI::App& app, ServiceOptions& o) {
       ->check(peer_validator());
   app.add_option("--interface", o.net.interface,
                  "network interface for DDS (default: loopback when no peers)");
-  app.add_option("--security", o.net.security_dir,
-                 "DDS Security keystore (`buckrl security init DIR`): authenticated, access-"
-                 "controlled, encrypted");
+  app.add_flag("--multicast", o.net.multicast,
+               "discover and send over multicast on the network (a docker bridge, a LAN): one "
+               "weights packet reaches every actor of a host; default interface: Cyclone's choice");
+  app.add_option("--security", o.net.security_dir, security_doc);
+}
+
+void add_service_options(CLI::App& app, ServiceOptions& o) {
+  app.add_option("--config", o.config, "run configuration (default: deploy/configs/default.toml)");
+  app.add_option("--set", o.sets, "override a config key: SECTION.KEY=VALUE");
+  app.add_option("--run-id", o.run_id, "run id: runs with different ids never mix")
+      ->capture_default_str();
+  add_network_options(app, o,
+                      "DDS Security keystore (`buckrl security init DIR`): authenticated, access-"
+                      "controlled, encrypted");
 }
 
 std::optional<int> parse_cli(CLI::App& app, int argc, char** argv) {

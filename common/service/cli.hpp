@@ -13,7 +13,11 @@ namespace buckrl::service {
 /// Refuses a --peers entry transport::validate_peer refuses (empty, malformed, unresolvable).
 CLI::Validator peer_validator();
 
-/// --config, --set, --run-id, --domain, --peers, --interface.
+/// --domain, --peers, --interface, --multicast and --security (documented as `security_doc`)
+/// into `o`: every process that joins a run's domain takes these.
+void add_network_options(CLI::App& app, ServiceOptions& o, const std::string& security_doc);
+
+/// --config, --set, --run-id and the network options.
 void add_service_options(CLI::App& app, ServiceOptions& o);
 
 /// Parses the command line; on --help returns 0, on a bad option prints CLI11's message and

@@ -109,7 +109,20 @@ nlohmann::json to_json(const buckrl_msg_LearnerStats& m, bool) {
           {"actors_gone", m.actors_gone},
           {"learner_epoch", m.learner_epoch},
           {"owed_updates", m.owed_updates},
-          {"max_owed_updates", m.max_owed_updates}};
+          {"max_owed_updates", m.max_owed_updates},
+          {"finished", m.finished}};
+}
+
+nlohmann::json to_json(const buckrl_msg_Join& m, bool) {
+  return {{"run_id", m.run_id}, {"incarnation", m.incarnation}, {"host", m.host}, {"pid", m.pid}};
+}
+
+nlohmann::json to_json(const buckrl_msg_Assignment& m, bool) {
+  return {{"run_id", m.run_id},
+          {"incarnation", m.incarnation},
+          {"actor_index", m.actor_index},
+          {"num_actors", m.num_actors},
+          {"learner_epoch", m.learner_epoch}};
 }
 
 nlohmann::json to_json(const buckrl_msg_EvalResult& m, bool) {
@@ -131,6 +144,8 @@ std::size_t wire_bytes(const buckrl_msg_Weights& m) {
 }
 std::size_t wire_bytes(const buckrl_msg_ActorStats&) { return sizeof(buckrl_msg_ActorStats); }
 std::size_t wire_bytes(const buckrl_msg_LearnerStats&) { return sizeof(buckrl_msg_LearnerStats); }
+std::size_t wire_bytes(const buckrl_msg_Join&) { return sizeof(buckrl_msg_Join); }
+std::size_t wire_bytes(const buckrl_msg_Assignment&) { return sizeof(buckrl_msg_Assignment); }
 std::size_t wire_bytes(const buckrl_msg_EvalResult& m) {
   return 160 + (m.json ? std::strlen(m.json) : 0);
 }

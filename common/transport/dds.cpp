@@ -133,7 +133,7 @@ std::string cyclone_config_xml(const NetworkConfig& net) {
   if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri && *uri) return {};
   std::string peers;
   std::string iface = net.interface;
-  if (net.peers.empty() && iface.empty()) {
+  if (net.peers.empty() && iface.empty() && !net.multicast) {
     if (!net.loopback_default) return {};
     iface = "lo";
     peers = "<Peer address=\"127.0.0.1\"/>";
@@ -142,9 +142,9 @@ std::string cyclone_config_xml(const NetworkConfig& net) {
   // Larger messages and socket buffers for 16-300 KB samples (REFERENCE section 4); the
   // buffer `min` stays default so a low net.core.rmem_max only warns.
   return fmt::format(
-      "<CycloneDDS><Domain id=\"any\"><General>{}<AllowMulticast>false</AllowMulticast>"
+      "<CycloneDDS><Domain id=\"any\"><General>{}<AllowMulticast>{}</AllowMulticast>"
       "<MaxMessageSize>65500B</MaxMessageSize></General>"
-      "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+      "<Discovery><ParticipantIndex>{}</ParticipantIndex>"
       "<MaxAutoParticipantIndex>{}</MaxAutoParticipantIndex><Peers>{}</Peers></Discovery>"
       "<Internal><SocketReceiveBufferSize max=\"8MB\"/><SocketSendBufferSize "
       "max=\"2MB\"/></Internal>"
@@ -152,7 +152,10 @@ std::string cyclone_config_xml(const NetworkConfig& net) {
       iface.empty()
           ? ""
           : fmt::format("<Interfaces><NetworkInterface name=\"{}\"/></Interfaces>", iface),
-      net.max_participant_index, peers);
+      net.multicast ? "true" : "false",
+      // Unicast discovery probes the ports of participant indices 0..max on each peer; with
+      // multicast discovery, ephemeral ports and no per-host limit.
+      net.multicast && net.peers.empty() ? "none" : "auto", net.max_participant_index, peers);
 }
 
 namespace {

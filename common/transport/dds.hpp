@@ -71,6 +71,10 @@ struct NetworkConfig {
   std::string interface;            ///< Network interface name or address; empty = loopback.
   int max_participant_index = 120;  ///< Raised from Cyclone's 9: >10 processes per host.
   bool loopback_default = true;     ///< With no peers/interface: lo + peer 127.0.0.1.
+  /// Multicast discovery and data (SPDP and user data): no peers needed on a multicast-capable
+  /// network, no participant-index limit, and a sample for many readers on one host is sent
+  /// once. Without it, unicast to every matched reader.
+  bool multicast = false;
   /// DDS Security: the keystore `buckrl security init` wrote, and this process's role in it
   /// (learner, actor or monitor). Empty dir = security off.
   std::string security_dir;

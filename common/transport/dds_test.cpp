@@ -34,6 +34,23 @@ TEST(CycloneConfig, LoopbackByDefaultPeersAndInterfaceWhenGiven) {
   unsetenv("CYCLONEDDS_URI");
 }
 
+// --multicast: multicast on, no loopback default, no participant-index limit without peers.
+TEST(CycloneConfig, MulticastLeavesTheInterfaceToCycloneAndDropsTheIndexLimit) {
+  unsetenv("CYCLONEDDS_URI");
+  NetworkConfig net;
+  net.multicast = true;
+  const std::string m = cyclone_config_xml(net);
+  EXPECT_NE(m.find("<AllowMulticast>true</AllowMulticast>"), std::string::npos) << m;
+  EXPECT_EQ(m.find("<NetworkInterface"), std::string::npos) << m;
+  EXPECT_EQ(m.find("127.0.0.1"), std::string::npos) << m;
+  EXPECT_NE(m.find("<ParticipantIndex>none</ParticipantIndex>"), std::string::npos) << m;
+  net.interface = "eth0";
+  net.peers = {"10.0.0.9"};
+  const std::string mp = cyclone_config_xml(net);
+  EXPECT_NE(mp.find("<NetworkInterface name=\"eth0\"/>"), std::string::npos) << mp;
+  EXPECT_NE(mp.find("<ParticipantIndex>auto</ParticipantIndex>"), std::string::npos) << mp;
+}
+
 TEST(RunId, ValidatesCharactersAndLength) {
   EXPECT_EQ(validate_run_id("exp-1.a_b"), "");
   EXPECT_NE(validate_run_id(""), "");
