@@ -4,29 +4,47 @@
 #   ./buckrl.sh test             build, then the whole CTest suite
 #   ./buckrl.sh train [ARGS...]  build, then `buckrl train ARGS...`
 #   ./buckrl.sh bench            build, then the benchmarks
+#   ./buckrl.sh deps GROUP...    only install the packages of groups build, tools, test
+#   ./buckrl.sh packages GROUP   print a group's package names
 #   ./buckrl.sh <cmd> [ARGS...]  build, then `buckrl <cmd> ARGS...` (eval, monitor, ...)
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 build_dir="${BUCKRL_BUILD_DIR:-$root/build}"
 
-# Debian 12 package names; keep in step with the find_package calls in CMakeLists.txt.
-packages=(
+# Debian 12 package names, the only list: deploy/docker/Dockerfile installs its build stage's
+# through `./buckrl.sh deps build tools`. Keep in step with the find_package calls in
+# CMakeLists.txt.
+build_packages=(
   build-essential cmake pkg-config
   libeigen3-dev libsundials-dev
   cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libnlopt-dev
-  gnuplot-nox openssl
 )
+# Programs buckrl runs: plots and DDS Security keystores.
+tool_packages=(gnuplot-nox openssl)
+# What the tests need beyond that: a private Docker engine, a debian:12 base image made
+# without a registry, and network namespaces for the multi-host tests and benchmark.
+test_packages=(docker.io docker-compose debootstrap iproute2)
 
 log() { printf 'buckrl.sh: %s\n' "$*" >&2; }
 
+# install_missing GROUP...: installs the packages of the groups (build, tools, test) that
+# are missing.
 install_missing() {
+  local wanted=() group p
+  for group in "$@"; do
+    case "$group" in
+      build) wanted+=("${build_packages[@]}") ;;
+      tools) wanted+=("${tool_packages[@]}") ;;
+      test) wanted+=("${test_packages[@]}") ;;
+      *) log "unknown package group: $group (build, tools or test)"; exit 2 ;;
+    esac
+  done
   local missing=()
-  local p
-  for p in "${packages[@]}"; do
+  for p in "${wanted[@]}"; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
       missing+=("$p")
     fi
@@ -49,7 +67,7 @@ install_missing() {
 }
 
 build() {
-  install_missing
+  install_missing build tools
   if [ ! -f "$build_dir/CMakeCache.txt" ]; then
     mkdir -p "$build_dir"
     cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >"$build_dir/configure.log" 2>&1 ||
@@ -69,6 +87,7 @@ cmd="${1:-help}"
 case "$cmd" in
   build) build ;;
   test)
+    install_missing test
     build
     cd "$build_dir"
     # Tests write their scratch files here (TEST_TMPDIR, see CMakeLists.txt), not in /tmp.
@@ -79,8 +98,23 @@ case "$cmd" in
     build
     exec "$build_dir/bin/buckrl-bench" --benchmark_color=false "$@"
     ;;
+  deps)
+    # deps GROUP...: only the packages (the Dockerfile's build stage uses this).
+    install_missing "${@:-build}"
+    ;;
+  packages)
+    # packages GROUP...: the package names, one per line (the Dockerfile's runtime list).
+    for group in "${@:-build}"; do
+      case "$group" in
+        build) printf '%s\n' "${build_packages[@]}" ;;
+        tools) printf '%s\n' "${tool_packages[@]}" ;;
+        test) printf '%s\n' "${test_packages[@]}" ;;
+        *) log "unknown package group: $group (build, tools or test)"; exit 2 ;;
+      esac
+    done
+    ;;
   help | -h | --help)
-    sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'
     ;;
   *)
     build

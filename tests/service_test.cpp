@@ -694,6 +694,28 @@ TEST(Security, ABadKeystoreIsRefusedAtStartNamingTheFile) {
   Child b({BUCKRL_BIN, "security", "init", (dir / "b").string()}, dir / "b.log");
   ASSERT_EQ(a.wait(60s), 0);
   ASSERT_EQ(b.wait(60s), 0);
+  // --if-missing keeps a sound keystore (docker-compose's keystore service runs it each start).
+  Child keep({BUCKRL_BIN, "security", "init", (dir / "b").string(), "--if-missing"},
+             dir / "keep.log");
+  EXPECT_EQ(keep.wait(60s), 0) << keep.log();
+  EXPECT_NE(keep.log().find("kept"), std::string::npos) << keep.log();
+  // A keystore whose permissions predate a topic (re-signed by its own CA without the
+  // assignment topic) is refused naming the file and the topic, not at its first endpoint.
+  const std::string b_dir = (dir / "b").string();
+  ASSERT_EQ(std::system(fmt::format("cd '{0}' && sed 's|<topic>buckrl_assignment</topic>||g' "
+                                    "permissions_actor.xml > old.xml && openssl smime -sign -in "
+                                    "old.xml -text -out permissions_actor.p7s -signer "
+                                    "permissions_ca.pem -inkey permissions_ca_key.pem -md sha256",
+                                    b_dir)
+                            .c_str()),
+            0);
+  std::vector<std::string> old_args = actor_args(unique("oldks"), 0, 1);
+  old_args.insert(old_args.end(), {"--security", b_dir});
+  Child old(old_args, dir / "old.log");
+  EXPECT_EQ(old.wait(30s), 2);
+  EXPECT_NE(old.log().find("permissions_actor.p7s: names no rule for topic buckrl_assignment"),
+            std::string::npos)
+      << old.log();
   fs::copy_file(dir / "b" / "permissions_learner.p7s", dir / "a" / "permissions_learner.p7s",
                 fs::copy_options::overwrite_existing);
   std::vector<std::string> args = learner_args(unique("badks"), dir / "run", "1000");
@@ -711,7 +733,6 @@ TEST(Security, ABadKeystoreIsRefusedAtStartNamingTheFile) {
   EXPECT_NE(missing.log().find("actor_key.pem: missing or unreadable"), std::string::npos)
       << missing.log();
   // An expired certificate: the monitor's of keystore b, re-issued for 0 days.
-  const std::string b_dir = (dir / "b").string();
   ASSERT_EQ(std::system(fmt::format("cd '{0}' && openssl req -new -key monitor_key.pem -sha256 "
                                     "-subj '/O=buckrl/CN=monitor' -out m.csr 2>/dev/null && "
                                     "openssl x509 -req -in m.csr -CA identity_ca.pem -CAkey "

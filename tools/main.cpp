@@ -627,6 +627,9 @@ int main(int argc, char** argv) {
   se->add_option("--days", sec_days, "certificate validity")
       ->capture_default_str()
       ->check(CLI::Range(1, 36500));
+  bool sec_if_missing = false;
+  se->add_flag("--if-missing", sec_if_missing,
+               "keep a keystore already there (checked for every role) instead of refusing");
 
   std::string cfg_what, cfg_path;
   std::vector<std::string> cfg_sets;
@@ -677,7 +680,10 @@ int main(int argc, char** argv) {
     }
     if (*tr) return run_train(ta);
     if (*se) {
-      service::init_keystore(sec_dir, sec_days);
+      if (!service::init_keystore(sec_dir, sec_days, sec_if_missing)) {
+        fmt::print("keystore in {} kept: it checks for every role\n", sec_dir);
+        return 0;
+      }
       fmt::print("keystore in {}: identity and permissions CAs, roles {}; pass --security {}\n",
                  sec_dir, "learner, actor, monitor", sec_dir);
       return 0;

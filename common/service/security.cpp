@@ -74,6 +74,15 @@ std::string governance() {
 )";
 }
 
+// Every buckrl topic: every process creates them all (transport::Topics).
+std::vector<const char*> topic_names() {
+  using namespace transport;
+  return {TopicTraits<buckrl_msg_Weights>::name,    TopicTraits<buckrl_msg_TransitionBatch>::name,
+          TopicTraits<buckrl_msg_ActorStats>::name, TopicTraits<buckrl_msg_LearnerStats>::name,
+          TopicTraits<buckrl_msg_EvalResult>::name, TopicTraits<buckrl_msg_Join>::name,
+          TopicTraits<buckrl_msg_Assignment>::name};
+}
+
 std::string permissions(const std::string& role, const std::string& subject, int valid_days) {
   using namespace transport;
   const char* w = TopicTraits<buckrl_msg_Weights>::name;
@@ -118,10 +127,16 @@ std::string read_first_line(const fs::path& p) {
 
 }  // namespace
 
-void init_keystore(const std::string& dir_in, int valid_days) {
+bool init_keystore(const std::string& dir_in, int valid_days, bool if_missing) {
   if (valid_days < 1 || valid_days > 36500)
     throw config::ConfigError("security init: --days must be in [1, 36500]");
   const fs::path dir(dir_in);
+  if (if_missing && fs::exists(dir / "identity_ca.pem")) {
+    for (const auto& role : security_roles())
+      if (auto e = check_keystore(dir_in, role); !e.empty())
+        throw config::ConfigError("security init --if-missing: " + e);
+    return false;
+  }
   if (fs::exists(dir / "identity_ca.pem"))
     throw config::ConfigError(
         fmt::format("security init: {} already holds a keystore; choose another folder", dir_in));
@@ -170,6 +185,7 @@ void init_keystore(const std::string& dir_in, int valid_days) {
     std::ofstream(dir / ("permissions_" + role + ".xml")) << permissions(role, subject, valid_days);
     sign("permissions_" + role + ".xml", "permissions_" + role + ".p7s");
   }
+  return true;
 }
 
 std::string check_keystore(const std::string& dir, const std::string& role) {
@@ -197,6 +213,16 @@ std::string check_keystore(const std::string& dir, const std::string& role) {
   for (const std::string& doc : {f[4], f[5]})
     if (!ok(fmt::format("openssl smime -verify -in '{}' -CAfile '{}' -out /dev/null", doc, f[3])))
       return fmt::format("{}: not signed by the permissions CA {}", doc, f[3]);
+  // A keystore made before a topic existed would fail at its first endpoint with a bare
+  // NOT_ALLOWED_BY_SECURITY: name the file instead.
+  std::ifstream perms_in(f[5]);
+  const std::string perms(std::istreambuf_iterator<char>(perms_in), {});
+  for (const char* topic : topic_names())
+    if (perms.find(topic) == std::string::npos)
+      return fmt::format(
+          "{}: names no rule for topic {} (made by an older buckrl?): make a new keystore with "
+          "`buckrl security init`",
+          f[5], topic);
   return {};
 }
 

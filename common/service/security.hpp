@@ -23,9 +23,11 @@ inline const std::vector<std::string>& security_roles() {
   return roles;
 }
 
-/// Writes a new keystore into `dir` (created; refused if it already holds one), certificates
-/// valid for `valid_days`. Throws std::runtime_error naming the step that failed.
-void init_keystore(const std::string& dir, int valid_days);
+/// Writes a new keystore into `dir` (created; refused if it already holds one, unless
+/// `if_missing`: then an existing keystore is checked for every role and kept), certificates
+/// valid for `valid_days`. Returns whether it wrote one. Throws std::runtime_error naming the
+/// step that failed, config::ConfigError for a bad existing keystore.
+bool init_keystore(const std::string& dir, int valid_days, bool if_missing = false);
 
 /// Why role `role` cannot join with keystore `dir`, or empty: a missing or unreadable file, a
 /// certificate that is not the identity CA's or has expired, a governance or permissions
