@@ -348,6 +348,7 @@ class Learner {
     s.dropped = actors_.dropped();
     s.actors_alive = actors_.alive();
     s.actors_gone = actors_.gone();
+    s.actors_sending = actors_.sending();
     s.learner_epoch = epoch_;
     s.owed_updates = core_.limiter().owed();
     s.max_owed_updates = core_.limiter().max_owed();

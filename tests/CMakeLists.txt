@@ -25,3 +25,17 @@ add_executable(buckrl-bench-train bench/train_bench.cpp)
 target_link_libraries(buckrl-bench-train PRIVATE buckrl_train buckrl_eval fmt::fmt)
 target_compile_definitions(buckrl-bench-train PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>")
 add_dependencies(buckrl-bench-train buckrl buckrl-learner buckrl-actor)
+
+# docker-compose for real: a private Docker engine under build/docker, the image built from this
+# tree, a short compose training run. Alone (RUN_SERIAL): it loads both cores for minutes, and
+# the timing-sensitive service tests must not share them. 77 = skipped where Docker cannot run.
+add_test(NAME Docker.ComposeTrainingRunEndsWithABestCheckpointOnTheHost
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/docker/compose_test.sh ${CMAKE_SOURCE_DIR}
+    ${CMAKE_BINARY_DIR}/docker $<TARGET_FILE_DIR:buckrl>)
+set_tests_properties(Docker.ComposeTrainingRunEndsWithABestCheckpointOnTheHost PROPERTIES
+  LABELS docker RUN_SERIAL TRUE SKIP_RETURN_CODE 77 TIMEOUT 1500)
+
+# Many actors across network-namespace hosts: discovery, ingest, updates, egress (needs root).
+add_executable(buckrl-bench-scale bench/scale_bench.cpp)
+target_link_libraries(buckrl-bench-scale PRIVATE buckrl_transport CLI11::CLI11 fmt::fmt)
+add_dependencies(buckrl-bench-scale buckrl-learner buckrl-actor)

@@ -71,6 +71,12 @@ std::uint32_t ActorTable::alive() const {
   return n;
 }
 
+std::uint32_t ActorTable::sending() const {
+  std::uint32_t n = 0;
+  for (const auto& [id, a] : actors_) n += a.alive && a.batches > 0;
+  return n;
+}
+
 std::uint32_t ActorTable::gone() const {
   std::uint32_t n = 0;
   for (const auto& [id, a] : actors_) n += !a.alive && a.stats_writer != 0;

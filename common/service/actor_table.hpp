@@ -69,6 +69,8 @@ class ActorTable {
   std::vector<std::int32_t> on_writer_gone(std::uint64_t writer);
 
   std::uint32_t alive() const;
+  /// Alive actors whose batches have arrived (at least one taken).
+  std::uint32_t sending() const;
   /// Known actors whose liveliness was lost and who did not come back.
   std::uint32_t gone() const;
   std::uint64_t episodes() const;

@@ -69,6 +69,9 @@ TEST(ActorTable, JoinsLeavesAndReturns) {
   EXPECT_FALSE(ActorTable::announced(a, 78));  // another process under the same id
   EXPECT_TRUE(t.on_stats(b, 88, "h", 11, 4, -3.0, 0.1, 1002));
   EXPECT_EQ(t.alive(), 2u);
+  EXPECT_EQ(t.sending(), 0u);  // announced, no batch yet
+  EXPECT_TRUE(t.on_batch(b, 88, 0, 1).accepted);
+  EXPECT_EQ(t.sending(), 1u);
   EXPECT_EQ(t.episodes(), 10u);
   EXPECT_DOUBLE_EQ(t.mean_return(), -2.0);
   EXPECT_DOUBLE_EQ(t.mean_epsilon(), 0.25);
@@ -76,6 +79,7 @@ TEST(ActorTable, JoinsLeavesAndReturns) {
   EXPECT_TRUE(t.on_writer_gone(1002).empty());  // told once
   EXPECT_EQ(t.alive(), 1u);
   EXPECT_EQ(t.gone(), 1u);
+  EXPECT_EQ(t.sending(), 0u);  // its sender is gone
   EXPECT_TRUE(t.on_stats(b, 99, "h", 12, 0, 0.0, 0.1, 1003));  // restarted: joins again
   EXPECT_TRUE(ActorTable::announced(b, 99));
   EXPECT_EQ(t.gone(), 0u);

@@ -107,6 +107,7 @@ nlohmann::json to_json(const buckrl_msg_LearnerStats& m, bool) {
           {"dropped", m.dropped},
           {"actors_alive", m.actors_alive},
           {"actors_gone", m.actors_gone},
+          {"actors_sending", m.actors_sending},
           {"learner_epoch", m.learner_epoch},
           {"owed_updates", m.owed_updates},
           {"max_owed_updates", m.max_owed_updates},

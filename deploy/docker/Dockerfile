@@ -7,24 +7,17 @@ FROM debian:12 AS build
 # The package list lives in buckrl.sh alone; copied first so this layer is cached until it changes.
 COPY buckrl.sh /src/buckrl.sh
 RUN /src/buckrl.sh deps build tools && rm -rf /var/lib/apt/lists/*
-COPY CMakeLists.txt /src/
-COPY idl /src/idl
-COPY common /src/common
-COPY actor /src/actor
-COPY learner /src/learner
-COPY tools /src/tools
-COPY tests /src/tests
-COPY deploy/configs /src/deploy/configs
-COPY deploy/scenarios /src/deploy/scenarios
-COPY deploy/controllers /src/deploy/controllers
-RUN cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release >/dev/null \
- && cmake --build /build --parallel "$(nproc)" --target buckrl buckrl-learner buckrl-actor
+# One COPY (and .dockerignore) for the sources: with the vfs storage driver every layer is a full
+# copy of the file system.
+COPY . /src
 # The runtime packages are the ones owning the shared libraries the binaries load, plus the
 # programs buckrl runs: derived here, so there is no second list to keep in step.
-RUN mkdir -p /out/bin \
+RUN cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release >/dev/null \
+ && cmake --build /build --parallel "$(nproc)" --target buckrl buckrl-learner buckrl-actor \
+ && mkdir -p /out/bin \
  && cp /build/bin/buckrl /build/bin/buckrl-learner /build/bin/buckrl-actor /out/bin/ \
- && ldd /out/bin/* | awk '/=> \//{print $3}' | sort -u | xargs -r realpath \
-    | xargs -r dpkg -S 2>/dev/null | cut -d: -f1 | sort -u > /out/runtime-packages \
+ && rm -rf /build \
+ && /src/deploy/docker/runtime-packages.sh /out/bin/* > /out/runtime-packages \
  && /src/buckrl.sh packages tools >> /out/runtime-packages \
  && cat /out/runtime-packages
 
@@ -33,12 +26,11 @@ COPY --from=build /out/runtime-packages /tmp/runtime-packages
 RUN apt-get update -qq \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
     $(cat /tmp/runtime-packages) >/dev/null \
- && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages
-RUN useradd --uid 1000 --user-group --create-home buckrl && mkdir -p /runs && chown buckrl:buckrl /runs
+ && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages \
+ && useradd --uid 1000 --user-group --create-home buckrl \
+ && mkdir -p /runs && chown buckrl:buckrl /runs
 COPY --from=build /out/bin/ /opt/buckrl/bin/
-COPY deploy/configs /opt/buckrl/deploy/configs
-COPY deploy/scenarios /opt/buckrl/deploy/scenarios
-COPY deploy/controllers /opt/buckrl/deploy/controllers
+COPY --from=build /src/deploy /opt/buckrl/deploy
 ENV PATH=/opt/buckrl/bin:$PATH BUCKRL_DATA_DIR=/opt/buckrl/deploy
 USER buckrl
 WORKDIR /runs
