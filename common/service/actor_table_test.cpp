@@ -79,7 +79,7 @@ TEST(ActorTable, JoinsLeavesAndReturns) {
   EXPECT_TRUE(t.on_writer_gone(1002).empty());  // told once
   EXPECT_EQ(t.alive(), 1u);
   EXPECT_EQ(t.gone(), 1u);
-  EXPECT_EQ(t.sending(), 0u);  // its sender is gone
+  EXPECT_EQ(t.sending(), 0u);                                  // its sender is gone
   EXPECT_TRUE(t.on_stats(b, 99, "h", 12, 0, 0.0, 0.1, 1003));  // restarted: joins again
   EXPECT_TRUE(ActorTable::announced(b, 99));
   EXPECT_EQ(t.gone(), 0u);

@@ -220,6 +220,13 @@ WriterBase::WriterBase(Participant& p, TopicBase& t, const Qos& publisher_qos,
       writer_(check(dds_create_writer(pub_, t.handle(), writer_qos.get(), nullptr),
                     "dds_create_writer")) {}
 
+WriterBase::~WriterBase() {
+  // Children of the participant: deleting here only matters when the writer dies first (a
+  // deleted participant's children are gone already and this returns an error, ignored).
+  if (writer_ > 0) dds_delete(writer_);
+  if (pub_ > 0) dds_delete(pub_);
+}
+
 bool WriterBase::write_raw(const void* sample) {
   last_rc_ = dds_write(writer_, sample);
   if (last_rc_ == DDS_RETCODE_TIMEOUT) return false;

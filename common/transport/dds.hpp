@@ -144,6 +144,15 @@ struct ReaderStatus {
 class WriterBase {
  public:
   WriterBase(Participant& p, TopicBase& t, const Qos& publisher_qos, const Qos& writer_qos);
+  /// Deletes the writer (its instances are unregistered: readers see them gone) unless the
+  /// participant went first.
+  ~WriterBase();
+  WriterBase(WriterBase&& o) noexcept : pub_(o.pub_), writer_(o.writer_), last_rc_(o.last_rc_) {
+    o.pub_ = o.writer_ = 0;
+  }
+  WriterBase(const WriterBase&) = delete;
+  WriterBase& operator=(const WriterBase&) = delete;
+  WriterBase& operator=(WriterBase&&) = delete;
   /// Writes one sample; returns false (and keeps the rc) on DDS_RETCODE_TIMEOUT, throws on
   /// other errors.
   bool write_raw(const void* sample);

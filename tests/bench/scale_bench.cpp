@@ -52,11 +52,12 @@ class Hosts {
                          "link set br0 type bridge mcast_snooping 0 && ip -n {0} link set br0 up",
                          sw)) == 0;
     for (int i = 0; ok_ && i < n; ++i)
-      ok_ = sh(fmt::format("ip netns add {0} && ip -n {0} link set lo up && ip link add v{1}h netns "
-                           "{0} type veth peer name v{1}s{2} netns {3} && ip -n {3} link set "
-                           "v{1}s{2} master br0 up && ip -n {0} addr add 10.214.77.{4}/24 dev "
-                           "v{1}h && ip -n {0} link set v{1}h up",
-                           ns(i), i, tag_, sw, i + 1)) == 0;
+      ok_ =
+          sh(fmt::format("ip netns add {0} && ip -n {0} link set lo up && ip link add v{1}h netns "
+                         "{0} type veth peer name v{1}s{2} netns {3} && ip -n {3} link set "
+                         "v{1}s{2} master br0 up && ip -n {0} addr add 10.214.77.{4}/24 dev "
+                         "v{1}h && ip -n {0} link set v{1}h up",
+                         ns(i), i, tag_, sw, i + 1)) == 0;
   }
   ~Hosts() {
     for (int i = 0; i < n_; ++i) sh("ip netns del " + ns(i));
@@ -188,9 +189,20 @@ Row measure(const Options& o, const Hosts& h, bool multicast, int n, int domain)
   std::vector<pid_t> actors;
   for (int i = 0; i < n; ++i) {
     const int host = 1 + i % (o.hosts - 1);
-    std::vector<std::string> a{"/usr/sbin/ip", "netns", "exec", h.ns(host), o.bin + "/buckrl-actor",
-                               "--run-id", run, "--actor-index", std::to_string(i), "--num-actors",
-                               std::to_string(n), "--learner-timeout", "180", "-q"};
+    std::vector<std::string> a{"/usr/sbin/ip",
+                               "netns",
+                               "exec",
+                               h.ns(host),
+                               o.bin + "/buckrl-actor",
+                               "--run-id",
+                               run,
+                               "--actor-index",
+                               std::to_string(i),
+                               "--num-actors",
+                               std::to_string(n),
+                               "--learner-timeout",
+                               "180",
+                               "-q"};
     for (auto& x : net_args(host)) a.push_back(x);
     actors.push_back(spawn(a, dir / fmt::format("actor-{}.log", i)));
   }
@@ -217,11 +229,26 @@ Row measure(const Options& o, const Hosts& h, bool multicast, int n, int domain)
       if (m.valid) last = s;
     });
   };
-  std::vector<std::string> l{"/usr/sbin/ip", "netns", "exec", h.ns(0), o.bin + "/buckrl-learner",
-                             "--run-id", run, "--run-dir", (dir / "learner").string(),
-                             "--eval-every", "0", "--max-transitions", "1000000000",
-                             "--time-limit", "600", "--set", "train.min_replay=2000", "--set",
-                             "train.checkpoint_every_updates=100000000", "-q"};
+  std::vector<std::string> l{"/usr/sbin/ip",
+                             "netns",
+                             "exec",
+                             h.ns(0),
+                             o.bin + "/buckrl-learner",
+                             "--run-id",
+                             run,
+                             "--run-dir",
+                             (dir / "learner").string(),
+                             "--eval-every",
+                             "0",
+                             "--max-transitions",
+                             "1000000000",
+                             "--time-limit",
+                             "600",
+                             "--set",
+                             "train.min_replay=2000",
+                             "--set",
+                             "train.checkpoint_every_updates=100000000",
+                             "-q"};
   for (auto& x : net_args(0)) l.push_back(x);
   const auto t_learner = Clock::now();
   const pid_t learner = spawn(l, dir / "learner.log");
@@ -261,8 +288,9 @@ int main(int argc, char** argv) {
   app.add_option("--hosts", o.hosts, "hosts: the learner's and H-1 for the actors")
       ->capture_default_str()
       ->check(CLI::Range(2, 16));
-  app.add_option("--actors", o.actors, "actor counts to measure")->delimiter(',')->check(
-      CLI::Range(1, 256));
+  app.add_option("--actors", o.actors, "actor counts to measure")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 256));
   app.add_option("--window", o.window_s, "seconds of steady state measured per count")
       ->capture_default_str()
       ->check(CLI::Range(2.0, 600.0));
@@ -285,9 +313,10 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "buckrl-bench-scale: cannot enter the learner's namespace\n");
     return 1;
   }
-  fmt::print("{} hosts on one bridge: the learner on {}, actors round-robin on the other {}; "
-             "{} s windows\n",
-             o.hosts, hosts.address(0), o.hosts - 1, o.window_s);
+  fmt::print(
+      "{} hosts on one bridge: the learner on {}, actors round-robin on the other {}; "
+      "{} s windows\n",
+      o.hosts, hosts.address(0), o.hosts - 1, o.window_s);
   int domain = 60;
   for (const bool multicast : {true, false}) {
     if (o.mode != "both" && (o.mode == "multicast") != multicast) continue;
@@ -299,13 +328,13 @@ int main(int argc, char** argv) {
     for (int n : o.actors) {
       const Row r = measure(o, hosts, multicast, n, domain++);
       if (base_updates == 0) base_updates = r.updates;
-      fmt::print("{:>6} {:>11.2f}% {:>10.1f}s {:>12.0f}/s {:>12.0f} {:>7.2f}x {:>9.2f}MB/s {:>11.1f}kB "
-                 "{:>8} {:>8}{}\n",
-                 r.actors, r.idle_cpu_pct, r.discovery_s, r.ingest, r.updates,
-                 base_updates > 0 ? r.updates / base_updates : 0.0, r.egress_mb_s,
-                 r.egress_kb_per_version, r.dropped, r.rejected,
-                 r.discovery_s < 0 ? fmt::format("  (only {} of {} actors sent)", r.sending, n)
-                                   : "");
+      fmt::print(
+          "{:>6} {:>11.2f}% {:>10.1f}s {:>12.0f}/s {:>12.0f} {:>7.2f}x {:>9.2f}MB/s {:>11.1f}kB "
+          "{:>8} {:>8}{}\n",
+          r.actors, r.idle_cpu_pct, r.discovery_s, r.ingest, r.updates,
+          base_updates > 0 ? r.updates / base_updates : 0.0, r.egress_mb_s, r.egress_kb_per_version,
+          r.dropped, r.rejected,
+          r.discovery_s < 0 ? fmt::format("  (only {} of {} actors sent)", r.sending, n) : "");
       std::fflush(stdout);
     }
   }
