@@ -1,11 +1,15 @@
 #include "actor/actor.hpp"
 
 #include <fmt/format.h>
+#include <sched.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <thread>
@@ -28,6 +32,21 @@ namespace buckrl::actor {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 constexpr std::int32_t kMaxAskedIndex = 1024;  // the learner's ActorTable holds no more
+
+std::string set_priority(const std::string& priority) {
+  if (priority == "normal") return {};
+  if (priority == "low")
+    return ::setpriority(PRIO_PROCESS, 0, 10) == 0
+               ? std::string()
+               : fmt::format("nice 10: {}", std::strerror(errno));
+  if (priority == "idle") {
+    sched_param p{};
+    return ::sched_setscheduler(0, SCHED_IDLE, &p) == 0
+               ? std::string()
+               : fmt::format("SCHED_IDLE: {}", std::strerror(errno));
+  }
+  return fmt::format("unknown priority \"{}\" (idle, low or normal)", priority);
+}
 
 double apex_epsilon(double base, int index, int count) {
   if (count <= 1) return base;
@@ -330,6 +349,9 @@ int run_actor(const ActorOptions& given) {
   if (!o.ask_index && (o.actor_index < 0 || o.actor_index >= o.num_actors))
     throw config::ConfigError(fmt::format("--actor-index {} must be in [0, --num-actors {})",
                                           o.actor_index, o.num_actors));
+  // Before the participant, so Cyclone's threads inherit it.
+  if (auto why = set_priority(o.priority); !why.empty())
+    fmt::print(stderr, "buckrl-actor: keeps its priority: {}\n", why);
   transport::Participant pp(
       o.service.domain, o.service.net,
       o.ask_index ? std::string("buckrl-actor") : fmt::format("buckrl-actor-{}", o.actor_index));

@@ -27,8 +27,17 @@ struct ActorOptions {
   /// Exit (code 3) after this long without a learner: none matched yet, or none heard from
   /// since the last one (its stats come twice a second). 0 = wait for ever.
   double learner_timeout_s = 60.0;
+  /// CPU priority the actor takes (actor::Priority): on a host it shares with the learner the
+  /// learner is the bottleneck, and 64 actors at its priority left it half a core
+  /// (buckrl-bench-scale).
+  std::string priority = "idle";
   bool quiet = false;
 };
+
+/// Applies `priority` to the calling thread (and the threads it starts later): "idle"
+/// (SCHED_IDLE: runs only on CPU nothing else wants), "low" (nice 10) or "normal" (unchanged).
+/// Empty on success, else why not.
+std::string set_priority(const std::string& priority);
 
 /// Ape-X per-actor exploration: base^(1 + 7 i / (N - 1)), base^1 for a single actor.
 double apex_epsilon(double base, int index, int count);

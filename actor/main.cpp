@@ -42,6 +42,11 @@ int main(int argc, char** argv) {
                  "stop after this many env steps (0 = until stopped)");
   service::add_seconds(app, "--learner-timeout", o.learner_timeout_s,
                        "exit (code 3) after this many seconds without a learner (0 = never)");
+  app.add_option("--priority", o.priority,
+                 "CPU priority: idle (SCHED_IDLE: a learner sharing the host keeps its CPU), low "
+                 "(nice 10) or normal")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"idle", "low", "normal"}));
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
   if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
   if (eps >= 0) o.epsilon = eps;

@@ -293,9 +293,9 @@ class Learner {
     w_assign_.dispose(a);
   }
 
-  // Stats every stats_period_s and evaluations every eval_every_s. The actors run unthrottled
-  // until they hear a training rate: one is published 50 ms after the first update instead of
-  // at the next half second, or they overshoot by a fifth of a run.
+  // Stats every stats_period_s and evaluations every eval_every_s. The actors run at the fill
+  // rate (service::ActorThrottle) until they hear a training rate: one is published 50 ms
+  // after the first update instead of at the next half second.
   void periodic(Clock::time_point now) {
     const double dt = std::chrono::duration<double>(now - last_stats_).count();
     if (!rate_published_ && core_.dqn().updates() > 0 && !first_update_seen_) {

@@ -9,7 +9,8 @@ namespace {
 
 TEST(ActorThrottle, ShareFollowsTheLearnersDebtAndTheLargerActorCount) {
   ActorThrottle t(0.0625, 2);
-  EXPECT_EQ(t.allowed_steps_per_s(), 0.0);  // nothing heard: unthrottled
+  // Nothing heard: the fill rate, shared with the launched two.
+  EXPECT_DOUBLE_EQ(t.allowed_steps_per_s(), ActorThrottle::kFillStepsPerS / 2);
   t.on_learner(10000.0, 0.0, 5000.0, 2, 0);
   EXPECT_DOUBLE_EQ(t.allowed_steps_per_s(), 1.2 * 10000.0 / 0.0625 / 2);
   t.on_learner(10000.0, 5000.0, 5000.0, 2, 0);  // at the buffer's edge
@@ -21,8 +22,8 @@ TEST(ActorThrottle, ShareFollowsTheLearnersDebtAndTheLargerActorCount) {
   EXPECT_DOUBLE_EQ(t.allowed_steps_per_s(), 1.2 * 10000.0 / 0.0625 / 2);
   t.on_learner(10000.0, 0.0, 5000.0, 4, 0);  // more actors than launched with: share with all
   EXPECT_DOUBLE_EQ(t.allowed_steps_per_s(), 1.2 * 10000.0 / 0.0625 / 4);
-  t.on_learner(0.0, 0.0, 5000.0, 2, 0);  // not training yet
-  EXPECT_EQ(t.allowed_steps_per_s(), 0.0);
+  t.on_learner(0.0, 0.0, 5000.0, 4, 0);  // not training yet: the fill rate, over all four
+  EXPECT_DOUBLE_EQ(t.allowed_steps_per_s(), ActorThrottle::kFillStepsPerS / 4);
 }
 
 // One of two actors died: the survivor takes the whole share at once, and when the learner's

@@ -5,8 +5,9 @@
 // time from the learner's start until every actor's batches arrive, the learner's ingest and
 // update rates over a steady window (and the update rate against the 1-actor run of the same
 // pass), the bytes the learner's host sends per second and per weights publication, dropped and
-// rejected batches. Passes: multicast (one weights packet per publication reaches every host)
-// and unicast (--peers: one copy per matched reader).
+// rejected batches, and the CPU (cores) the learner and all actors used over the window. Passes:
+// multicast (one weights packet per publication reaches every host) and unicast (--peers: one copy
+// per matched reader).
 //
 //   buckrl-bench-scale [--hosts 3] [--actors 1,4,16,64] [--window 10] [--mode both]
 // Needs root (ip netns); run it on an otherwise idle machine.
@@ -158,6 +159,7 @@ struct Row {
   int actors = 0;
   double idle_cpu_pct = 0, discovery_s = -1, ingest = 0, updates = 0, egress_mb_s = 0;
   double egress_kb_per_version = 0;
+  double actors_cores = 0, learner_cores = 0;  ///< CPU used over the window
   unsigned long long dropped = 0, rejected = 0;
   unsigned sending = 0;
 };
@@ -261,11 +263,14 @@ Row measure(const Options& o, const Hosts& h, bool multicast, int n, int domain)
   while (Clock::now() < settle) poll(100ms);
   const buckrl_msg_LearnerStats a = last;
   const unsigned long long tx0 = tx_bytes(learner, h.iface(0));
+  const double actors_cpu0 = total_cpu_s(actors), learner_cpu0 = cpu_s(learner);
   const auto t0 = Clock::now();
   while (Clock::now() - t0 < std::chrono::duration<double>(o.window_s)) poll(100ms);
   const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
   const buckrl_msg_LearnerStats b = last;
   const double tx = static_cast<double>(tx_bytes(learner, h.iface(0)) - tx0);
+  r.actors_cores = (total_cpu_s(actors) - actors_cpu0) / dt;
+  r.learner_cores = (cpu_s(learner) - learner_cpu0) / dt;
   r.ingest = (b.inserted - a.inserted) / dt;
   r.updates = (b.updates - a.updates) / dt;
   r.egress_mb_s = tx / dt / 1e6;
@@ -321,19 +326,19 @@ int main(int argc, char** argv) {
   for (const bool multicast : {true, false}) {
     if (o.mode != "both" && (o.mode == "multicast") != multicast) continue;
     fmt::print("\n{}:\n", multicast ? "multicast (--multicast)" : "unicast (--peers)");
-    fmt::print("{:>6} {:>12} {:>11} {:>14} {:>12} {:>8} {:>12} {:>14} {:>8} {:>8}\n", "actors",
-               "idle CPU/act", "discovery", "ingest", "updates/s", "vs 1", "egress", "per weights",
-               "dropped", "rejected");
+    fmt::print("{:>6} {:>12} {:>10} {:>12} {:>10} {:>6} {:>10} {:>12} {:>8} {:>8} {:>7} {:>8}\n",
+               "actors", "idle CPU/act", "discovery", "ingest/s", "updates/s", "vs 1", "egress",
+               "per weights", "dropped", "rejected", "learner", "actors");
     double base_updates = 0;
     for (int n : o.actors) {
       const Row r = measure(o, hosts, multicast, n, domain++);
       if (base_updates == 0) base_updates = r.updates;
       fmt::print(
-          "{:>6} {:>11.2f}% {:>10.1f}s {:>12.0f}/s {:>12.0f} {:>7.2f}x {:>9.2f}MB/s {:>11.1f}kB "
-          "{:>8} {:>8}{}\n",
+          "{:>6} {:>11.2f}% {:>9.1f}s {:>12.0f} {:>10.0f} {:>5.2f}x {:>6.2f}MB/s {:>10.1f}kB {:>8} "
+          "{:>8} {:>7.2f} {:>8.2f}{}\n",
           r.actors, r.idle_cpu_pct, r.discovery_s, r.ingest, r.updates,
           base_updates > 0 ? r.updates / base_updates : 0.0, r.egress_mb_s, r.egress_kb_per_version,
-          r.dropped, r.rejected,
+          r.dropped, r.rejected, r.learner_cores, r.actors_cores,
           r.discovery_s < 0 ? fmt::format("  (only {} of {} actors sent)", r.sending, n) : "");
       std::fflush(stdout);
     }
