@@ -169,6 +169,7 @@ struct Options {
   std::vector<int> actors{1, 4, 16, 64};
   double window_s = 10.0;
   std::string mode = "both";
+  int publish_every = 0;  ///< the learner's --publish-every (0 = its default)
   std::string bin;
   fs::path logs = "runs/bench-scale";
 };
@@ -252,6 +253,7 @@ Row measure(const Options& o, const Hosts& h, bool multicast, int n, int domain)
                              "train.checkpoint_every_updates=100000000",
                              "-q"};
   for (auto& x : net_args(0)) l.push_back(x);
+  if (o.publish_every > 0) l.insert(l.end(), {"--publish-every", std::to_string(o.publish_every)});
   const auto t_learner = Clock::now();
   const pid_t learner = spawn(l, dir / "learner.log");
   while (last.actors_sending < static_cast<unsigned>(n) && Clock::now() - t_learner < 180s)
@@ -302,6 +304,9 @@ int main(int argc, char** argv) {
   app.add_option("--mode", o.mode, "multicast, unicast or both")
       ->capture_default_str()
       ->check(CLI::IsMember({"multicast", "unicast", "both"}));
+  app.add_option("--publish-every", o.publish_every,
+                 "the learner publishes weights every K updates (default: its own)")
+      ->check(CLI::Range(1, 1000000));
   app.add_option("--logs", o.logs, "where the processes' logs go")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (::geteuid() != 0) {
