@@ -3,11 +3,11 @@
 // real buckrl-learner and buckrl-actor processes. For each actor count it prints: the CPU an
 // idle actor costs (actors up, no learner yet: discovery and heartbeats only), the discovery
 // time from the learner's start until every actor's batches arrive, the learner's ingest and
-// update rates over a steady window (and the update rate against the 1-actor run of the same
-// pass), the bytes the learner's host sends per second and per weights publication, dropped and
-// rejected batches, and the CPU (cores) the learner and all actors used over the window. Passes:
-// multicast (one weights packet per publication reaches every host) and unicast (--peers: one copy
-// per matched reader).
+// update rates over a steady window once the replay is full (and the update rate against the
+// 1-actor run of the same pass), the bytes the learner's host sends per second and per weights
+// publication, dropped and rejected batches, and the CPU (cores) the learner and all actors used
+// over the window. Passes: multicast (one weights packet per publication reaches every host) and
+// unicast (--peers: one copy per matched reader).
 //
 //   buckrl-bench-scale [--hosts 3] [--actors 1,4,16,64] [--window 10] [--mode both]
 // Needs root (ip netns); run it on an otherwise idle machine.
@@ -170,6 +170,9 @@ struct Options {
   double window_s = 10.0;
   std::string mode = "both";
   int publish_every = 0;  ///< the learner's --publish-every (0 = its default)
+  /// The window starts once the learner holds this many transitions: sum-tree sampling slows as
+  /// the replay fills (cache misses), so every count is measured with the replay full.
+  std::uint64_t fill = 1'000'000;
   std::string bin;
   fs::path logs = "runs/bench-scale";
 };
@@ -260,7 +263,8 @@ Row measure(const Options& o, const Hosts& h, bool multicast, int n, int domain)
     poll(100ms);
   if (last.actors_sending >= static_cast<unsigned>(n))
     r.discovery_s = std::chrono::duration<double>(Clock::now() - t_learner).count();
-  // Let the rate settle, then the window.
+  // Let the rate settle with the replay full, then the window.
+  while (last.replay_size < o.fill && Clock::now() - t_learner < 300s) poll(100ms);
   const auto settle = Clock::now() + 3s;
   while (Clock::now() < settle) poll(100ms);
   const buckrl_msg_LearnerStats a = last;
@@ -307,6 +311,9 @@ int main(int argc, char** argv) {
   app.add_option("--publish-every", o.publish_every,
                  "the learner publishes weights every K updates (default: its own)")
       ->check(CLI::Range(1, 1000000));
+  app.add_option("--fill", o.fill,
+                 "the window starts once the replay holds this many transitions (its capacity)")
+      ->capture_default_str();
   app.add_option("--logs", o.logs, "where the processes' logs go")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (::geteuid() != 0) {
