@@ -27,7 +27,7 @@ struct ActorOptions {
   /// Exit (code 3) after this long without a learner: none matched yet, or none heard from
   /// since the last one (its stats come twice a second). 0 = wait for ever.
   double learner_timeout_s = 60.0;
-  /// CPU priority the actor takes (actor::Priority): on a host it shares with the learner the
+  /// CPU priority the actor takes (set_priority): on a host it shares with the learner the
   /// learner is the bottleneck, and 64 actors at its priority left it half a core
   /// (buckrl-bench-scale).
   std::string priority = "idle";

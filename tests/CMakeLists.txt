@@ -37,5 +37,5 @@ set_tests_properties(Docker.ComposeTrainingRunEndsWithABestCheckpointOnTheHost P
 
 # Many actors across network-namespace hosts: discovery, ingest, updates, egress (needs root).
 add_executable(buckrl-bench-scale bench/scale_bench.cpp)
-target_link_libraries(buckrl-bench-scale PRIVATE buckrl_transport CLI11::CLI11 fmt::fmt)
+target_link_libraries(buckrl-bench-scale PRIVATE buckrl_service CLI11::CLI11 fmt::fmt)
 add_dependencies(buckrl-bench-scale buckrl-learner buckrl-actor)

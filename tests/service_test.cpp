@@ -1,10 +1,8 @@
 // End-to-end tests of the distributed service: real buckrl-learner and buckrl-actor processes
 // talking Cyclone DDS on loopback, observed from this process through the same DDS topics.
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,11 +23,10 @@
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
 #include "rl/policy.hpp"
+#include "service/process.hpp"
 #include "train/policy_io.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
-
-extern char** environ;
 
 namespace {
 
@@ -50,15 +47,7 @@ fs::path temp(const std::string& name) {
 class Child {
  public:
   Child(const std::vector<std::string>& args, const fs::path& log) : log_(log) {
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    EXPECT_EQ(posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ), 0) << args[0];
-    posix_spawn_file_actions_destroy(&fa);
+    EXPECT_NO_THROW(pid_ = service::spawn_logged(args, log.string(), false)) << args[0];
   }
   ~Child() {
     if (pid_ > 0 && !done_) {

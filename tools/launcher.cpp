@@ -1,14 +1,11 @@
 #include "tools/launcher.hpp"
 
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <cstring>
 #include <filesystem>
 #include <map>
 #include <thread>
@@ -19,8 +16,6 @@
 #include "service/security.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
-
-extern char** environ;
 
 namespace buckrl::tools {
 
@@ -34,23 +29,6 @@ std::string executable_dir() {
 }
 
 namespace {
-
-pid_t spawn(const std::vector<std::string>& args, const std::string& log, bool append) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(),
-                                   O_WRONLY | O_CREAT | (append ? O_APPEND : O_TRUNC), 0644);
-  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0)
-    throw std::runtime_error(fmt::format("cannot start {}: {}", args[0], std::strerror(rc)));
-  return pid;
-}
 
 std::string exit_text(int status) {
   if (WIFEXITED(status)) return fmt::format("exit code {}", WEXITSTATUS(status));
@@ -92,7 +70,7 @@ class Launch {
     if (o_.time_limit_s > 0)
       largs.insert(largs.end(), {"--time-limit", fmt::format("{}", o_.time_limit_s)});
     if (!o_.resume.empty()) largs.insert(largs.end(), {"--resume", o_.resume});
-    learner_ = spawn(largs, (fs::path(o_.run_dir) / "learner.log").string(), false);
+    learner_ = service::spawn_logged(largs, (fs::path(o_.run_dir) / "learner.log").string(), false);
     std::string pids;
     for (int i = 0; i < o_.num_actors; ++i) {
       actors_[i].pid = start_actor(i, false);
@@ -120,7 +98,8 @@ class Launch {
     std::vector<std::string> args{bin_ + "/buckrl-actor", "--actor-index", std::to_string(i),
                                   "--num-actors", std::to_string(o_.num_actors)};
     for (auto& a : service_args(o_.service)) args.push_back(a);
-    return spawn(args, (fs::path(o_.run_dir) / fmt::format("actor-{}.log", i)).string(), append);
+    return service::spawn_logged(
+        args, (fs::path(o_.run_dir) / fmt::format("actor-{}.log", i)).string(), append);
   }
 
   // Until the learner exits: forward Ctrl-C, restart dead actors, show progress.

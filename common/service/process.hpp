@@ -2,6 +2,8 @@
 /// What the actor and learner processes share: options common to both, signal handling, and
 /// the host name and pid they report.
 
+#include <sys/types.h>
+
 #include <atomic>
 #include <cstdint>
 #include <string>
@@ -30,5 +32,10 @@ inline constexpr const char* kParentPidEnv = "BUCKRL_PARENT_PID";
 /// the learner's final checkpoint) when that parent dies, even by kill -9. Call after
 /// install_signal_handlers.
 void die_with_parent();
+
+/// Starts `args` (args[0] a path, not searched) with stdout and stderr going to the file
+/// `log` (appended to, or truncated); returns its pid. Throws std::runtime_error naming the
+/// program when it cannot be started.
+pid_t spawn_logged(const std::vector<std::string>& args, const std::string& log, bool append);
 
 }  // namespace buckrl::service

@@ -96,7 +96,7 @@ std::string permissions(const std::string& role, const std::string& subject, int
   if (role == "learner") pub = {w, ls, ev, asg}, sub = {b, as, jn};
   // Every process creates every buckrl topic (transport::Topics), which needs a rule on each.
   if (role == "actor") pub = {b, as, jn}, sub = {w, ls, ev, asg};
-  if (role == "monitor") sub = {w, b, as, ls, ev, jn, asg};
+  if (role == "monitor") sub = topic_names();
   const std::time_t now = std::time(nullptr);
   std::tm utc{};
   gmtime_r(&now, &utc);

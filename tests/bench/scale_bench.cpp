@@ -15,7 +15,6 @@
 #include <fmt/format.h>
 #include <sched.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -31,9 +30,8 @@
 #include <vector>
 
 #include "buckrl.h"
+#include "service/process.hpp"
 #include "transport/topics.hpp"
-
-extern char** environ;
 
 namespace {
 
@@ -89,17 +87,12 @@ class Hosts {
 };
 
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
+  try {
+    return service::spawn_logged(args, log.string(), false);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "buckrl-bench-scale: {}\n", e.what());
+    return -1;
+  }
 }
 
 void stop_all(const std::vector<pid_t>& pids) {
