@@ -207,6 +207,7 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"peers_empty_entries", "train --peers garbage,,,", "--peers"},
         Bad{"peers_bad_address", "train --peers 999.999.999.999", "is not an IPv4 address"},
         Bad{"peers_empty", "train --peers ''", "an empty peer"},
+        Bad{"train_actor_priority", "train --actor-priority high", "--actor-priority"},
         Bad{"peers_unresolvable", "buckrl-actor --peers no-such-host.invalid", "does not resolve"},
         Bad{"monitor_negative_duration", "monitor stats --run-id x --duration -5", "--duration"},
         Bad{"policy_not_a_file", "eval --policy /dev/zero", "not a regular file"},

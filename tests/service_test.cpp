@@ -98,9 +98,11 @@ std::vector<std::string> learner_args(const std::string& run, const fs::path& di
           "train.validate_every_updates=2000"};
 }
 
+// Actors at normal priority: under `ctest -j` the test beside this one can load both cores,
+// and SCHED_IDLE actors (the default) would then get no CPU at all for as long as it runs.
 std::vector<std::string> actor_args(const std::string& run, int i, int n) {
-  return {BUCKRL_ACTOR,   "--run-id",        run, "--actor-index", std::to_string(i),
-          "--num-actors", std::to_string(n), "-q"};
+  return {BUCKRL_ACTOR,   "--run-id",        run,          "--actor-index", std::to_string(i),
+          "--num-actors", std::to_string(n), "--priority", "normal",        "-q"};
 }
 
 /// Watches a run's statistics from this test process.
@@ -453,19 +455,14 @@ TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
 
 /// `buckrl train` with `actors` actors on run `run`, its folder under `dir`, training for good.
 std::vector<std::string> train_args(const std::string& run, const fs::path& dir, int actors) {
-  return {BUCKRL_BIN,
-          "train",
-          "--actors",
-          std::to_string(actors),
-          "--run-id",
-          run,
-          "--run-dir",
-          (dir / "run").string(),
-          "--no-eval",
-          "--set",
-          "train.total_env_steps=100000000",
-          "--set",
-          "train.min_replay=2000"};
+  return {BUCKRL_BIN,  "train",
+          "--actors",  std::to_string(actors),
+          "--run-id",  run,
+          "--run-dir", (dir / "run").string(),
+          "--no-eval", "--actor-priority",
+          "normal",  // as in actor_args
+          "--set",     "train.total_env_steps=100000000",
+          "--set",     "train.min_replay=2000"};
 }
 
 /// The pid of the launcher's latest actor restart in its log, 0 if none.
@@ -798,7 +795,9 @@ TEST(Service, AnActorOfAnotherMdpIsRefusedBothWays) {
   const std::string run = unique("mdp");
   const fs::path dir = temp("mdp");
   Child learner(learner_args(run, dir, "100000000"), dir / "learner.log");
-  Child actor({BUCKRL_ACTOR, "--run-id", run, "--set", "actions.kp_per_v=0.05"}, dir / "a.log");
+  Child actor(
+      {BUCKRL_ACTOR, "--run-id", run, "--priority", "normal", "--set", "actions.kp_per_v=0.05"},
+      dir / "a.log");
   Observer obs(run);
   ASSERT_TRUE(obs.until([](const auto& s) { return s.rejected > 0; }, 60s)) << learner.log();
   EXPECT_EQ(obs.last.inserted, 0u);

@@ -95,8 +95,9 @@ class Launch {
   };
 
   pid_t start_actor(int i, bool append) {
-    std::vector<std::string> args{bin_ + "/buckrl-actor", "--actor-index", std::to_string(i),
-                                  "--num-actors", std::to_string(o_.num_actors)};
+    std::vector<std::string> args{
+        bin_ + "/buckrl-actor",        "--actor-index", std::to_string(i), "--num-actors",
+        std::to_string(o_.num_actors), "--priority",    o_.actor_priority};
     for (auto& a : service_args(o_.service)) args.push_back(a);
     return service::spawn_logged(
         args, (fs::path(o_.run_dir) / fmt::format("actor-{}.log", i)).string(), append);
@@ -216,6 +217,9 @@ int launch_training(const LaunchOptions& o) {
     throw config::ConfigError("--run-id: " + e);
   if (o.num_actors < 1 || o.num_actors > 64)
     throw config::ConfigError("--actors must be in [1, 64]");
+  if (o.actor_priority != "idle" && o.actor_priority != "low" && o.actor_priority != "normal")
+    throw config::ConfigError("--actor-priority must be idle, low or normal, not \"" +
+                              o.actor_priority + "\"");
   for (const auto& role : service::security_roles()) {
     transport::NetworkConfig net = o.service.net;
     net.security_role = role;

@@ -18,6 +18,9 @@ struct LaunchOptions {
   bool quiet = false;
   double time_limit_s = 0.0;  ///< 0 = train.time_limit_s / total_env_steps decide.
   std::string resume;         ///< Checkpoint the learner resumes from (empty = a fresh run).
+  /// The actors' CPU priority (buckrl-actor --priority): idle leaves them only the CPU nobody
+  /// else wants, so on a host busy with other work they stall; low or normal share it.
+  std::string actor_priority = "idle";
 };
 
 int launch_training(const LaunchOptions& o);

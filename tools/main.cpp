@@ -159,6 +159,7 @@ struct TrainArgs {
   std::string resume;
   bool no_eval = false;
   bool quiet = false;
+  std::string actor_priority = "idle";
 };
 
 int run_train(const TrainArgs& a) {
@@ -183,6 +184,7 @@ int run_train(const TrainArgs& a) {
     lo.evaluate = !a.no_eval;
     lo.quiet = a.quiet;
     lo.resume = a.resume;
+    lo.actor_priority = a.actor_priority;
     service::install_signal_handlers();
     return tools::launch_training(lo);
   }
@@ -657,6 +659,11 @@ int main(int argc, char** argv) {
       "override a config key, e.g. --set dqn.lr=1e-4 --set train.total_env_steps=100000");
   tr->add_option("--resume", ta.resume, "resume from a checkpoint");
   tr->add_flag("--no-eval", ta.no_eval, "skip the final evaluation against the PI");
+  tr->add_option("--actor-priority", ta.actor_priority,
+                 "the actors' CPU priority: idle (only CPU nobody else wants: on a busy host "
+                 "they stall), low (nice 10) or normal")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"idle", "low", "normal"}));
   tr->add_flag("-q,--quiet", ta.quiet, "no progress lines");
 
   try {
