@@ -108,6 +108,7 @@ class Learner {
   void publish_weights() {
     wview_.view(core_.dqn(), run_id_, mdp_, epoch_, ++version_, wmsg_);
     w_weights_.write(wmsg_);
+    last_publish_ = Clock::now();
   }
 
   std::uint64_t resume() {
@@ -222,7 +223,10 @@ class Learner {
   // Only what the inserts paid for, at most max_updates_per_round between two ingests.
   void train_round() {
     const rl::Status st = core_.train(o_.max_updates_per_round, [&](std::uint64_t updates) {
-      if (updates % static_cast<std::uint64_t>(o_.publish_every_updates) == 0) publish_weights();
+      if (updates % static_cast<std::uint64_t>(o_.publish_every_updates) == 0 &&
+          std::chrono::duration<double>(Clock::now() - last_publish_).count() >=
+              o_.publish_interval_s)
+        publish_weights();
       folder_.after_update(core_, env_steps());
     });
     if (!st.ok) throw std::runtime_error("buckrl-learner: " + st.message);
@@ -471,7 +475,7 @@ class Learner {
   std::vector<char> json_buf_;
   bool beaten_ = false, first_update_seen_ = false, rate_published_ = false, completed_ = false;
   std::uint64_t upd_at_stats_, ins_at_stats_ = 0;
-  Clock::time_point last_stats_, last_eval_;
+  Clock::time_point last_stats_, last_eval_, last_publish_;
 };
 
 }  // namespace

@@ -17,7 +17,11 @@ struct LearnerOptions {
   std::uint64_t max_inserted =
       0;                       ///< Stop after this many transitions (0 = train.total_env_steps).
   double time_limit_s = -1.0;  ///< Wall-clock stop (< 0 = train.time_limit_s; 0 = none).
-  int publish_every_updates = 50;  ///< Online weights every K updates.
+  int publish_every_updates = 50;  ///< Online weights every K updates,
+  /// and at most once per this many seconds: every actor's DDS threads take each publication,
+  /// so with many actors a publication rate bound by time, not by the update rate, keeps what
+  /// they cost the host's cores (and, over unicast, the learner's egress) bounded.
+  double publish_interval_s = 0.02;
   int max_updates_per_round = 32;  ///< Updates between two ingest rounds (keeps ingest responsive).
   /// Rate-limiter error buffer (updates): the debt of updates owed to inserts is capped here;
   /// inserts beyond it are kept but not paid for, and the actors are told to slow down.

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
                  "publish online weights every K updates")
       ->capture_default_str()
       ->check(CLI::Range(1, 1'000'000));
+  service::add_seconds(app, "--publish-interval", o.publish_interval_s,
+                       "publish weights at most once per this many seconds (0 = every K updates)");
   service::add_seconds(app, "--eval-every", o.eval_every_s,
                        "seconds between evaluations on paper-900w (0 = off)");
   app.add_option("--expect-actors", o.expected_actors,

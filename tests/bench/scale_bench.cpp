@@ -162,7 +162,8 @@ struct Options {
   std::vector<int> actors{1, 4, 16, 64};
   double window_s = 10.0;
   std::string mode = "both";
-  int publish_every = 0;  ///< the learner's --publish-every (0 = its default)
+  int publish_every = 0;           ///< the learner's --publish-every (0 = its default)
+  double publish_interval_s = -1;  ///< the learner's --publish-interval (< 0 = its default)
   /// The window starts once the learner holds this many transitions: sum-tree sampling slows as
   /// the replay fills (cache misses), so every count is measured with the replay full.
   std::uint64_t fill = 1'000'000;
@@ -250,6 +251,8 @@ Row measure(const Options& o, const Hosts& h, bool multicast, int n, int domain)
                              "-q"};
   for (auto& x : net_args(0)) l.push_back(x);
   if (o.publish_every > 0) l.insert(l.end(), {"--publish-every", std::to_string(o.publish_every)});
+  if (o.publish_interval_s >= 0)
+    l.insert(l.end(), {"--publish-interval", fmt::format("{}", o.publish_interval_s)});
   const auto t_learner = Clock::now();
   const pid_t learner = spawn(l, dir / "learner.log");
   while (last.actors_sending < static_cast<unsigned>(n) && Clock::now() - t_learner < 180s)
@@ -301,6 +304,9 @@ int main(int argc, char** argv) {
   app.add_option("--mode", o.mode, "multicast, unicast or both")
       ->capture_default_str()
       ->check(CLI::IsMember({"multicast", "unicast", "both"}));
+  app.add_option("--publish-interval", o.publish_interval_s,
+                 "the learner publishes weights at most once per this many seconds (default: its "
+                 "own)");
   app.add_option("--publish-every", o.publish_every,
                  "the learner publishes weights every K updates (default: its own)")
       ->check(CLI::Range(1, 1000000));
