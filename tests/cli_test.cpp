@@ -120,6 +120,18 @@ TEST(Cli, TrainLocalThenEvalPolicyBesideThePi) {
   EXPECT_EQ(j["results"][1]["controller"], "pi");
   EXPECT_EQ(j["results"][2]["controller"], "pi-tuned");
   EXPECT_TRUE(j["results"][0]["versus"].contains("pi-tuned"));
+  // Exported as C, both variants are scored by eval like any controller.
+  const Result x = run("export --no-verify --policy " + (dir / "policy.ckpt").string() + " --out " +
+                       (dir / "c").string());
+  ASSERT_EQ(x.code, 0) << x.err;
+  EXPECT_TRUE(fs::exists(dir / "c" / "EXPORT.md"));
+  const Result ce = run("eval -c c:" + (dir / "c").string() + " -c c:" + (dir / "c").string() +
+                        ":q15 -s paper-500w --model averaged --integrator rk4 --json");
+  ASSERT_TRUE(ce.code == 0 || ce.code == 3) << ce.err;
+  const auto cj = nlohmann::json::parse(ce.out);
+  ASSERT_EQ(cj["results"].size(), 2u);
+  EXPECT_EQ(cj["results"][0]["controller"], "c:f32");
+  EXPECT_EQ(cj["results"][1]["controller"], "c:q15");
   // The resolved config is a valid config: training from it is accepted.
   const Result again =
       run("train --local -q --no-eval --config " + (dir / "config.toml").string() + " --run-dir " +
@@ -211,6 +223,10 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"peers_unresolvable", "buckrl-actor --peers no-such-host.invalid", "does not resolve"},
         Bad{"monitor_negative_duration", "monitor stats --run-id x --duration -5", "--duration"},
         Bad{"policy_not_a_file", "eval --policy /dev/zero", "not a regular file"},
+        Bad{"export_missing_policy", "export --policy /nonexistent.ckpt --out /tmp/x",
+            "/nonexistent.ckpt"},
+        Bad{"eval_c_missing_dir", "eval -c c:/nonexistent-export", "buckrl_controller_f32.c"},
+        Bad{"eval_c_bad_variant", "eval -c c:/tmp:f64", "variant must be f32 or q15, not \"f64\""},
         Bad{"scenario_too_long",
             "eval --scenario " +
                 write("long.toml", "t_end_s = 1e9\n[[load]]\nt_s = 0.0\np_w = 1.0\n"),

@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 
+#include "codegen/c_controller.hpp"
 #include "config/overrides.hpp"
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
@@ -28,6 +29,7 @@
 #include "service/cli.hpp"
 #include "service/security.hpp"
 #include "sim/plant_sampler.hpp"
+#include "tools/export_command.hpp"
 #include "tools/launcher.hpp"
 #include "tools/monitor.hpp"
 #include "train/policy_io.hpp"
@@ -58,6 +60,7 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
                                                      const eval::Scenario& s) {
   if (eval::is_baseline(spec)) return eval::make_baseline(spec, s);
   if (spec.starts_with("dqn:")) return train::load_policy(spec.substr(4));
+  if (auto c = codegen::make_c_controller(spec)) return c;
   if (spec.starts_with("hold:")) {
     // hold:A:CHECKPOINT, the checkpoint's MDP with action A held: its carrier law alone.
     const std::string rest = spec.substr(5);
@@ -86,7 +89,7 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
   }
   throw config::ConfigError(
       fmt::format("--controller {}: unknown controller (expected pi, pi-tuned, pi:FILE, smc, "
-                  "duty:D, dqn:CHECKPOINT or hold:A:CHECKPOINT)",
+                  "duty:D, dqn:CHECKPOINT, hold:A:CHECKPOINT or c:DIR[:q15])",
                   spec));
 }
 
@@ -643,6 +646,14 @@ int main(int argc, char** argv) {
   cf->add_option("--config", cfg_path, "show: the config (default: deploy/configs/default.toml)");
   cf->add_option("--set", cfg_sets, "show: override a key, e.g. --set dqn.lr=1e-4");
 
+  tools::ExportArgs xa;
+  CLI::App* xp = app.add_subcommand(
+      "export", "a trained policy as C99 for a microcontroller (float32 and Q15), checked in C");
+  xp->add_option("--policy", xa.policy, "checkpoint to export")->required();
+  xp->add_option("-o,--out", xa.out, "output folder")->required();
+  xp->add_flag("!--no-verify", xa.verify,
+               "skip compiling both variants and checking them on the paper scenarios");
+
   TrainArgs ta;
   CLI::App* tr = app.add_subcommand("train", "train a DQN controller and score it against the PI");
   tr->add_flag("--local", ta.local,
@@ -686,6 +697,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*tr) return run_train(ta);
+    if (*xp) return tools::run_export(xa);
     if (*se) {
       if (!service::init_keystore(sec_dir, sec_days, sec_if_missing)) {
         fmt::print("keystore in {} kept: it checks for every role\n", sec_dir);

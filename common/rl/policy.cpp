@@ -23,6 +23,8 @@ DqnPolicy::DqnPolicy(const ObservationConfig& obs, const ActionConfig& actions,
 void DqnPolicy::reset() {
   calls_ = 0;
   duty_ = 0.0;
+  action_ = -1;
+  steps_ = 0;
 }
 
 void DqnPolicy::hold_action(int a) {
@@ -49,6 +51,8 @@ double DqnPolicy::update(const control::Measurement& m) {
       a = static_cast<int>(best);
     }
     duty_ = modulator_.finish(actions_.duty(a, modulator_.level(m, agent_dt_s_)), m);
+    action_ = a;
+    ++steps_;
   }
   ++calls_;
   return duty_;

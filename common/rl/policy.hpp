@@ -3,6 +3,7 @@
 /// so `buckrl eval` scores both identically. Greedy: exploration belongs to training
 /// (rl::ExperienceCollector).
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -26,6 +27,12 @@ class DqnPolicy final : public control::Controller {
   /// Ablation: always take action `a` (its carrier law alone, no decisions); -1 = greedy.
   /// Throws std::out_of_range for an action outside [0, size).
   void hold_action(int a);
+  /// The action of the last agent step (-1 before the first) and the observation it was chosen
+  /// on (obs_dim x 1): what an exported controller is checked against, step by step.
+  int last_action() const { return action_; }
+  const Matrix& last_observation() const { return obs_; }
+  /// Agent steps taken since reset (one per periods_per_step calls of update).
+  std::uint64_t agent_steps() const { return steps_; }
 
  private:
   ObservationBuilder builder_;
@@ -39,6 +46,8 @@ class DqnPolicy final : public control::Controller {
   int calls_ = 0;
   double duty_ = 0.0;
   int held_ = -1;
+  int action_ = -1;
+  std::uint64_t steps_ = 0;
 };
 
 }  // namespace buckrl::rl

@@ -1,0 +1,51 @@
+#pragma once
+/// An exported C controller (codegen::export_controller) run as a control::Controller: its
+/// source compiled by the system C compiler into a shared object and loaded with dlopen, so
+/// `buckrl eval -c c:DIR` scores exactly the code a microcontroller would run.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "control/controller.hpp"
+
+namespace buckrl::codegen {
+
+/// The C compiler's command line for the generated sources: C99, every warning an error.
+inline constexpr const char* kCFlags = "-std=c99 -Wall -Wextra -Werror -pedantic";
+
+/// Compiles `source` into a shared object `so_path` with `cc` (or $CC) and kCFlags. Returns
+/// the compiler's output on failure, empty on success. Blocks for the compile (about 0.1 s).
+std::string compile_shared(const std::string& source, const std::string& so_path);
+
+/// Contract: `update` once per switching period after `reset`, as every Controller; not
+/// thread-safe; no allocation after construction. Throws std::runtime_error naming the file
+/// when the source is missing, does not compile, or lacks the exported functions.
+class CController final : public control::Controller {
+ public:
+  /// `dir` as export wrote it, `variant` "f32" or "q15".
+  CController(const std::string& dir, const std::string& variant);
+  ~CController() override;
+  CController(const CController&) = delete;
+  CController& operator=(const CController&) = delete;
+  void reset() override;
+  double update(const control::Measurement& m) override;
+  std::string name() const override { return "c:" + variant_; }
+  /// The action of the last agent step (buckrl_action), -1 before the first.
+  int last_action() const;
+
+ private:
+  std::string variant_, tmp_dir_;
+  void* lib_ = nullptr;
+  void (*init_)(void*) = nullptr;
+  float (*step_)(void*, float, float, float) = nullptr;
+  std::int32_t (*action_)(const void*) = nullptr;
+  std::vector<std::uint64_t> state_;  // buckrl_state, 8-byte aligned
+};
+
+/// `c:DIR` or `c:DIR:q15` (controller specs of buckrl eval) as a controller; nullptr if `spec`
+/// is not a c: spec.
+std::unique_ptr<CController> make_c_controller(const std::string& spec);
+
+}  // namespace buckrl::codegen

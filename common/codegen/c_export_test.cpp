@@ -1,0 +1,192 @@
+#include "codegen/c_export.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "codegen/c_controller.hpp"
+#include "codegen/verify.hpp"
+#include "config/run_config.hpp"
+#include "rl/checkpoint.hpp"
+#include "rl/dqn.hpp"
+#include "train/trainer.hpp"
+#include "util/seeds.hpp"
+
+namespace buckrl::codegen {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string temp_dir(const std::string& name) {
+  const fs::path p = fs::path(::testing::TempDir()) / (std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  return {std::istreambuf_iterator<char>(f), {}};
+}
+
+/// A checkpoint of `c` with freshly initialized (untrained) weights from `seed`.
+std::string random_checkpoint(const config::RunConfig& c, const std::string& dir,
+                              std::uint64_t seed) {
+  const rl::ActionSpace actions(c.actions);
+  rl::Dqn dqn(c.dqn, rl::make_critic(config::architecture(c), actions.features(), seed));
+  rl::CheckpointMeta m;
+  m.config_toml = config::to_toml(c);
+  const std::string path = (fs::path(dir) / "random.ckpt").string();
+  rl::save_checkpoint(path, dqn, m, nullptr);
+  return path;
+}
+
+config::RunConfig default_config(const std::vector<std::string>& sets = {},
+                                 const std::string& file = "") {
+  return config::load_run_config(
+      file.empty() ? config::default_config_path()
+                   : (fs::path(config::default_config_path()).parent_path() / file).string(),
+      sets);
+}
+
+// Every MDP the config can describe exports to C that compiles under -std=c99 -pedantic
+// -Werror and, in float32, picks the C++ policy's action on the same samples.
+struct Mdp {
+  const char* name;
+  std::vector<std::string> sets;
+  std::string file;  ///< In deploy/configs; empty = the default.
+};
+void PrintTo(const Mdp& m, std::ostream* os) { *os << m.name; }
+class ExportedMdp : public ::testing::TestWithParam<Mdp> {};
+
+TEST_P(ExportedMdp, FloatPicksTheCppActionOnTheSameSamples) {
+  const std::string dir = temp_dir(std::string("mdp_") + GetParam().name);
+  const config::RunConfig c = default_config(GetParam().sets, GetParam().file);
+  const std::string ckpt = random_checkpoint(c, dir, 11);
+  const ExportResult r = export_controller(ckpt, dir + "/c", {"paper-900w"});
+  ASSERT_EQ(r.files.size(), 3u);
+  // The PI drives, so an untrained policy's choices are compared on a regulated trajectory.
+  const auto checks = verify_export(ckpt, dir + "/c", {"paper-900w"}, {"f32", "q15"}, "pi");
+  ASSERT_EQ(checks.size(), 2u);
+  std::printf("%s", format_checks(checks).c_str());
+  EXPECT_GT(checks[0].steps, 1000u);
+  EXPECT_GE(checks[0].agreement(), 0.999) << format_checks(checks);
+  EXPECT_LT(checks[0].max_duty_diff, 0.01) << format_checks(checks);
+  EXPECT_GT(checks[1].steps, 0u);  // the Q15 build compiled, loaded and ran
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Configs, ExportedMdp,
+    ::testing::Values(
+        Mdp{"cascade_paper_critic", {}}, Mdp{"feedback_law", {}, "feedback.toml"},
+        Mdp{"paper_constant_carrier", {}, "paper.toml"},
+        Mdp{"authors_duties_mlp", {}, "authors.toml"},
+        Mdp{"mlp_critic_all_features",
+            {"network.kind=mlp", "network.hidden=[16,16]",
+             "observation.features=[\"vo\",\"vo_delay\",\"dvo_dt\",\"e\",\"e_delay\",\"de_dt\","
+             "\"il\",\"e_integral\",\"prev_duty\"]"}},
+        Mdp{"two_periods_per_step", {"env.periods_per_step=2"}}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+TEST(Export, TheSourcesIncludeNothingButStdint) {
+  const std::string dir = temp_dir("includes");
+  const std::string ckpt = random_checkpoint(default_config(), dir, 3);
+  const ExportResult r = export_controller(ckpt, dir + "/c", {"paper-500w"});
+  const std::regex include(R"(#include\s*[<"]([^>"]+)[>"])");
+  for (const auto& f : r.files) {
+    const std::string text = slurp(f);
+    for (std::sregex_iterator it(text.begin(), text.end(), include), end; it != end; ++it) {
+      const std::string h = (*it)[1];
+      EXPECT_TRUE(h == "stdint.h" || h == "buckrl_controller.h") << f << " includes " << h;
+    }
+    // No heap, no stdio, no double arithmetic (a Cortex-M4F has a single-precision FPU).
+    for (const char* banned : {R"(\bmalloc\b)", R"(\bprintf\b)", R"(\bdouble\s)"})
+      EXPECT_FALSE(std::regex_search(text, std::regex(banned))) << f << " has " << banned;
+  }
+}
+
+TEST(Export, Q15FormatsHoldTheRecordedRangesAndBoundTheAccumulators) {
+  const std::string dir = temp_dir("q15");
+  const std::string ckpt = random_checkpoint(default_config(), dir, 5);
+  const ExportResult r = export_controller(ckpt, dir + "/c", {"paper-900w"});
+  const Q15Net& q = r.q15_net;
+  ASSERT_EQ(q.input_exp.size(), r.ranges.obs_max.size());
+  EXPECT_GT(r.ranges.samples, 1000u);
+  for (std::size_t j = 0; j < q.input_exp.size(); ++j)
+    EXPECT_LE(std::ldexp(r.ranges.obs_max[j], q.input_exp[j]), 32767.0) << "feature " << j;
+  for (std::size_t k = 0; k < q.act_exp.size(); ++k)
+    EXPECT_LE(std::ldexp(r.ranges.act_max[k], q.act_exp[k]), 32767.0) << "activation " << k;
+  for (const QLayer& l : q.layers)
+    for (int i = 0; i < l.out; ++i) {
+      double bound = std::fabs(static_cast<double>(l.b[i]));
+      for (int j = 0; j < l.in; ++j) bound += 32768.0 * std::abs(l.w[i * l.in + j]);
+      EXPECT_LT(bound, 2147483647.0);
+    }
+  EXPECT_GT(r.f32.const_bytes, r.q15.const_bytes - 1);  // int16 weights are not larger
+  EXPECT_GT(r.f32.macs, 0u);
+  EXPECT_GT(r.f32.cycles_m4, 0.0);
+}
+
+TEST(CController, RefusesAMissingExportAndABadVariantNamingThem) {
+  try {
+    CController c("/nonexistent-export", "f32");
+    FAIL() << "no throw";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("buckrl_controller_f32.c"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(CController("/tmp", "f64"), std::exception);
+  EXPECT_EQ(make_c_controller("dqn:x"), nullptr);
+}
+
+TEST(CController, ACompilerErrorIsReportedWithItsOutput) {
+  const std::string dir = temp_dir("broken");
+  std::ofstream(dir + "/buckrl_controller_f32.c") << "int main(void) { return x; }\n";
+  try {
+    CController c(dir, "f32");
+    FAIL() << "no throw";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("failed"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("x"), std::string::npos) << e.what();
+  }
+}
+
+// The issue's figure on a trained policy: in closed loop on the paper scenarios the float32
+// build picks the C++ policy's action on at least 99.9 % of the steps and ties it on every
+// metric; the Q15 build's differences, if any, are all named in the report.
+TEST(Export, ATrainedPolicyKeepsItsActionsAndMetricsInC) {
+  const std::string dir = temp_dir("trained");
+  config::RunConfig c = default_config();
+  c.train.total_env_steps = 400'000;
+  c.train.epsilon_decay_steps = 200'000;
+  c.train.validate_every_updates = 5000;
+  c.train.checkpoint_every_updates = 0;
+  train::TrainOptions o;
+  o.run_dir = dir + "/run";
+  o.quiet = true;
+  o.evaluate = false;
+  const train::TrainSummary t = train::train_local(c, o);
+  const std::string ckpt = t.best_checkpoint;
+  export_controller(ckpt, dir + "/c", default_calibration());
+  const auto checks =
+      verify_export(ckpt, dir + "/c", {"paper-500w", "paper-900w", "paper-startup"});
+  const std::string report = format_checks(checks);
+  std::printf("%s", report.c_str());
+  ASSERT_EQ(checks.size(), 6u);
+  for (const auto& k : checks) {
+    EXPECT_GE(k.steps, 1000u) << k.scenario;
+    if (k.variant == "f32") {
+      EXPECT_GE(k.agreement(), 0.999) << report;
+      EXPECT_TRUE(k.metrics_equal()) << report;
+      continue;
+    }
+    EXPECT_TRUE(k.metrics.complete) << report;
+    for (const auto& m : k.metrics.metrics)
+      if (m.outcome != 0) EXPECT_NE(report.find(m.metric), std::string::npos) << m.metric;
+  }
+}
+
+}  // namespace
+}  // namespace buckrl::codegen
