@@ -253,21 +253,25 @@ std::string critic_q15(const CriticNet& net, const Q15Net& q) {
         n);
     for (const auto& h : q.action_path) s += fmt::format("    {{{}}},\n", ints(h));
     s += "};\n";
-    layer(q.layers[2], 2);
+    s += fmt::format(
+        "/* output layer: int16 weights on int32 z, 64-bit accumulator at 2^{} (the bias, common "
+        "to\n * every action, is left out of the argmax) */\n"
+        "static const int16_t kW2[1][{}] = {{\n{}}};\n",
+        q.layers[2].acc_exp, n, qrows(q.layers[2]));
     s += fmt::format(
         "\nstatic int32_t critic_argmax(const float *obs) {{\n"
-        "  int16_t x[NUM_OBS], h1[{0}], z[{1}];\n  int32_t acc1[{0}], hs[{1}], qa;\n"
-        "  int32_t a, i, best = 0, best_q = 0;\n"
+        "  int16_t x[NUM_OBS], h1[{0}];\n  int32_t acc1[{0}], hs[{1}], z;\n"
+        "  int64_t qa, best_q = 0;\n  int32_t a, i, best = 0;\n"
         "  for (i = 0; i < NUM_OBS; ++i) x[i] = quantize(obs[i], kInScale[i]);\n"
         "  dense(&kW0[0][0], kB0, NUM_OBS, {0}, x, acc1);\n"
         "  for (i = 0; i < {0}; ++i) h1[i] = requantize(acc1[i], {2});\n"
         "  dense(&kW1[0][0], kB1, {0}, {1}, h1, hs);\n"
         "  for (a = 0; a < NUM_ACTIONS; ++a) {{\n"
-        "    for (i = 0; i < {1}; ++i) z[i] = requantize(hs[i] + kHa[a][i], {3});\n"
-        "    dense(&kW2[0][0], kB2, {1}, 1, z, &qa);\n"
+        "    for (qa = 0, i = 0; i < {1}; ++i) {{\n      z = hs[i] + kHa[a][i];\n"
+        "      if (z > 0) qa += (int64_t)kW2[0][i] * z;\n    }}\n"
         "    if (a == 0 || qa > best_q) {{\n      best = a;\n      best_q = qa;\n    }}\n  }}\n"
         "  return best;\n}}\n",
-        m, n, q.layers[0].acc_exp - q.act_exp[0], q.layers[1].acc_exp - q.act_exp[1]);
+        m, n, q.layers[0].acc_exp - q.act_exp[0]);
     return s;
   }
   int widest = static_cast<int>(net.layers[0].in);
@@ -408,9 +412,14 @@ Q15Net quantize(const CriticNet& net, const Ranges& r) {
       }
       q.action_path.push_back(v);
     }
-    q.act_exp[1] = std::min(q.act_exp[1], s);
-    q.layers.push_back(
-        quantize_layer(net.layers[2], std::vector<int>(net.layers[2].in, q.act_exp[1]), "output"));
+    // z = relu(hs + ha) stays int32 at hs's exponent and the output layer accumulates in 64
+    // bits (one SMLAL per MAC on a Cortex-M4): the actions' Q values can differ by less than
+    // an int16 step of z (1/500 of its range in trained runs), and int16 z lost the argmax.
+    // The output bias is common to every action, so the argmax leaves it out.
+    q.act_exp[1] = s;
+    DenseLayer out = net.layers[2];
+    std::fill(out.b.begin(), out.b.end(), 0.0f);
+    q.layers.push_back(quantize_layer(out, std::vector<int>(out.in, s), "output"));
     return q;
   }
   for (std::size_t k = 0; k < net.layers.size(); ++k) {
@@ -587,7 +596,11 @@ ExportResult export_controller(const std::string& ckpt, const std::string& dir,
     out.formats += fmt::format("layer {} ({} -> {}): int16 weights, int32 accumulator at 2^{}\n", k,
                                qn.layers[k].in, qn.layers[k].out, qn.layers[k].acc_exp);
   for (std::size_t k = 0; k < qn.act_exp.size(); ++k)
-    out.formats += fmt::format("activation {}: int16 at 2^{} (recorded max {:.3g})\n", k,
+    out.formats += fmt::format("activation {}: {} at 2^{} (recorded max {:.3g})\n", k,
+                               net.kind == rl::CriticKind::kPaper && k == 1
+                                   ? "int32 (z = relu(hs + ha), into a 64-bit "
+                                     "output accumulator)"
+                                   : "int16",
                                qn.act_exp[k], out.ranges.act_max[k]);
   return out;
 }

@@ -48,7 +48,9 @@ struct QLayer {
   int acc_exp = 0;
 };
 /// The Q15 critic: value = integer / 2^exponent, one exponent per tensor (per feature for the
-/// input). Every accumulator is bounded below 2^31 for any int16 input (checked at export).
+/// input). Every int32 accumulator is bounded below 2^31 for any int16 input (checked at
+/// export). Paper critic: z = relu(hs + ha) stays int32 and the output layer accumulates in
+/// 64 bits, since trained Q values can differ by less than an int16 step of z.
 struct Q15Net {
   std::vector<int> input_exp;  ///< Per observation feature.
   std::vector<QLayer> layers;  ///< As CriticNet::layers.
