@@ -117,8 +117,10 @@ TEST(Export, Q15FormatsHoldTheRecordedRangesAndBoundTheAccumulators) {
   EXPECT_GT(r.ranges.samples, 1000u);
   for (std::size_t j = 0; j < q.input_exp.size(); ++j)
     EXPECT_LE(std::ldexp(r.ranges.obs_max[j], q.input_exp[j]), 32767.0) << "feature " << j;
-  for (std::size_t k = 0; k < q.act_exp.size(); ++k)
-    EXPECT_LE(std::ldexp(r.ranges.act_max[k], q.act_exp[k]), 32767.0) << "activation " << k;
+  // The paper critic's z (activation 1) is int32, the others int16.
+  ASSERT_EQ(q.act_exp.size(), 2u);
+  EXPECT_LE(std::ldexp(r.ranges.act_max[0], q.act_exp[0]), 32767.0);
+  EXPECT_LE(std::ldexp(r.ranges.act_max[1], q.act_exp[1]), 1073741824.0);
   for (const QLayer& l : q.layers)
     for (int i = 0; i < l.out; ++i) {
       double bound = std::fabs(static_cast<double>(l.b[i]));
