@@ -25,6 +25,7 @@
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
 #include "eval/tuner.hpp"
+#include "report/paper_report.hpp"
 #include "rl/checkpoint.hpp"
 #include "service/cli.hpp"
 #include "service/security.hpp"
@@ -654,6 +655,19 @@ int main(int argc, char** argv) {
   xp->add_flag("!--no-verify", xa.verify,
                "skip compiling both variants and checking them on the paper scenarios");
 
+  report::ReportOptions ro;
+  std::vector<std::string> report_runs;
+  CLI::App* rp = app.add_subcommand(
+      "report", "the paper's evaluation reproduced: one HTML page with its figures, trained here");
+  rp->add_option("-o,--out", ro.out_dir, "output folder (report.html and its PNG files)")
+      ->required();
+  rp->add_option("--runs", report_runs,
+                 "NAME=DIR: take an existing run folder instead of training it (names: default, "
+                 "m8-n16, m16-n32, a1e-3-b1e-4)");
+  rp->add_option("--steps", ro.steps, "env steps of each run trained here")->capture_default_str();
+  rp->add_option("--grid", ro.grid, "heat-map cells per axis")->capture_default_str();
+  rp->add_flag("-q,--quiet", ro.quiet, "no progress lines");
+
   TrainArgs ta;
   CLI::App* tr = app.add_subcommand("train", "train a DQN controller and score it against the PI");
   tr->add_flag("--local", ta.local,
@@ -698,6 +712,33 @@ int main(int argc, char** argv) {
     }
     if (*tr) return run_train(ta);
     if (*xp) return tools::run_export(xa);
+    if (*rp) {
+      for (const auto& kv : report_runs) {
+        const auto eq = kv.find('=');
+        if (eq == std::string::npos || eq == 0 || eq + 1 == kv.size())
+          throw config::ConfigError(fmt::format("--runs {}: expected NAME=DIR", kv));
+        ro.runs[kv.substr(0, eq)] = kv.substr(eq + 1);
+      }
+      // As `buckrl train` trains: a learner and two actors over DDS on this host.
+      ro.train = [&](const report::RunSpec& spec, const std::string& config_path,
+                     const std::string& dir, std::uint64_t steps) {
+        tools::LaunchOptions lo;
+        lo.service.run_id = fmt::format("report-{}-{}", spec.name, ::getpid());
+        lo.service.config = config_path;
+        lo.service.sets = spec.sets;
+        lo.service.sets.push_back(fmt::format("train.total_env_steps={}", steps));
+        lo.run_dir = dir;
+        lo.evaluate = false;
+        lo.quiet = ro.quiet;
+        if (const int rc = tools::launch_training(lo); rc != 0)
+          throw std::runtime_error(
+              fmt::format("report: training {} ended with {} (logs in {})", spec.name, rc, dir));
+      };
+      const report::ReportSummary r = report::write_report(ro);
+      fmt::print("{}: {} of {} of the paper's claims reproduced, {:.0f} s\n", r.html, r.claims_held,
+                 r.claims, r.wall_s);
+      return 0;
+    }
     if (*se) {
       if (!service::init_keystore(sec_dir, sec_days, sec_if_missing)) {
         fmt::print("keystore in {} kept: it checks for every role\n", sec_dir);

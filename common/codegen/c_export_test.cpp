@@ -14,23 +14,13 @@
 #include "rl/dqn.hpp"
 #include "train/trainer.hpp"
 #include "util/seeds.hpp"
-
+#include "util/test_files.hpp"
 namespace buckrl::codegen {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string temp_dir(const std::string& name) {
-  const fs::path p = fs::path(::testing::TempDir()) / (std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
+using util::slurp;
+using util::temp_dir;
 
 /// A checkpoint of `c` with freshly initialized (untrained) weights from `seed`.
 std::string random_checkpoint(const config::RunConfig& c, const std::string& dir,

@@ -14,22 +14,13 @@
 #include "rl/critic.hpp"
 #include "rl/mdp.hpp"
 #include "train/policy_io.hpp"
-
+#include "util/test_files.hpp"
 namespace buckrl::train {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string temp_dir(const std::string& name) {
-  const fs::path p = fs::path(::testing::TempDir()) / (std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(p);
-  return p.string();
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
+using util::slurp;
+using util::temp_dir;
 
 config::RunConfig tiny(std::uint64_t seed) {
   config::RunConfig c = config::load_run_config(config::default_config_path());

@@ -1,0 +1,577 @@
+#include "report/paper_report.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "config/run_config.hpp"
+#include "config/toml_reader.hpp"
+#include "eval/baselines.hpp"
+#include "eval/compare.hpp"
+#include "eval/metrics.hpp"
+#include "eval/report.hpp"
+#include "eval/scenario.hpp"
+#include "rl/checkpoint.hpp"
+#include "train/policy_io.hpp"
+#include "train/trainer.hpp"
+
+namespace buckrl::report {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::vector<RunSpec> report_runs() {
+  return {{"default", "buckrl's MDP (the default config)", "default.toml", {}},
+          {"paper",
+           "the paper's MDP: M=4, N=P=8, alpha=1e-2, beta=1e-3 (its choice)",
+           "paper.toml",
+           {},
+           true},
+          {"paper-m8-n16",
+           "the paper's MDP, M=8, N=P=16",
+           "paper.toml",
+           {"network.hidden=[8,16]"},
+           true},
+          {"paper-m16-n32",
+           "the paper's MDP, M=16, N=P=32",
+           "paper.toml",
+           {"network.hidden=[16,32]"},
+           true},
+          {"paper-a1e-3-b1e-4",
+           "the paper's MDP, alpha=1e-3, beta=1e-4",
+           "paper.toml",
+           {"reward.alpha=1e-3", "reward.beta=1e-4"},
+           true}};
+}
+
+namespace {
+
+struct Run {
+  RunSpec spec;
+  std::string dir, source;
+  std::uint64_t updates = 0;
+  double train_s = 0.0;
+};
+
+std::string esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else
+      o += c;
+  }
+  return o;
+}
+
+std::string ms(const std::optional<double>& t) {
+  return t ? fmt::format("{:.2f} ms", *t * 1e3) : "never";
+}
+
+class Progress {
+ public:
+  explicit Progress(bool quiet) : quiet_(quiet) {}
+  void say(const std::string& what) const {
+    if (!quiet_)
+      fmt::print(stderr, "buckrl report [{:5.0f} s] {}\n",
+                 std::chrono::duration<double>(Clock::now() - t0_).count(), what);
+  }
+  double elapsed() const { return std::chrono::duration<double>(Clock::now() - t0_).count(); }
+
+ private:
+  bool quiet_;
+  Clock::time_point t0_ = Clock::now();
+};
+
+void gnuplot(const fs::path& script, const std::string& text) {
+  {
+    std::ofstream f(script);
+    f << text;
+    if (!f) throw std::runtime_error("report: cannot write " + script.string());
+  }
+  const fs::path err = script.string() + ".err";
+  const int rc =
+      std::system(fmt::format("gnuplot '{}' 2>'{}'", script.string(), err.string()).c_str());
+  std::ifstream e(err);
+  const std::string msg{std::istreambuf_iterator<char>(e), {}};
+  if (rc != 0)
+    throw std::runtime_error(fmt::format("report: gnuplot failed on {}: {}", script.string(), msg));
+  fs::remove(script);
+  fs::remove(err);
+}
+
+// The paper's claims, each with buckrl's measurement and whether it holds.
+struct Claim {
+  std::string figure, paper, measured;
+  bool holds = false;
+  std::string criterion;  ///< What "reproduced" was taken to mean.
+};
+
+std::string claims_table(const std::vector<Claim>& cs) {
+  std::string h =
+      "<table><tr><th>figure</th><th>the paper</th><th>buckrl measures</th><th>taken as "
+      "reproduced when</th><th></th></tr>\n";
+  for (const auto& c : cs)
+    h +=
+        fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class='{}'>{}</td></tr>\n",
+                    esc(c.figure), esc(c.paper), esc(c.measured), esc(c.criterion),
+                    c.holds ? "ok" : "no", c.holds ? "reproduced" : "not reproduced");
+  return h + "</table>\n";
+}
+
+// Per controller and event of `s`: peak deviation beside the time-optimal bound, settling,
+// steady error, ripple, peak current beside the rating.
+std::string metrics_table(const std::vector<eval::Evaluated>& rs) {
+  std::string h =
+      "<table><tr><th>controller</th><th>event</th><th>peak |vo-Vref|</th><th>time-optimal "
+      "bound</th><th>peak / bound</th><th>settling 1 %</th><th>settling 0.2 %</th><th>steady "
+      "error</th><th>ripple</th><th>peak iL / allowed</th></tr>\n";
+  for (const auto& r : rs)
+    for (const auto& e : r.metrics.events) {
+      if (!e.reached) continue;
+      h += fmt::format(
+          "<tr><td>{}</td><td>{}</td><td>{:.3f} V</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+          "<td>{:+.3f} V</td><td>{:.3f} V{}</td><td>{:.1f} / {:.1f} A{}</td></tr>\n",
+          esc(r.run.controller), esc(eval::event_label(e)), e.peak_deviation_v,
+          e.bound_v ? fmt::format("{:.3f} V", *e.bound_v)
+                    : (e.rise_bound_s ? "rise " + ms(e.rise_bound_s) : "-"),
+          e.bound_ratio ? fmt::format("{:.2f}", *e.bound_ratio) : "-", ms(e.settling_1pct_s),
+          ms(e.settling_0p2pct_s), e.ss_mean_error_v, e.ss_ripple_pp_v,
+          e.limit_cycle ? " (limit cycle)" : "", e.peak_il_a, e.il_allowed_a,
+          e.current_violation ? " (over)" : "");
+    }
+  return h + "</table>\n";
+}
+
+const eval::EventMetrics* event(const eval::Evaluated& r, const std::string& kind, int nth = 0) {
+  for (const auto& e : r.metrics.events)
+    if (e.kind == kind && e.reached && nth-- == 0) return &e;
+  return nullptr;
+}
+
+// Largest |vo - Vref| (V) from t0_s to the end of the run.
+double max_deviation_after(const eval::Evaluated& r, double t0_s, double vref_v) {
+  double m = 0.0;
+  for (const auto& p : r.run.trace)
+    if (p.t_s >= t0_s) m = std::max(m, std::fabs(p.vo_v - vref_v));
+  return m;
+}
+
+eval::Evaluated evaluate_policy(const Run& run, const eval::Scenario& s, const std::string& name) {
+  auto p = train::load_policy((fs::path(run.dir) / "best.ckpt").string(), name);
+  return eval::evaluate(s, *p, {});
+}
+
+// Verdict classes of a heat-map cell (the colour), worst first.
+enum Cell { kStopped = 0, kLoses = 1, kMixed = 2, kTies = 3, kBeats = 4 };
+int classify(const eval::Comparison& c) {
+  if (!c.complete) return kStopped;
+  if (c.losses == 0) return c.wins > 0 ? kBeats : kTies;
+  return c.wins > 0 ? kMixed : kLoses;
+}
+
+std::string faults(const eval::Metrics& m) {
+  bool lc = false, off = false, cur = false;
+  for (const auto& e : m.events) {
+    lc = lc || e.limit_cycle;
+    off = off || e.offset;
+    cur = cur || e.current_violation;
+  }
+  std::string s;
+  if (lc) s += "LC ";
+  if (off) s += "OFF ";
+  if (cur) s += "I ";
+  if (!m.complete) s += "STOP ";
+  return s.empty() ? "-" : s.substr(0, s.size() - 1);
+}
+
+struct HeatMap {
+  std::string png, caption;
+};
+
+// The policy against `baseline` on paper-900w over a grid: x and y from `set(s, x, y)`.
+template <class Set>
+HeatMap heat_map(const Run& run, const std::string& baseline, const fs::path& out,
+                 const std::string& file, int n, double x0, double x1, double y0, double y1,
+                 const std::string& xlabel, const std::string& ylabel, double xscale, double yscale,
+                 Set set, const Progress& progress) {
+  const eval::Scenario base = eval::load_scenario("paper-900w");
+  auto policy = train::load_policy((fs::path(run.dir) / "best.ckpt").string());
+  const fs::path data = out / (file + ".dat");
+  std::ofstream d(data);
+  int counts[5] = {0, 0, 0, 0, 0}, policy_faults = 0, baseline_faults = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double x = n == 1 ? x0 : x0 + (x1 - x0) * i / (n - 1);
+      const double y = n == 1 ? y0 : y0 + (y1 - y0) * j / (n - 1);
+      const eval::Scenario s = set(base, x, y);
+      const eval::Metrics mp = eval::evaluate(s, *policy, {}).metrics;
+      const eval::Metrics mb = eval::evaluate_baseline(baseline, s, {}).metrics;
+      const int c = classify(eval::compare_metrics(mp, mb));
+      ++counts[c];
+      const std::string fp = faults(mp), fb = faults(mb);
+      policy_faults += fp != "-";
+      baseline_faults += fb != "-";
+      d << fmt::format("{:.6g} {:.6g} {} \"{}\"\n", x * xscale, y * yscale, c, fp == "-" ? "" : fp);
+    }
+  d.close();
+  progress.say(fmt::format("heat map {} done ({} plants)", file, n * n));
+  const double dx = n > 1 ? (x1 - x0) * xscale / (n - 1) : 1.0;
+  const double dy = n > 1 ? (y1 - y0) * yscale / (n - 1) : 1.0;
+  std::string gp;
+  gp += "set terminal pngcairo size 760,640 font 'Sans,11'\n";
+  gp += fmt::format("set output '{}'\n", (out / (file + ".png")).string());
+  gp += fmt::format("set xlabel '{}'\nset ylabel '{}'\n", xlabel, ylabel);
+  gp += fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\n", x0 * xscale - dx / 2,
+                    x1 * xscale + dx / 2, y0 * yscale - dy / 2, y1 * yscale + dy / 2);
+  gp += "set cbrange [-0.5:4.5]\nset palette maxcolors 5\n";
+  gp += "set palette defined (0 '#444444', 1 '#d62728', 2 '#ffbf3f', 3 '#bbbbbb', 4 '#2ca02c')\n";
+  gp += "set cbtics ('stopped' 0, 'loses' 1, 'mixed' 2, 'ties' 3, 'beats' 4)\n";
+  gp += fmt::format("set title 'buckrl default policy vs {} on paper-900w'\n", baseline);
+  gp += fmt::format(
+      "plot '{0}' using 1:2:3 with image notitle, '{0}' using 1:2:4 with labels font ',9' "
+      "notitle\n",
+      data.string());
+  gnuplot(out / (file + ".gp"), gp);
+  fs::remove(data);
+  HeatMap h;
+  h.png = file + ".png";
+  h.caption = fmt::format(
+      "{} plants: beats {} on every metric on {}, ties {}, mixed (some metrics better, some worse) "
+      "{}, loses {}, stopped {}. Marks are the policy's faults: LC limit cycle (steady ripple "
+      "above "
+      "{:g} x the PWM floor), OFF offset (|steady error| above {:g} V), I current above the "
+      "rating, STOP run ended early; the policy has some on {} plants, {} on {}.",
+      n * n, baseline, counts[kBeats], counts[kTies], counts[kMixed], counts[kLoses],
+      counts[kStopped], eval::kLimitCycleRatio, eval::kOffsetV, policy_faults, baseline,
+      baseline_faults);
+  return h;
+}
+
+std::string curves_plot(const std::vector<Run>& runs, const fs::path& out) {
+  std::string gp = "set terminal pngcairo size 1200,520 font 'Sans,11'\n";
+  gp += fmt::format("set output '{}'\n", (out / "training.png").string());
+  gp += "set datafile separator ','\nset key bottom right\nset grid lc rgb '#dddddd'\n";
+  gp += "set multiplot layout 1,2\nset xlabel 'env steps'\nset ylabel 'mean episode return'\n";
+  auto plot = [&](int column) {
+    std::string p = "plot ";
+    for (std::size_t i = 0; i < runs.size(); ++i)
+      p += fmt::format("{}'{}' using 1:{} every ::1 with lines lw 2 title '{}'", i ? ", " : "",
+                       (fs::path(runs[i].dir) / "curves.csv").string(), column, runs[i].spec.name);
+    return p + "\n";
+  };
+  gp += plot(9);
+  gp += "set ylabel 'TD loss'\nset logscale y\n";
+  gp += plot(6);
+  gp += "unset multiplot\n";
+  gnuplot(out / "training.gp", gp);
+  return "training.png";
+}
+
+std::string page_start() {
+  return R"(<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>buckrl: the paper's evaluation, reproduced</title>
+<style>
+body{font-family:sans-serif;max-width:1250px;margin:2em auto;color:#222;line-height:1.4}
+table{border-collapse:collapse;margin:0.6em 0 1.2em;font-size:0.9em}
+td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}th{background:#f3f3f3}
+td.ok{background:#d9f2d9}td.no{background:#f8d7d7}img{max-width:100%;border:1px solid #eee}
+.note{color:#555;font-size:0.9em}
+</style></head><body>
+)";
+}
+
+}  // namespace
+
+ReportSummary write_report(const ReportOptions& o) {
+  if (o.out_dir.empty()) throw config::ConfigError("report: --out DIR is required");
+  if (o.grid < 1 || o.grid > 40) throw config::ConfigError("report: --grid must be in [1, 40]");
+  if (o.steps < 20'000) throw config::ConfigError("report: --steps must be at least 20000");
+  const std::vector<RunSpec> specs = report_runs();
+  for (const auto& [name, dir] : o.runs) {
+    if (std::none_of(specs.begin(), specs.end(), [&](const auto& s) { return s.name == name; }))
+      throw config::ConfigError(fmt::format(
+          "report --runs {}={}: unknown run (default, m8-n16, m16-n32, a1e-3-b1e-4)", name, dir));
+    if (!fs::is_regular_file(fs::path(dir) / "best.ckpt") ||
+        !fs::is_regular_file(fs::path(dir) / "curves.csv"))
+      throw config::ConfigError(
+          fmt::format("report --runs {}={}: no best.ckpt and curves.csv there", name, dir));
+  }
+  const fs::path out(o.out_dir);
+  fs::create_directories(out);
+  const Progress progress(o.quiet);
+  ReportSummary summary;
+
+  // 1. The runs: taken or trained.
+  std::vector<Run> runs;
+  for (std::size_t k = 0; k < specs.size(); ++k) {
+    Run r;
+    r.spec = specs[k];
+    if (auto it = o.runs.find(r.spec.name); it != o.runs.end()) {
+      r.dir = it->second;
+      r.source = "taken from " + r.dir;
+    } else {
+      r.dir = (out / "runs" / r.spec.name).string();
+      progress.say(fmt::format("[{}/{}] training {} ({}), {} env steps", k + 1, specs.size(),
+                               r.spec.name, r.spec.label, o.steps));
+      const std::string path =
+          (fs::path(config::default_config_path()).parent_path() / r.spec.config).string();
+      const auto t0 = Clock::now();
+      if (o.train && !r.spec.local) {
+        o.train(r.spec, path, r.dir, o.steps);
+      } else {
+        config::RunConfig c = config::load_run_config(path, r.spec.sets);
+        c.train.total_env_steps = o.steps;
+        c.train.epsilon_decay_steps =
+            std::min<std::uint64_t>(c.train.epsilon_decay_steps, o.steps / 2);
+        train::TrainOptions t;
+        t.run_dir = r.dir;
+        t.quiet = true;
+        t.evaluate = false;
+        train::train_local(c, t);
+      }
+      r.train_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      const std::uint64_t steps = o.steps;
+      r.source = fmt::format("trained here: {} env steps in {:.0f} s", steps, r.train_s);
+    }
+    r.updates = rl::read_checkpoint_meta((fs::path(r.dir) / "best.ckpt").string()).updates;
+    runs.push_back(r);
+  }
+  const Run& main_run = runs[0];
+  std::vector<Claim> claims;
+  std::ostringstream body;
+
+  // 2. Fig. 4: the neuron-count study on the start-up.
+  progress.say("evaluating the neuron-count and reward studies on paper-startup");
+  const eval::Scenario startup = eval::load_scenario("paper-startup");
+  std::vector<eval::Evaluated> neurons;
+  for (int k : {1, 2, 3}) neurons.push_back(evaluate_policy(runs[k], startup, runs[k].spec.name));
+  eval::plot_runs((out / "fig4-neurons.png").string(), startup, neurons,
+                  {"Fig. 4: start-up with different numbers of neurons", 0.01});
+  {
+    std::string m;
+    bool only_default = true;
+    for (std::size_t k = 0; k < neurons.size(); ++k) {
+      const auto* e = event(neurons[k], "startup");
+      const double off = e ? e->ss_mean_error_v : NAN;
+      m += fmt::format("{}{}: {}", k ? "; " : "", runs[k + 1].spec.name,
+                       e && e->window_complete && neurons[k].metrics.complete
+                           ? fmt::format("settles {:+.3f} V from Vref", off)
+                           : "the run stopped (" + neurons[k].run.message + ")");
+      const bool tracks = e && e->window_complete && std::fabs(off) <= eval::kOffsetV;
+      only_default = only_default && (k == 0 ? tracks : !tracks);
+    }
+    claims.push_back({"Fig. 4",
+                      "M=8, N=P=16 settles 1 V from the nominal value; only M=4, N=P=8 "
+                      "tracks it",
+                      m, only_default,
+                      fmt::format("M=4, N=P=8 settles within {:g} V of Vref and the other two do "
+                                  "not",
+                                  eval::kOffsetV)});
+  }
+  // 3. Fig. 5: the reward-parameter study.
+  std::vector<eval::Evaluated> rewards{neurons[0],
+                                       evaluate_policy(runs[4], startup, runs[4].spec.name)};
+  eval::plot_runs((out / "fig5-rewards.png").string(), startup, rewards,
+                  {"Fig. 5: start-up with different reward parameters", 0.01});
+  {
+    const auto* e0 = event(rewards[0], "startup");
+    const auto* e1 = event(rewards[1], "startup");
+    // A start-up that completed: its overshoot, where it settles and when it is within 1 %.
+    auto summary = [&](const eval::Evaluated& r, const eval::EventMetrics* e) {
+      if (!e || !e->window_complete || !r.metrics.complete)
+        return "the run stopped (" + r.run.message + ")";
+      return fmt::format("overshoot {:.2f} V, settles at {:.2f} V, within 1 % after {}",
+                         e->peak_deviation_v, startup.vref_v + e->ss_mean_error_v,
+                         ms(e->rise_time_s));
+    };
+    const std::string m = fmt::format("alpha=1e-3, beta=1e-4: {}; alpha=1e-2, beta=1e-3: {}",
+                                      summary(rewards[1], e1), summary(rewards[0], e0));
+    e0 = rewards[0].metrics.complete ? e0 : nullptr;
+    e1 = rewards[1].metrics.complete ? e1 : nullptr;
+    const bool holds = e0 && e1 && e1->peak_deviation_v > 2.0 &&
+                       std::fabs(e1->ss_mean_error_v) > 0.5 && e0->peak_deviation_v < 1.0 &&
+                       e0->rise_time_s && *e0->rise_time_s <= 2e-3;
+    claims.push_back({"Fig. 5",
+                      "alpha=1e-3, beta=1e-4: 3.5 V overshoot, settles at 98.8 V; alpha=1e-2, "
+                      "beta=1e-3: no obvious overshoot, at the reference within 2 ms",
+                      m, holds,
+                      "alpha=1e-3, beta=1e-4: overshoot above 2 V and settling more than 0.5 V "
+                      "off; alpha=1e-2, beta=1e-3: overshoot below 1 V and within 1 % by 2 ms"});
+  }
+  // 4. Figs. 6-9: the CPL steps beside the Table II PI and the strongest baseline.
+  std::vector<std::pair<std::string, std::vector<eval::Evaluated>>> steps;
+  for (const char* name : {"paper-500w", "paper-900w"}) {
+    progress.say(fmt::format("evaluating {} beside pi and {}", name, eval::kStrongestBaseline));
+    const eval::Scenario s = eval::load_scenario(name);
+    std::vector<eval::Evaluated> rs{evaluate_policy(main_run, s, "dqn"),
+                                    eval::evaluate_baseline("pi", s, {}),
+                                    eval::evaluate_baseline(eval::kStrongestBaseline, s, {}),
+                                    evaluate_policy(runs[1], s, "dqn-paper-mdp")};
+    eval::plot_runs((out / fmt::format("{}.png", name)).string(), s, rs,
+                    {fmt::format("{}: the buckrl policy (dqn), the Table II PI, {}, the paper MDP",
+                                 s.description, eval::kStrongestBaseline),
+                     0.01});
+    steps.push_back({name, rs});
+  }
+  {
+    const auto& rs = steps[0].second;
+    const double vref_v = 100.0;
+    auto after = [&](const eval::Evaluated& r) {
+      return r.metrics.complete ? fmt::format("{:.3f} V", max_deviation_after(r, 0.08, vref_v))
+                                : "stopped (" + r.run.message + ")";
+    };
+    const double dev = max_deviation_after(rs[0], 0.08, vref_v);
+    claims.push_back(
+        {"Figs. 6-7", "300 -> 500 -> 300 W: voltage deviation below 0.2 % (0.2 V) all the time",
+         fmt::format("after the start-up (t >= 0.08 s) the policy stays within {:.3f} V ({:.2f} "
+                     "%); the Table II PI within {}, {} within {}, the paper's MDP within {}",
+                     dev, 100.0 * dev / vref_v, after(rs[1]), eval::kStrongestBaseline,
+                     after(rs[2]), after(rs[3])),
+         rs[0].metrics.complete && 100.0 * dev / vref_v < 0.2,
+         fmt::format("the policy within 0.2 V after 0.08 s; the time-optimal bound of these "
+                     "steps is {:.3f} V",
+                     event(rs[0], "load") ? event(rs[0], "load")->bound_v.value_or(NAN) : NAN)});
+    const auto& r9 = steps[1].second;
+    const auto *d = event(r9[0], "load"), *p = event(r9[1], "load"), *t = event(r9[2], "load"),
+               *q = event(r9[3], "load");
+    const std::string stopped = "stopped before the step (" + r9[3].run.message + ")";
+    if (d && p && t) {
+      claims.push_back(
+          {"Figs. 8-9", "300 -> 900 W: the PI overshoots 4.5 V, the DRL controller 0.5 V",
+           fmt::format("the Table II PI {:.2f} V, the policy {:.2f} V, {} {:.2f} V, the paper's "
+                       "MDP {}; the time-optimal bound {:.2f} V",
+                       p->peak_deviation_v, d->peak_deviation_v, eval::kStrongestBaseline,
+                       t->peak_deviation_v,
+                       q ? fmt::format("{:.2f} V", q->peak_deviation_v) : stopped,
+                       d->bound_v.value_or(NAN)),
+           d->peak_deviation_v <= 0.5 * p->peak_deviation_v,
+           fmt::format("the policy's peak at most half the PI's (the paper's ratio is 1/9); its "
+                       "0.5 V {} the time-optimal bound {:.2f} V within the 20 A limit",
+                       0.5 < d->bound_v.value_or(0.0) ? "is below" : "is above",
+                       d->bound_v.value_or(NAN))});
+      const bool faster = d->settling_1pct_s &&
+                          (!p->settling_1pct_s || *d->settling_1pct_s <= 0.5 * *p->settling_1pct_s);
+      claims.push_back(
+          {"Figs. 8-9",
+           "300 -> 900 W: the PI settles in about 10 ms, the DRL controller in 5 ms or less",
+           fmt::format("into +-1 %: the Table II PI {}, the policy {}, {} {}, the paper's MDP {}",
+                       ms(p->settling_1pct_s), ms(d->settling_1pct_s), eval::kStrongestBaseline,
+                       ms(t->settling_1pct_s), q ? ms(q->settling_1pct_s) : stopped),
+           faster && *d->settling_1pct_s <= 5e-3,
+           "the policy within +-1 % by 5 ms and in at most half the PI's time"});
+    }
+  }
+  // 5. Training curves.
+  progress.say("plotting the training curves");
+  const std::string curves = curves_plot(runs, out);
+  // 6. Robustness heat maps against the strongest baseline.
+  const config::RunConfig dc = config::load_run_config(config::default_config_path());
+  const HeatMap lc = heat_map(
+      main_run, eval::kStrongestBaseline, out, "robust-lc", o.grid, dc.randomize.inductance_h.lo,
+      dc.randomize.inductance_h.hi, dc.randomize.capacitance_f.lo, dc.randomize.capacitance_f.hi,
+      "L [mH]", "C [uF]", 1e3, 1e6,
+      [](const eval::Scenario& s, double l, double c) {
+        sim::PlantParams p = s.plant;
+        p.inductance_h = l;
+        p.capacitance_f = c;
+        return eval::with_plant(s, p);
+      },
+      progress);
+  const HeatMap vp = heat_map(
+      main_run, eval::kStrongestBaseline, out, "robust-vin-p", o.grid, dc.randomize.vin_v.lo,
+      dc.randomize.vin_v.hi, dc.randomize.p_cpl_w.lo, dc.randomize.p_cpl_w.hi, "Vin [V]",
+      "CPL step power [W]", 1.0, 1.0,
+      [](const eval::Scenario& s, double vin, double p_w) {
+        sim::PlantParams p = s.plant;
+        p.vin_v = vin;
+        eval::Scenario r = eval::with_plant(s, p);
+        r.load_w = sim::StepSchedule({{0.0, 300.0}, {0.08, p_w}, {0.14, 300.0}});
+        return r;
+      },
+      progress);
+
+  // The page.
+  for (const auto& c : claims) summary.claims_held += c.holds;
+  summary.claims = static_cast<int>(claims.size());
+  body << page_start();
+  body << "<h1>A DQN voltage controller for a buck converter with CPLs: the paper's evaluation, "
+          "reproduced by buckrl</h1>\n";
+  body << fmt::format(
+      "<p class='note'>Cui, Yan and Zhang's figures, each beside what buckrl measures on the "
+      "switched model (CVODE) and, for every load step, the time-optimal bound: the least peak "
+      "deviation any controller can reach within the inductor current limit. {} of {} of the "
+      "paper's claims are reproduced. Regenerate with <code>buckrl report --out DIR</code> "
+      "(<code>--runs NAME=DIR</code> takes existing run folders).</p>\n",
+      summary.claims_held, summary.claims);
+  body << "<h2>The paper's claims</h2>\n" << claims_table(claims);
+  body << "<h2>Runs</h2>\n<table><tr><th>run</th><th>what differs</th><th>updates</th>"
+          "<th>source</th></tr>\n";
+  for (const auto& r : runs)
+    body << fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", esc(r.spec.name),
+                        esc(r.spec.label), r.updates, esc(r.source));
+  body << "</table>\n<p class='note'>The paper's MDP (deploy/configs/paper.toml) is the paper as "
+          "printed: the eq. 11 state, its 18 carrier-tuning actions on a fixed level, the eq. 12 "
+          "reward. buckrl's (deploy/configs/default.toml) adds iL to the state and lets the policy "
+          "supervise the double-loop law of pi-tuned: the law holds at start-up and inside +-1 V, "
+          "the policy chooses full on or full off within the 20 A limit after load steps. The "
+          "studies of Figs. 4-5 vary the paper's MDP, as the paper did. Each run's best.ckpt is "
+          "the one chosen on the validation scenarios.</p>\n";
+  // Each figure: the paper's claim beside buckrl's measurement, the plot (the time-optimal
+  // bound marked in every load step's zoom), and the metrics with their bounds.
+  auto claims_of = [&](const std::string& figure) {
+    std::vector<Claim> of;
+    for (const auto& c : claims)
+      if (c.figure == figure) of.push_back(c);
+    return claims_table(of);
+  };
+  body << "<h2>Fig. 4: the number of neurons (the paper's MDP)</h2>\n"
+       << claims_of("Fig. 4") << "<img src='fig4-neurons.png'>\n"
+       << metrics_table(neurons);
+  body << "<h2>Fig. 5: the reward parameters (the paper's MDP)</h2>\n"
+       << claims_of("Fig. 5") << "<img src='fig5-rewards.png'>\n"
+       << metrics_table(rewards);
+  int fig = 6;
+  for (const auto& [name, rs] : steps) {
+    const std::string figure = fmt::format("Figs. {}-{}", fig, fig + 1);
+    body << fmt::format("<h2>{}: {}</h2>\n", figure, name) << claims_of(figure)
+         << fmt::format("<img src='{}.png'>\n", name) << metrics_table(rs);
+    fig += 2;
+  }
+  body << "<h2>Training</h2>\n<img src='" << curves << "'>\n";
+  body << fmt::format(
+      "<h2>Robustness over the plant space</h2>\n<p>The default policy against {} (the strongest "
+      "classical controller buckrl has, the same 20 A current limit) on paper-900w, each plant "
+      "coloured by the verdict over every metric of the three events.</p>\n"
+      "<h3>L and C (Vin 200 V)</h3><img src='{}'><p class='note'>{}</p>\n"
+      "<h3>Vin and the CPL step (300 W -> P -> 300 W)</h3><img src='{}'><p class='note'>{}</p>\n",
+      eval::kStrongestBaseline, lc.png, esc(lc.caption), vp.png, esc(vp.caption));
+  summary.wall_s = progress.elapsed();
+  body << fmt::format("<p class='note'>Written in {:.0f} s.</p>\n</body></html>\n", summary.wall_s);
+  summary.html = (out / "report.html").string();
+  std::ofstream(summary.html) << body.str();
+  if (!fs::exists(summary.html)) throw std::runtime_error("report: cannot write " + summary.html);
+  summary.images = {"fig4-neurons.png",
+                    "fig5-rewards.png",
+                    "paper-500w.png",
+                    "paper-900w.png",
+                    curves,
+                    lc.png,
+                    vp.png};
+  progress.say(fmt::format("wrote {} ({} of {} claims reproduced)", summary.html,
+                           summary.claims_held, summary.claims));
+  return summary;
+}
+
+}  // namespace buckrl::report
