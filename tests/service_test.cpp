@@ -353,6 +353,10 @@ TEST(Service, ActorsAskingForAnIndexGetDistinctOnesAndARestartTakesTheDeadOnes) 
   EXPECT_NE(seen[0].first, seen[1].first);
   EXPECT_NEAR(seen[0].second, actor::apex_epsilon(0.4, 0, 2), 1e-9);
   EXPECT_NEAR(seen[1].second, actor::apex_epsilon(0.4, 1, 2), 1e-9);
+  // Both announcements must have reached the learner itself, not only this observer: an actor
+  // killed before its first stats sample got through is never seen by the learner, so it can
+  // report no death and frees the index only when the grant expires (30 s).
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 2; }, 30s)) << learner.log();
   // Kill the one holding index 0; once the learner saw it go, a new asker takes index 0.
   auto& dead = seen[0].first == first->pid() ? first : second;
   dead->signal(SIGKILL);

@@ -57,6 +57,10 @@ Qos& Qos::liveliness_automatic(std::chrono::nanoseconds lease) {
   dds_qset_liveliness(qos_, DDS_LIVELINESS_AUTOMATIC, to_dds(lease));
   return *this;
 }
+Qos& Qos::liveliness_manual_by_topic(std::chrono::nanoseconds lease) {
+  dds_qset_liveliness(qos_, DDS_LIVELINESS_MANUAL_BY_TOPIC, to_dds(lease));
+  return *this;
+}
 Qos& Qos::resource_limits(int max_samples, int max_instances, int max_per_instance) {
   dds_qset_resource_limits(qos_, max_samples, max_instances, max_per_instance);
   return *this;

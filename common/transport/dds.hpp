@@ -54,6 +54,10 @@ class Qos {
   Qos& transient_local();
   Qos& partition(const std::string& name);
   Qos& liveliness_automatic(std::chrono::nanoseconds lease);
+  /// Alive only while each writer writes (or asserts) at least once per `lease`: no
+  /// participant-wide liveliness messages (Cyclone sends those to every participant every
+  /// 0.8 leases for an automatic lease, N^2 traffic with N actor processes).
+  Qos& liveliness_manual_by_topic(std::chrono::nanoseconds lease);
   Qos& resource_limits(int max_samples, int max_instances, int max_samples_per_instance);
   Qos& userdata(const std::string& text);
   Qos& property(const std::string& name, const std::string& value);

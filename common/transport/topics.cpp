@@ -27,7 +27,10 @@ void topic_qos<buckrl_msg_TransitionBatch>(Qos& q) {
 template <>
 void topic_qos<buckrl_msg_ActorStats>(Qos& q) {
   // Transient-local: a learner that matches late still gets every actor's announcement.
-  q.reliable(100ms).transient_local().keep_last(1).liveliness_automatic(1s);
+  // Liveliness by topic: an actor writes its stats every 0.5 s, and that is its sign of life;
+  // an automatic lease made every actor process send liveliness messages to every other
+  // process every 0.8 s (Cyclone's PMD), which grew as N^2 with N actors.
+  q.reliable(100ms).transient_local().keep_last(1).liveliness_manual_by_topic(1500ms);
 }
 template <>
 void topic_qos<buckrl_msg_LearnerStats>(Qos& q) {
