@@ -13,7 +13,6 @@
 #include "codegen/verify.hpp"
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
-#include "rl/checkpoint.hpp"
 #include "train/trainer.hpp"
 
 namespace buckrl::tools {
@@ -60,7 +59,6 @@ std::string figures_row(const codegen::Figures& f, long text) {
 int run_export(const ExportArgs& a) {
   if (a.policy.empty()) throw config::ConfigError("export: --policy CHECKPOINT is required");
   if (a.out.empty()) throw config::ConfigError("export: --out DIR is required");
-  const rl::CheckpointMeta meta = rl::read_checkpoint_meta(a.policy);  // refuses a bad file
   const codegen::ExportResult r =
       codegen::export_controller(a.policy, a.out, codegen::default_calibration());
   for (const auto& f : r.files) fmt::print("wrote {}\n", f);
@@ -85,7 +83,7 @@ int run_export(const ExportArgs& a) {
       "`buckrl_controller_q15.c` (the critic in Q15, the observation and the law in float32) with "
       "the header; both are C99 with no allocation, no stdio and no library call (`-std=c99 -Wall "
       "-Wextra -Werror -pedantic` clean).\n\n",
-      a.policy, meta.updates);
+      a.policy, r.updates);
   md << "## Resources per agent step\n\n"
         "| variant | flash: tables | code (x86-64 -Os, an indication) | RAM | critic MACs | "
         "divisions | other ops | Cortex-M4F cycles (estimate) |\n| --- | --- | --- | --- | --- | "

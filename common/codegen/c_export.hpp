@@ -76,6 +76,7 @@ struct Figures {
 
 struct ExportResult {
   std::vector<std::string> files;  ///< Paths written.
+  std::uint64_t updates = 0;       ///< The checkpoint's update count.
   Figures f32, q15;
   Q15Net q15_net;
   Ranges ranges;

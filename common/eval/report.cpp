@@ -283,24 +283,35 @@ void plot_runs(const std::string& path, const Scenario& s, const std::vector<Eva
   gp += plot_cmd("3", "");
   gp += "unset multiplot\n";
 
-  const std::string script = (dir / "plot.gp").string();
+  std::error_code ec;
+  try {
+    run_gnuplot((dir / "plot.gp").string(), gp, path);
+  } catch (...) {
+    fs::remove_all(dir, ec);
+    throw;
+  }
+  fs::remove_all(dir, ec);
+}
+
+void run_gnuplot(const std::string& script, const std::string& commands, const std::string& what) {
   {
     std::ofstream f(script);
-    f << gp;
+    f << commands;
     if (!f) throw std::runtime_error(fmt::format("cannot write {}", script));
   }
-  const int rc =
-      std::system(fmt::format("gnuplot '{}' 2>'{}/gnuplot.err'", script, dir.string()).c_str());
+  const std::string err_path = script + ".err";
+  const int rc = std::system(fmt::format("gnuplot '{}' 2>'{}'", script, err_path).c_str());
   std::string err;
   {
-    std::ifstream e(dir / "gnuplot.err");
+    std::ifstream e(err_path);
     err.assign(std::istreambuf_iterator<char>(e), {});
   }
   std::error_code ec;
-  fs::remove_all(dir, ec);
+  fs::remove(script, ec);
+  fs::remove(err_path, ec);
   if (rc != 0)
     throw std::runtime_error(
-        fmt::format("gnuplot failed for {} (install gnuplot-nox): {}", path, err));
+        fmt::format("gnuplot failed for {} (install gnuplot-nox): {}", what, err));
 }
 
 }  // namespace buckrl::eval

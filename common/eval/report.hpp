@@ -63,6 +63,11 @@ struct PlotOptions {
   double zoom_half_width_s = 0.01;  ///< Half-width of the per-event zoom panels (s).
 };
 
+/// Writes gnuplot `commands` to `script`, runs gnuplot on it and removes the script (and the
+/// captured stderr) again. Throws std::runtime_error naming `what` with gnuplot's stderr when
+/// the script cannot be written or gnuplot fails (missing, or a bad script). Blocks.
+void run_gnuplot(const std::string& script, const std::string& commands, const std::string& what);
+
 /// Plots vo and iL of every run against time (PNG if `path` ends in .png, SVG if .svg), with a
 /// zoom panel per load event and the time-optimal bound marked. Runs gnuplot; throws
 /// std::runtime_error naming the problem if it is missing or fails.

@@ -94,23 +94,6 @@ class Progress {
   Clock::time_point t0_ = Clock::now();
 };
 
-void gnuplot(const fs::path& script, const std::string& text) {
-  {
-    std::ofstream f(script);
-    f << text;
-    if (!f) throw std::runtime_error("report: cannot write " + script.string());
-  }
-  const fs::path err = script.string() + ".err";
-  const int rc =
-      std::system(fmt::format("gnuplot '{}' 2>'{}'", script.string(), err.string()).c_str());
-  std::ifstream e(err);
-  const std::string msg{std::istreambuf_iterator<char>(e), {}};
-  if (rc != 0)
-    throw std::runtime_error(fmt::format("report: gnuplot failed on {}: {}", script.string(), msg));
-  fs::remove(script);
-  fs::remove(err);
-}
-
 // The paper's claims, each with buckrl's measurement and whether it holds.
 struct Claim {
   std::string figure, paper, measured;
@@ -243,7 +226,7 @@ HeatMap heat_map(const Run& run, const std::string& baseline, const fs::path& ou
       "plot '{0}' using 1:2:3 with image notitle, '{0}' using 1:2:4 with labels font ',9' "
       "notitle\n",
       data.string());
-  gnuplot(out / (file + ".gp"), gp);
+  eval::run_gnuplot((out / (file + ".gp")).string(), gp, (out / (file + ".png")).string());
   fs::remove(data);
   HeatMap h;
   h.png = file + ".png";
@@ -275,7 +258,7 @@ std::string curves_plot(const std::vector<Run>& runs, const fs::path& out) {
   gp += "set ylabel 'TD loss'\nset logscale y\n";
   gp += plot(6);
   gp += "unset multiplot\n";
-  gnuplot(out / "training.gp", gp);
+  eval::run_gnuplot((out / "training.gp").string(), gp, (out / "training.png").string());
   return "training.png";
 }
 
@@ -342,8 +325,7 @@ ReportSummary write_report(const ReportOptions& o) {
         train::train_local(c, t);
       }
       r.train_s = std::chrono::duration<double>(Clock::now() - t0).count();
-      const std::uint64_t steps = o.steps;
-      r.source = fmt::format("trained here: {} env steps in {:.0f} s", steps, r.train_s);
+      r.source = fmt::format("trained here: {} env steps in {:.0f} s", o.steps, r.train_s);
     }
     r.updates = rl::read_checkpoint_meta((fs::path(r.dir) / "best.ckpt").string()).updates;
     runs.push_back(r);

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "eval/baselines.hpp"
+#include "eval/report.hpp"
 #include "eval/runner.hpp"
 #include "rl/checkpoint.hpp"
 #include "train/policy_io.hpp"
@@ -166,11 +167,11 @@ void plot_curves(const std::string& csv_path, const std::string& png_path) {
       "lw 2 title 'replay size (M)'\n"
       "unset multiplot\n",
       csv.string(), png.string());
-  const fs::path script = png.string() + ".gp";
-  write_text(script, gp);
-  const int rc = std::system(fmt::format("gnuplot '{}' 2>/dev/null", script.string()).c_str());
-  fs::remove(script);
-  if (rc != 0) fmt::print(stderr, "buckrl: warning: gnuplot could not draw {}\n", png.string());
+  try {
+    eval::run_gnuplot(png.string() + ".gp", gp, png.string());
+  } catch (const std::runtime_error&) {
+    fmt::print(stderr, "buckrl: warning: gnuplot could not draw {}\n", png.string());
+  }
 }
 
 std::string evaluate_against_pi(const std::string& policy_ckpt,
