@@ -26,8 +26,9 @@ build_packages=(
 # Programs buckrl runs: plots and DDS Security keystores.
 tool_packages=(gnuplot-nox openssl)
 # What the tests need beyond that: a private Docker engine, a debian:12 base image made
-# without a registry, and network namespaces for the multi-host tests and benchmark.
-test_packages=(docker.io docker-compose debootstrap iproute2)
+# without a registry, network namespaces for the multi-host tests and benchmark, and the
+# lint tests' python3 and clang-format.
+test_packages=(docker.io docker-compose debootstrap iproute2 python3 clang-format)
 
 log() { printf 'buckrl.sh: %s\n' "$*" >&2; }
 

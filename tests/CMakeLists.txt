@@ -39,3 +39,30 @@ set_tests_properties(Docker.ComposeTrainingRunEndsWithABestCheckpointOnTheHost P
 add_executable(buckrl-bench-scale bench/scale_bench.cpp)
 target_link_libraries(buckrl-bench-scale PRIVATE buckrl_service CLI11::CLI11 fmt::fmt)
 add_dependencies(buckrl-bench-scale buckrl-learner buckrl-actor)
+
+# The code's shape: no function over 80 lines outside tests, and clang-format clean. Their
+# tools come with `./buckrl.sh test` (the test package group); a build without them (the
+# docker image's) has no lint tests.
+find_package(Python3 COMPONENTS Interpreter)
+find_program(BUCKRL_CLANG_FORMAT clang-format)
+if(Python3_Interpreter_FOUND AND BUCKRL_CLANG_FORMAT)
+  add_test(NAME Lint.NoFunctionOver80LinesOutsideTests
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/lint/function_length.py
+      --exclude-tests ${CMAKE_SOURCE_DIR}/actor ${CMAKE_SOURCE_DIR}/learner
+      ${CMAKE_SOURCE_DIR}/common ${CMAKE_SOURCE_DIR}/tools)
+  add_test(NAME Lint.ClangFormatClean
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint/format.sh ${CMAKE_SOURCE_DIR})
+  # The checker itself finds a long function (and a short one passes), so it can fail.
+  string(REPEAT "  x += 1;\n" 85 body)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/lint-fixture/long.cpp
+    "namespace n {\nint short_one(int x) { return x; }\nint long_one(int x) {\n${body}  return x;\n}\n}\n")
+  add_test(NAME Lint.TheLengthCheckFindsALongFunction
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/lint/function_length.py
+      ${CMAKE_CURRENT_BINARY_DIR}/lint-fixture)
+  set_tests_properties(Lint.TheLengthCheckFindsALongFunction PROPERTIES
+    PASS_REGULAR_EXPRESSION "long.cpp:3: long_one is 88 lines" FAIL_REGULAR_EXPRESSION "short_one")
+  set_tests_properties(Lint.NoFunctionOver80LinesOutsideTests Lint.ClangFormatClean
+    Lint.TheLengthCheckFindsALongFunction PROPERTIES LABELS lint)
+else()
+  message(STATUS "python3 or clang-format missing: no lint tests (./buckrl.sh test installs them)")
+endif()

@@ -91,6 +91,89 @@ std::vector<Event> events_of(const Scenario& s) {
   return ev;
 }
 
+using TraceIt = std::vector<TracePoint>::const_iterator;
+
+// Peak deviation (start-up: overshoot), rise, settling, IAE and peak current over the
+// window's points [first, last).
+void transient_metrics(const Scenario& s, TraceIt first, TraceIt last, EventMetrics& em) {
+  const double vref = s.vref_v;
+  const bool startup = em.kind == "startup";
+  double peak = 0.0;
+  std::optional<double> last_out_1, last_out_02;
+  auto peak_il = first;
+  for (auto it = first; it != last; ++it) {
+    const double err = it->vo_v - vref;
+    if (it->il_a > peak_il->il_a) peak_il = it;
+    peak = std::max(peak, startup ? err : std::abs(err));
+    if (startup && !em.rise_time_s && std::abs(err) <= 0.01 * vref)
+      em.rise_time_s = it->t_s - em.t_s;
+    if (std::abs(err) > 0.01 * vref) last_out_1 = it->t_s;
+    if (std::abs(err) > 0.002 * vref) last_out_02 = it->t_s;
+    if (it != first) {
+      const auto& a = *(it - 1);
+      em.iae_v_s += 0.5 * (std::abs(a.vo_v - vref) + std::abs(err)) * (it->t_s - a.t_s);
+    }
+  }
+  em.peak_deviation_v = std::max(peak, 0.0);
+  em.peak_il_a = peak_il->il_a;
+  em.il_allowed_a = s.current_max_a + std::max(0.0, peak_il->vin_v - peak_il->vo_v) *
+                                          s.plant.period_s() / s.plant.inductance_h;
+  em.current_violation = em.peak_il_a > em.il_allowed_a;
+  em.peak_deviation_pct = 100.0 * em.peak_deviation_v / vref;
+  const double t_last = (last - 1)->t_s;
+  em.window_complete = t_last >= em.t_end_s - 1e-9;
+  auto settle = [&](const std::optional<double>& out) -> std::optional<double> {
+    if (!em.window_complete) return std::nullopt;
+    if (!out) return 0.0;
+    if (*out >= t_last) return std::nullopt;  // still outside at the end
+    return *out - em.t_s;
+  };
+  em.settling_1pct_s = settle(last_out_1);
+  em.settling_0p2pct_s = settle(last_out_02);
+}
+
+// Mean error and ripple over the window's last 10 ms (half a shorter window), and the flags.
+void steady_metrics(const Scenario& s, TraceIt first, TraceIt last, EventMetrics& em) {
+  const double vref = s.vref_v;
+  const double window = em.t_end_s - em.t_s;
+  const double tail = window < 0.02 ? 0.5 * window : 0.01;
+  double sum = 0.0, vmax = -1e300, vmin = 1e300;
+  long n = 0;
+  for (auto it = first; it != last; ++it) {
+    if (it->t_s < em.t_end_s - tail) continue;
+    sum += it->vo_v - vref;
+    vmax = std::max(vmax, it->vo_v);
+    vmin = std::min(vmin, it->vo_v);
+    ++n;
+  }
+  if (n > 0) {
+    em.ss_mean_error_v = sum / n;
+    em.ss_ripple_pp_v = vmax - vmin;
+  }
+  em.ripple_floor_v = pwm_ripple_floor_v(s.plant, s.vin_v.value_at(em.t_end_s - 1e-9), vref);
+  em.limit_cycle = em.window_complete && em.ss_ripple_pp_v > kLimitCycleRatio * em.ripple_floor_v;
+  em.offset = em.window_complete && std::abs(em.ss_mean_error_v) > kOffsetV;
+}
+
+// The time-optimal bounds: the rise time at start-up, the least deviation after a load step.
+void bounds(const Scenario& s, EventMetrics& em) {
+  const double vref = s.vref_v;
+  if (em.kind == "startup") {
+    em.rise_bound_s = time_optimal_rise_s(s.plant, vref, s.load_w.value_at(0.0));
+    if (em.rise_time_s && *em.rise_bound_s > 0.0)
+      em.bound_ratio = *em.rise_time_s / *em.rise_bound_s;
+  }
+  if (em.kind == "load") {
+    const double di = (em.after - em.before) / vref;
+    const double vin = s.vin_v.value_at(em.t_s);
+    em.bound_v =
+        time_optimal_deviation_v(di, s.plant.inductance_h, s.plant.capacitance_f, vin, vref);
+    em.bound_sampled_v =
+        *em.bound_v + sampling_delay_deviation_v(di, s.plant.capacitance_f, s.plant.period_s());
+    if (*em.bound_v > 0.0) em.bound_ratio = em.peak_deviation_v / *em.bound_v;
+  }
+}
+
 }  // namespace
 
 Metrics compute_metrics(const Scenario& s, const RunResult& run) {
@@ -98,15 +181,13 @@ Metrics compute_metrics(const Scenario& s, const RunResult& run) {
   m.complete = run.status == RunStatus::kOk;
   const std::vector<Event> ev = events_of(s);
   const auto& tr = run.trace;
-  const double vref = s.vref_v;
   for (size_t e = 0; e < ev.size(); ++e) {
     EventMetrics em;
     em.kind = ev[e].kind;
     em.t_s = ev[e].t_s;
-    em.before = ev[e].before;
+    em.before = em.kind == "startup" ? 0.0 : ev[e].before;
     em.after = ev[e].after;
     em.t_end_s = e + 1 < ev.size() ? ev[e + 1].t_s : s.t_end_s;
-    if (em.kind == "startup") em.before = 0.0;
     // Points of the window [t_s, t_end_s]; an event at a point belongs to the later window.
     auto first = std::lower_bound(tr.begin(), tr.end(), em.t_s,
                                   [](const TracePoint& p, double t) { return p.t_s < t; });
@@ -117,73 +198,9 @@ Metrics compute_metrics(const Scenario& s, const RunResult& run) {
       m.events.push_back(em);
       continue;
     }
-    const bool startup = em.kind == "startup";
-    double peak = 0.0;
-    std::optional<double> last_out_1, last_out_02;
-    auto peak_il = first;
-    for (auto it = first; it != last; ++it) {
-      const double err = it->vo_v - vref;
-      if (it->il_a > peak_il->il_a) peak_il = it;
-      peak = std::max(peak, startup ? err : std::abs(err));
-      if (startup && !em.rise_time_s && std::abs(err) <= 0.01 * vref)
-        em.rise_time_s = it->t_s - em.t_s;
-      if (std::abs(err) > 0.01 * vref) last_out_1 = it->t_s;
-      if (std::abs(err) > 0.002 * vref) last_out_02 = it->t_s;
-      if (it != first) {
-        const auto& a = *(it - 1);
-        em.iae_v_s += 0.5 * (std::abs(a.vo_v - vref) + std::abs(err)) * (it->t_s - a.t_s);
-      }
-    }
-    em.peak_deviation_v = std::max(peak, 0.0);
-    em.peak_il_a = peak_il->il_a;
-    em.il_allowed_a = s.current_max_a + std::max(0.0, peak_il->vin_v - peak_il->vo_v) *
-                                            s.plant.period_s() / s.plant.inductance_h;
-    em.current_violation = em.peak_il_a > em.il_allowed_a;
-    em.peak_deviation_pct = 100.0 * em.peak_deviation_v / vref;
-    const double t_last = (last - 1)->t_s;
-    const bool reached_end = t_last >= em.t_end_s - 1e-9;
-    em.window_complete = reached_end;
-    auto settle = [&](const std::optional<double>& out) -> std::optional<double> {
-      if (!reached_end) return std::nullopt;
-      if (!out) return 0.0;
-      if (*out >= t_last) return std::nullopt;  // still outside at the end
-      return *out - em.t_s;
-    };
-    em.settling_1pct_s = settle(last_out_1);
-    em.settling_0p2pct_s = settle(last_out_02);
-
-    const double window = em.t_end_s - em.t_s;
-    const double tail = window < 0.02 ? 0.5 * window : 0.01;
-    double sum = 0.0, vmax = -1e300, vmin = 1e300;
-    long n = 0;
-    for (auto it = first; it != last; ++it) {
-      if (it->t_s < em.t_end_s - tail) continue;
-      sum += it->vo_v - vref;
-      vmax = std::max(vmax, it->vo_v);
-      vmin = std::min(vmin, it->vo_v);
-      ++n;
-    }
-    if (n > 0) {
-      em.ss_mean_error_v = sum / n;
-      em.ss_ripple_pp_v = vmax - vmin;
-    }
-    em.ripple_floor_v = pwm_ripple_floor_v(s.plant, s.vin_v.value_at(em.t_end_s - 1e-9), vref);
-    em.limit_cycle = reached_end && em.ss_ripple_pp_v > kLimitCycleRatio * em.ripple_floor_v;
-    em.offset = reached_end && std::abs(em.ss_mean_error_v) > kOffsetV;
-    if (startup) {
-      em.rise_bound_s = time_optimal_rise_s(s.plant, vref, s.load_w.value_at(0.0));
-      if (em.rise_time_s && *em.rise_bound_s > 0.0)
-        em.bound_ratio = *em.rise_time_s / *em.rise_bound_s;
-    }
-    if (em.kind == "load") {
-      const double di = (em.after - em.before) / vref;
-      const double vin = s.vin_v.value_at(em.t_s);
-      em.bound_v =
-          time_optimal_deviation_v(di, s.plant.inductance_h, s.plant.capacitance_f, vin, vref);
-      em.bound_sampled_v =
-          *em.bound_v + sampling_delay_deviation_v(di, s.plant.capacitance_f, s.plant.period_s());
-      if (*em.bound_v > 0.0) em.bound_ratio = em.peak_deviation_v / *em.bound_v;
-    }
+    transient_metrics(s, first, last, em);
+    steady_metrics(s, first, last, em);
+    bounds(s, em);
     m.events.push_back(em);
   }
   return m;

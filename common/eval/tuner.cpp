@@ -49,6 +49,39 @@ PiCost pi_cost(const control::PiConfig& pi, const std::vector<Scenario>& cases,
   return c;
 }
 
+TuningCases tuning_cases(std::vector<Scenario> paper, const sim::PlantParams& nominal,
+                         const sim::PlantRanges& space, double vref_v, int plants,
+                         std::uint64_t seed) {
+  if (paper.empty()) throw std::invalid_argument("tuning_cases: no paper scenarios");
+  if (plants < 0) throw std::invalid_argument("tuning_cases: plants must be >= 0");
+  TuningCases r;
+  r.cases = std::move(paper);
+  const Scenario step = r.cases.back();
+  for (double l : {space.inductance_h.lo, space.inductance_h.hi})
+    for (double vin : {space.vin_v.hi, space.vin_v.lo})
+      for (double cap : {space.capacitance_f.lo, space.capacitance_f.hi}) {
+        if (space.inductance_h.fixed() && l != space.inductance_h.lo) continue;
+        if (space.vin_v.fixed() && vin != space.vin_v.lo) continue;
+        if (space.capacitance_f.fixed() && cap != space.capacitance_f.lo) continue;
+        sim::PlantParams p = nominal;
+        p.inductance_h = l;
+        p.vin_v = vin;
+        p.capacitance_f = cap;
+        Scenario s = with_plant(step, p);
+        s.name = fmt::format("{} corner L {:g} mH Vin {:g} V C {:g} uF", step.name, l * 1e3, vin,
+                             cap * 1e6);
+        r.cases.push_back(std::move(s));
+        ++r.corners;
+      }
+  sim::PlantSampler sampler(nominal, space, vref_v, seed);
+  for (int k = 0; k < plants; ++k) {
+    Scenario s = with_plant(step, sampler.sample().plant);
+    s.name = fmt::format("{} plant {}", step.name, k);
+    r.cases.push_back(std::move(s));
+  }
+  return r;
+}
+
 std::string validate(const TuneOptions& o) {
   if (o.grid < 1 || o.grid > 9) return fmt::format("grid must be in [1, 9] (got {})", o.grid);
   const int grid_points = o.grid * o.grid * o.grid * o.grid;

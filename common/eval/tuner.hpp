@@ -21,6 +21,7 @@
 
 #include "control/pi.hpp"
 #include "eval/scenario.hpp"
+#include "sim/plant_sampler.hpp"
 #include "sim/simulator.hpp"
 
 namespace buckrl::eval {
@@ -62,6 +63,22 @@ struct TuneResult {
   int evaluations = 0;
   bool found_feasible = false;
 };
+
+/// The cases `buckrl tune` tunes on.
+struct TuningCases {
+  std::vector<Scenario> cases;
+  std::size_t corners = 0;  ///< How many of them are corners of the plant space.
+};
+
+/// `paper` (the paper's scenarios on the nominal plant, paper-900w last), then paper-900w's
+/// events on the corners of `space`'s (L, Vin, C) box, then on `plants` plants drawn from
+/// `space` around `nominal` with `seed`. The corners matter: the current loop's gain is
+/// largest at low L and high Vin, the voltage loop's damping lowest at low C, and a random
+/// draw rarely hits them; a fixed range gives one corner value. Deterministic. Throws
+/// std::invalid_argument for an empty `paper` or a negative `plants`.
+TuningCases tuning_cases(std::vector<Scenario> paper, const sim::PlantParams& nominal,
+                         const sim::PlantRanges& space, double vref_v, int plants,
+                         std::uint64_t seed);
 
 /// Searches kvp, kvi, kcp, kci from `start` (its limits and period are kept). Blocking; single
 /// threaded. Throws std::invalid_argument for bad options or no cases.

@@ -10,16 +10,17 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
+#include "controllers/registry.hpp"
 #include "eval/baselines.hpp"
 #include "eval/compare.hpp"
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
 #include "rl/checkpoint.hpp"
-#include "train/policy_io.hpp"
 #include "train/trainer.hpp"
 
 namespace buckrl::report {
@@ -152,7 +153,8 @@ double max_deviation_after(const eval::Evaluated& r, double t0_s, double vref_v)
 }
 
 eval::Evaluated evaluate_policy(const Run& run, const eval::Scenario& s, const std::string& name) {
-  auto p = train::load_policy((fs::path(run.dir) / "best.ckpt").string(), name);
+  auto p =
+      controllers::make_controller("dqn:" + (fs::path(run.dir) / "best.ckpt").string(), s, name);
   return eval::evaluate(s, *p, {});
 }
 
@@ -190,7 +192,8 @@ HeatMap heat_map(const Run& run, const std::string& baseline, const fs::path& ou
                  const std::string& xlabel, const std::string& ylabel, double xscale, double yscale,
                  Set set, const Progress& progress) {
   const eval::Scenario base = eval::load_scenario("paper-900w");
-  auto policy = train::load_policy((fs::path(run.dir) / "best.ckpt").string());
+  auto policy =
+      controllers::make_controller("dqn:" + (fs::path(run.dir) / "best.ckpt").string(), base);
   const fs::path data = out / (file + ".dat");
   std::ofstream d(data);
   int counts[5] = {0, 0, 0, 0, 0}, policy_faults = 0, baseline_faults = 0;
@@ -275,13 +278,11 @@ td.ok{background:#d9f2d9}td.no{background:#f8d7d7}img{max-width:100%;border:1px 
 )";
 }
 
-}  // namespace
-
-ReportSummary write_report(const ReportOptions& o) {
+// Refuses bad options and --runs entries before anything trains or any folder is made.
+void check_options(const ReportOptions& o, const std::vector<RunSpec>& specs) {
   if (o.out_dir.empty()) throw config::ConfigError("report: --out DIR is required");
   if (o.grid < 1 || o.grid > 40) throw config::ConfigError("report: --grid must be in [1, 40]");
   if (o.steps < 20'000) throw config::ConfigError("report: --steps must be at least 20000");
-  const std::vector<RunSpec> specs = report_runs();
   for (const auto& [name, dir] : o.runs) {
     if (std::none_of(specs.begin(), specs.end(), [&](const auto& s) { return s.name == name; }))
       throw config::ConfigError(fmt::format(
@@ -291,12 +292,29 @@ ReportSummary write_report(const ReportOptions& o) {
       throw config::ConfigError(
           fmt::format("report --runs {}={}: no best.ckpt and curves.csv there", name, dir));
   }
-  const fs::path out(o.out_dir);
-  fs::create_directories(out);
-  const Progress progress(o.quiet);
-  ReportSummary summary;
+}
 
-  // 1. The runs: taken or trained.
+// Trains run `spec` into `dir`: over DDS through `o.train`, or in this process.
+void train_run(const ReportOptions& o, const RunSpec& spec, const std::string& dir) {
+  const std::string path =
+      (fs::path(config::default_config_path()).parent_path() / spec.config).string();
+  if (o.train && !spec.local) {
+    o.train(spec, path, dir, o.steps);
+    return;
+  }
+  config::RunConfig c = config::load_run_config(path, spec.sets);
+  c.train.total_env_steps = o.steps;
+  c.train.epsilon_decay_steps = std::min<std::uint64_t>(c.train.epsilon_decay_steps, o.steps / 2);
+  train::TrainOptions t;
+  t.run_dir = dir;
+  t.quiet = true;
+  t.evaluate = false;
+  train::train_local(c, t);
+}
+
+// 1. The runs, each taken from --runs or trained into out/runs/NAME.
+std::vector<Run> gather_runs(const ReportOptions& o, const std::vector<RunSpec>& specs,
+                             const fs::path& out, const Progress& progress) {
   std::vector<Run> runs;
   for (std::size_t k = 0; k < specs.size(); ++k) {
     Run r;
@@ -308,162 +326,164 @@ ReportSummary write_report(const ReportOptions& o) {
       r.dir = (out / "runs" / r.spec.name).string();
       progress.say(fmt::format("[{}/{}] training {} ({}), {} env steps", k + 1, specs.size(),
                                r.spec.name, r.spec.label, o.steps));
-      const std::string path =
-          (fs::path(config::default_config_path()).parent_path() / r.spec.config).string();
       const auto t0 = Clock::now();
-      if (o.train && !r.spec.local) {
-        o.train(r.spec, path, r.dir, o.steps);
-      } else {
-        config::RunConfig c = config::load_run_config(path, r.spec.sets);
-        c.train.total_env_steps = o.steps;
-        c.train.epsilon_decay_steps =
-            std::min<std::uint64_t>(c.train.epsilon_decay_steps, o.steps / 2);
-        train::TrainOptions t;
-        t.run_dir = r.dir;
-        t.quiet = true;
-        t.evaluate = false;
-        train::train_local(c, t);
-      }
+      train_run(o, r.spec, r.dir);
       r.train_s = std::chrono::duration<double>(Clock::now() - t0).count();
       r.source = fmt::format("trained here: {} env steps in {:.0f} s", o.steps, r.train_s);
     }
     r.updates = rl::read_checkpoint_meta((fs::path(r.dir) / "best.ckpt").string()).updates;
     runs.push_back(r);
   }
-  const Run& main_run = runs[0];
-  std::vector<Claim> claims;
-  std::ostringstream body;
+  return runs;
+}
 
-  // 2. Fig. 4: the neuron-count study on the start-up.
-  progress.say("evaluating the neuron-count and reward studies on paper-startup");
-  const eval::Scenario startup = eval::load_scenario("paper-startup");
+// 2. Fig. 4: the neuron-count study on the start-up (runs 1-3).
+std::vector<eval::Evaluated> neuron_study(const std::vector<Run>& runs,
+                                          const eval::Scenario& startup, const fs::path& out,
+                                          std::vector<Claim>& claims) {
   std::vector<eval::Evaluated> neurons;
   for (int k : {1, 2, 3}) neurons.push_back(evaluate_policy(runs[k], startup, runs[k].spec.name));
   eval::plot_runs((out / "fig4-neurons.png").string(), startup, neurons,
                   {"Fig. 4: start-up with different numbers of neurons", 0.01});
-  {
-    std::string m;
-    bool only_default = true;
-    for (std::size_t k = 0; k < neurons.size(); ++k) {
-      const auto* e = event(neurons[k], "startup");
-      const double off = e ? e->ss_mean_error_v : NAN;
-      m += fmt::format("{}{}: {}", k ? "; " : "", runs[k + 1].spec.name,
-                       e && e->window_complete && neurons[k].metrics.complete
-                           ? fmt::format("settles {:+.3f} V from Vref", off)
-                           : "the run stopped (" + neurons[k].run.message + ")");
-      const bool tracks = e && e->window_complete && std::fabs(off) <= eval::kOffsetV;
-      only_default = only_default && (k == 0 ? tracks : !tracks);
-    }
-    claims.push_back({"Fig. 4",
-                      "M=8, N=P=16 settles 1 V from the nominal value; only M=4, N=P=8 "
-                      "tracks it",
-                      m, only_default,
-                      fmt::format("M=4, N=P=8 settles within {:g} V of Vref and the other two do "
-                                  "not",
-                                  eval::kOffsetV)});
+  std::string m;
+  bool only_default = true;
+  for (std::size_t k = 0; k < neurons.size(); ++k) {
+    const auto* e = event(neurons[k], "startup");
+    const double off = e ? e->ss_mean_error_v : NAN;
+    m += fmt::format("{}{}: {}", k ? "; " : "", runs[k + 1].spec.name,
+                     e && e->window_complete && neurons[k].metrics.complete
+                         ? fmt::format("settles {:+.3f} V from Vref", off)
+                         : "the run stopped (" + neurons[k].run.message + ")");
+    const bool tracks = e && e->window_complete && std::fabs(off) <= eval::kOffsetV;
+    only_default = only_default && (k == 0 ? tracks : !tracks);
   }
-  // 3. Fig. 5: the reward-parameter study.
-  std::vector<eval::Evaluated> rewards{neurons[0],
+  claims.push_back({"Fig. 4",
+                    "M=8, N=P=16 settles 1 V from the nominal value; only M=4, N=P=8 "
+                    "tracks it",
+                    m, only_default,
+                    fmt::format("M=4, N=P=8 settles within {:g} V of Vref and the other two do "
+                                "not",
+                                eval::kOffsetV)});
+  return neurons;
+}
+
+// A start-up that completed: its overshoot, where it settles and when it is within 1 %.
+std::string startup_summary(const eval::Evaluated& r, const eval::EventMetrics* e, double vref_v) {
+  if (!e || !e->window_complete || !r.metrics.complete)
+    return "the run stopped (" + r.run.message + ")";
+  return fmt::format("overshoot {:.2f} V, settles at {:.2f} V, within 1 % after {}",
+                     e->peak_deviation_v, vref_v + e->ss_mean_error_v, ms(e->rise_time_s));
+}
+
+// 3. Fig. 5: the reward-parameter study (the paper's choice, run 1, against run 4).
+std::vector<eval::Evaluated> reward_study(const std::vector<Run>& runs,
+                                          const eval::Evaluated& paper_startup,
+                                          const eval::Scenario& startup, const fs::path& out,
+                                          std::vector<Claim>& claims) {
+  std::vector<eval::Evaluated> rewards{paper_startup,
                                        evaluate_policy(runs[4], startup, runs[4].spec.name)};
   eval::plot_runs((out / "fig5-rewards.png").string(), startup, rewards,
                   {"Fig. 5: start-up with different reward parameters", 0.01});
-  {
-    const auto* e0 = event(rewards[0], "startup");
-    const auto* e1 = event(rewards[1], "startup");
-    // A start-up that completed: its overshoot, where it settles and when it is within 1 %.
-    auto summary = [&](const eval::Evaluated& r, const eval::EventMetrics* e) {
-      if (!e || !e->window_complete || !r.metrics.complete)
-        return "the run stopped (" + r.run.message + ")";
-      return fmt::format("overshoot {:.2f} V, settles at {:.2f} V, within 1 % after {}",
-                         e->peak_deviation_v, startup.vref_v + e->ss_mean_error_v,
-                         ms(e->rise_time_s));
-    };
-    const std::string m = fmt::format("alpha=1e-3, beta=1e-4: {}; alpha=1e-2, beta=1e-3: {}",
-                                      summary(rewards[1], e1), summary(rewards[0], e0));
-    e0 = rewards[0].metrics.complete ? e0 : nullptr;
-    e1 = rewards[1].metrics.complete ? e1 : nullptr;
-    const bool holds = e0 && e1 && e1->peak_deviation_v > 2.0 &&
-                       std::fabs(e1->ss_mean_error_v) > 0.5 && e0->peak_deviation_v < 1.0 &&
-                       e0->rise_time_s && *e0->rise_time_s <= 2e-3;
-    claims.push_back({"Fig. 5",
-                      "alpha=1e-3, beta=1e-4: 3.5 V overshoot, settles at 98.8 V; alpha=1e-2, "
-                      "beta=1e-3: no obvious overshoot, at the reference within 2 ms",
-                      m, holds,
-                      "alpha=1e-3, beta=1e-4: overshoot above 2 V and settling more than 0.5 V "
-                      "off; alpha=1e-2, beta=1e-3: overshoot below 1 V and within 1 % by 2 ms"});
-  }
-  // 4. Figs. 6-9: the CPL steps beside the Table II PI and the strongest baseline.
-  std::vector<std::pair<std::string, std::vector<eval::Evaluated>>> steps;
+  const auto* e0 = event(rewards[0], "startup");
+  const auto* e1 = event(rewards[1], "startup");
+  const std::string m = fmt::format("alpha=1e-3, beta=1e-4: {}; alpha=1e-2, beta=1e-3: {}",
+                                    startup_summary(rewards[1], e1, startup.vref_v),
+                                    startup_summary(rewards[0], e0, startup.vref_v));
+  e0 = rewards[0].metrics.complete ? e0 : nullptr;
+  e1 = rewards[1].metrics.complete ? e1 : nullptr;
+  const bool holds = e0 && e1 && e1->peak_deviation_v > 2.0 &&
+                     std::fabs(e1->ss_mean_error_v) > 0.5 && e0->peak_deviation_v < 1.0 &&
+                     e0->rise_time_s && *e0->rise_time_s <= 2e-3;
+  claims.push_back({"Fig. 5",
+                    "alpha=1e-3, beta=1e-4: 3.5 V overshoot, settles at 98.8 V; alpha=1e-2, "
+                    "beta=1e-3: no obvious overshoot, at the reference within 2 ms",
+                    m, holds,
+                    "alpha=1e-3, beta=1e-4: overshoot above 2 V and settling more than 0.5 V "
+                    "off; alpha=1e-2, beta=1e-3: overshoot below 1 V and within 1 % by 2 ms"});
+  return rewards;
+}
+
+using StepRuns = std::vector<std::pair<std::string, std::vector<eval::Evaluated>>>;
+
+// 4. Figs. 6-9: the CPL steps: the policy, the Table II PI, the strongest baseline and the
+// paper-MDP policy on paper-500w and paper-900w.
+StepRuns load_steps(const Run& main_run, const Run& paper_run, const fs::path& out,
+                    const Progress& progress) {
+  StepRuns steps;
   for (const char* name : {"paper-500w", "paper-900w"}) {
     progress.say(fmt::format("evaluating {} beside pi and {}", name, eval::kStrongestBaseline));
     const eval::Scenario s = eval::load_scenario(name);
     std::vector<eval::Evaluated> rs{evaluate_policy(main_run, s, "dqn"),
                                     eval::evaluate_baseline("pi", s, {}),
                                     eval::evaluate_baseline(eval::kStrongestBaseline, s, {}),
-                                    evaluate_policy(runs[1], s, "dqn-paper-mdp")};
+                                    evaluate_policy(paper_run, s, "dqn-paper-mdp")};
     eval::plot_runs((out / fmt::format("{}.png", name)).string(), s, rs,
                     {fmt::format("{}: the buckrl policy (dqn), the Table II PI, {}, the paper MDP",
                                  s.description, eval::kStrongestBaseline),
                      0.01});
     steps.push_back({name, rs});
   }
-  {
-    const auto& rs = steps[0].second;
-    const double vref_v = 100.0;
-    auto after = [&](const eval::Evaluated& r) {
-      return r.metrics.complete ? fmt::format("{:.3f} V", max_deviation_after(r, 0.08, vref_v))
-                                : "stopped (" + r.run.message + ")";
-    };
-    const double dev = max_deviation_after(rs[0], 0.08, vref_v);
-    claims.push_back(
-        {"Figs. 6-7", "300 -> 500 -> 300 W: voltage deviation below 0.2 % (0.2 V) all the time",
-         fmt::format("after the start-up (t >= 0.08 s) the policy stays within {:.3f} V ({:.2f} "
-                     "%); the Table II PI within {}, {} within {}, the paper's MDP within {}",
-                     dev, 100.0 * dev / vref_v, after(rs[1]), eval::kStrongestBaseline,
-                     after(rs[2]), after(rs[3])),
-         rs[0].metrics.complete && 100.0 * dev / vref_v < 0.2,
-         fmt::format("the policy within 0.2 V after 0.08 s; the time-optimal bound of these "
-                     "steps is {:.3f} V",
-                     event(rs[0], "load") ? event(rs[0], "load")->bound_v.value_or(NAN) : NAN)});
-    const auto& r9 = steps[1].second;
-    const auto *d = event(r9[0], "load"), *p = event(r9[1], "load"), *t = event(r9[2], "load"),
-               *q = event(r9[3], "load");
-    const std::string stopped = "stopped before the step (" + r9[3].run.message + ")";
-    if (d && p && t) {
-      claims.push_back(
-          {"Figs. 8-9", "300 -> 900 W: the PI overshoots 4.5 V, the DRL controller 0.5 V",
-           fmt::format("the Table II PI {:.2f} V, the policy {:.2f} V, {} {:.2f} V, the paper's "
-                       "MDP {}; the time-optimal bound {:.2f} V",
-                       p->peak_deviation_v, d->peak_deviation_v, eval::kStrongestBaseline,
-                       t->peak_deviation_v,
-                       q ? fmt::format("{:.2f} V", q->peak_deviation_v) : stopped,
-                       d->bound_v.value_or(NAN)),
-           d->peak_deviation_v <= 0.5 * p->peak_deviation_v,
-           fmt::format("the policy's peak at most half the PI's (the paper's ratio is 1/9); its "
-                       "0.5 V {} the time-optimal bound {:.2f} V within the 20 A limit",
-                       0.5 < d->bound_v.value_or(0.0) ? "is below" : "is above",
-                       d->bound_v.value_or(NAN))});
-      const bool faster = d->settling_1pct_s &&
-                          (!p->settling_1pct_s || *d->settling_1pct_s <= 0.5 * *p->settling_1pct_s);
-      claims.push_back(
-          {"Figs. 8-9",
-           "300 -> 900 W: the PI settles in about 10 ms, the DRL controller in 5 ms or less",
-           fmt::format("into +-1 %: the Table II PI {}, the policy {}, {} {}, the paper's MDP {}",
-                       ms(p->settling_1pct_s), ms(d->settling_1pct_s), eval::kStrongestBaseline,
-                       ms(t->settling_1pct_s), q ? ms(q->settling_1pct_s) : stopped),
-           faster && *d->settling_1pct_s <= 5e-3,
-           "the policy within +-1 % by 5 ms and in at most half the PI's time"});
-    }
-  }
-  // 5. Training curves.
-  progress.say("plotting the training curves");
-  const std::string curves = curves_plot(runs, out);
-  // 6. Robustness heat maps against the strongest baseline.
+  return steps;
+}
+
+// Figs. 6-7: deviation after the start-up on paper-500w.
+void claim_500w(const std::vector<eval::Evaluated>& rs, std::vector<Claim>& claims) {
+  const double vref_v = 100.0;
+  auto after = [&](const eval::Evaluated& r) {
+    return r.metrics.complete ? fmt::format("{:.3f} V", max_deviation_after(r, 0.08, vref_v))
+                              : "stopped (" + r.run.message + ")";
+  };
+  const double dev = max_deviation_after(rs[0], 0.08, vref_v);
+  claims.push_back(
+      {"Figs. 6-7", "300 -> 500 -> 300 W: voltage deviation below 0.2 % (0.2 V) all the time",
+       fmt::format("after the start-up (t >= 0.08 s) the policy stays within {:.3f} V ({:.2f} "
+                   "%); the Table II PI within {}, {} within {}, the paper's MDP within {}",
+                   dev, 100.0 * dev / vref_v, after(rs[1]), eval::kStrongestBaseline, after(rs[2]),
+                   after(rs[3])),
+       rs[0].metrics.complete && 100.0 * dev / vref_v < 0.2,
+       fmt::format("the policy within 0.2 V after 0.08 s; the time-optimal bound of these "
+                   "steps is {:.3f} V",
+                   event(rs[0], "load") ? event(rs[0], "load")->bound_v.value_or(NAN) : NAN)});
+}
+
+// Figs. 8-9: the 900 W step's peak and settling against the PI's.
+void claims_900w(const std::vector<eval::Evaluated>& r9, std::vector<Claim>& claims) {
+  const auto *d = event(r9[0], "load"), *p = event(r9[1], "load"), *t = event(r9[2], "load"),
+             *q = event(r9[3], "load");
+  if (!d || !p || !t) return;
+  const std::string stopped = "stopped before the step (" + r9[3].run.message + ")";
+  claims.push_back(
+      {"Figs. 8-9", "300 -> 900 W: the PI overshoots 4.5 V, the DRL controller 0.5 V",
+       fmt::format("the Table II PI {:.2f} V, the policy {:.2f} V, {} {:.2f} V, the paper's "
+                   "MDP {}; the time-optimal bound {:.2f} V",
+                   p->peak_deviation_v, d->peak_deviation_v, eval::kStrongestBaseline,
+                   t->peak_deviation_v, q ? fmt::format("{:.2f} V", q->peak_deviation_v) : stopped,
+                   d->bound_v.value_or(NAN)),
+       d->peak_deviation_v <= 0.5 * p->peak_deviation_v,
+       fmt::format("the policy's peak at most half the PI's (the paper's ratio is 1/9); its "
+                   "0.5 V {} the time-optimal bound {:.2f} V within the 20 A limit",
+                   0.5 < d->bound_v.value_or(0.0) ? "is below" : "is above",
+                   d->bound_v.value_or(NAN))});
+  const bool faster = d->settling_1pct_s &&
+                      (!p->settling_1pct_s || *d->settling_1pct_s <= 0.5 * *p->settling_1pct_s);
+  claims.push_back(
+      {"Figs. 8-9",
+       "300 -> 900 W: the PI settles in about 10 ms, the DRL controller in 5 ms or less",
+       fmt::format("into +-1 %: the Table II PI {}, the policy {}, {} {}, the paper's MDP {}",
+                   ms(p->settling_1pct_s), ms(d->settling_1pct_s), eval::kStrongestBaseline,
+                   ms(t->settling_1pct_s), q ? ms(q->settling_1pct_s) : stopped),
+       faster && *d->settling_1pct_s <= 5e-3,
+       "the policy within +-1 % by 5 ms and in at most half the PI's time"});
+}
+
+// 6. Robustness heat maps against the strongest baseline: (L, C) and (Vin, CPL step power).
+std::pair<HeatMap, HeatMap> robustness_maps(const Run& main_run, const fs::path& out, int grid,
+                                            const Progress& progress) {
   const config::RunConfig dc = config::load_run_config(config::default_config_path());
-  const HeatMap lc = heat_map(
-      main_run, eval::kStrongestBaseline, out, "robust-lc", o.grid, dc.randomize.inductance_h.lo,
-      dc.randomize.inductance_h.hi, dc.randomize.capacitance_f.lo, dc.randomize.capacitance_f.hi,
-      "L [mH]", "C [uF]", 1e3, 1e6,
+  const sim::PlantRanges& r = dc.randomize;
+  HeatMap lc = heat_map(
+      main_run, eval::kStrongestBaseline, out, "robust-lc", grid, r.inductance_h.lo,
+      r.inductance_h.hi, r.capacitance_f.lo, r.capacitance_f.hi, "L [mH]", "C [uF]", 1e3, 1e6,
       [](const eval::Scenario& s, double l, double c) {
         sim::PlantParams p = s.plant;
         p.inductance_h = l;
@@ -471,22 +491,32 @@ ReportSummary write_report(const ReportOptions& o) {
         return eval::with_plant(s, p);
       },
       progress);
-  const HeatMap vp = heat_map(
-      main_run, eval::kStrongestBaseline, out, "robust-vin-p", o.grid, dc.randomize.vin_v.lo,
-      dc.randomize.vin_v.hi, dc.randomize.p_cpl_w.lo, dc.randomize.p_cpl_w.hi, "Vin [V]",
-      "CPL step power [W]", 1.0, 1.0,
+  HeatMap vp = heat_map(
+      main_run, eval::kStrongestBaseline, out, "robust-vin-p", grid, r.vin_v.lo, r.vin_v.hi,
+      r.p_cpl_w.lo, r.p_cpl_w.hi, "Vin [V]", "CPL step power [W]", 1.0, 1.0,
       [](const eval::Scenario& s, double vin, double p_w) {
         sim::PlantParams p = s.plant;
         p.vin_v = vin;
-        eval::Scenario r = eval::with_plant(s, p);
-        r.load_w = sim::StepSchedule({{0.0, 300.0}, {0.08, p_w}, {0.14, 300.0}});
-        return r;
+        eval::Scenario sc = eval::with_plant(s, p);
+        sc.load_w = sim::StepSchedule({{0.0, 300.0}, {0.08, p_w}, {0.14, 300.0}});
+        return sc;
       },
       progress);
+  return {lc, vp};
+}
 
-  // The page.
-  for (const auto& c : claims) summary.claims_held += c.holds;
-  summary.claims = static_cast<int>(claims.size());
+// What the page shows, gathered by the steps above.
+struct Page {
+  std::vector<Run> runs;
+  std::vector<Claim> claims;
+  std::vector<eval::Evaluated> neurons, rewards;
+  StepRuns steps;
+  std::string curves;
+  HeatMap lc, vp;
+};
+
+// The page's head: title, the claims and the runs.
+void write_head(std::ostringstream& body, const Page& p, const ReportSummary& summary) {
   body << page_start();
   body << "<h1>A DQN voltage controller for a buck converter with CPLs: the paper's evaluation, "
           "reproduced by buckrl</h1>\n";
@@ -497,10 +527,10 @@ ReportSummary write_report(const ReportOptions& o) {
       "paper's claims are reproduced. Regenerate with <code>buckrl report --out DIR</code> "
       "(<code>--runs NAME=DIR</code> takes existing run folders).</p>\n",
       summary.claims_held, summary.claims);
-  body << "<h2>The paper's claims</h2>\n" << claims_table(claims);
+  body << "<h2>The paper's claims</h2>\n" << claims_table(p.claims);
   body << "<h2>Runs</h2>\n<table><tr><th>run</th><th>what differs</th><th>updates</th>"
           "<th>source</th></tr>\n";
-  for (const auto& r : runs)
+  for (const auto& r : p.runs)
     body << fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", esc(r.spec.name),
                         esc(r.spec.label), r.updates, esc(r.source));
   body << "</table>\n<p class='note'>The paper's MDP (deploy/configs/paper.toml) is the paper as "
@@ -510,47 +540,79 @@ ReportSummary write_report(const ReportOptions& o) {
           "the policy chooses full on or full off within the 20 A limit after load steps. The "
           "studies of Figs. 4-5 vary the paper's MDP, as the paper did. Each run's best.ckpt is "
           "the one chosen on the validation scenarios.</p>\n";
-  // Each figure: the paper's claim beside buckrl's measurement, the plot (the time-optimal
-  // bound marked in every load step's zoom), and the metrics with their bounds.
+}
+
+// Each figure: the paper's claim beside buckrl's measurement, the plot (the time-optimal
+// bound marked in every load step's zoom), and the metrics with their bounds.
+void write_figures(std::ostringstream& body, const Page& p) {
   auto claims_of = [&](const std::string& figure) {
     std::vector<Claim> of;
-    for (const auto& c : claims)
+    for (const auto& c : p.claims)
       if (c.figure == figure) of.push_back(c);
     return claims_table(of);
   };
   body << "<h2>Fig. 4: the number of neurons (the paper's MDP)</h2>\n"
        << claims_of("Fig. 4") << "<img src='fig4-neurons.png'>\n"
-       << metrics_table(neurons);
+       << metrics_table(p.neurons);
   body << "<h2>Fig. 5: the reward parameters (the paper's MDP)</h2>\n"
        << claims_of("Fig. 5") << "<img src='fig5-rewards.png'>\n"
-       << metrics_table(rewards);
+       << metrics_table(p.rewards);
   int fig = 6;
-  for (const auto& [name, rs] : steps) {
+  for (const auto& [name, rs] : p.steps) {
     const std::string figure = fmt::format("Figs. {}-{}", fig, fig + 1);
     body << fmt::format("<h2>{}: {}</h2>\n", figure, name) << claims_of(figure)
          << fmt::format("<img src='{}.png'>\n", name) << metrics_table(rs);
     fig += 2;
   }
-  body << "<h2>Training</h2>\n<img src='" << curves << "'>\n";
+  body << "<h2>Training</h2>\n<img src='" << p.curves << "'>\n";
   body << fmt::format(
       "<h2>Robustness over the plant space</h2>\n<p>The default policy against {} (the strongest "
       "classical controller buckrl has, the same 20 A current limit) on paper-900w, each plant "
       "coloured by the verdict over every metric of the three events.</p>\n"
       "<h3>L and C (Vin 200 V)</h3><img src='{}'><p class='note'>{}</p>\n"
       "<h3>Vin and the CPL step (300 W -> P -> 300 W)</h3><img src='{}'><p class='note'>{}</p>\n",
-      eval::kStrongestBaseline, lc.png, esc(lc.caption), vp.png, esc(vp.caption));
+      eval::kStrongestBaseline, p.lc.png, esc(p.lc.caption), p.vp.png, esc(p.vp.caption));
+}
+
+// 7. The page: report.html beside its PNG files.
+ReportSummary write_page(const Page& p, const fs::path& out, const Progress& progress) {
+  ReportSummary summary;
+  for (const auto& c : p.claims) summary.claims_held += c.holds;
+  summary.claims = static_cast<int>(p.claims.size());
+  std::ostringstream body;
+  write_head(body, p, summary);
+  write_figures(body, p);
   summary.wall_s = progress.elapsed();
   body << fmt::format("<p class='note'>Written in {:.0f} s.</p>\n</body></html>\n", summary.wall_s);
   summary.html = (out / "report.html").string();
   std::ofstream(summary.html) << body.str();
   if (!fs::exists(summary.html)) throw std::runtime_error("report: cannot write " + summary.html);
-  summary.images = {"fig4-neurons.png",
-                    "fig5-rewards.png",
-                    "paper-500w.png",
-                    "paper-900w.png",
-                    curves,
-                    lc.png,
-                    vp.png};
+  summary.images = {"fig4-neurons.png", "fig5-rewards.png", "paper-500w.png", "paper-900w.png",
+                    p.curves,           p.lc.png,           p.vp.png};
+  return summary;
+}
+
+}  // namespace
+
+ReportSummary write_report(const ReportOptions& o) {
+  const std::vector<RunSpec> specs = report_runs();
+  check_options(o, specs);
+  const fs::path out(o.out_dir);
+  fs::create_directories(out);
+  const Progress progress(o.quiet);
+  Page p;
+  p.runs = gather_runs(o, specs, out, progress);
+  progress.say("evaluating the neuron-count and reward studies on paper-startup");
+  const eval::Scenario startup = eval::load_scenario("paper-startup");
+  p.neurons = neuron_study(p.runs, startup, out, p.claims);
+  p.rewards = reward_study(p.runs, p.neurons[0], startup, out, p.claims);
+  p.steps = load_steps(p.runs[0], p.runs[1], out, progress);
+  claim_500w(p.steps[0].second, p.claims);
+  claims_900w(p.steps[1].second, p.claims);
+  progress.say("plotting the training curves");
+  p.curves = curves_plot(p.runs, out);
+  std::tie(p.lc, p.vp) = robustness_maps(p.runs[0], out, o.grid, progress);
+  const ReportSummary summary = write_page(p, out, progress);
   progress.say(fmt::format("wrote {} ({} of {} claims reproduced)", summary.html,
                            summary.claims_held, summary.claims));
   return summary;

@@ -1,4 +1,6 @@
-#include "tools/export_command.hpp"
+// buckrl export --policy CKPT --out DIR: the policy as C99 (codegen::export_controller), each
+// variant compiled back and checked in closed loop against the C++ policy
+// (codegen::verify_export), and DIR/EXPORT.md with the resources and the checks.
 
 #include <fmt/format.h>
 
@@ -6,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "codegen/c_controller.hpp"
@@ -13,6 +16,7 @@
 #include "codegen/verify.hpp"
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
+#include "tools/commands.hpp"
 #include "train/trainer.hpp"
 
 namespace buckrl::tools {
@@ -22,6 +26,12 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kM4ClockHz = 168e6;  // an STM32F4-class Cortex-M4F
+
+struct ExportArgs {
+  std::string policy;
+  std::string out;
+  bool verify = true;  // compile and run both variants on the paper scenarios
+};
 
 // The .text bytes of `source` compiled for this host with -Os, or -1 without a compiler: an
 // indication of code size (Thumb-2 code is usually smaller than x86-64's).
@@ -54,8 +64,7 @@ std::string figures_row(const codegen::Figures& f, long text) {
       f.stack_bytes, f.macs, f.divisions, f.other_ops, f.cycles_m4, us);
 }
 
-}  // namespace
-
+// Exit 0, or 3 when the float32 build misses the 99.9 % agreement or a metric.
 int run_export(const ExportArgs& a) {
   if (a.policy.empty()) throw config::ConfigError("export: --policy CHECKPOINT is required");
   if (a.out.empty()) throw config::ConfigError("export: --out DIR is required");
@@ -108,6 +117,17 @@ int run_export(const ExportArgs& a) {
   std::ofstream(dir / "EXPORT.md") << md.str();
   fmt::print("wrote {}\n", (dir / "EXPORT.md").string());
   return rc;
+}
+
+}  // namespace
+
+Handler add_export(CLI::App& xp) {
+  auto a = std::make_shared<ExportArgs>();
+  xp.add_option("--policy", a->policy, "checkpoint to export")->required();
+  xp.add_option("-o,--out", a->out, "output folder")->required();
+  xp.add_flag("!--no-verify", a->verify,
+              "skip compiling both variants and checking them on the paper scenarios");
+  return [a] { return run_export(*a); };
 }
 
 }  // namespace buckrl::tools

@@ -1,0 +1,47 @@
+#pragma once
+/// The one result type of fallible calls at module seams: replay insert, sample and restore,
+/// integrator steps, DDS writes and config validators. A Status is ok, or an error whose message
+/// names what is wrong (the key, the value, the reason). It is [[nodiscard]]: a caller handles
+/// it, passes it on, or says in code why it may be dropped.
+///
+/// Exceptions stay for what a caller cannot handle where it stands (a broken invariant, a
+/// failed DDS entity, bad input at load time turned into exit 2 by service::run_guarded).
+
+#include <string>
+#include <string_view>
+#include <utility>
+
+namespace buckrl {
+
+class [[nodiscard]] Status {
+ public:
+  /// An ok status. Thread-compatible, cheap to copy when ok (no allocation).
+  Status() = default;
+  /// An error; `message` must be non-empty (an empty one is replaced by "unknown error").
+  static Status error(std::string message) {
+    Status s;
+    s.ok_ = false;
+    s.message_ = message.empty() ? std::string("unknown error") : std::move(message);
+    return s;
+  }
+  /// An error with `message` when it is non-empty, else ok: for checks that build a message.
+  static Status error_if(std::string message) {
+    return message.empty() ? Status() : error(std::move(message));
+  }
+
+  bool ok() const { return ok_; }
+  /// Empty when ok.
+  const std::string& message() const { return message_; }
+  /// The same status with `prefix` before the message ("replay: " + message); ok stays ok.
+  Status prefixed(std::string_view prefix) const {
+    return ok_ ? Status() : error(std::string(prefix) + message_);
+  }
+  /// Explicitly drops the status where failing is harmless; the comment at the call says why.
+  void ignore() const {}
+
+ private:
+  bool ok_ = true;
+  std::string message_;
+};
+
+}  // namespace buckrl
