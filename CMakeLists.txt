@@ -12,7 +12,8 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(BUCKRL_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
-add_compile_options(-Wall -Wextra -Wpedantic)
+# A dropped Status (or any [[nodiscard]] result) is an error, not a warning.
+add_compile_options(-Wall -Wextra -Wpedantic -Werror=unused-result)
 if(BUCKRL_NATIVE)
   add_compile_options(-march=native)
 endif()

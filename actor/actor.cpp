@@ -24,6 +24,7 @@
 #include "service/rate.hpp"
 #include "service/security.hpp"
 #include "service/wire.hpp"
+#include "service/write_failures.hpp"
 #include "transport/topics.hpp"
 #include "util/seeds.hpp"
 
@@ -188,10 +189,11 @@ class Actor {
     r_weights_->take(4, [&](const buckrl_msg_Weights& w, const transport::SampleMeta& m) {
       if (!m.valid) return;
       // A refused sample changes nothing: the actor keeps acting on the last good weights.
-      const std::string why = service::validate_weights(w, run_id_, *online_, mdp_);
-      if (!why.empty()) {
+      const Status why = service::validate_weights(w, run_id_, *online_, mdp_);
+      if (!why.ok()) {
         if (rejected_weights_++ == 0)
-          fmt::print(stderr, "buckrl-actor {}: refusing weights: {}\n", o_.actor_index, why);
+          fmt::print(stderr, "buckrl-actor {}: refusing weights: {}\n", o_.actor_index,
+                     why.message());
         return;
       }
       hear(w.learner_epoch, w.version);
@@ -232,10 +234,11 @@ class Actor {
   void flush() {
     if (builder_.size() == 0) return;
     builder_.view(msg_, o_.actor_index, incarnation_, run_id_, mdp_, seq_++, version_);
-    if (w_batch_.write(msg_))
+    // A reliable writer that timed out drops the batch: counted (send_failures), never retried.
+    if (w_batch_.write(msg_).ok())
       ++sent_;
     else
-      ++failures_;  // reliable writer timed out: the batch is dropped, counted, never retried
+      ++failures_;
     builder_.clear();
     new_batch_plants();
   }
@@ -259,7 +262,7 @@ class Actor {
     s.incarnation = incarnation_;
     s.batches_sent = sent_;
     s.send_failures = failures_;
-    w_stats_.write(s);
+    stats_failures_.record(w_stats_.write(s));  // the next sample follows in stats_period_s
   }
 
   const ActorOptions& o_;
@@ -286,6 +289,7 @@ class Actor {
   const std::uint64_t incarnation_ = service::process_start_ns();
   std::uint64_t seq_ = 0, epoch_ = 0, version_ = 0, heard_epoch_ = 0, heard_version_ = 0;
   std::uint64_t sent_ = 0, failures_ = 0, rejected_weights_ = 0;
+  service::WriteFailures stats_failures_{"buckrl-actor", "actor stats"};
   bool run_over_ = false;  // the learner said the run reached its budget
   std::vector<float> priority_;
   std::vector<std::uint16_t> lane_plant_;
@@ -304,7 +308,8 @@ std::optional<service::IndexGrant> ask_for_index(const ActorOptions& o, transpor
   service::copy_string(j.run_id, sizeof j.run_id, run_id);
   service::copy_string(j.host, sizeof j.host, service::host_name());
   j.pid = static_cast<int32_t>(::getpid());
-  w.write(j);
+  // Unsent, the join is not heard: the wait below then ends at --learner-timeout, saying so.
+  service::WriteFailures("buckrl-actor", "join").record(w.write(j));
   const auto start = Clock::now();
   bool told = false;
   std::optional<service::IndexGrant> got;
@@ -343,8 +348,8 @@ int run_actor(const ActorOptions& given) {
   ActorOptions o = given;
   config::RunConfig c = config::load_run_config(o.service.config, o.service.sets);
   if (o.num_envs) c.env.num_envs = *o.num_envs;
-  if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
-    throw config::ConfigError("--run-id: " + e);
+  if (Status e = transport::validate_run_id(o.service.run_id); !e.ok())
+    throw config::ConfigError("--run-id: " + e.message());
   service::require_keystore(o.service.net);
   if (!o.ask_index && (o.actor_index < 0 || o.actor_index >= o.num_actors))
     throw config::ConfigError(fmt::format("--actor-index {} must be in [0, --num-actors {})",

@@ -28,6 +28,7 @@
 #include "service/index_assigner.hpp"
 #include "service/security.hpp"
 #include "service/wire.hpp"
+#include "service/write_failures.hpp"
 #include "train/policy_io.hpp"
 #include "train/run_folder.hpp"
 #include "train/trainer.hpp"
@@ -107,7 +108,8 @@ class Learner {
 
   void publish_weights() {
     wview_.view(core_.dqn(), run_id_, mdp_, epoch_, ++version_, wmsg_);
-    w_weights_.write(wmsg_);
+    // A version lost to a full reliable reader is counted; the actors take the next one.
+    weights_failures_.record(w_weights_.write(wmsg_));
     last_publish_ = Clock::now();
   }
 
@@ -141,8 +143,10 @@ class Learner {
   }
 
   void take_batch(service::ActorInfo& a, const buckrl_msg_TransitionBatch& b) {
+    // The reason of a refusal, validation's or the actor table's; empty when taken.
     std::string why =
-        service::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions, bounds_);
+        service::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions, bounds_)
+            .message();
     if (why.empty()) {
       const service::SequenceVerdict v =
           actors_.on_batch(a, b.incarnation, b.seq, b.weights_version);
@@ -222,14 +226,14 @@ class Learner {
 
   // Only what the inserts paid for, at most max_updates_per_round between two ingests.
   void train_round() {
-    const rl::Status st = core_.train(o_.max_updates_per_round, [&](std::uint64_t updates) {
+    const Status st = core_.train(o_.max_updates_per_round, [&](std::uint64_t updates) {
       if (updates % static_cast<std::uint64_t>(o_.publish_every_updates) == 0 &&
           std::chrono::duration<double>(Clock::now() - last_publish_).count() >=
               o_.publish_interval_s)
         publish_weights();
       folder_.after_update(core_, env_steps());
     });
-    if (!st.ok) throw std::runtime_error("buckrl-learner: " + st.message);
+    if (!st.ok()) throw std::runtime_error("buckrl-learner: " + st.message());
   }
 
   // The stats topic's automatic liveliness tells when an actor's process is gone.
@@ -280,7 +284,7 @@ class Learner {
       a.actor_index = g->index;
       a.num_actors = g->num_actors;
       a.learner_epoch = epoch_;
-      w_assign_.write(a);
+      assign_failures_.record(w_assign_.write(a));  // unanswered, the actor asks again
       if (!o_.quiet)
         fmt::print(stderr, "buckrl-learner: gave index {} of {} to the actor on {} (pid {})\n",
                    g->index, g->num_actors, j.host, j.pid);
@@ -294,7 +298,7 @@ class Learner {
     buckrl_msg_Assignment a{};
     a.incarnation = incarnation;
     service::copy_string(a.run_id, sizeof a.run_id, run_id_);
-    w_assign_.dispose(a);
+    assign_failures_.record(w_assign_.dispose(a));
   }
 
   // Stats every stats_period_s and evaluations every eval_every_s. The actors run at the fill
@@ -356,7 +360,7 @@ class Learner {
     s.learner_epoch = epoch_;
     s.owed_updates = core_.limiter().owed();
     s.max_owed_updates = core_.limiter().max_owed();
-    w_lstats_.write(s);
+    stats_failures_.record(w_lstats_.write(s));
     folder_.append_curves({inserted_, dqn.updates(), actors_.episodes(), core_.replay().size(),
                            elapsed(), s.inserts_per_s, s.updates_per_s, means,
                            actors_.mean_return(), actors_.mean_epsilon()});
@@ -386,7 +390,7 @@ class Learner {
     json_buf_.assign(json.begin(), json.end());
     json_buf_.push_back('\0');
     e.json = json_buf_.data();
-    w_eval_.write(e);
+    eval_failures_.record(w_eval_.write(e));
   }
 
   void log_eval(const std::vector<eval::Evaluated>& res, const eval::Comparison& cmp) {
@@ -424,6 +428,13 @@ class Learner {
                "{:.1f} s; {}\n",
                inserted_, core_.dqn().updates(), actors_.refused(), actors_.dropped(), elapsed(),
                folder_.best_checkpoint());
+    if (const std::uint64_t n = weights_failures_.count() + stats_failures_.count() +
+                                eval_failures_.count() + assign_failures_.count())
+      fmt::print(stderr,
+                 "  unpublished: {} weights versions, {} stats, {} evaluations, {} assignments "
+                 "({} in all)\n",
+                 weights_failures_.count(), stats_failures_.count(), eval_failures_.count(),
+                 assign_failures_.count(), n);
     for (const auto& [id, a] : actors_.actors())
       fmt::print(stderr, "  actor {} on {} pid {}: {} batches, {} dropped, {} rejected, {}\n", id,
                  a.host, a.pid, a.batches, a.dropped, a.rejected, a.alive ? "alive" : "gone");
@@ -456,6 +467,10 @@ class Learner {
   transport::Writer<buckrl_msg_EvalResult> w_eval_;
   std::unique_ptr<transport::Reader<buckrl_msg_Join>> r_join_;
   transport::Writer<buckrl_msg_Assignment> w_assign_;
+  service::WriteFailures weights_failures_{"buckrl-learner", "weights"};
+  service::WriteFailures stats_failures_{"buckrl-learner", "learner stats"};
+  service::WriteFailures eval_failures_{"buckrl-learner", "evaluation"};
+  service::WriteFailures assign_failures_{"buckrl-learner", "index assignment"};
   service::IndexAssigner assigner_;
   const std::string host_;
   const Clock::time_point t0_ = Clock::now();
@@ -482,8 +497,8 @@ class Learner {
 
 int run_learner(const LearnerOptions& o) {
   const config::RunConfig c = config::load_run_config(o.service.config, o.service.sets);
-  if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
-    throw config::ConfigError("--run-id: " + e);
+  if (Status e = transport::validate_run_id(o.service.run_id); !e.ok())
+    throw config::ConfigError("--run-id: " + e.message());
   service::require_keystore(o.service.net);
   fs::create_directories(o.run_dir);
   Learner learner(o, c);

@@ -28,7 +28,7 @@ void attempt(transport::Participant& pp, transport::Topic<T>& topic, const std::
     int n = 0;
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
     while (std::chrono::steady_clock::now() < end) {
-      n += w.write(msg) ? 1 : 0;
+      n += w.write(msg).ok() ? 1 : 0;
       std::this_thread::sleep_for(20ms);
     }
     fmt::print("{}: wrote {} samples\n", topic.name(), n);

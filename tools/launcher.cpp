@@ -213,8 +213,8 @@ class Launch {
 int launch_training(const LaunchOptions& o) {
   // Refuse a bad config here, before any process starts.
   const config::RunConfig c = config::load_run_config(o.service.config, o.service.sets);
-  if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
-    throw config::ConfigError("--run-id: " + e);
+  if (Status e = transport::validate_run_id(o.service.run_id); !e.ok())
+    throw config::ConfigError("--run-id: " + e.message());
   if (o.num_actors < 1 || o.num_actors > 64)
     throw config::ConfigError("--actors must be in [1, 64]");
   if (o.actor_priority != "idle" && o.actor_priority != "low" && o.actor_priority != "normal")

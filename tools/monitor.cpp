@@ -188,8 +188,8 @@ int health(const MonitorOptions& o, transport::Participant& pp) {
 }  // namespace
 
 int run_monitor(const MonitorOptions& o) {
-  if (auto e = transport::validate_run_id(o.service.run_id); !e.empty())
-    throw config::ConfigError("--run-id: " + e);
+  if (Status e = transport::validate_run_id(o.service.run_id); !e.ok())
+    throw config::ConfigError("--run-id: " + e.message());
   transport::NetworkConfig net = o.service.net;
   net.security_role = "monitor";
   service::require_keystore(net);

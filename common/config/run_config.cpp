@@ -351,7 +351,7 @@ RunConfig parse_run_config(const toml::table& doc, const std::string& path) {
     t.refuse(invariants());
     t.finish();
   };
-  auto none = [] { return std::string(); };
+  auto none = [] { return Status(); };
   section(
       "run", [&](TableReader& t) { read_section(t, c, kRunKeys); }, none);
   {
@@ -392,7 +392,7 @@ RunConfig parse_run_config(const toml::table& doc, const std::string& path) {
   section(
       "train", [&](TableReader& t) { read_section(t, c.train, kTrainKeys); }, none);
   root.finish();
-  if (auto e = architecture(c).validate(); !e.empty()) root.fail("network", e);
+  if (Status e = architecture(c).validate(); !e.ok()) root.fail("network", e.message());
   return c;
 }
 

@@ -166,8 +166,9 @@ std::vector<std::string> TableReader::string_list(std::string_view key,
   return out;
 }
 
-void TableReader::refuse(const std::string& reason) const {
-  if (reason.empty()) return;
+void TableReader::refuse(const Status& status) const {
+  if (status.ok()) return;
+  const std::string& reason = status.message();
   const std::string key = reason.substr(0, reason.find_first_of(" :"));
   if (!key.empty() && has(key)) {
     std::string rest = reason.substr(key.size());

@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "util/status.hpp"
+
 namespace buckrl::config {
 
 /// A refused config; `what()` reads "FILE: KEY: REASON". Fatal input: the CLI exits with 2.
@@ -47,11 +49,11 @@ class TableReader {
   /// [lo, hi] pair or single number (fixed value).
   std::pair<double, double> range(std::string_view key, std::pair<double, double> fallback);
 
-  /// Turns a component's validate() message into a ConfigError: when the message starts with a
+  /// Turns a component's validate() error into a ConfigError: when its message starts with a
   /// key of this table ("kvp must be >= 0", "vin_v: lower bound ..."), the error names that key
   /// and the rest of the message; otherwise it names the table and the whole message. No-op for
-  /// an empty message.
-  void refuse(const std::string& reason) const;
+  /// an ok status.
+  void refuse(const Status& status) const;
   /// Throws ConfigError naming `key` and `reason`.
   [[noreturn]] void fail(std::string_view key, std::string_view reason) const;
   void finish() const;

@@ -6,11 +6,11 @@
 
 namespace buckrl::control {
 
-std::string validate_current_limits(double current_min_a, double current_max_a) {
+Status validate_current_limits(double current_min_a, double current_max_a) {
   if (!std::isfinite(current_max_a) || !std::isfinite(current_min_a) ||
       current_min_a >= current_max_a)
-    return fmt::format("current_min_a ({}) must be below current_max_a ({})", current_min_a,
-                       current_max_a);
+    return Status::error(fmt::format("current_min_a ({}) must be below current_max_a ({})",
+                                     current_min_a, current_max_a));
   return {};
 }
 

@@ -5,6 +5,8 @@
 #include <memory>
 #include <string>
 
+#include "util/status.hpp"
+
 namespace buckrl::control {
 
 /// What a digital controller samples at the start of a control period.
@@ -18,8 +20,8 @@ struct Measurement {
 /// Contract: `update` is called exactly once per control period, in time order, after `reset`;
 /// it returns the duty in [0, 1] for the period that starts at `m.time_s`. Not thread-safe.
 /// The check every current-limited controller makes of its limits: finite, min below max.
-/// Returns an empty string when they are usable, else the reason naming both fields.
-std::string validate_current_limits(double current_min_a, double current_max_a);
+/// Ok when they are usable, else an error naming both fields.
+Status validate_current_limits(double current_min_a, double current_max_a);
 
 class Controller {
  public:

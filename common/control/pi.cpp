@@ -9,21 +9,21 @@
 
 namespace buckrl::control {
 
-std::string validate(const PiConfig& c) {
+Status validate(const PiConfig& c) {
   for (auto [name, v] : {std::pair{"kvp", c.kvp}, {"kvi", c.kvi}, {"kcp", c.kcp}, {"kci", c.kci}})
     if (!std::isfinite(v) || v < 0.0)
-      return fmt::format("{} must be >= 0 and finite (got {})", name, v);
+      return Status::error(fmt::format("{} must be >= 0 and finite (got {})", name, v));
   if (!std::isfinite(c.vref_v) || c.vref_v <= 0.0)
-    return fmt::format("vref_v must be > 0 (got {})", c.vref_v);
-  if (auto e = validate_current_limits(c.current_min_a, c.current_max_a); !e.empty()) return e;
+    return Status::error(fmt::format("vref_v must be > 0 (got {})", c.vref_v));
+  if (Status e = validate_current_limits(c.current_min_a, c.current_max_a); !e.ok()) return e;
   if (!std::isfinite(c.sample_period_s) || c.sample_period_s <= 0.0)
-    return fmt::format("sample_period_s must be > 0 (got {})", c.sample_period_s);
+    return Status::error(fmt::format("sample_period_s must be > 0 (got {})", c.sample_period_s));
   return {};
 }
 
 DoubleLoopPi::DoubleLoopPi(const PiConfig& config, std::string name)
     : c_(config), name_(std::move(name)) {
-  if (auto e = validate(config); !e.empty()) throw std::invalid_argument("pi: " + e);
+  if (Status e = validate(config); !e.ok()) throw std::invalid_argument("pi: " + e.message());
 }
 
 void DoubleLoopPi::reset() {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "control/controller.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::control {
 
@@ -20,8 +21,8 @@ struct PiConfig {
   double sample_period_s = 50e-6;  ///< Integration step of the discrete integrators (s).
 };
 
-/// Returns an empty string when `c` is usable, else the reason naming the field.
-std::string validate(const PiConfig& c);
+/// Ok when `c` is usable, else an error naming the field and the reason.
+Status validate(const PiConfig& c);
 
 class DoubleLoopPi final : public Controller {
  public:

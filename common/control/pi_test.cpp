@@ -63,12 +63,12 @@ TEST(DoubleLoopPi, DutyStaysInUnitInterval) {
 
 TEST(PiConfig, ValidateNamesTheField) {
   PiConfig c;
-  EXPECT_EQ(validate(c), "");
+  EXPECT_TRUE((validate(c)).ok());
   c.kvi = -1;
-  EXPECT_NE(validate(c).find("kvi"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("kvi"), std::string::npos);
   c = PiConfig{};
   c.current_min_a = 30.0;
-  EXPECT_NE(validate(c).find("current_min_a"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("current_min_a"), std::string::npos);
   EXPECT_THROW(DoubleLoopPi{c}, std::invalid_argument);
 }
 

@@ -17,25 +17,27 @@ SmcConfig SmcConfig::for_plant(const sim::PlantParams& p, double vref_v) {
   return c;
 }
 
-std::string validate(const SmcConfig& c) {
+Status validate(const SmcConfig& c) {
   for (auto [n, v] : {std::pair{"vref_v", c.vref_v},
                       {"inductance_h", c.inductance_h},
                       {"capacitance_f", c.capacitance_f},
                       {"sample_period_s", c.sample_period_s},
                       {"lambda_per_s", c.lambda_per_s}})
-    if (!(v > 0.0) || !std::isfinite(v)) return fmt::format("{} must be > 0 (got {})", n, v);
+    if (!(v > 0.0) || !std::isfinite(v))
+      return Status::error(fmt::format("{} must be > 0 (got {})", n, v));
   if (!(c.lambda_i_per_s2 >= 0.0) || !std::isfinite(c.lambda_i_per_s2))
-    return "lambda_i_per_s2 must be >= 0";
-  if (!(c.integral_band_v > 0.0)) return "integral_band_v must be > 0";
-  if (!(c.kappa > 0.0 && c.kappa <= 1.0)) return "kappa must be in (0, 1]";
-  if (!(c.observer_gain > 0.0 && c.observer_gain <= 1.0)) return "observer_gain must be in (0, 1]";
-  if (auto e = validate_current_limits(c.current_min_a, c.current_max_a); !e.empty()) return e;
+    return Status::error("lambda_i_per_s2 must be >= 0");
+  if (!(c.integral_band_v > 0.0)) return Status::error("integral_band_v must be > 0");
+  if (!(c.kappa > 0.0 && c.kappa <= 1.0)) return Status::error("kappa must be in (0, 1]");
+  if (!(c.observer_gain > 0.0 && c.observer_gain <= 1.0))
+    return Status::error("observer_gain must be in (0, 1]");
+  if (Status e = validate_current_limits(c.current_min_a, c.current_max_a); !e.ok()) return e;
   return {};
 }
 
 SlidingModeController::SlidingModeController(const SmcConfig& c, std::string name)
     : c_(c), name_(std::move(name)) {
-  if (auto e = validate(c); !e.empty()) throw std::invalid_argument("smc: " + e);
+  if (Status e = validate(c); !e.ok()) throw std::invalid_argument("smc: " + e.message());
 }
 
 void SlidingModeController::reset() {

@@ -17,6 +17,7 @@
 
 #include "control/controller.hpp"
 #include "sim/plant.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::control {
 
@@ -38,8 +39,8 @@ struct SmcConfig {
   static SmcConfig for_plant(const sim::PlantParams& p, double vref_v);
 };
 
-/// Returns an empty string when `c` is usable, else the reason naming the field.
-std::string validate(const SmcConfig& c);
+/// Ok when `c` is usable, else an error naming the field and the reason.
+Status validate(const SmcConfig& c);
 
 /// Contract as control::Controller: `update` once per period, in time order, after `reset`;
 /// O(1), no allocation. Not thread-safe.

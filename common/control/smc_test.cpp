@@ -36,13 +36,13 @@ TEST(SlidingMode, DutyStaysInUnitIntervalAndReferenceInLimits) {
 
 TEST(SmcConfig, ValidateNamesTheField) {
   SmcConfig c;
-  EXPECT_EQ(validate(c), "");
+  EXPECT_TRUE((validate(c)).ok());
   c.kappa = 1.5;
-  EXPECT_NE(validate(c).find("kappa"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("kappa"), std::string::npos);
   EXPECT_THROW(SlidingModeController{c}, std::invalid_argument);
   c = SmcConfig{};
   c.inductance_h = 0.0;
-  EXPECT_NE(validate(c).find("inductance_h"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("inductance_h"), std::string::npos);
 }
 
 }  // namespace

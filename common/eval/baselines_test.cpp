@@ -81,9 +81,9 @@ TEST(Tuner, InfeasibleGainsArePenalizedAndNamed) {
 TEST(Tuner, RefusesABudgetOfZeroOrBelowTheGrid) {
   TuneOptions o;
   o.budget = 0;
-  EXPECT_NE(validate(o).find("budget"), std::string::npos);
+  EXPECT_NE(validate(o).message().find("budget"), std::string::npos);
   o.budget = 80;  // grid 3 -> 81 points
-  EXPECT_NE(validate(o).find("grid"), std::string::npos);
+  EXPECT_NE(validate(o).message().find("grid"), std::string::npos);
   const std::vector<Scenario> cases{load_scenario("paper-900w")};
   EXPECT_THROW(tune_pi(cases[0].pi, cases, o), std::invalid_argument);
 }

@@ -58,10 +58,10 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
       r.message = fmt::format("controller returned a non-finite duty at t = {:.6f} s", t);
       break;
     }
-    sim::AdvanceStatus st = simulator.step_period(duty, t, x, &observer);
-    if (!st.ok) {
+    Status st = simulator.step_period(duty, t, x, &observer);
+    if (!st.ok()) {
       r.status = RunStatus::kSolverFailed;
-      r.message = st.message;
+      r.message = st.message();
       break;
     }
   }

@@ -40,7 +40,7 @@ sim::StepSchedule read_steps(TableReader& root, const char* key, const char* val
     else
       steps.push_back({t, v});
   }
-  if (auto e = sim::StepSchedule::validate(steps); !e.empty()) root.fail(key, e);
+  if (Status e = sim::StepSchedule::validate(steps); !e.ok()) root.fail(key, e.message());
   return sim::StepSchedule(std::move(steps));
 }
 

@@ -57,12 +57,14 @@ TuningCases tuning_cases(std::vector<Scenario> paper, const sim::PlantParams& no
   TuningCases r;
   r.cases = std::move(paper);
   const Scenario step = r.cases.back();
-  for (double l : {space.inductance_h.lo, space.inductance_h.hi})
-    for (double vin : {space.vin_v.hi, space.vin_v.lo})
-      for (double cap : {space.capacitance_f.lo, space.capacitance_f.hi}) {
-        if (space.inductance_h.fixed() && l != space.inductance_h.lo) continue;
-        if (space.vin_v.fixed() && vin != space.vin_v.lo) continue;
-        if (space.capacitance_f.fixed() && cap != space.capacitance_f.lo) continue;
+  // Each axis's ends (low L, high Vin, low C first); a fixed range has one.
+  auto ends = [](const sim::Range& r, bool high_first) {
+    if (r.fixed()) return std::vector<double>{r.lo};
+    return high_first ? std::vector<double>{r.hi, r.lo} : std::vector<double>{r.lo, r.hi};
+  };
+  for (double l : ends(space.inductance_h, false))
+    for (double vin : ends(space.vin_v, true))
+      for (double cap : ends(space.capacitance_f, false)) {
         sim::PlantParams p = nominal;
         p.inductance_h = l;
         p.vin_v = vin;
@@ -82,13 +84,15 @@ TuningCases tuning_cases(std::vector<Scenario> paper, const sim::PlantParams& no
   return r;
 }
 
-std::string validate(const TuneOptions& o) {
-  if (o.grid < 1 || o.grid > 9) return fmt::format("grid must be in [1, 9] (got {})", o.grid);
+Status validate(const TuneOptions& o) {
+  if (o.grid < 1 || o.grid > 9)
+    return Status::error(fmt::format("grid must be in [1, 9] (got {})", o.grid));
   const int grid_points = o.grid * o.grid * o.grid * o.grid;
-  if (o.budget < 1) return fmt::format("budget must be >= 1 (got {})", o.budget);
+  if (o.budget < 1) return Status::error(fmt::format("budget must be >= 1 (got {})", o.budget));
   if (o.budget < grid_points)
-    return fmt::format("budget {} is below the grid's {} points (grid^4)", o.budget, grid_points);
-  if (!(o.spread > 1.0) || !std::isfinite(o.spread)) return "spread must be > 1";
+    return Status::error(
+        fmt::format("budget {} is below the grid's {} points (grid^4)", o.budget, grid_points));
+  if (!(o.spread > 1.0) || !std::isfinite(o.spread)) return Status::error("spread must be > 1");
   return {};
 }
 
@@ -147,8 +151,9 @@ double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
 
 TuneResult tune_pi(const control::PiConfig& start, const std::vector<Scenario>& cases,
                    const TuneOptions& options) {
-  if (auto e = validate(options); !e.empty()) throw std::invalid_argument("tune: " + e);
-  if (auto e = control::validate(start); !e.empty()) throw std::invalid_argument("tune: " + e);
+  if (Status e = validate(options); !e.ok()) throw std::invalid_argument("tune: " + e.message());
+  if (Status e = control::validate(start); !e.ok())
+    throw std::invalid_argument("tune: " + e.message());
   if (cases.empty()) throw std::invalid_argument("tune: no cases to tune on");
   for (double g : {start.kvp, start.kvi, start.kcp, start.kci})
     if (!(g > 0.0)) throw std::invalid_argument("tune: start gains must be > 0 (log search)");

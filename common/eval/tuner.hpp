@@ -23,6 +23,7 @@
 #include "eval/scenario.hpp"
 #include "sim/plant_sampler.hpp"
 #include "sim/simulator.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::eval {
 
@@ -53,8 +54,8 @@ struct TuneOptions {
   sim::SimulatorOptions sim;
   std::function<void(const TuneProgress&)> progress;  ///< Called after every evaluation.
 };
-/// Returns an empty string when `o` is usable, else the reason naming the field.
-std::string validate(const TuneOptions& o);
+/// Ok when `o` is usable, else an error naming the field and the reason.
+Status validate(const TuneOptions& o);
 
 struct TuneResult {
   control::PiConfig best;

@@ -124,7 +124,7 @@ Architecture get_arch(Reader& r) {
   if (n > 64) r.fail("implausible hidden layer count");
   a.hidden.resize(n);
   for (auto& h : a.hidden) h = r.get<std::int32_t>();
-  if (auto e = a.validate(); !e.empty()) r.fail("architecture: " + e);
+  if (Status e = a.validate(); !e.ok()) r.fail("architecture: " + e.message());
   return a;
 }
 
@@ -353,7 +353,7 @@ CheckpointMeta load_checkpoint(const std::string& path, Dqn& dqn, PrioritizedRep
   if (replay && m.has_replay) {
     Status s = replay->restore(rd.size, rd.next, rd.inserted, rd.max_priority, rd.obs, rd.next_obs,
                                rd.action, rd.reward, rd.discount, rd.priority, rd.rng);
-    if (!s.ok) throw CheckpointError(fmt::format("{}: {}", path, s.message));
+    if (!s.ok()) throw CheckpointError(fmt::format("{}: {}", path, s.message()));
   }
   dqn.online().params() = Eigen::Map<const Vector>(online.data(), static_cast<Eigen::Index>(np));
   dqn.target().params() = Eigen::Map<const Vector>(target.data(), static_cast<Eigen::Index>(np));

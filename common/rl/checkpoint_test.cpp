@@ -26,14 +26,14 @@ struct Fixture {
     std::vector<float> o(6), x(6);
     for (int i = 0; i < 20; ++i) {
       for (int k = 0; k < 6; ++k) o[k] = 0.1f * (i + k), x[k] = -0.05f * (i - k);
-      ASSERT_TRUE(replay->insert({o, i % 4, 0.1f * i, 0.9f, x}, 0.5 * i).ok);
+      ASSERT_TRUE(replay->insert({o, i % 4, 0.1f * i, 0.9f, x}, 0.5 * i).ok());
     }
     Batch b;
     Vector td;
     for (int k = 0; k < steps; ++k) {
-      ASSERT_TRUE(replay->sample(8, 0.5, b).ok);
+      ASSERT_TRUE(replay->sample(8, 0.5, b).ok());
       dqn->update(b, td);
-      ASSERT_TRUE(replay->update_priorities(b.index, {td.data(), std::size_t(td.size())}).ok);
+      ASSERT_TRUE(replay->update_priorities(b.index, {td.data(), std::size_t(td.size())}).ok());
     }
   }
 };

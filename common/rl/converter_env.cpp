@@ -9,15 +9,16 @@
 
 namespace buckrl::rl {
 
-std::string validate(const EnvConfig& c) {
+Status validate(const EnvConfig& c) {
   if (c.num_envs < 1 || c.num_envs > 1 << 16)
-    return fmt::format("num_envs {} out of [1, 65536]", c.num_envs);
-  if (c.periods_per_step < 1) return "periods_per_step must be >= 1";
-  if (!(c.episode_s > 0.0) || !std::isfinite(c.episode_s)) return "episode_s must be > 0";
-  if (c.load_steps_per_episode < 0) return "load_steps_per_episode must be >= 0";
+    return Status::error(fmt::format("num_envs {} out of [1, 65536]", c.num_envs));
+  if (c.periods_per_step < 1) return Status::error("periods_per_step must be >= 1");
+  if (!(c.episode_s > 0.0) || !std::isfinite(c.episode_s))
+    return Status::error("episode_s must be > 0");
+  if (c.load_steps_per_episode < 0) return Status::error("load_steps_per_episode must be >= 0");
   if (!(c.start_rest_prob >= 0.0 && c.start_rest_prob <= 1.0))
-    return "start_rest_prob must be in [0, 1]";
-  if (c.substeps < 1) return "substeps must be >= 1";
+    return Status::error("start_rest_prob must be in [0, 1]");
+  if (c.substeps < 1) return Status::error("substeps must be >= 1");
   return {};
 }
 
@@ -32,7 +33,7 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
       obs_dim_(static_cast<int>(obs.features.size())),
       sim_(env.num_envs, env.fidelity, env.substeps),
       ranges_(ranges) {
-  if (auto e = validate(env); !e.empty()) throw std::invalid_argument("env: " + e);
+  if (Status e = validate(env); !e.ok()) throw std::invalid_argument("env: " + e.message());
   sim_.set_period_s(nominal.period_s());
   steps_per_episode_ = std::max(1, static_cast<int>(std::lround(env.episode_s / agent_dt_s())));
   for (int i = 0; i < env.num_envs; ++i) {

@@ -16,6 +16,7 @@
 #include "rl/mdp.hpp"
 #include "sim/batched.hpp"
 #include "sim/plant_sampler.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::rl {
 
@@ -28,7 +29,7 @@ struct EnvConfig {
   sim::Fidelity fidelity = sim::Fidelity::kSwitched;
   int substeps = 2;  ///< RK4 steps per on / off interval.
 };
-std::string validate(const EnvConfig& c);
+Status validate(const EnvConfig& c);
 
 /// Per-step outputs, one entry per lane, valid until the next `step`.
 struct EnvStep {

@@ -15,19 +15,20 @@ std::string Architecture::describe() const {
                      util::name_of(kCriticKindNames, kind), obs_dim, num_actions, action_dim, h);
 }
 
-std::string Architecture::validate() const {
-  if (obs_dim < 1 || obs_dim > 64) return fmt::format("obs_dim {} out of [1, 64]", obs_dim);
+Status Architecture::validate() const {
+  if (obs_dim < 1 || obs_dim > 64)
+    return Status::error(fmt::format("obs_dim {} out of [1, 64]", obs_dim));
   if (num_actions < 2 || num_actions > 4096)
-    return fmt::format("num_actions {} out of [2, 4096]", num_actions);
+    return Status::error(fmt::format("num_actions {} out of [2, 4096]", num_actions));
   for (int x : hidden)
-    if (x < 1 || x > 4096) return fmt::format("hidden width {} out of [1, 4096]", x);
+    if (x < 1 || x > 4096) return Status::error(fmt::format("hidden width {} out of [1, 4096]", x));
   if (kind == CriticKind::kPaper) {
-    if (hidden.size() != 2) return "the paper critic takes hidden = [M, N] (P = N)";
-    if (action_dim < 1 || action_dim > 8) return "action_dim out of [1, 8]";
+    if (hidden.size() != 2) return Status::error("the paper critic takes hidden = [M, N] (P = N)");
+    if (action_dim < 1 || action_dim > 8) return Status::error("action_dim out of [1, 8]");
   } else if (kind == CriticKind::kMlp) {
-    if (hidden.empty()) return "the MLP critic needs at least one hidden layer";
+    if (hidden.empty()) return Status::error("the MLP critic needs at least one hidden layer");
   } else {
-    return "unknown critic kind";
+    return Status::error("unknown critic kind");
   }
   return {};
 }
@@ -221,7 +222,7 @@ class MlpCritic final : public Critic {
 
 std::unique_ptr<Critic> make_critic(const Architecture& arch, const Matrix& action_features,
                                     std::uint64_t seed) {
-  if (auto e = arch.validate(); !e.empty()) throw std::invalid_argument("critic: " + e);
+  if (Status e = arch.validate(); !e.ok()) throw std::invalid_argument("critic: " + e.message());
   if (arch.kind == CriticKind::kPaper) {
     if (action_features.rows() != arch.num_actions || action_features.cols() != arch.action_dim)
       throw std::invalid_argument(fmt::format("critic: action features are {}x{}, expected {}x{}",

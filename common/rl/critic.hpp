@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "util/enum_names.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::rl {
 
@@ -39,8 +40,8 @@ struct Architecture {
   std::vector<int> hidden;  ///< Paper: {M, N} (P = N). MLP: hidden layer widths.
   bool operator==(const Architecture&) const = default;
   std::string describe() const;
-  /// Empty if usable, else the reason.
-  std::string validate() const;
+  /// Ok if usable, else an error with the reason.
+  Status validate() const;
 };
 
 class Critic {

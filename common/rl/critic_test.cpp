@@ -108,11 +108,11 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(Architecture, ValidateRefusesNonsense) {
   Architecture a{CriticKind::kPaper, 6, 12, 1, {4}};
-  EXPECT_NE(a.validate(), "");
+  EXPECT_FALSE((a.validate()).ok());
   a.hidden = {4, 8};
-  EXPECT_EQ(a.validate(), "");
+  EXPECT_TRUE((a.validate()).ok());
   a.num_actions = 1;
-  EXPECT_NE(a.validate(), "");
+  EXPECT_FALSE((a.validate()).ok());
   EXPECT_THROW(make_critic({CriticKind::kPaper, 6, 12, 2, {4, 8}}, Matrix::Zero(3, 2), 1),
                std::invalid_argument);
 }

@@ -7,21 +7,23 @@
 
 namespace buckrl::rl {
 
-std::string validate(const DqnConfig& c) {
-  if (!(c.lr > 0.0) || !std::isfinite(c.lr)) return fmt::format("lr must be > 0 (got {})", c.lr);
+Status validate(const DqnConfig& c) {
+  if (!(c.lr > 0.0) || !std::isfinite(c.lr))
+    return Status::error(fmt::format("lr must be > 0 (got {})", c.lr));
   if (!(c.gamma >= 0.0 && c.gamma < 1.0))
-    return fmt::format("gamma must be in [0, 1) (got {})", c.gamma);
-  if (c.n_step < 1 || c.n_step > 64) return "n_step must be in [1, 64]";
-  if (!(c.huber_delta > 0.0)) return "huber_delta must be > 0";
-  if (!(c.grad_clip_norm >= 0.0)) return "grad_clip_norm must be >= 0";
-  if (c.target_update_every < 0) return "target_update_every must be >= 0";
-  if (c.target_update_every == 0 && !(c.tau > 0.0 && c.tau <= 1.0)) return "tau must be in (0, 1]";
+    return Status::error(fmt::format("gamma must be in [0, 1) (got {})", c.gamma));
+  if (c.n_step < 1 || c.n_step > 64) return Status::error("n_step must be in [1, 64]");
+  if (!(c.huber_delta > 0.0)) return Status::error("huber_delta must be > 0");
+  if (!(c.grad_clip_norm >= 0.0)) return Status::error("grad_clip_norm must be >= 0");
+  if (c.target_update_every < 0) return Status::error("target_update_every must be >= 0");
+  if (c.target_update_every == 0 && !(c.tau > 0.0 && c.tau <= 1.0))
+    return Status::error("tau must be in (0, 1]");
   return {};
 }
 
 Dqn::Dqn(const DqnConfig& config, std::unique_ptr<Critic> online)
     : config_(config), online_(std::move(online)), target_(online_->clone()) {
-  if (auto e = validate(config); !e.empty()) throw std::invalid_argument("dqn: " + e);
+  if (Status e = validate(config); !e.ok()) throw std::invalid_argument("dqn: " + e.message());
   m_.setZero(online_->params().size());
   v_.setZero(online_->params().size());
 }

@@ -13,6 +13,7 @@
 #include "rl/critic.hpp"
 #include "rl/replay.hpp"
 #include "util/enum_names.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::rl {
 
@@ -30,7 +31,7 @@ struct DqnConfig {
 };
 inline constexpr std::array<util::EnumName<DqnConfig::Loss>, 2> kLossNames{
     {{DqnConfig::Loss::kHuber, "huber"}, {DqnConfig::Loss::kMse, "mse"}}};
-std::string validate(const DqnConfig& c);
+Status validate(const DqnConfig& c);
 
 struct UpdateStats {
   double loss = 0.0;

@@ -28,7 +28,7 @@ TEST(Dqn, LearnsTheOptimalPolicyOfAChainExactly) {
       const int next = a == 1 ? s + 1 : std::max(s - 1, 0);
       const bool done = next == n - 1;
       const auto o = onehot(s), x = onehot(next);
-      ASSERT_TRUE(replay.insert({o, a, done ? 1.0f : 0.0f, done ? 0.0f : float(gamma), x}).ok);
+      ASSERT_TRUE(replay.insert({o, a, done ? 1.0f : 0.0f, done ? 0.0f : float(gamma), x}).ok());
     }
   DqnConfig c;
   c.gamma = gamma;
@@ -39,7 +39,7 @@ TEST(Dqn, LearnsTheOptimalPolicyOfAChainExactly) {
   Batch b;
   Vector td;
   for (int k = 0; k < 6000; ++k) {
-    ASSERT_TRUE(replay.sample(32, 1.0, b).ok);
+    ASSERT_TRUE(replay.sample(32, 1.0, b).ok());
     dqn.update(b, td);
   }
   Matrix q;
@@ -61,7 +61,7 @@ TEST(Dqn, HuberLossGradientMatchesFiniteDifferenceOfTheLoss) {
   rc.prioritized = false;
   PrioritizedReplay replay(rc, 3, 1);
   const std::vector<float> o{0.3f, -0.2f, 0.5f}, x{0.1f, 0.4f, -0.3f};
-  ASSERT_TRUE(replay.insert({o, 1, 5.0f, 0.0f, x}).ok);  // terminal: y = 5
+  ASSERT_TRUE(replay.insert({o, 1, 5.0f, 0.0f, x}).ok());  // terminal: y = 5
   DqnConfig c;
   c.lr = 1e-2;
   c.huber_delta = 1.0;
@@ -71,7 +71,7 @@ TEST(Dqn, HuberLossGradientMatchesFiniteDifferenceOfTheLoss) {
   feats << 0.0f, 0.5f, 1.0f;
   Dqn dqn(c, make_critic(arch, feats, 9));
   Batch b;
-  ASSERT_TRUE(replay.sample(1, 1.0, b).ok);
+  ASSERT_TRUE(replay.sample(1, 1.0, b).ok());
   Vector q;
   IndexVector a(1);
   a[0] = 1;
@@ -105,10 +105,11 @@ TEST(Dqn, LossGradientMatchesFiniteDifferences) {
         std::vector<float> o(4), x(4);
         for (auto& v : o) v = nd(rng);
         for (auto& v : x) v = nd(rng);
-        ASSERT_TRUE(replay.insert({o, i % 3, 3.0f * nd(rng), i % 4 ? 0.9f : 0.0f, x}, 0.1 + i).ok);
+        ASSERT_TRUE(
+            replay.insert({o, i % 3, 3.0f * nd(rng), i % 4 ? 0.9f : 0.0f, x}, 0.1 + i).ok());
       }
       Batch b;
-      ASSERT_TRUE(replay.sample(8, 0.7, b).ok);  // non-uniform importance weights
+      ASSERT_TRUE(replay.sample(8, 0.7, b).ok());  // non-uniform importance weights
       DqnConfig c;
       c.double_dqn = false;
       c.grad_clip_norm = 0.0;
@@ -165,9 +166,9 @@ TEST(Dqn, HardTargetCopiesEveryKUpdatesAndPolyakBlends) {
   rc.prioritized = false;
   PrioritizedReplay replay(rc, 2, 1);
   const std::vector<float> o{1.0f, 0.0f};
-  ASSERT_TRUE(replay.insert({o, 0, 1.0f, 0.9f, o}).ok);
+  ASSERT_TRUE(replay.insert({o, 0, 1.0f, 0.9f, o}).ok());
   Batch b;
-  ASSERT_TRUE(replay.sample(1, 1.0, b).ok);
+  ASSERT_TRUE(replay.sample(1, 1.0, b).ok());
   Vector td;
   Architecture arch{CriticKind::kMlp, 2, 2, 1, {4}};
   DqnConfig hard;
@@ -191,12 +192,12 @@ TEST(Dqn, HardTargetCopiesEveryKUpdatesAndPolyakBlends) {
 
 TEST(Dqn, ValidateRefusesBadHyperparameters) {
   DqnConfig c;
-  EXPECT_EQ(validate(c), "");
+  EXPECT_TRUE((validate(c)).ok());
   c.gamma = 1.0;
-  EXPECT_NE(validate(c), "");
+  EXPECT_FALSE((validate(c)).ok());
   c = DqnConfig{};
   c.lr = -1;
-  EXPECT_NE(validate(c), "");
+  EXPECT_FALSE((validate(c)).ok());
 }
 
 }  // namespace

@@ -12,19 +12,19 @@ LearnerCore::LearnerCore(const LearnerCoreConfig& c, std::unique_ptr<Critic> onl
 
 Status LearnerCore::insert(const TransitionView& t, std::optional<double> priority) {
   Status s = replay_.insert(t, priority);
-  if (s.ok) ++unpaid_;
+  if (s.ok()) ++unpaid_;
   return s;
 }
 
 Status LearnerCore::update_once() {
   limiter_.updated();
-  if (Status s = replay_.sample(c_.batch_size, replay_.beta(dqn_.updates()), batch_); !s.ok)
-    return Status::error("replay sample: " + s.message);
+  if (Status s = replay_.sample(c_.batch_size, replay_.beta(dqn_.updates()), batch_); !s.ok())
+    return Status::error("replay sample: " + s.message());
   const UpdateStats u = dqn_.update(batch_, td_);
   if (Status s = replay_.update_priorities(batch_.index,
                                            {td_.data(), static_cast<std::size_t>(td_.size())});
-      !s.ok)
-    return Status::error("priority update: " + s.message);
+      !s.ok())
+    return Status::error("priority update: " + s.message());
   ++sums_.updates;
   sums_.loss += u.loss;
   sums_.mean_q += u.mean_q;

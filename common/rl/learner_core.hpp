@@ -44,18 +44,18 @@ class LearnerCore {
   /// then: a round that leaves the replay below min_replay buys nothing, one that leaves it at
   /// or above pays for all its inserts (RateLimiter::inserted). A refused transition (NaN, bad
   /// shape, negative priority) is not paid for.
-  [[nodiscard]] Status insert(const TransitionView& t, std::optional<double> priority = {});
+  Status insert(const TransitionView& t, std::optional<double> priority = {});
 
   /// Runs up to `max_updates` updates, as many as the inserts have paid for, calling
   /// `after(updates_so_far)` after each (validation, checkpoints, publishing). Returns the
   /// first failing replay status, else ok; `done` (if given) gets the number run.
   template <class After>
-  [[nodiscard]] Status train(int max_updates, After&& after, int* done = nullptr) {
+  Status train(int max_updates, After&& after, int* done = nullptr) {
     settle();
     int k = 0;
     Status st;
     for (; k < max_updates && limiter_.can_update(replay_.size()); ++k) {
-      if (st = update_once(); !st.ok) break;
+      if (st = update_once(); !st.ok()) break;
       after(dqn_.updates());
     }
     if (done) *done = k;

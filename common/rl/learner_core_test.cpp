@@ -36,7 +36,7 @@ struct Data {
 TEST(LearnerCore, TrainsExactlyWhatTheInsertsPaidForAfterWarmUp) {
   LearnerCore core(small(), critic());
   Data d;
-  for (int i = 0; i < 19; ++i) ASSERT_TRUE(core.insert(d.view(0.1f * i)).ok);
+  for (int i = 0; i < 19; ++i) ASSERT_TRUE(core.insert(d.view(0.1f * i)).ok());
   int done = -1;
   std::uint64_t calls = 0, last = 0;
   const auto count = [&](std::uint64_t updates) {
@@ -44,10 +44,10 @@ TEST(LearnerCore, TrainsExactlyWhatTheInsertsPaidForAfterWarmUp) {
     EXPECT_EQ(updates, last + 1);
     last = updates;
   };
-  EXPECT_TRUE(core.train(100, count, &done).ok);
+  EXPECT_TRUE(core.train(100, count, &done).ok());
   EXPECT_EQ(done, 0);  // warm-up inserts buy nothing
-  for (int i = 0; i < 41; ++i) ASSERT_TRUE(core.insert(d.view(0.5f)).ok);
-  EXPECT_TRUE(core.train(std::numeric_limits<int>::max(), count, &done).ok);
+  for (int i = 0; i < 41; ++i) ASSERT_TRUE(core.insert(d.view(0.5f)).ok());
+  EXPECT_TRUE(core.train(std::numeric_limits<int>::max(), count, &done).ok());
   EXPECT_EQ(done, 10);  // a round of 41 inserts that ended warm: 10.25 updates
   EXPECT_EQ(calls, 10u);
   EXPECT_EQ(core.dqn().updates(), 10u);
@@ -57,15 +57,15 @@ TEST(LearnerCore, TrainsExactlyWhatTheInsertsPaidForAfterWarmUp) {
 TEST(LearnerCore, MaxUpdatesBoundsOneCallAndTheRestWaits) {
   LearnerCore core(small(), critic());
   Data d;
-  for (int i = 0; i < 100; ++i) ASSERT_TRUE(core.insert(d.view(1.0f)).ok);
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(core.insert(d.view(1.0f)).ok());
   int done = 0;
   EXPECT_TRUE(core.train(
                       3, [](std::uint64_t) {}, &done)
-                  .ok);
+                  .ok());
   EXPECT_EQ(done, 3);
   EXPECT_TRUE(core.train(
                       1000, [](std::uint64_t) {}, &done)
-                  .ok);
+                  .ok());
   EXPECT_EQ(done, 22);  // one round of 100 inserts that ended warm: all paid, 25 updates
   const UpdateMeans m = core.take_means();
   EXPECT_EQ(m.updates, 25);
@@ -77,13 +77,13 @@ TEST(LearnerCore, MaxUpdatesBoundsOneCallAndTheRestWaits) {
 TEST(LearnerCore, ARefusedTransitionIsReportedAndNotPaidFor) {
   LearnerCore core(small(), critic());
   Data d;
-  for (int i = 0; i < 20; ++i) ASSERT_TRUE(core.insert(d.view(1.0f)).ok);
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(core.insert(d.view(1.0f)).ok());
   const double owed = core.limiter().owed();
   const Status s = core.insert(d.view(std::numeric_limits<float>::quiet_NaN()));
-  EXPECT_FALSE(s.ok);
-  EXPECT_FALSE(s.message.empty());
+  EXPECT_FALSE(s.ok());
+  EXPECT_FALSE(s.message().empty());
   EXPECT_EQ(core.limiter().owed(), owed);
-  EXPECT_FALSE(core.insert(d.view(1.0f), -1.0).ok);  // negative priority
+  EXPECT_FALSE(core.insert(d.view(1.0f), -1.0).ok());  // negative priority
   EXPECT_EQ(core.replay().size(), 20u);
 }
 

@@ -10,15 +10,16 @@
 
 namespace buckrl::rl {
 
-std::string validate(const ObservationConfig& c) {
-  if (c.features.empty()) return "features: at least one feature";
+Status validate(const ObservationConfig& c) {
+  if (c.features.empty()) return Status::error("features: at least one feature");
   for (auto [n, v] : {std::pair{"vo_scale_v", c.vo_scale_v},
                       {"e_scale_v", c.e_scale_v},
                       {"e_clip", c.e_clip},
                       {"dvdt_scale_v_per_s", c.dvdt_scale_v_per_s},
                       {"il_scale_a", c.il_scale_a},
                       {"e_int_scale_v_s", c.e_int_scale_v_s}})
-    if (!(v > 0.0) || !std::isfinite(v)) return fmt::format("{} must be > 0 (got {})", n, v);
+    if (!(v > 0.0) || !std::isfinite(v))
+      return Status::error(fmt::format("{} must be > 0 (got {})", n, v));
   return {};
 }
 
@@ -91,46 +92,53 @@ ActionConfig ActionConfig::authors_duties() {
   return c;
 }
 
-std::string validate(const ActionConfig& c) {
+Status validate(const ActionConfig& c) {
   if (c.mode == ActionConfig::Mode::kDuty) {
-    if (c.duties.size() < 2) return "duties: at least two duty levels";
+    if (c.duties.size() < 2) return Status::error("duties: at least two duty levels");
     for (double d : c.duties)
-      if (!(d >= 0.0 && d <= 1.0)) return fmt::format("duties: {} is outside [0, 1]", d);
+      if (!(d >= 0.0 && d <= 1.0))
+        return Status::error(fmt::format("duties: {} is outside [0, 1]", d));
     return {};
   }
-  if (c.xi.empty() || c.zeta.empty()) return "carrier mode needs xi and zeta lists";
-  if (c.xi.size() * c.zeta.size() < 2) return "carrier grid needs at least two actions";
+  if (c.xi.empty() || c.zeta.empty()) return Status::error("carrier mode needs xi and zeta lists");
+  if (c.xi.size() * c.zeta.size() < 2)
+    return Status::error("carrier grid needs at least two actions");
   for (double z : c.zeta)
-    if (!(z > 0.0) || !std::isfinite(z)) return fmt::format("zeta: {} must be > 0", z);
+    if (!(z > 0.0) || !std::isfinite(z))
+      return Status::error(fmt::format("zeta: {} must be > 0", z));
   for (double x : c.xi)
-    if (!std::isfinite(x)) return "xi: values must be finite";
-  if (!std::isfinite(c.modulation)) return "modulation must be finite";
+    if (!std::isfinite(x)) return Status::error("xi: values must be finite");
+  if (!std::isfinite(c.modulation)) return Status::error("modulation must be finite");
   if (!(c.current_limit_a >= 0.0 && std::isfinite(c.current_limit_a)))
-    return "current_limit_a must be >= 0 (0 = none)";
+    return Status::error("current_limit_a must be >= 0 (0 = none)");
   if (c.signal == ActionConfig::Signal::kCascade) {
-    if (auto e = control::validate(c.cascade); !e.empty()) return "cascade_" + e;
+    if (Status e = control::validate(c.cascade); !e.ok()) return e.prefixed("cascade_");
     if (!(c.law_band_v >= 0.0 && std::isfinite(c.law_band_v)))
-      return "law_band_v must be >= 0 (0 = off)";
+      return Status::error("law_band_v must be >= 0 (0 = off)");
     if (!(c.law_settle_s >= 0.0 && std::isfinite(c.law_settle_s)))
-      return "law_settle_s must be >= 0 (0 = the start-up ends on reaching Vref)";
+      return Status::error("law_settle_s must be >= 0 (0 = the start-up ends on reaching Vref)");
     if (!(c.cascade_capacitance_f >= 0.0 && std::isfinite(c.cascade_capacitance_f)))
-      return "cascade_capacitance_f must be >= 0 (0 = resume at the sampled iL)";
+      return Status::error("cascade_capacitance_f must be >= 0 (0 = resume at the sampled iL)");
     if (c.law_settle_s > 0.0 && c.law_band_v <= 0.0)
-      return "law_settle_s needs law_band_v > 0 (it counts the time inside that band)";
+      return Status::error(
+          "law_settle_s needs law_band_v > 0 (it counts the time inside that band)");
   }
   if (c.signal == ActionConfig::Signal::kFeedback) {
-    if (!(c.kp_per_v >= 0.0 && std::isfinite(c.kp_per_v))) return "kp_per_v must be >= 0";
-    if (!(c.kd_s_per_v >= 0.0 && std::isfinite(c.kd_s_per_v))) return "kd_s_per_v must be >= 0";
-    if (!(c.ki_per_v_s >= 0.0 && std::isfinite(c.ki_per_v_s))) return "ki_per_v_s must be >= 0";
-    if (!(c.integral_band_v > 0.0)) return "integral_band_v must be > 0";
+    if (!(c.kp_per_v >= 0.0 && std::isfinite(c.kp_per_v)))
+      return Status::error("kp_per_v must be >= 0");
+    if (!(c.kd_s_per_v >= 0.0 && std::isfinite(c.kd_s_per_v)))
+      return Status::error("kd_s_per_v must be >= 0");
+    if (!(c.ki_per_v_s >= 0.0 && std::isfinite(c.ki_per_v_s)))
+      return Status::error("ki_per_v_s must be >= 0");
+    if (!(c.integral_band_v > 0.0)) return Status::error("integral_band_v must be > 0");
     if (!(c.integral_limit >= 0.0 && std::isfinite(c.integral_limit)))
-      return "integral_limit must be >= 0";
+      return Status::error("integral_limit must be >= 0");
   }
   return {};
 }
 
 ActionSpace::ActionSpace(const ActionConfig& c) : config_(c) {
-  if (auto e = validate(c); !e.empty()) throw std::invalid_argument("actions: " + e);
+  if (Status e = validate(c); !e.ok()) throw std::invalid_argument("actions: " + e.message());
   if (c.mode == ActionConfig::Mode::kDuty) {
     duty_ = c.duties;
     features_.resize(size(), 1);
@@ -252,13 +260,14 @@ double reward_bound(const RewardConfig& c, double vref_v) {
          c.duty_change_penalty;
 }
 
-std::string validate(const RewardConfig& c) {
-  if (!(c.alpha >= 0.0) || !(c.beta >= 0.0)) return "alpha and beta must be >= 0";
-  if (!(c.eps_v > 0.0)) return "eps_v must be > 0";
-  if (!(c.e_floor_v > 0.0)) return "e_floor_v must be > 0 (beta/|e| is unbounded at e = 0)";
-  if (!(c.v_low_v < c.v_high_v)) return "v_low_v must be below v_high_v";
-  if (!(c.termination_penalty >= 0.0)) return "termination_penalty must be >= 0";
-  if (!(c.duty_change_penalty >= 0.0)) return "duty_change_penalty must be >= 0";
+Status validate(const RewardConfig& c) {
+  if (!(c.alpha >= 0.0) || !(c.beta >= 0.0)) return Status::error("alpha and beta must be >= 0");
+  if (!(c.eps_v > 0.0)) return Status::error("eps_v must be > 0");
+  if (!(c.e_floor_v > 0.0))
+    return Status::error("e_floor_v must be > 0 (beta/|e| is unbounded at e = 0)");
+  if (!(c.v_low_v < c.v_high_v)) return Status::error("v_low_v must be below v_high_v");
+  if (!(c.termination_penalty >= 0.0)) return Status::error("termination_penalty must be >= 0");
+  if (!(c.duty_change_penalty >= 0.0)) return Status::error("duty_change_penalty must be >= 0");
   return {};
 }
 

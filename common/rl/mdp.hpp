@@ -12,6 +12,7 @@
 #include "control/controller.hpp"
 #include "control/pi.hpp"
 #include "util/enum_names.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::rl {
 
@@ -50,7 +51,7 @@ struct ObservationConfig {
   double il_scale_a = 10.0;
   double e_int_scale_v_s = 1e-3;
 };
-std::string validate(const ObservationConfig& c);
+Status validate(const ObservationConfig& c);
 
 /// Builds observations from sampled measurements; keeps the one-step history it needs.
 /// Contract: `reset` before an episode, then `observe` once per agent step in time order.
@@ -138,7 +139,7 @@ inline constexpr std::array<util::EnumName<ActionConfig::Signal>, 3> kSignalName
     {{ActionConfig::Signal::kConstant, "constant"},
      {ActionConfig::Signal::kFeedback, "feedback"},
      {ActionConfig::Signal::kCascade, "cascade"}}};
-std::string validate(const ActionConfig& c);
+Status validate(const ActionConfig& c);
 
 class ActionSpace {
  public:
@@ -225,7 +226,7 @@ struct RewardConfig {
   /// Not in the paper: minus this times |d_t - d_{t-1}| per step, against dithering (0 = off).
   double duty_change_penalty = 0.0;
 };
-std::string validate(const RewardConfig& c);
+Status validate(const RewardConfig& c);
 
 /// The largest |reward| of one agent step under `c` with reference `vref_v`: the bonus
 /// beta / e_floor, the error cost alpha |e| up to the termination bounds, or the termination

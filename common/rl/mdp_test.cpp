@@ -388,15 +388,15 @@ TEST(Modulator, CascadeStartUpEndsAfterSettlingInTheBand) {
 TEST(Modulator, CascadeRefusesBadGainsAndBand) {
   ActionConfig c = cascade_law(1.0, true);
   c.cascade.kvi = -1.0;
-  EXPECT_NE(validate(c).find("cascade_kvi"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("cascade_kvi"), std::string::npos);
   c = cascade_law(-1.0, true);
-  EXPECT_NE(validate(c).find("law_band_v"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("law_band_v"), std::string::npos);
   c = cascade_law(1.0, true);
   c.law_settle_s = -1e-3;
-  EXPECT_NE(validate(c).find("law_settle_s"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("law_settle_s"), std::string::npos);
   c = cascade_law(0.0, true);
   c.law_settle_s = 1e-3;  // no band to settle in
-  EXPECT_NE(validate(c).find("law_settle_s"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("law_settle_s"), std::string::npos);
 }
 
 TEST(Modulator, CurrentLimitSkipsPulsesAtTheLimitOnly) {
@@ -407,7 +407,7 @@ TEST(Modulator, CurrentLimitSkipsPulsesAtTheLimitOnly) {
   EXPECT_DOUBLE_EQ(m.limit_current(0.7, 19.9), 0.7);
   EXPECT_DOUBLE_EQ(m.limit_current(0.7, 20.0), 0.0);
   c.current_limit_a = -1.0;
-  EXPECT_NE(validate(c).find("current_limit_a"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("current_limit_a"), std::string::npos);
 }
 
 TEST(ConverterEnv, CurrentLimitBoundsTheStartUpInrush) {

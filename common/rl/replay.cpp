@@ -10,13 +10,14 @@
 
 namespace buckrl::rl {
 
-std::string validate(const ReplayConfig& c) {
-  if (c.capacity == 0) return "capacity must be > 0";
+Status validate(const ReplayConfig& c) {
+  if (c.capacity == 0) return Status::error("capacity must be > 0");
   if (!(c.alpha >= 0.0 && c.alpha <= 1.0))
-    return fmt::format("alpha must be in [0, 1] (got {})", c.alpha);
+    return Status::error(fmt::format("alpha must be in [0, 1] (got {})", c.alpha));
   if (!(c.beta0 >= 0.0 && c.beta0 <= 1.0))
-    return fmt::format("beta0 must be in [0, 1] (got {})", c.beta0);
-  if (!(c.priority_eps > 0.0) || !std::isfinite(c.priority_eps)) return "priority_eps must be > 0";
+    return Status::error(fmt::format("beta0 must be in [0, 1] (got {})", c.beta0));
+  if (!(c.priority_eps > 0.0) || !std::isfinite(c.priority_eps))
+    return Status::error("priority_eps must be > 0");
   return {};
 }
 
@@ -40,7 +41,7 @@ PrioritizedReplay::PrioritizedReplay(const ReplayConfig& config, int obs_dim, st
       priority_(config.capacity, 0.0),
       tree_(config.capacity),
       rng_(seed) {
-  if (auto e = validate(config); !e.empty()) throw std::invalid_argument("replay: " + e);
+  if (Status e = validate(config); !e.ok()) throw std::invalid_argument("replay: " + e.message());
   if (obs_dim <= 0) throw std::invalid_argument("replay: obs_dim must be > 0");
   block_ = allocate_zeroed_huge(config.capacity * stride_ * sizeof(float));
 }

@@ -21,6 +21,7 @@
 
 #include "rl/huge_alloc.hpp"
 #include "rl/sum_tree.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::rl {
 
@@ -32,7 +33,7 @@ struct ReplayConfig {
   std::uint64_t beta_steps = 200'000;  ///< Updates over which beta goes from beta0 to 1.
   double priority_eps = 1e-6;          ///< Added to |TD error| so no item becomes unsampleable.
 };
-std::string validate(const ReplayConfig& c);
+Status validate(const ReplayConfig& c);
 
 /// One transition as stored: n-step reward and discount (gamma^k, 0 when terminal).
 struct TransitionView {
@@ -52,12 +53,6 @@ struct Batch {
   std::vector<float> reward, discount, weight;
   std::vector<std::uint64_t> index;  // slot ids for update_priorities
   void resize(std::size_t n, int dim);
-};
-
-struct Status {
-  bool ok = true;
-  std::string message;
-  static Status error(std::string m) { return {false, std::move(m)}; }
 };
 
 class PrioritizedReplay {

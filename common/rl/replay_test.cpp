@@ -76,12 +76,12 @@ TEST(PrioritizedReplay, SamplingFrequenciesMatchPriorities) {
   const std::vector<double> p{1, 2, 3, 4, 0.5, 0.5, 5, 8};
   double total = 0;
   for (double x : p) total += x + c.priority_eps;
-  for (int i = 0; i < 8; ++i) ASSERT_TRUE(put(r, static_cast<float>(i), p[i]).ok);
+  for (int i = 0; i < 8; ++i) ASSERT_TRUE(put(r, static_cast<float>(i), p[i]).ok());
   std::vector<long> hits(8, 0);
   Batch b;
   const int rounds = 20000, n = 32;
   for (int k = 0; k < rounds; ++k) {
-    ASSERT_TRUE(r.sample(n, 0.4, b).ok);
+    ASSERT_TRUE(r.sample(n, 0.4, b).ok());
     for (auto i : b.index) ++hits[i];
   }
   const double draws = double(rounds) * n;
@@ -98,12 +98,12 @@ TEST(PrioritizedReplay, AlphaFlattensPriorities) {
   c.alpha = 0.5;
   c.priority_eps = 1e-9;
   PrioritizedReplay r(c, 2, 5);
-  ASSERT_TRUE(put(r, 0, 1.0).ok);
-  ASSERT_TRUE(put(r, 1, 9.0).ok);  // p^0.5: 1 vs 3 -> 25 % vs 75 %
+  ASSERT_TRUE(put(r, 0, 1.0).ok());
+  ASSERT_TRUE(put(r, 1, 9.0).ok());  // p^0.5: 1 vs 3 -> 25 % vs 75 %
   Batch b;
   long second = 0, draws = 0;
   for (int k = 0; k < 20000; ++k) {
-    ASSERT_TRUE(r.sample(4, 1.0, b).ok);
+    ASSERT_TRUE(r.sample(4, 1.0, b).ok());
     for (auto i : b.index) {
       second += i == 1;
       ++draws;
@@ -118,10 +118,10 @@ TEST(PrioritizedReplay, ImportanceWeightsMatchHandComputation) {
   c.alpha = 1.0;
   c.priority_eps = 1e-12;
   PrioritizedReplay r(c, 2, 1);
-  for (int i = 0; i < 4; ++i) ASSERT_TRUE(put(r, float(i), double(i + 1)).ok);  // p = 1,2,3,4
+  for (int i = 0; i < 4; ++i) ASSERT_TRUE(put(r, float(i), double(i + 1)).ok());  // p = 1,2,3,4
   Batch b;
   const double beta = 0.5;
-  ASSERT_TRUE(r.sample(64, beta, b).ok);
+  ASSERT_TRUE(r.sample(64, beta, b).ok());
   // w_i = (N P(i))^-beta / max_batch; P(i) = (i+1)/10, N = 4.
   double wmax = 0;
   for (auto i : b.index) wmax = std::max(wmax, std::pow(4.0 * (i + 1) / 10.0, -beta));
@@ -137,8 +137,8 @@ TEST(PrioritizedReplay, NewItemsEnterAtMaxPriority) {
   ReplayConfig c;
   c.capacity = 4;
   PrioritizedReplay r(c, 2, 1);
-  ASSERT_TRUE(put(r, 0, 7.0).ok);
-  ASSERT_TRUE(put(r, 1, std::nullopt).ok);
+  ASSERT_TRUE(put(r, 0, 7.0).ok());
+  ASSERT_TRUE(put(r, 1, std::nullopt).ok());
   EXPECT_NEAR(r.leaf_priority(1), r.leaf_priority(0), 1e-12);
   EXPECT_NEAR(r.max_priority(), 7.0 + c.priority_eps, 1e-12);
 }
@@ -147,22 +147,22 @@ TEST(PrioritizedReplay, RefusesNanAndNegativePrioritiesAndChangesNothing) {
   ReplayConfig c;
   c.capacity = 4;
   PrioritizedReplay r(c, 2, 1);
-  ASSERT_TRUE(put(r, 0, 1.0).ok);
-  EXPECT_FALSE(put(r, 1, std::nan("")).ok);
-  EXPECT_FALSE(put(r, 1, -2.0).ok);
+  ASSERT_TRUE(put(r, 0, 1.0).ok());
+  EXPECT_FALSE(put(r, 1, std::nan("")).ok());
+  EXPECT_FALSE(put(r, 1, -2.0).ok());
   EXPECT_EQ(r.size(), 1u);
   const std::vector<std::uint64_t> idx{0};
   const std::vector<float> bad{std::nanf("")}, neg{-1.0f};
-  EXPECT_FALSE(r.update_priorities(idx, bad).ok);
-  EXPECT_FALSE(r.update_priorities(idx, neg).ok);
+  EXPECT_FALSE(r.update_priorities(idx, bad).ok());
+  EXPECT_FALSE(r.update_priorities(idx, neg).ok());
   const std::vector<std::uint64_t> out_of_range{3};
   const std::vector<float> one{1.0f};
-  EXPECT_FALSE(r.update_priorities(out_of_range, one).ok);
+  EXPECT_FALSE(r.update_priorities(out_of_range, one).ok());
   EXPECT_NEAR(r.leaf_priority(0), 1.0 + c.priority_eps, 1e-12);
   const auto o = row(std::nanf(""), 2);
-  EXPECT_FALSE(r.insert({o, 0, 0.f, 1.f, o}).ok);
+  EXPECT_FALSE(r.insert({o, 0, 0.f, 1.f, o}).ok());
   const auto short_row = row(1.f, 1);
-  EXPECT_FALSE(r.insert({short_row, 0, 0.f, 1.f, short_row}).ok);
+  EXPECT_FALSE(r.insert({short_row, 0, 0.f, 1.f, short_row}).ok());
 }
 
 TEST(PrioritizedReplay, FifoEvictionAtCapacityKeepsSumsExact) {
@@ -170,7 +170,7 @@ TEST(PrioritizedReplay, FifoEvictionAtCapacityKeepsSumsExact) {
   c.capacity = 5;
   c.alpha = 1.0;
   PrioritizedReplay r(c, 2, 1);
-  for (int i = 0; i < 12; ++i) ASSERT_TRUE(put(r, float(i), double(i)).ok);
+  for (int i = 0; i < 12; ++i) ASSERT_TRUE(put(r, float(i), double(i)).ok());
   EXPECT_EQ(r.size(), 5u);
   EXPECT_EQ(r.inserted(), 12u);
   // Slots hold the newest five (7..11) in ring order: slot = i % 5.
@@ -186,12 +186,12 @@ TEST(PrioritizedReplay, UniformModeIgnoresPriorities) {
   c.capacity = 2;
   c.prioritized = false;
   PrioritizedReplay r(c, 2, 9);
-  ASSERT_TRUE(put(r, 0, 1.0).ok);
-  ASSERT_TRUE(put(r, 1, 1000.0).ok);
+  ASSERT_TRUE(put(r, 0, 1.0).ok());
+  ASSERT_TRUE(put(r, 1, 1000.0).ok());
   Batch b;
   long first = 0, n = 0;
   for (int k = 0; k < 5000; ++k) {
-    ASSERT_TRUE(r.sample(8, 0.4, b).ok);
+    ASSERT_TRUE(r.sample(8, 0.4, b).ok());
     for (std::size_t j = 0; j < b.size; ++j) {
       first += b.index[j] == 0;
       ++n;

@@ -11,7 +11,9 @@
 namespace buckrl::service {
 
 CLI::Validator peer_validator() {
-  return CLI::Validator([](std::string& p) { return transport::validate_peer(p); }, "ADDRESS|HOST");
+  // CLI11's validators speak strings: "" is accepted.
+  return CLI::Validator([](std::string& p) { return transport::validate_peer(p).message(); },
+                        "ADDRESS|HOST");
 }
 
 void add_network_options(CLI::App& app, ServiceOptions& o, const std::string& security_doc) {

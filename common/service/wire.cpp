@@ -158,38 +158,45 @@ bool all_within(const Seq& s, double bound) {
 }
 }  // namespace
 
-std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
-                           std::uint64_t mdp, int obs_dim, int num_actions,
-                           const BatchBounds& bounds, std::size_t max_count) {
-  if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
-  if (m.mdp != mdp) return mdp_mismatch(m.mdp, mdp, "the learner's");
+Status validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
+                      std::uint64_t mdp, int obs_dim, int num_actions, const BatchBounds& bounds,
+                      std::size_t max_count) {
+  if (run_id != m.run_id)
+    return Status::error(fmt::format("run id \"{}\" is not this run's", m.run_id));
+  if (m.mdp != mdp) return Status::error(mdp_mismatch(m.mdp, mdp, "the learner's"));
   if (m.obs_dim != static_cast<uint32_t>(obs_dim))
-    return fmt::format("obs_dim {} differs from the learner's {}", m.obs_dim, obs_dim);
+    return Status::error(
+        fmt::format("obs_dim {} differs from the learner's {}", m.obs_dim, obs_dim));
   const std::size_t n = m.action._length;
-  if (n == 0) return "empty batch";
-  if (n > max_count) return fmt::format("{} transitions exceed the limit {}", n, max_count);
+  if (n == 0) return Status::error("empty batch");
+  if (n > max_count)
+    return Status::error(fmt::format("{} transitions exceed the limit {}", n, max_count));
   const std::size_t d = obs_dim;
   if (m.obs._length != n * d || m.next_obs._length != n * d || m.reward._length != n ||
       m.discount._length != n || m.flags._length != n || m.priority._length != n ||
       m.plant_index._length != n)
-    return "field lengths disagree with the transition count";
+    return Status::error("field lengths disagree with the transition count");
   if (!all_finite(m.obs) || !all_finite(m.next_obs) || !all_finite(m.reward))
-    return "non-finite observation or reward";
+    return Status::error("non-finite observation or reward");
   if (!all_within(m.obs, bounds.obs_abs) || !all_within(m.next_obs, bounds.obs_abs))
-    return fmt::format("an observation beyond +-{:g}", bounds.obs_abs);
+    return Status::error(fmt::format("an observation beyond +-{:g}", bounds.obs_abs));
   if (!all_within(m.reward, bounds.reward_abs))
-    return fmt::format("a reward beyond +-{:g}, the bound of this run's reward", bounds.reward_abs);
+    return Status::error(
+        fmt::format("a reward beyond +-{:g}, the bound of this run's reward", bounds.reward_abs));
   for (std::size_t i = 0; i < n; ++i) {
     if (m.action._buffer[i] < 0 || m.action._buffer[i] >= num_actions)
-      return fmt::format("action {} out of range [0, {})", m.action._buffer[i], num_actions);
+      return Status::error(
+          fmt::format("action {} out of range [0, {})", m.action._buffer[i], num_actions));
     const float g = m.discount._buffer[i];
-    if (!(g >= 0.0f && g <= 1.0f)) return fmt::format("discount {} outside [0, 1]", g);
+    if (!(g >= 0.0f && g <= 1.0f))
+      return Status::error(fmt::format("discount {} outside [0, 1]", g));
     const float p = m.priority._buffer[i];
     if (!std::isfinite(p) || p < 0.0f)
-      return fmt::format("priority {} is NaN, infinite or negative", p);
+      return Status::error(fmt::format("priority {} is NaN, infinite or negative", p));
     if (p > bounds.priority_max)
-      return fmt::format("priority {:g} beyond {:g}", p, bounds.priority_max);
-    if (m.plant_index._buffer[i] >= m.plants._length) return "plant index out of range";
+      return Status::error(fmt::format("priority {:g} beyond {:g}", p, bounds.priority_max));
+    if (m.plant_index._buffer[i] >= m.plants._length)
+      return Status::error("plant index out of range");
   }
   return {};
 }
@@ -212,19 +219,20 @@ void WeightsView::view(const rl::Dqn& dqn, const std::string& run_id, std::uint6
   m.target._release = false;
 }
 
-std::string validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
-                             const rl::Critic& critic, std::uint64_t mdp) {
+Status validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
+                        const rl::Critic& critic, std::uint64_t mdp) {
   const rl::Architecture& arch = critic.arch();
-  if (run_id != m.run_id) return fmt::format("run id \"{}\" is not this run's", m.run_id);
-  if (m.arch.mdp != mdp) return mdp_mismatch(m.arch.mdp, mdp, "this process's");
+  if (run_id != m.run_id)
+    return Status::error(fmt::format("run id \"{}\" is not this run's", m.run_id));
+  if (m.arch.mdp != mdp) return Status::error(mdp_mismatch(m.arch.mdp, mdp, "this process's"));
   const rl::Architecture got = from_msg(m.arch);
   if (!(got == arch))
-    return fmt::format("architecture [{}] differs from this process's [{}]", got.describe(),
-                       arch.describe());
+    return Status::error(fmt::format("architecture [{}] differs from this process's [{}]",
+                                     got.describe(), arch.describe()));
   if (m.online._length != critic.num_params() || m.target._length != critic.num_params())
-    return fmt::format("{} online and {} target parameters, the critic has {}", m.online._length,
-                       m.target._length, critic.num_params());
-  if (!all_finite(m.online) || !all_finite(m.target)) return "non-finite weights";
+    return Status::error(fmt::format("{} online and {} target parameters, the critic has {}",
+                                     m.online._length, m.target._length, critic.num_params()));
+  if (!all_finite(m.online) || !all_finite(m.target)) return Status::error("non-finite weights");
   return {};
 }
 

@@ -63,10 +63,10 @@ struct BatchBounds {
 /// 1e6 (scaled features are O(1), and |TD| is bounded by 2 |r| / (1 - gamma) once trained).
 BatchBounds batch_bounds(const config::RunConfig& c);
 
-/// Why `m` must be refused, or empty. `mdp`, `num_actions`, `obs_dim` are the learner's.
-std::string validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
-                           std::uint64_t mdp, int obs_dim, int num_actions,
-                           const BatchBounds& bounds = {}, std::size_t max_count = 1 << 16);
+/// Ok, or why `m` must be refused. `mdp`, `num_actions`, `obs_dim` are the learner's.
+Status validate_batch(const buckrl_msg_TransitionBatch& m, const std::string& run_id,
+                      std::uint64_t mdp, int obs_dim, int num_actions,
+                      const BatchBounds& bounds = {}, std::size_t max_count = 1 << 16);
 
 /// A batch copied out of DDS's loan, for the learner to hold until its actor has announced
 /// itself. `msg` views the vectors below; moving keeps it valid, copying is not allowed.
@@ -87,7 +87,7 @@ struct OwnedBatch {
 OwnedBatch copy_batch(const buckrl_msg_TransitionBatch& m);
 
 /// Offers every transition of a validated batch with its priority to `insert(const
-/// rl::TransitionView&, double priority) -> rl::Status` (rl::LearnerCore::insert, or a replay's);
+/// rl::TransitionView&, double priority) -> Status` (rl::LearnerCore::insert, or a replay's);
 /// returns how many were accepted.
 template <class Insert>
 std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, Insert&& insert) {
@@ -99,7 +99,7 @@ std::size_t insert_batch(const buckrl_msg_TransitionBatch& m, Insert&& insert) {
                                m.reward._buffer[i],
                                m.discount._buffer[i],
                                {m.next_obs._buffer + i * d, d}};
-    if (insert(t, static_cast<double>(m.priority._buffer[i])).ok) ++accepted;
+    if (insert(t, static_cast<double>(m.priority._buffer[i])).ok()) ++accepted;
   }
   return accepted;
 }
@@ -116,9 +116,9 @@ class WeightsView {
 };
 
 /// Why weights `m` cannot be used by `critic` (its architecture and parameter count) on run
-/// `run_id` with MDP fingerprint `mdp`, or empty. A refused sample changes nothing.
-std::string validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
-                             const rl::Critic& critic, std::uint64_t mdp);
+/// `run_id` with MDP fingerprint `mdp` (ok when it can). A refused sample changes nothing.
+Status validate_weights(const buckrl_msg_Weights& m, const std::string& run_id,
+                        const rl::Critic& critic, std::uint64_t mdp);
 
 /// Whether weights of (`epoch`, `version`) replace those held, (`held_epoch`, `held_version`):
 /// a newer learner's always (a restarted learner counts versions from 1 again), the same

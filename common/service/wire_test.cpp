@@ -37,7 +37,7 @@ TEST(Wire, BuilderViewsItsBuffersAndValidates) {
   EXPECT_EQ(f.msg.flags._buffer[3], 2);  // truncated
   EXPECT_EQ(f.msg.plants._buffer[0].p_cpl_w, 450.0);
   EXPECT_EQ(f.msg.mdp, kMdp);
-  EXPECT_EQ(validate_batch(f.msg, "run-a", kMdp, kDim, 3), "");
+  EXPECT_TRUE((validate_batch(f.msg, "run-a", kMdp, kDim, 3)).ok());
   rl::ReplayConfig rc;
   rc.capacity = 16;
   rl::PrioritizedReplay replay(rc, kDim, 1);
@@ -56,7 +56,7 @@ TEST(Wire, PoisonBeyondTheMdpsBoundsIsRefused) {
   auto reason = [&](const std::function<void(Fixture&)>& spoil) {
     Fixture f;
     spoil(f);
-    return validate_batch(f.msg, "run-a", kMdp, kDim, 3, bounds);
+    return validate_batch(f.msg, "run-a", kMdp, kDim, 3, bounds).message();
   };
   EXPECT_EQ(reason([](Fixture&) {}), "");
   EXPECT_NE(reason([](Fixture& f) { f.msg.reward._buffer[1] = 1e30f; }).find("a reward beyond"),
@@ -82,7 +82,7 @@ TEST(Wire, HostileBatchesAreRefusedWithTheReason) {
   auto reason = [](const std::function<void(Fixture&)>& spoil) {
     Fixture f;
     spoil(f);
-    return validate_batch(f.msg, "run-a", kMdp, kDim, 3);
+    return validate_batch(f.msg, "run-a", kMdp, kDim, 3).message();
   };
   // The same shapes from another MDP (e.g. a constant against a feedback carrier).
   EXPECT_NE(reason([](Fixture& f) { f.msg.mdp ^= 1; }).find("MDP fingerprint"), std::string::npos);
@@ -118,27 +118,29 @@ TEST(Wire, WeightsRoundTripAndMismatchesAreRefused) {
   v.view(dqn, "run-a", kMdp, 77, 5, m);
   EXPECT_EQ(m.learner_epoch, 77u);
   auto other = rl::make_critic(arch, feats, 2), other_target = other->clone();
-  EXPECT_EQ(validate_weights(m, "run-a", *other, kMdp), "");
-  EXPECT_NE(validate_weights(m, "run-a", *other, kMdp + 1).find("MDP fingerprint"),
+  EXPECT_TRUE((validate_weights(m, "run-a", *other, kMdp)).ok());
+  EXPECT_NE(validate_weights(m, "run-a", *other, kMdp + 1).message().find("MDP fingerprint"),
             std::string::npos);
   ASSERT_NE(other->params(), dqn.online().params());
   load_weights(m, *other, other_target.get());
   EXPECT_EQ(other->params(), dqn.online().params());
   EXPECT_EQ(other_target->params(), dqn.target().params());
-  EXPECT_NE(validate_weights(m, "run-b", *other, kMdp).find("run id"), std::string::npos);
+  EXPECT_NE(validate_weights(m, "run-b", *other, kMdp).message().find("run id"), std::string::npos);
   rl::Architecture mlp{rl::CriticKind::kMlp, kDim, 3, 1, {16}};
-  EXPECT_NE(
-      validate_weights(m, "run-a", *rl::make_critic(mlp, feats, 1), kMdp).find("architecture"),
-      std::string::npos);
+  EXPECT_NE(validate_weights(m, "run-a", *rl::make_critic(mlp, feats, 1), kMdp)
+                .message()
+                .find("architecture"),
+            std::string::npos);
   // The right architecture with a wrong length (a forged sample) is refused, not loaded.
   const auto full = m.online._length;
   m.online._length = m.target._length = full - 1;
-  EXPECT_NE(validate_weights(m, "run-a", *other, kMdp).find("parameters, the critic has"),
+  EXPECT_NE(validate_weights(m, "run-a", *other, kMdp).message().find("parameters, the critic has"),
             std::string::npos);
   m.online._length = m.target._length = full;
   dqn.online().params()[0] = std::nanf("");
   v.view(dqn, "run-a", kMdp, 77, 6, m);
-  EXPECT_NE(validate_weights(m, "run-a", *other, kMdp).find("non-finite"), std::string::npos);
+  EXPECT_NE(validate_weights(m, "run-a", *other, kMdp).message().find("non-finite"),
+            std::string::npos);
 }
 
 // A restarted learner's weights are taken whatever their version; an older learner's never.

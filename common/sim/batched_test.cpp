@@ -34,10 +34,10 @@ void run_scalar(IntegratorKind kind, Fidelity f, int lanes, int periods,
     for (int k = 0; k < periods; ++k) {
       const double d = lane_duty(k, i), pw = 100.0;
       if (f == Fidelity::kAveraged) {
-        ASSERT_TRUE(integ->advance(p, {d, p.vin_v, pw}, T, out[i]).ok);
+        ASSERT_TRUE(integ->advance(p, {d, p.vin_v, pw}, T, out[i]).ok());
       } else {
-        ASSERT_TRUE(integ->advance(p, {1.0, p.vin_v, pw}, d * T, out[i]).ok);
-        ASSERT_TRUE(integ->advance(p, {0.0, p.vin_v, pw}, (1 - d) * T, out[i]).ok);
+        ASSERT_TRUE(integ->advance(p, {1.0, p.vin_v, pw}, d * T, out[i]).ok());
+        ASSERT_TRUE(integ->advance(p, {0.0, p.vin_v, pw}, (1 - d) * T, out[i]).ok());
       }
     }
   }

@@ -96,15 +96,15 @@ class SundialsBase : public Integrator {
 
   explicit SundialsBase(const SundialsApi& api) : SundialsBase() { api_ = &api; }
 
-  AdvanceStatus advance(const PlantParams& p, const SegmentInput& u, double duration_s,
-                        PlantState& x) final {
+  Status advance(const PlantParams& p, const SegmentInput& u, double duration_s,
+                 PlantState& x) final {
     data_.p = &p;
     data_.u = &u;
     const bool diode = p.topology == Topology::kDiode;
     if (diode != roots_on_) {
       if (const int flag = api_->root_init(mem_, diode ? 1 : 0, diode ? sundials_root : nullptr);
           flag < 0)
-        return {false, fmt::format("{} root setup failed with flag {}", api_->name, flag)};
+        return Status::error(fmt::format("{} root setup failed with flag {}", api_->name, flag));
       roots_on_ = diode;
     }
     double t = 0.0;
@@ -115,11 +115,12 @@ class SundialsBase : public Integrator {
       // After a restart CVODE keeps a stale stop time and ERKStep none: set it every time.
       int flag = api_->restart(mem_, t, y_);
       if (flag >= 0) flag = api_->set_stop_time(mem_, duration_s);
-      if (flag < 0) return {false, fmt::format("{} restart failed with flag {}", api_->name, flag)};
+      if (flag < 0)
+        return Status::error(fmt::format("{} restart failed with flag {}", api_->name, flag));
       sunrealtype t_reached = t;
       flag = api_->evolve(mem_, duration_s, y_, &t_reached, api_->normal_task);
       if (flag < 0)
-        return {false, fmt::format("{} failed at t={} s with flag {}", api_->name, t, flag)};
+        return Status::error(fmt::format("{} failed at t={} s with flag {}", api_->name, t, flag));
       store(x);
       t = (flag == api_->tstop_return || t_reached >= duration_s) ? duration_s : t_reached;
       if (flag == api_->root_return) {
@@ -198,8 +199,8 @@ class Rk4Integrator final : public Integrator {
   }
   IntegratorKind kind() const override { return IntegratorKind::kRk4; }
 
-  AdvanceStatus advance(const PlantParams& p, const SegmentInput& u, double duration_s,
-                        PlantState& x) override {
+  Status advance(const PlantParams& p, const SegmentInput& u, double duration_s,
+                 PlantState& x) override {
     const bool diode = p.topology == Topology::kDiode;
     const double h = duration_s / substeps_;
     detail::settle_conduction_mode(p, u, x);
@@ -229,7 +230,7 @@ class Rk4Integrator final : public Integrator {
     }
     detail::settle_conduction_mode(p, u, x);
     if (!std::isfinite(x.il_a) || !std::isfinite(x.vo_v))
-      return {false, "RK4 produced a non-finite state"};
+      return Status::error("RK4 produced a non-finite state");
     return {};
   }
 

@@ -13,6 +13,7 @@
 
 #include "sim/plant.hpp"
 #include "util/enum_names.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::sim {
 
@@ -41,20 +42,15 @@ struct IntegratorOptions {
   int rk4_substeps = 2;     ///< RK4 steps per segment.
 };
 
-/// Result of one `advance`; `ok == false` carries the solver's message.
-struct AdvanceStatus {
-  bool ok = true;
-  std::string message;
-};
-
 /// Contract: `advance` integrates `x` from local time 0 to `duration_s` with `u` constant.
 /// Not thread-safe per instance (each holds its own SUNContext); instances are independent.
 /// No heap allocation per call after construction.
 class Integrator {
  public:
   virtual ~Integrator() = default;
-  virtual AdvanceStatus advance(const PlantParams& p, const SegmentInput& u, double duration_s,
-                                PlantState& x) = 0;
+  /// Returns an error status carrying the solver's message when the integration fails.
+  virtual Status advance(const PlantParams& p, const SegmentInput& u, double duration_s,
+                         PlantState& x) = 0;
   virtual IntegratorKind kind() const = 0;
 };
 

@@ -21,7 +21,7 @@ TEST_P(EachIntegrator, AveragedSteadyStateIsDutyTimesVinOnResistiveLoad) {
   const double duty = 0.4;
   PlantState x;
   for (int k = 0; k < 4000; ++k) {  // 0.2 s, many LC damping time constants (2RC = 3 ms)
-    ASSERT_TRUE(integ->advance(p, {duty, 200.0, 0.0}, 50e-6, x).ok);
+    ASSERT_TRUE(integ->advance(p, {duty, 200.0, 0.0}, 50e-6, x).ok());
   }
   EXPECT_NEAR(x.vo_v, duty * 200.0, 1e-6);
   EXPECT_NEAR(x.il_a, duty * 200.0 / 10.0, 1e-7);
@@ -42,8 +42,8 @@ std::vector<PlantState> pwm_run(IntegratorKind kind, Topology topology, double r
   for (int k = 0; k < 400; ++k) {
     const double d = 0.45 + 0.1 * std::sin(2 * M_PI * k / 100.0);
     const SegmentInput on{1.0, 200.0, 100.0}, off{0.0, 200.0, 100.0};
-    EXPECT_TRUE(integ->advance(p, on, d * T, x).ok);
-    EXPECT_TRUE(integ->advance(p, off, (1 - d) * T, x).ok);
+    EXPECT_TRUE(integ->advance(p, on, d * T, x).ok());
+    EXPECT_TRUE(integ->advance(p, off, (1 - d) * T, x).ok());
     out.push_back(x);
   }
   return out;
@@ -71,14 +71,14 @@ TEST_P(EachIntegrator, DiodeCurrentStopsAtZeroInDiscontinuousConduction) {
   p.load_resistance_ohm = 1000.0;
   PlantState x{1.0, 100.0, false};
   // Off interval: iL falls at about Vo/L = 5e4 A/s, reaching 0 after about 20 us of 50 us.
-  ASSERT_TRUE(integ->advance(p, {0.0, 200.0, 0.0}, 50e-6, x).ok);
+  ASSERT_TRUE(integ->advance(p, {0.0, 200.0, 0.0}, 50e-6, x).ok());
   EXPECT_TRUE(x.dcm);
   EXPECT_EQ(x.il_a, 0.0);
   // Charge delivered before the stop: about 0.5 * 1 A * 20 us = 10 uC, i.e. +0.067 V.
   EXPECT_GT(x.vo_v, 100.0);
   EXPECT_LT(x.vo_v, 100.1);
   // The on interval ends DCM: the current rises again.
-  ASSERT_TRUE(integ->advance(p, {1.0, 200.0, 0.0}, 10e-6, x).ok);
+  ASSERT_TRUE(integ->advance(p, {1.0, 200.0, 0.0}, 10e-6, x).ok());
   EXPECT_FALSE(x.dcm);
   EXPECT_NEAR(x.il_a, 100.0 / 2e-3 * 10e-6, 0.01);
 }

@@ -8,24 +8,26 @@ namespace {
 bool positive_finite(double x) { return std::isfinite(x) && x > 0.0; }
 }  // namespace
 
-std::string validate(const PlantParams& p) {
+Status validate(const PlantParams& p) {
   if (!positive_finite(p.vin_v))
-    return fmt::format("vin_v must be > 0 and finite (got {})", p.vin_v);
+    return Status::error(fmt::format("vin_v must be > 0 and finite (got {})", p.vin_v));
   if (!positive_finite(p.inductance_h))
-    return fmt::format("inductance_h must be > 0 and finite (got {})", p.inductance_h);
+    return Status::error(
+        fmt::format("inductance_h must be > 0 and finite (got {})", p.inductance_h));
   if (!positive_finite(p.capacitance_f))
-    return fmt::format("capacitance_f must be > 0 and finite (got {})", p.capacitance_f);
+    return Status::error(
+        fmt::format("capacitance_f must be > 0 and finite (got {})", p.capacitance_f));
   if (std::isnan(p.load_resistance_ohm) || p.load_resistance_ohm <= 0.0)
-    return fmt::format("load_resistance_ohm must be > 0 (inf for none; got {})",
-                       p.load_resistance_ohm);
+    return Status::error(fmt::format("load_resistance_ohm must be > 0 (inf for none; got {})",
+                                     p.load_resistance_ohm));
   if (!std::isfinite(p.inductor_resistance_ohm) || p.inductor_resistance_ohm < 0.0)
-    return fmt::format("inductor_resistance_ohm must be >= 0 and finite (got {})",
-                       p.inductor_resistance_ohm);
+    return Status::error(fmt::format("inductor_resistance_ohm must be >= 0 and finite (got {})",
+                                     p.inductor_resistance_ohm));
   if (!positive_finite(p.cpl_vmin_v))
-    return fmt::format("cpl_vmin_v must be > 0 and finite (got {})", p.cpl_vmin_v);
+    return Status::error(fmt::format("cpl_vmin_v must be > 0 and finite (got {})", p.cpl_vmin_v));
   if (!positive_finite(p.switching_frequency_hz))
-    return fmt::format("switching_frequency_hz must be > 0 and finite (got {})",
-                       p.switching_frequency_hz);
+    return Status::error(fmt::format("switching_frequency_hz must be > 0 and finite (got {})",
+                                     p.switching_frequency_hz));
   return {};
 }
 

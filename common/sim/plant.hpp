@@ -13,6 +13,7 @@
 #include <string>
 
 #include "util/enum_names.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::sim {
 
@@ -39,8 +40,8 @@ struct PlantParams {
   double period_s() const { return 1.0 / switching_frequency_hz; }
 };
 
-/// Returns an empty string when `p` is physical, else the reason naming the field.
-std::string validate(const PlantParams& p);
+/// Ok when `p` is physical, else an error naming the field and the reason.
+Status validate(const PlantParams& p);
 
 /// Inputs held constant over one integration segment.
 struct SegmentInput {

@@ -8,35 +8,39 @@
 namespace buckrl::sim {
 
 namespace {
-std::string check_range(const char* name, const Range& r, bool positive) {
+Status check_range(const char* name, const Range& r, bool positive) {
   if (!std::isfinite(r.lo) || !std::isfinite(r.hi))
-    return fmt::format("{}: bounds must be finite", name);
+    return Status::error(fmt::format("{}: bounds must be finite", name));
   if (r.lo > r.hi)
-    return fmt::format("{}: lower bound {} exceeds upper bound {}", name, r.lo, r.hi);
-  if (positive && r.lo <= 0.0) return fmt::format("{}: must be > 0 (got {})", name, r.lo);
+    return Status::error(
+        fmt::format("{}: lower bound {} exceeds upper bound {}", name, r.lo, r.hi));
+  if (positive && r.lo <= 0.0)
+    return Status::error(fmt::format("{}: must be > 0 (got {})", name, r.lo));
   return {};
 }
 }  // namespace
 
-std::string validate(const PlantRanges& r) {
-  std::string e;
-  if (!(e = check_range("vin_v", r.vin_v, true)).empty()) return e;
-  if (!(e = check_range("inductance_h", r.inductance_h, true)).empty()) return e;
-  if (!(e = check_range("capacitance_f", r.capacitance_f, true)).empty()) return e;
+Status validate(const PlantRanges& r) {
+  Status e;
+  if (!(e = check_range("vin_v", r.vin_v, true)).ok()) return e;
+  if (!(e = check_range("inductance_h", r.inductance_h, true)).ok()) return e;
+  if (!(e = check_range("capacitance_f", r.capacitance_f, true)).ok()) return e;
   if (r.resistive_load &&
-      !(e = check_range("load_resistance_ohm", r.load_resistance_ohm, true)).empty())
+      !(e = check_range("load_resistance_ohm", r.load_resistance_ohm, true)).ok())
     return e;
-  if (!(e = check_range("p_cpl_w", r.p_cpl_w, false)).empty()) return e;
-  if (r.p_cpl_w.lo < 0.0) return fmt::format("p_cpl_w: must be >= 0 (got {})", r.p_cpl_w.lo);
+  if (!(e = check_range("p_cpl_w", r.p_cpl_w, false)).ok()) return e;
+  if (r.p_cpl_w.lo < 0.0)
+    return Status::error(fmt::format("p_cpl_w: must be >= 0 (got {})", r.p_cpl_w.lo));
   if (!(r.max_steady_duty > 0.0 && r.max_steady_duty <= 1.0))
-    return fmt::format("max_steady_duty: must be in (0, 1] (got {})", r.max_steady_duty);
+    return Status::error(
+        fmt::format("max_steady_duty: must be in (0, 1] (got {})", r.max_steady_duty));
   return {};
 }
 
 PlantSampler::PlantSampler(const PlantParams& nominal, const PlantRanges& ranges, double vref_v,
                            std::uint64_t seed)
     : nominal_(nominal), ranges_(ranges), vref_v_(vref_v), rng_(seed) {
-  if (auto e = validate(ranges); !e.empty()) throw std::invalid_argument(e);
+  if (Status e = validate(ranges); !e.ok()) throw std::invalid_argument(e.message());
 }
 
 double PlantSampler::uniform(const Range& r) {
@@ -46,7 +50,7 @@ double PlantSampler::uniform(const Range& r) {
 
 std::string PlantSampler::reject_reason(const PlantDraw& d) const {
   const PlantParams& p = d.plant;
-  if (auto e = validate(p); !e.empty()) return e;
+  if (Status e = validate(p); !e.ok()) return e.message();
   // Steady state at Vref: load current and the duty it needs, with the series-resistance drop.
   const double i_load = d.p_cpl_w / vref_v_ + vref_v_ / p.load_resistance_ohm;
   const double duty = (vref_v_ + p.inductor_resistance_ohm * i_load) / p.vin_v;

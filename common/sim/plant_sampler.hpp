@@ -7,6 +7,7 @@
 #include <string>
 
 #include "sim/plant.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::sim {
 
@@ -30,8 +31,8 @@ struct PlantRanges {
   double max_steady_duty = 0.9;
 };
 
-/// Returns an empty string when `r` is usable, else the reason naming the field.
-std::string validate(const PlantRanges& r);
+/// Ok when `r` is usable, else an error naming the field and the reason.
+Status validate(const PlantRanges& r);
 
 struct PlantDraw {
   PlantParams plant;

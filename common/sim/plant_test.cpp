@@ -74,15 +74,15 @@ TEST(LumpedUncertainty, MatchesEquationFourOffNominal) {
 
 TEST(Validate, NamesTheBadField) {
   PlantParams p;
-  EXPECT_EQ(validate(p), "");
+  EXPECT_TRUE((validate(p)).ok());
   p.inductance_h = -1e-3;
-  EXPECT_NE(validate(p).find("inductance_h"), std::string::npos);
+  EXPECT_NE(validate(p).message().find("inductance_h"), std::string::npos);
   p = PlantParams{};
   p.capacitance_f = std::nan("");
-  EXPECT_NE(validate(p).find("capacitance_f"), std::string::npos);
+  EXPECT_NE(validate(p).message().find("capacitance_f"), std::string::npos);
   p = PlantParams{};
   p.load_resistance_ohm = 0.0;
-  EXPECT_NE(validate(p).find("load_resistance_ohm"), std::string::npos);
+  EXPECT_NE(validate(p).message().find("load_resistance_ohm"), std::string::npos);
 }
 
 }  // namespace

@@ -7,16 +7,17 @@
 
 namespace buckrl::sim {
 
-std::string StepSchedule::validate(const std::vector<Step>& steps) {
-  if (steps.empty()) return "needs at least one step";
+Status StepSchedule::validate(const std::vector<Step>& steps) {
+  if (steps.empty()) return Status::error("needs at least one step");
   for (size_t i = 0; i < steps.size(); ++i) {
     if (!std::isfinite(steps[i].t_s) || steps[i].t_s < 0.0)
-      return fmt::format("step {} has a time that is negative or not finite ({})", i, steps[i].t_s);
+      return Status::error(
+          fmt::format("step {} has a time that is negative or not finite ({})", i, steps[i].t_s));
     if (!std::isfinite(steps[i].value))
-      return fmt::format("step {} has a value that is not finite", i);
+      return Status::error(fmt::format("step {} has a value that is not finite", i));
     if (i > 0 && steps[i].t_s <= steps[i - 1].t_s)
-      return fmt::format("step {} at {} s is not after step {} at {} s", i, steps[i].t_s, i - 1,
-                         steps[i - 1].t_s);
+      return Status::error(fmt::format("step {} at {} s is not after step {} at {} s", i,
+                                       steps[i].t_s, i - 1, steps[i - 1].t_s));
   }
   return {};
 }

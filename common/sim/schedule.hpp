@@ -5,6 +5,8 @@
 #include <utility>
 #include <vector>
 
+#include "util/status.hpp"
+
 namespace buckrl::sim {
 
 /// Steps (time s, value), strictly increasing in time; the first step's value holds before it.
@@ -17,8 +19,8 @@ class StepSchedule {
   };
   StepSchedule() = default;
   explicit StepSchedule(double constant) : steps_{{0.0, constant}} {}
-  /// Returns an empty string if `steps` is valid (non-empty, finite, strictly increasing times).
-  static std::string validate(const std::vector<Step>& steps);
+  /// Ok if `steps` is valid (non-empty, finite, strictly increasing times).
+  static Status validate(const std::vector<Step>& steps);
   /// Precondition: validate(steps) is empty.
   explicit StepSchedule(std::vector<Step> steps) : steps_(std::move(steps)) {}
 

@@ -25,11 +25,11 @@ TEST(StepSchedule, NextChangeIsStrictlyInsideTheInterval) {
 }
 
 TEST(StepSchedule, ValidateRefusesDisorderAndNonFinite) {
-  EXPECT_EQ(StepSchedule::validate({{0.0, 1.0}, {0.1, 2.0}}), "");
-  EXPECT_NE(StepSchedule::validate({}), "");
-  EXPECT_NE(StepSchedule::validate({{0.1, 1.0}, {0.1, 2.0}}), "");
-  EXPECT_NE(StepSchedule::validate({{0.0, std::nan("")}}), "");
-  EXPECT_NE(StepSchedule::validate({{-1.0, 1.0}}), "");
+  EXPECT_TRUE((StepSchedule::validate({{0.0, 1.0}, {0.1, 2.0}})).ok());
+  EXPECT_FALSE((StepSchedule::validate({})).ok());
+  EXPECT_FALSE((StepSchedule::validate({{0.1, 1.0}, {0.1, 2.0}})).ok());
+  EXPECT_FALSE((StepSchedule::validate({{0.0, std::nan("")}})).ok());
+  EXPECT_FALSE((StepSchedule::validate({{-1.0, 1.0}})).ok());
 }
 
 }  // namespace

@@ -12,20 +12,19 @@ Simulator::Simulator(const PlantParams& plant, StepSchedule load_w, StepSchedule
       options_(options),
       integrator_(make_integrator(options.integrator, options.integrator_options)) {}
 
-AdvanceStatus Simulator::advance_observed(const SegmentInput& u, double t0, double t1,
-                                          PlantState& x, const Observer* observer) {
+Status Simulator::advance_observed(const SegmentInput& u, double t0, double t1, PlantState& x,
+                                   const Observer* observer) {
   const int parts = observer ? std::max(1, options_.observe_per_segment) : 1;
   const double dt = (t1 - t0) / parts;
   for (int i = 0; i < parts; ++i) {
-    AdvanceStatus s = integrator_->advance(plant_, u, dt, x);
-    if (!s.ok) return s;
+    Status s = integrator_->advance(plant_, u, dt, x);
+    if (!s.ok()) return s;
     if (observer) (*observer)(t0 + dt * (i + 1), x, u);
   }
   return {};
 }
 
-AdvanceStatus Simulator::step_period(double duty, double& t_s, PlantState& x,
-                                     const Observer* observer) {
+Status Simulator::step_period(double duty, double& t_s, PlantState& x, const Observer* observer) {
   duty = std::clamp(duty, 0.0, 1.0);
   const double period = period_s();
   const double t_end = t_s + period;
@@ -45,8 +44,8 @@ AdvanceStatus Simulator::step_period(double duty, double& t_s, PlantState& x,
     u.mu = options_.fidelity == Fidelity::kSwitched ? (on ? 1.0 : 0.0) : duty;
     u.vin_v = vin_v_.value_at(a);
     u.p_cpl_w = load_w_.value_at(a);
-    AdvanceStatus s = advance_observed(u, a, b, x, observer);
-    if (!s.ok) return s;
+    Status s = advance_observed(u, a, b, x, observer);
+    if (!s.ok()) return s;
     a = b;
   }
   t_s = t_end;

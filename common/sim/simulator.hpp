@@ -38,11 +38,11 @@ class Simulator {
   double vin_v(double t_s) const { return vin_v_.value_at(t_s); }
 
   /// Advances one period from `t_s` with `duty` in [0, 1] (clamped). `observer` may be null.
-  AdvanceStatus step_period(double duty, double& t_s, PlantState& x, const Observer* observer);
+  Status step_period(double duty, double& t_s, PlantState& x, const Observer* observer);
 
  private:
-  AdvanceStatus advance_observed(const SegmentInput& u, double t0, double t1, PlantState& x,
-                                 const Observer* observer);
+  Status advance_observed(const SegmentInput& u, double t0, double t1, PlantState& x,
+                          const Observer* observer);
 
   PlantParams plant_;
   StepSchedule load_w_;

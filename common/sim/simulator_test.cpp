@@ -32,7 +32,7 @@ Extremes run_constant(const PlantParams& p, double load_w, double duty, int peri
   };
   for (int k = 0; k < periods; ++k) {
     double t = k * sim.period_s();
-    EXPECT_TRUE(sim.step_period(duty, t, x, k >= periods - tail ? &obs : nullptr).ok);
+    EXPECT_TRUE(sim.step_period(duty, t, x, k >= periods - tail ? &obs : nullptr).ok());
   }
   e.vo_mean /= std::max<long>(n, 1);
   return e;
@@ -75,14 +75,14 @@ TEST(Simulator, SplitsThePeriodAtALoadStepInsideIt) {
   Simulator sim(p, StepSchedule({{0.0, 300.0}, {10e-6, 900.0}}), {}, o);
   PlantState x{3.0, 100.0, false};
   double t = 0.0;
-  ASSERT_TRUE(sim.step_period(0.5, t, x, nullptr).ok);
+  ASSERT_TRUE(sim.step_period(0.5, t, x, nullptr).ok());
   EXPECT_DOUBLE_EQ(t, 50e-6);
 
   auto integ = make_integrator(IntegratorKind::kCvode, {});
   PlantState y{3.0, 100.0, false};
-  ASSERT_TRUE(integ->advance(p, {1.0, 200.0, 300.0}, 10e-6, y).ok);
-  ASSERT_TRUE(integ->advance(p, {1.0, 200.0, 900.0}, 15e-6, y).ok);
-  ASSERT_TRUE(integ->advance(p, {0.0, 200.0, 900.0}, 25e-6, y).ok);
+  ASSERT_TRUE(integ->advance(p, {1.0, 200.0, 300.0}, 10e-6, y).ok());
+  ASSERT_TRUE(integ->advance(p, {1.0, 200.0, 900.0}, 15e-6, y).ok());
+  ASSERT_TRUE(integ->advance(p, {0.0, 200.0, 900.0}, 25e-6, y).ok());
   EXPECT_NEAR(x.vo_v, y.vo_v, 1e-9);
   EXPECT_NEAR(x.il_a, y.il_a, 1e-9);
 }

@@ -58,10 +58,10 @@ struct Core {
         obs(c.observation.features.size(), 0.1f) {}
   void fill_and_train(int n, RunFolder& folder) {
     for (int i = 0; i < n; ++i)
-      ASSERT_TRUE(core.insert({obs, i % actions.size(), 0.01f * i, 0.9f, obs}).ok);
+      ASSERT_TRUE(core.insert({obs, i % actions.size(), 0.01f * i, 0.9f, obs}).ok());
     ASSERT_TRUE(core.train(std::numeric_limits<int>::max(),
                            [&](std::uint64_t) { folder.after_update(core, 1000); })
-                    .ok);
+                    .ok());
   }
   rl::ActionSpace actions;
   rl::LearnerCore core;

@@ -89,13 +89,12 @@ class LocalTrainer {
     eps_ = epsilon();
     const rl::CollectedStep& got = collector_.step(core_.dqn().online(), eps_);
     for (int k = 0; k < got.size; ++k)
-      if (const rl::Status s = core_.insert(got.view(k)); !s.ok)
-        throw std::runtime_error("replay insert: " + s.message);
+      if (const Status s = core_.insert(got.view(k)); !s.ok())
+        throw std::runtime_error("replay insert: " + s.message());
     env_steps_ = resumed_steps_ + collector_.env_steps();
-    const rl::Status st = core_.train(std::numeric_limits<int>::max(), [&](std::uint64_t) {
-      folder_.after_update(core_, env_steps_);
-    });
-    if (!st.ok) throw std::runtime_error(st.message);
+    const Status st = core_.train(std::numeric_limits<int>::max(),
+                                  [&](std::uint64_t) { folder_.after_update(core_, env_steps_); });
+    if (!st.ok()) throw std::runtime_error(st.message());
   }
 
   void log_progress() {

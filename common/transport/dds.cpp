@@ -101,13 +101,15 @@ Qos& Qos::userdata(const std::string& text) {
   return *this;
 }
 
-std::string validate_peer(const std::string& peer) {
-  if (peer.empty()) return "an empty peer (two commas, or a trailing one?)";
+Status validate_peer(const std::string& peer) {
+  if (peer.empty()) return Status::error("an empty peer (two commas, or a trailing one?)");
   if (peer.size() > 253)
-    return fmt::format("peer \"{}...\" is longer than 253 characters", peer.substr(0, 20));
+    return Status::error(
+        fmt::format("peer \"{}...\" is longer than 253 characters", peer.substr(0, 20)));
   for (char ch : peer)
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '-' && ch != ':')
-      return fmt::format("peer \"{}\" holds '{}': not an address or host name", peer, ch);
+      return Status::error(
+          fmt::format("peer \"{}\" holds '{}': not an address or host name", peer, ch));
   const bool dotted = std::all_of(peer.begin(), peer.end(), [](char ch) {
     return std::isdigit(static_cast<unsigned char>(ch)) || ch == '.';
   });
@@ -117,11 +119,11 @@ std::string validate_peer(const std::string& peer) {
       const std::size_t dot = std::min(peer.find('.', at), peer.size());
       const std::string part = peer.substr(at, dot - at);
       if (part.empty() || part.size() > 3 || std::stoi(part) > 255)
-        return fmt::format("peer \"{}\" is not an IPv4 address", peer);
+        return Status::error(fmt::format("peer \"{}\" is not an IPv4 address", peer));
       ++parts;
       at = dot + 1;
     }
-    if (parts != 4) return fmt::format("peer \"{}\" is not an IPv4 address", peer);
+    if (parts != 4) return Status::error(fmt::format("peer \"{}\" is not an IPv4 address", peer));
     return {};
   }
   addrinfo hints{};
@@ -129,7 +131,8 @@ std::string validate_peer(const std::string& peer) {
   addrinfo* found = nullptr;
   const int rc = getaddrinfo(peer.c_str(), nullptr, &hints, &found);
   if (found) freeaddrinfo(found);
-  if (rc != 0) return fmt::format("peer \"{}\" does not resolve: {}", peer, gai_strerror(rc));
+  if (rc != 0)
+    return Status::error(fmt::format("peer \"{}\" does not resolve: {}", peer, gai_strerror(rc)));
   return {};
 }
 
@@ -231,18 +234,20 @@ WriterBase::~WriterBase() {
   if (pub_ > 0) dds_delete(pub_);
 }
 
-bool WriterBase::write_raw(const void* sample) {
+Status WriterBase::write_raw(const void* sample) {
   last_rc_ = dds_write(writer_, sample);
-  if (last_rc_ == DDS_RETCODE_TIMEOUT) return false;
+  if (last_rc_ == DDS_RETCODE_TIMEOUT)
+    return Status::error("dds_write timed out: a reliable reader's history stayed full");
   check(last_rc_, "dds_write");
-  return true;
+  return {};
 }
 
-bool WriterBase::dispose_raw(const void* sample) {
+Status WriterBase::dispose_raw(const void* sample) {
   last_rc_ = dds_dispose(writer_, sample);
-  if (last_rc_ == DDS_RETCODE_TIMEOUT) return false;
+  if (last_rc_ == DDS_RETCODE_TIMEOUT)
+    return Status::error("dds_dispose timed out: a reliable reader's history stayed full");
   check(last_rc_, "dds_dispose");
-  return true;
+  return {};
 }
 
 std::uint32_t WriterBase::matched_readers() const {

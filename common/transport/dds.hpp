@@ -21,6 +21,8 @@
 #include <utility>
 #include <vector>
 
+#include "util/status.hpp"
+
 namespace buckrl::transport {
 
 class DdsError : public std::runtime_error {
@@ -93,10 +95,10 @@ std::vector<std::string> security_files(const std::string& dir, const std::strin
 std::vector<std::pair<std::string, std::string>> security_properties(const std::string& dir,
                                                                      const std::string& role);
 
-/// Why `peer` cannot be a discovery peer, or empty: it must be an IPv4 address (each part at
+/// Ok, or why `peer` cannot be a discovery peer: it must be an IPv4 address (each part at
 /// most 255) or a host name that resolves (getaddrinfo), at most 253 characters of letters,
 /// digits, '.', '-' and ':'. Cyclone itself would warn and go on discovering nobody.
-std::string validate_peer(const std::string& peer);
+Status validate_peer(const std::string& peer);
 
 /// The Cyclone XML config that `net` implies (empty when CYCLONEDDS_URI decides).
 std::string cyclone_config_xml(const NetworkConfig& net);
@@ -157,11 +159,13 @@ class WriterBase {
   WriterBase(const WriterBase&) = delete;
   WriterBase& operator=(const WriterBase&) = delete;
   WriterBase& operator=(WriterBase&&) = delete;
-  /// Writes one sample; returns false (and keeps the rc) on DDS_RETCODE_TIMEOUT, throws on
-  /// other errors.
-  bool write_raw(const void* sample);
+  /// Writes one sample. Blocks at most the writer's max_blocking_time when a reliable
+  /// reader's history is full; then returns an error status (the rc kept in last_rc()) and
+  /// the sample is not sent. Throws DdsError on any other failure (a deleted entity, a bad
+  /// sample). Thread-safe as dds_write is.
+  Status write_raw(const void* sample);
   /// Disposes the instance whose key `sample` holds (readers see it not alive); as write_raw.
-  bool dispose_raw(const void* sample);
+  Status dispose_raw(const void* sample);
   dds_return_t last_rc() const { return last_rc_; }
   std::uint32_t matched_readers() const;
   dds_instance_handle_t instance_handle() const;
@@ -175,8 +179,8 @@ template <class T>
 class Writer : public WriterBase {
  public:
   using WriterBase::WriterBase;
-  bool write(const T& sample) { return write_raw(&sample); }
-  bool dispose(const T& sample) { return dispose_raw(&sample); }
+  Status write(const T& sample) { return write_raw(&sample); }
+  Status dispose(const T& sample) { return dispose_raw(&sample); }
 };
 
 class ReaderBase {

@@ -52,10 +52,10 @@ TEST(CycloneConfig, MulticastLeavesTheInterfaceToCycloneAndDropsTheIndexLimit) {
 }
 
 TEST(RunId, ValidatesCharactersAndLength) {
-  EXPECT_EQ(validate_run_id("exp-1.a_b"), "");
-  EXPECT_NE(validate_run_id(""), "");
-  EXPECT_NE(validate_run_id("has space"), "");
-  EXPECT_NE(validate_run_id(std::string(64, 'a')), "");
+  EXPECT_TRUE((validate_run_id("exp-1.a_b")).ok());
+  EXPECT_FALSE((validate_run_id("")).ok());
+  EXPECT_FALSE((validate_run_id("has space")).ok());
+  EXPECT_FALSE((validate_run_id(std::string(64, 'a'))).ok());
   EXPECT_EQ(run_partition("x"), "buckrl.x");
 }
 
@@ -72,7 +72,7 @@ TEST(Dds, WriterToReaderAcrossTwoParticipantsAndPartitionsSeparate) {
   buckrl_msg_LearnerStats s{};
   std::snprintf(s.run_id, sizeof s.run_id, "%s", run.c_str());
   s.updates = 1234;
-  ASSERT_TRUE(w.write(s));
+  ASSERT_TRUE(w.write(s).ok());
   std::uint64_t got = 0;
   for (int i = 0; i < 50 && got == 0; ++i) {
     r->wait(100ms);

@@ -8,11 +8,12 @@ using namespace std::chrono_literals;
 
 std::string run_partition(const std::string& run_id) { return "buckrl." + run_id; }
 
-std::string validate_run_id(const std::string& run_id) {
-  if (run_id.empty() || run_id.size() > 63) return "run id must have 1 to 63 characters";
+Status validate_run_id(const std::string& run_id) {
+  if (run_id.empty() || run_id.size() > 63)
+    return Status::error("run id must have 1 to 63 characters");
   for (char c : run_id)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
-      return "run id may hold only letters, digits, '_', '-' and '.'";
+      return Status::error("run id may hold only letters, digits, '_', '-' and '.'");
   return {};
 }
 

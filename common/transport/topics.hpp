@@ -27,6 +27,7 @@
 
 #include "buckrl.h"
 #include "transport/dds.hpp"
+#include "util/status.hpp"
 
 namespace buckrl::transport {
 
@@ -49,8 +50,8 @@ BUCKRL_TOPIC(buckrl_msg_Assignment, "buckrl_assignment")
 #undef BUCKRL_TOPIC
 
 std::string run_partition(const std::string& run_id);
-/// Empty if `run_id` is usable (1-63 chars of [A-Za-z0-9_.-]), else the reason.
-std::string validate_run_id(const std::string& run_id);
+/// Ok if `run_id` is usable (1-63 chars of [A-Za-z0-9_.-]), else an error with the reason.
+Status validate_run_id(const std::string& run_id);
 
 /// Fills `q` with the QoS of topic `T` (same on writer and reader).
 template <class T>

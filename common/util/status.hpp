@@ -1,8 +1,8 @@
 #pragma once
 /// The one result type of fallible calls at module seams: replay insert, sample and restore,
 /// integrator steps, DDS writes and config validators. A Status is ok, or an error whose message
-/// names what is wrong (the key, the value, the reason). It is [[nodiscard]]: a caller handles
-/// it, passes it on, or says in code why it may be dropped.
+/// names what is wrong (the key, the value, the reason). It is [[nodiscard]], and the build
+/// makes a dropped one an error (-Werror=unused-result): a caller handles it or passes it on.
 ///
 /// Exceptions stay for what a caller cannot handle where it stands (a broken invariant, a
 /// failed DDS entity, bad input at load time turned into exit 2 by service::run_guarded).
@@ -36,8 +36,6 @@ class [[nodiscard]] Status {
   Status prefixed(std::string_view prefix) const {
     return ok_ ? Status() : error(std::string(prefix) + message_);
   }
-  /// Explicitly drops the status where failing is harmless; the comment at the call says why.
-  void ignore() const {}
 
  private:
   bool ok_ = true;

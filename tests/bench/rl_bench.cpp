@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <string>
 
@@ -20,6 +21,13 @@ namespace {
 
 using namespace buckrl;
 
+// A benchmark whose setup or step fails measures nothing: stop with the message.
+void must(const Status& s, const char* what) {
+  if (s.ok()) return;
+  fmt::print(stderr, "buckrl-bench: {}: {}\n", what, s.message());
+  std::exit(1);
+}
+
 rl::PrioritizedReplay& full_replay() {
   static rl::PrioritizedReplay* r = [] {
     rl::ReplayConfig c;
@@ -30,7 +38,8 @@ rl::PrioritizedReplay& full_replay() {
     std::vector<float> o(6), x(6);
     for (std::size_t i = 0; i < c.capacity; ++i) {
       for (int k = 0; k < 6; ++k) o[k] = u(rng), x[k] = u(rng);
-      rep->insert({o, static_cast<std::int32_t>(i % 12), u(rng), 0.9f, x}, std::abs(u(rng)));
+      must(rep->insert({o, static_cast<std::int32_t>(i % 12), u(rng), 0.9f, x}, std::abs(u(rng))),
+           "replay fill");
     }
     return rep;
   }();
@@ -49,7 +58,7 @@ void BM_DqnUpdate(benchmark::State& state) {
   rl::Dqn dqn(rl::DqnConfig{}, rl::make_critic(arch_of(kind, space.size()), space.features(), 1));
   rl::PrioritizedReplay& r = full_replay();
   rl::Batch b;
-  r.sample(256, 0.5, b);
+  must(r.sample(256, 0.5, b), "replay sample");
   for (auto& a : b.action) a %= space.size();
   rl::Vector td;
   for (auto _ : state) {
@@ -96,7 +105,7 @@ void BM_ReplaySample(benchmark::State& state) {
   rl::PrioritizedReplay& r = full_replay();
   rl::Batch b;
   for (auto _ : state) {
-    r.sample(256, 0.5, b);
+    must(r.sample(256, 0.5, b), "replay sample");
     benchmark::DoNotOptimize(b.obs.data());
   }
   state.SetItemsProcessed(state.iterations() * 256);
@@ -113,12 +122,12 @@ void BM_ReplaySampleUniform(benchmark::State& state) {
     auto* rep = new rl::PrioritizedReplay(c, 6, 1);
     std::vector<float> o(6, 0.1f), x(6, 0.2f);
     for (std::size_t i = 0; i < c.capacity; ++i)
-      rep->insert({o, static_cast<std::int32_t>(i % 12), 0.5f, 0.9f, x});
+      must(rep->insert({o, static_cast<std::int32_t>(i % 12), 0.5f, 0.9f, x}), "replay fill");
     return rep;
   }();
   rl::Batch b;
   for (auto _ : state) {
-    r->sample(256, 0.5, b);
+    must(r->sample(256, 0.5, b), "replay sample");
     benchmark::DoNotOptimize(b.obs.data());
   }
   state.SetItemsProcessed(state.iterations() * 256);
@@ -129,9 +138,9 @@ BENCHMARK(BM_ReplaySampleUniform);
 void BM_ReplayUpdatePriorities(benchmark::State& state) {
   rl::PrioritizedReplay& r = full_replay();
   rl::Batch b;
-  r.sample(256, 0.5, b);
+  must(r.sample(256, 0.5, b), "replay sample");
   std::vector<float> p(256, 0.3f);
-  for (auto _ : state) r.update_priorities(b.index, p);
+  for (auto _ : state) must(r.update_priorities(b.index, p), "priority update");
   state.SetItemsProcessed(state.iterations() * 256);
 }
 BENCHMARK(BM_ReplayUpdatePriorities);
@@ -139,7 +148,7 @@ BENCHMARK(BM_ReplayUpdatePriorities);
 void BM_ReplayInsert(benchmark::State& state) {
   rl::PrioritizedReplay& r = full_replay();  // full: every insert evicts
   std::vector<float> o(6, 0.1f), x(6, 0.2f);
-  for (auto _ : state) r.insert({o, 3, 0.5f, 0.9f, x});
+  for (auto _ : state) must(r.insert({o, 3, 0.5f, 0.9f, x}), "replay insert");
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_ReplayInsert);

@@ -33,7 +33,7 @@ void BM_Scalar(benchmark::State& state) {
   for (auto _ : state) {
     double t = k * s.period_s();
     const double d = 0.5 + 0.02 * ((k & 7) - 3.5) / 3.5;
-    if (!s.step_period(d, t, x, nullptr).ok) state.SkipWithError("integrator failed");
+    if (!s.step_period(d, t, x, nullptr).ok()) state.SkipWithError("integrator failed");
     ++k;
   }
   benchmark::DoNotOptimize(x);

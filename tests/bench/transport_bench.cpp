@@ -68,7 +68,8 @@ void publisher(const std::string& run, int batch, double seconds) {
   std::uint64_t seq = 0;
   while (Clock::now() < end) {
     b.view(m, 0, 1, run, kMdp, seq++, 1);
-    w.write(m);
+    // A write that timed out leaves a sequence gap: the reader counts it as dropped.
+    if (!w.write(m).ok()) continue;
   }
 }
 
@@ -92,7 +93,7 @@ double ingest(int batch, double seconds, std::uint64_t& dropped_out) {
   while (waitpid(child, &status, WNOHANG) == 0 || r->wait(50ms)) {
     r->wait(50ms);
     r->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
-      if (!m.valid || !service::validate_batch(b, run, kMdp, kDim, kActions).empty()) return;
+      if (!m.valid || !service::validate_batch(b, run, kMdp, kDim, kActions).ok()) return;
       if (n == 0) first = Clock::now();
       if (b.seq > next_seq) dropped += b.seq - next_seq;
       next_seq = b.seq + 1;
@@ -122,7 +123,7 @@ double weights_latency() {
     std::this_thread::sleep_for(200ms);
     for (int k = 1; k <= 200; ++k) {
       v.view(dqn, run, kMdp, service::process_start_ns(), k, m);
-      w.write(m);
+      if (!w.write(m).ok()) std::fprintf(stderr, "weights version %d not sent\n", k);
       std::this_thread::sleep_for(5ms);
     }
     std::this_thread::sleep_for(500ms);

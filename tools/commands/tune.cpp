@@ -42,7 +42,7 @@ eval::TuneOptions tune_options(const TuneArgs& a) {
   o.grid = a.grid;
   o.budget = a.budget;
   o.sim.integrator = sim::IntegratorKind::kRk4;  // held against CVODE by the integrator tests
-  if (auto e = eval::validate(o); !e.empty()) throw config::ConfigError("tune: " + e);
+  if (Status e = eval::validate(o); !e.ok()) throw config::ConfigError("tune: " + e.message());
   o.progress = [quiet = a.quiet](const eval::TuneProgress& p) {
     if (quiet || (p.evaluation % 10 != 0 && p.evaluation != p.budget)) return;
     fmt::print(stderr,
