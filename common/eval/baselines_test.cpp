@@ -7,16 +7,9 @@
 #include <fstream>
 
 #include "config/toml_reader.hpp"
-#include "eval/tuner.hpp"
 
 namespace buckrl::eval {
 namespace {
-
-sim::SimulatorOptions fast() {
-  sim::SimulatorOptions o;
-  o.integrator = sim::IntegratorKind::kRk4;
-  return o;
-}
 
 class SmcOnPaper : public ::testing::TestWithParam<const char*> {};
 
@@ -41,52 +34,6 @@ INSTANTIATE_TEST_SUITE_P(Paper, SmcOnPaper, ::testing::Values("paper-500w", "pap
                              if (c == '-') c = '_';
                            return n;
                          });
-
-TEST(Tuner, ImprovesOnTableTwoOnASmallBudgetDeterministically) {
-  const std::vector<Scenario> cases{load_scenario("paper-900w")};
-  TuneOptions o;
-  o.grid = 1;  // the start point, then Nelder-Mead
-  o.budget = 30;
-  o.sim = fast();
-  int calls = 0;
-  o.progress = [&](const TuneProgress& p) {
-    ++calls;
-    EXPECT_LE(p.evaluation, o.budget);
-  };
-  const TuneResult a = tune_pi(cases[0].pi, cases, o);
-  ASSERT_TRUE(a.found_feasible);
-  EXPECT_TRUE(a.start_cost.feasible()) << a.start_cost.why;
-  EXPECT_LT(a.cost.cost, 0.8 * a.start_cost.cost);
-  EXPECT_LE(a.evaluations, o.budget);
-  EXPECT_EQ(calls, a.evaluations);
-  const TuneResult b = tune_pi(cases[0].pi, cases, o);
-  EXPECT_EQ(a.best.kvp, b.best.kvp);
-  EXPECT_EQ(a.best.kvi, b.best.kvi);
-  EXPECT_EQ(a.best.kcp, b.best.kcp);
-  EXPECT_EQ(a.best.kci, b.best.kci);
-  EXPECT_EQ(a.cost.cost, b.cost.cost);
-}
-
-TEST(Tuner, InfeasibleGainsArePenalizedAndNamed) {
-  const std::vector<Scenario> cases{load_scenario("paper-900w")};
-  control::PiConfig p = cases[0].pi;
-  p.kcp = 1.5;  // a current loop far past stability: it chatters
-  p.kci = 3000.0;
-  const PiCost c = pi_cost(p, cases, fast());
-  EXPECT_FALSE(c.feasible());
-  EXPECT_GE(c.penalty, kInfeasiblePenalty);
-  EXPECT_FALSE(c.why.empty());
-}
-
-TEST(Tuner, RefusesABudgetOfZeroOrBelowTheGrid) {
-  TuneOptions o;
-  o.budget = 0;
-  EXPECT_NE(validate(o).message().find("budget"), std::string::npos);
-  o.budget = 80;  // grid 3 -> 81 points
-  EXPECT_NE(validate(o).message().find("grid"), std::string::npos);
-  const std::vector<Scenario> cases{load_scenario("paper-900w")};
-  EXPECT_THROW(tune_pi(cases[0].pi, cases, o), std::invalid_argument);
-}
 
 TEST(ControllerFile, RoundTripsAndLoadsAsABaseline) {
   const Scenario s = load_scenario("paper-900w");

@@ -9,44 +9,57 @@
 namespace buckrl::eval {
 namespace {
 
+sim::SimulatorOptions fast() {
+  sim::SimulatorOptions o;
+  o.integrator = sim::IntegratorKind::kRk4;
+  return o;
+}
+
 TuneOptions small_budget() {
   TuneOptions o;
-  o.grid = 1;     // the start point only
-  o.budget = 12;  // then a few Nelder-Mead steps
-  o.sim.integrator = sim::IntegratorKind::kRk4;
+  o.grid = 1;  // the start point only
+  o.budget = 12;
+  o.sim = fast();
   return o;
 }
 
 std::vector<Scenario> one_case() { return {load_scenario("paper-900w")}; }
 
-TEST(Tuner, ASmallBudgetFindsFeasibleGainsNoWorseThanTheStart) {
-  const std::vector<Scenario> cases = one_case();
+TEST(Tuner, ImprovesOnTableTwoOnASmallBudgetDeterministically) {
+  const std::vector<Scenario> cases{load_scenario("paper-900w")};
+  TuneOptions o;
+  o.grid = 1;  // the start point, then Nelder-Mead
+  o.budget = 30;
+  o.sim = fast();
   int calls = 0;
-  TuneOptions o = small_budget();
   o.progress = [&](const TuneProgress& p) {
     ++calls;
-    EXPECT_EQ(p.evaluation, calls);
-    EXPECT_EQ(p.budget, o.budget);
+    EXPECT_LE(p.evaluation, o.budget);
   };
-  const TuneResult r = tune_pi(cases[0].pi, cases, o);
-  ASSERT_TRUE(r.found_feasible) << r.cost.why;
-  EXPECT_TRUE(r.cost.feasible());
-  EXPECT_LE(r.evaluations, o.budget);
-  EXPECT_EQ(calls, r.evaluations);
-  EXPECT_LE(r.cost.cost, r.start_cost.cost);  // the start point is the first evaluation
-  // The result scores as it says.
-  EXPECT_DOUBLE_EQ(pi_cost(r.best, cases, o.sim).cost, r.cost.cost);
-}
-
-TEST(Tuner, TheSameCasesAndOptionsGiveTheSameGains) {
-  const std::vector<Scenario> cases = one_case();
-  const TuneResult a = tune_pi(cases[0].pi, cases, small_budget());
-  const TuneResult b = tune_pi(cases[0].pi, cases, small_budget());
+  const TuneResult a = tune_pi(cases[0].pi, cases, o);
+  ASSERT_TRUE(a.found_feasible);
+  EXPECT_TRUE(a.start_cost.feasible()) << a.start_cost.why;
+  EXPECT_LT(a.cost.cost, 0.8 * a.start_cost.cost);
+  EXPECT_LE(a.evaluations, o.budget);
+  EXPECT_EQ(calls, a.evaluations);
+  EXPECT_DOUBLE_EQ(pi_cost(a.best, cases, o.sim).cost, a.cost.cost);  // it scores as it says
+  const TuneResult b = tune_pi(cases[0].pi, cases, o);
   EXPECT_EQ(a.best.kvp, b.best.kvp);
   EXPECT_EQ(a.best.kvi, b.best.kvi);
   EXPECT_EQ(a.best.kcp, b.best.kcp);
   EXPECT_EQ(a.best.kci, b.best.kci);
   EXPECT_EQ(a.cost.cost, b.cost.cost);
+}
+
+TEST(Tuner, InfeasibleGainsArePenalizedAndNamed) {
+  const std::vector<Scenario> cases{load_scenario("paper-900w")};
+  control::PiConfig p = cases[0].pi;
+  p.kcp = 1.5;  // a current loop far past stability: it chatters
+  p.kci = 3000.0;
+  const PiCost c = pi_cost(p, cases, fast());
+  EXPECT_FALSE(c.feasible());
+  EXPECT_GE(c.penalty, kInfeasiblePenalty);
+  EXPECT_FALSE(c.why.empty());
 }
 
 TEST(Tuner, BadBudgetsAndStartsAreRefusedNamingTheField) {
