@@ -15,18 +15,18 @@
 #include <thread>
 #include <vector>
 
+#include "actor/rate.hpp"
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
+#include "learner/index_assigner.hpp"
+#include "process/write_failures.hpp"
 #include "rl/collector.hpp"
 #include "rl/converter_env.hpp"
 #include "rl/critic.hpp"
-#include "service/index_assigner.hpp"
-#include "service/rate.hpp"
-#include "service/security.hpp"
-#include "service/wire.hpp"
-#include "service/write_failures.hpp"
+#include "security/security.hpp"
 #include "transport/topics.hpp"
 #include "util/seeds.hpp"
+#include "wire/wire.hpp"
 
 namespace buckrl::actor {
 
@@ -84,7 +84,7 @@ class Actor {
         r_lstats_(transport::make_reader(pp_, topics_.learner_stats, run_id_)),
         throttle_(c.train.updates_per_insert, o.num_actors),
         builder_(env_.obs_dim(), static_cast<std::size_t>(o.batch_transitions)),
-        host_(service::host_name()),
+        host_(process::host_name()),
         lane_plant_(env_.num_envs()) {
     new_batch_plants();
   }
@@ -99,7 +99,7 @@ class Actor {
     auto last_stats = Clock::now();
     std::uint64_t steps_at_stats = 0;
     const auto throttle_epoch = Clock::now();
-    while (!service::stop_flag().load() && !run_over_) {
+    while (!process::stop_flag().load() && !run_over_) {
       if (o_.max_env_steps && collector_.env_steps() >= o_.max_env_steps) break;
       poll_weights();
       poll_learner();
@@ -139,7 +139,7 @@ class Actor {
     // Both: batches written before their reader matched are lost, and the announcement (the
     // first stats sample) must reach the learner before its batches are refused.
     while ((w_batch_.matched_readers() == 0 || w_stats_.matched_readers() == 0) &&
-           !service::stop_flag().load()) {
+           !process::stop_flag().load()) {
       if (o_.learner_timeout_s > 0 &&
           Clock::now() - wait_start > std::chrono::duration<double>(o_.learner_timeout_s))
         return false;
@@ -168,7 +168,7 @@ class Actor {
   }
 
   // Backpressure without blocking: once the learner trains, produce no faster than this
-  // actor's share of what the learner consumes (service::ActorThrottle).
+  // actor's share of what the learner consumes (actor::ActorThrottle).
   void poll_learner() {
     r_lstats_->take(4, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
       if (!m.valid || run_id_ != s.run_id) return;
@@ -189,7 +189,7 @@ class Actor {
     r_weights_->take(4, [&](const buckrl_msg_Weights& w, const transport::SampleMeta& m) {
       if (!m.valid) return;
       // A refused sample changes nothing: the actor keeps acting on the last good weights.
-      const Status why = service::validate_weights(w, run_id_, *online_, mdp_);
+      const Status why = wire::validate_weights(w, run_id_, *online_, mdp_);
       if (!why.ok()) {
         if (rejected_weights_++ == 0)
           fmt::print(stderr, "buckrl-actor {}: refusing weights: {}\n", o_.actor_index,
@@ -197,11 +197,11 @@ class Actor {
         return;
       }
       hear(w.learner_epoch, w.version);
-      if (!service::newer_weights(w.learner_epoch, w.version, epoch_, version_)) return;
+      if (!wire::newer_weights(w.learner_epoch, w.version, epoch_, version_)) return;
       if (w.learner_epoch != epoch_ && epoch_ != 0 && !o_.quiet)
         fmt::print(stderr, "buckrl-actor {}: a new learner (epoch {}): taking its weights v{}\n",
                    o_.actor_index, w.learner_epoch, w.version);
-      service::load_weights(w, *online_, target_.get());
+      wire::load_weights(w, *online_, target_.get());
       epoch_ = w.learner_epoch;
       version_ = w.version;
     });
@@ -209,7 +209,7 @@ class Actor {
 
   // The newest learner publication heard of, by weights or learner stats.
   void hear(std::uint64_t epoch, std::uint64_t version) {
-    if (service::newer_weights(epoch, version, heard_epoch_, heard_version_))
+    if (wire::newer_weights(epoch, version, heard_epoch_, heard_version_))
       heard_epoch_ = epoch, heard_version_ = version;
   }
 
@@ -246,8 +246,8 @@ class Actor {
   void publish_stats(double sps) {
     buckrl_msg_ActorStats s{};
     s.actor_id = o_.actor_index;
-    service::copy_string(s.run_id, sizeof s.run_id, run_id_);
-    service::copy_string(s.host, sizeof s.host, host_);
+    wire::copy_string(s.run_id, sizeof s.run_id, run_id_);
+    wire::copy_string(s.host, sizeof s.host, host_);
     s.pid = static_cast<int32_t>(::getpid());
     s.env_steps = collector_.env_steps();
     s.episodes = collector_.episodes();
@@ -258,7 +258,7 @@ class Actor {
     // Against the learner's own count in its stats, so weights lost on the way or a learner
     // whose weights never arrive show here.
     s.staleness =
-        static_cast<int64_t>(service::staleness(epoch_, version_, heard_epoch_, heard_version_));
+        static_cast<int64_t>(wire::staleness(epoch_, version_, heard_epoch_, heard_version_));
     s.incarnation = incarnation_;
     s.batches_sent = sent_;
     s.send_failures = failures_;
@@ -281,15 +281,15 @@ class Actor {
   transport::Writer<buckrl_msg_ActorStats> w_stats_;
   std::unique_ptr<transport::Reader<buckrl_msg_Weights>> r_weights_;
   std::unique_ptr<transport::Reader<buckrl_msg_LearnerStats>> r_lstats_;
-  service::ActorThrottle throttle_;
-  service::BatchBuilder builder_;
+  actor::ActorThrottle throttle_;
+  wire::BatchBuilder builder_;
   const std::string host_;
   buckrl_msg_TransitionBatch msg_{};
   Clock::time_point heard_learner_ = Clock::now();
-  const std::uint64_t incarnation_ = service::process_start_ns();
+  const std::uint64_t incarnation_ = wire::process_start_ns();
   std::uint64_t seq_ = 0, epoch_ = 0, version_ = 0, heard_epoch_ = 0, heard_version_ = 0;
   std::uint64_t sent_ = 0, failures_ = 0, rejected_weights_ = 0;
-  service::WriteFailures stats_failures_{"buckrl-actor", "actor stats"};
+  process::WriteFailures stats_failures_{"buckrl-actor", "actor stats"};
   bool run_over_ = false;  // the learner said the run reached its budget
   std::vector<float> priority_;
   std::vector<std::uint16_t> lane_plant_;
@@ -298,22 +298,22 @@ class Actor {
 // An actor started with --actor-index auto asks the learner on the join topic and waits for
 // its answer, at most --learner-timeout. The join sample is transient-local: a learner that
 // starts later still reads it.
-std::optional<service::IndexGrant> ask_for_index(const ActorOptions& o, transport::Participant& pp,
-                                                 transport::Topics& topics) {
+std::optional<wire::IndexGrant> ask_for_index(const ActorOptions& o, transport::Participant& pp,
+                                              transport::Topics& topics) {
   const std::string& run_id = o.service.run_id;
   auto w = transport::make_writer(pp, topics.joins, run_id);
   auto r = transport::make_reader(pp, topics.assignments, run_id);
   buckrl_msg_Join j{};
-  j.incarnation = service::process_start_ns();
-  service::copy_string(j.run_id, sizeof j.run_id, run_id);
-  service::copy_string(j.host, sizeof j.host, service::host_name());
+  j.incarnation = wire::process_start_ns();
+  wire::copy_string(j.run_id, sizeof j.run_id, run_id);
+  wire::copy_string(j.host, sizeof j.host, process::host_name());
   j.pid = static_cast<int32_t>(::getpid());
   // Unsent, the join is not heard: the wait below then ends at --learner-timeout, saying so.
-  service::WriteFailures("buckrl-actor", "join").record(w.write(j));
+  process::WriteFailures("buckrl-actor", "join").record(w.write(j));
   const auto start = Clock::now();
   bool told = false;
-  std::optional<service::IndexGrant> got;
-  while (!got && !service::stop_flag().load()) {
+  std::optional<wire::IndexGrant> got;
+  while (!got && !process::stop_flag().load()) {
     if (o.learner_timeout_s > 0 &&
         Clock::now() - start > std::chrono::duration<double>(o.learner_timeout_s)) {
       fmt::print(stderr,
@@ -336,7 +336,7 @@ std::optional<service::IndexGrant> ask_for_index(const ActorOptions& o, transpor
                    a.num_actors);
         return;
       }
-      got = service::IndexGrant{a.actor_index, a.num_actors};
+      got = wire::IndexGrant{a.actor_index, a.num_actors};
     });
   }
   return got;
@@ -350,7 +350,7 @@ int run_actor(const ActorOptions& given) {
   if (o.num_envs) c.env.num_envs = *o.num_envs;
   if (Status e = transport::validate_run_id(o.service.run_id); !e.ok())
     throw config::ConfigError("--run-id: " + e.message());
-  service::require_keystore(o.service.net);
+  security::require_keystore(o.service.net);
   if (!o.ask_index && (o.actor_index < 0 || o.actor_index >= o.num_actors))
     throw config::ConfigError(fmt::format("--actor-index {} must be in [0, --num-actors {})",
                                           o.actor_index, o.num_actors));
@@ -363,7 +363,7 @@ int run_actor(const ActorOptions& given) {
   transport::Topics topics(pp);
   if (o.ask_index) {
     const auto g = ask_for_index(o, pp, topics);
-    if (!g) return service::stop_flag().load() ? 0 : 3;
+    if (!g) return process::stop_flag().load() ? 0 : 3;
     o.actor_index = g->index;
     o.num_actors = g->num_actors;
   }

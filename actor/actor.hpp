@@ -7,12 +7,12 @@
 #include <optional>
 #include <string>
 
-#include "service/process.hpp"
+#include "process/process.hpp"
 
 namespace buckrl::actor {
 
 struct ActorOptions {
-  service::ServiceOptions service;
+  process::ServiceOptions service;
   int actor_index = 0;  ///< i in [0, num_actors): its epsilon and seeds depend on it.
   int num_actors = 1;
   /// Ask the learner for an index and actor count (--actor-index auto): docker-compose

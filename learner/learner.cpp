@@ -19,21 +19,21 @@
 #include "eval/metrics.hpp"
 #include "eval/report.hpp"
 #include "eval/runner.hpp"
+#include "learner/actor_table.hpp"
+#include "learner/index_assigner.hpp"
+#include "process/write_failures.hpp"
 #include "rl/checkpoint.hpp"
 #include "rl/dqn.hpp"
 #include "rl/learner_core.hpp"
 #include "rl/policy.hpp"
 #include "rl/replay.hpp"
-#include "service/actor_table.hpp"
-#include "service/index_assigner.hpp"
-#include "service/security.hpp"
-#include "service/wire.hpp"
-#include "service/write_failures.hpp"
+#include "security/security.hpp"
 #include "train/policy_io.hpp"
 #include "train/run_folder.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
 #include "util/seeds.hpp"
+#include "wire/wire.hpp"
 
 namespace buckrl::learner {
 
@@ -70,7 +70,7 @@ class Learner {
         r_join_(transport::make_reader(pp_, topics_.joins, run_id_)),
         w_assign_(transport::make_writer(pp_, topics_.assignments, run_id_)),
         assigner_(o.expected_actors),
-        host_(service::host_name()),
+        host_(process::host_name()),
         upd_at_stats_(core_.dqn().updates()) {
     publish_weights();  // late joiners get version 1 at once
   }
@@ -83,7 +83,7 @@ class Learner {
                  run_id_, o_.service.domain, o_.run_dir, arch_.describe(), c_.replay.capacity,
                  max_inserted_, ::getpid());
     last_stats_ = last_eval_ = Clock::now();
-    while (!service::stop_flag().load()) {
+    while (!process::stop_flag().load()) {
       completed_ = inserted_ >= max_inserted_ || (time_limit_s_ > 0 && elapsed() > time_limit_s_);
       if (completed_) break;
       if (!core_.limiter().can_update(core_.replay().size())) r_batch_->wait(20ms);
@@ -131,10 +131,10 @@ class Learner {
   void ingest() {
     r_batch_->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
       if (!m.valid) return;
-      service::ActorInfo* a = actor(b.actor_id);
+      learner::ActorInfo* a = actor(b.actor_id);
       if (!a) return;
       // Behind held batches of the same actor, in order, or the sequence would step back.
-      if (service::ActorTable::announced(*a, b.incarnation) && !held_of_.contains(b.actor_id))
+      if (learner::ActorTable::announced(*a, b.incarnation) && !held_of_.contains(b.actor_id))
         take_batch(*a, b);
       else
         hold(b);
@@ -142,19 +142,18 @@ class Learner {
     retry_held();
   }
 
-  void take_batch(service::ActorInfo& a, const buckrl_msg_TransitionBatch& b) {
+  void take_batch(learner::ActorInfo& a, const buckrl_msg_TransitionBatch& b) {
     // The reason of a refusal, validation's or the actor table's; empty when taken.
     std::string why =
-        service::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions, bounds_)
-            .message();
+        wire::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions, bounds_).message();
     if (why.empty()) {
-      const service::SequenceVerdict v =
+      const learner::SequenceVerdict v =
           actors_.on_batch(a, b.incarnation, b.seq, b.weights_version);
       if (v.restarted && !o_.quiet)
         fmt::print(stderr, "buckrl-learner: actor {} restarted (incarnation {})\n", b.actor_id,
                    b.incarnation);
       if (v.accepted) {
-        inserted_ += service::insert_batch(
+        inserted_ += wire::insert_batch(
             b, [&](const rl::TransitionView& t, double p) { return core_.insert(t, p); });
         return;
       }
@@ -170,14 +169,13 @@ class Learner {
   // announcement may be on its way: the two topics are not ordered), for kHoldS at most.
   void hold(const buckrl_msg_TransitionBatch& b) {
     if (held_.size() >= kMaxHeld) refuse_held("the queue of unannounced batches is full");
-    held_.push_back(service::copy_batch(b));
+    held_.push_back(wire::copy_batch(b));
     held_.back().received_s = elapsed();
     ++held_of_[b.actor_id];
   }
 
   // Removes a held batch and its count; returns the next one.
-  std::deque<service::OwnedBatch>::iterator erase_held(
-      std::deque<service::OwnedBatch>::iterator it) {
+  std::deque<wire::OwnedBatch>::iterator erase_held(std::deque<wire::OwnedBatch>::iterator it) {
     const std::int32_t id = it->msg.actor_id;
     if (--held_of_[id] == 0) held_of_.erase(id);
     return held_.erase(it);
@@ -188,8 +186,8 @@ class Learner {
   void retry_held() {
     for (auto it = held_.begin(); it != held_.end();) {
       const buckrl_msg_TransitionBatch& b = it->msg;
-      service::ActorInfo* a = actor(b.actor_id);
-      const bool ready = a && service::ActorTable::announced(*a, b.incarnation);
+      learner::ActorInfo* a = actor(b.actor_id);
+      const bool ready = a && learner::ActorTable::announced(*a, b.incarnation);
       if (!ready && elapsed() - it->received_s <= kHoldS) {
         ++it;
         continue;
@@ -203,7 +201,7 @@ class Learner {
   }
 
   void refuse(const buckrl_msg_TransitionBatch& b, const char* why) {
-    if (service::ActorInfo* a = actor(b.actor_id)) {
+    if (learner::ActorInfo* a = actor(b.actor_id)) {
       actors_.on_refused(*a);
       if (a->rejected == 1)
         fmt::print(stderr, "buckrl-learner: rejected a batch from actor {} (incarnation {}): {}\n",
@@ -216,8 +214,8 @@ class Learner {
     erase_held(held_.begin());
   }
 
-  service::ActorInfo* actor(std::int32_t id) {
-    service::ActorInfo* a = actors_.find_or_add(id);
+  learner::ActorInfo* actor(std::int32_t id) {
+    learner::ActorInfo* a = actors_.find_or_add(id);
     if (!a && unknown_ids_++ == 0)
       fmt::print(stderr, "buckrl-learner: refusing actor id {} (the table is full or it is < 0)\n",
                  id);
@@ -240,7 +238,7 @@ class Learner {
   void liveliness() {
     r_astats_->take(16, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
       if (m.valid) {
-        service::ActorInfo* a = actor(s.actor_id);
+        learner::ActorInfo* a = actor(s.actor_id);
         if (a &&
             actors_.on_stats(*a, s.incarnation, s.host, s.pid, s.episodes, s.mean_return, s.epsilon,
                              m.writer) &&
@@ -252,7 +250,7 @@ class Learner {
       }
       if (m.instance_alive) return;
       for (std::int32_t id : actors_.on_writer_gone(m.writer)) {
-        const service::ActorInfo& a = actors_.actors().at(id);
+        const learner::ActorInfo& a = actors_.actors().at(id);
         if (auto inc = assigner_.release_index(id)) withdraw(*inc);
         fmt::print(stderr,
                    "buckrl-learner: actor {} on {} (pid {}) is gone (liveliness lost); training "
@@ -263,7 +261,7 @@ class Learner {
   }
 
   // Actors started without an index ask on the join topic; each gets the lowest free one
-  // (service::IndexAssigner), so a restarted container takes its dead predecessor's.
+  // (learner::IndexAssigner), so a restarted container takes its dead predecessor's.
   void hand_out_indices() {
     const double now_s = elapsed();
     r_join_->take(16, [&](const buckrl_msg_Join& j, const transport::SampleMeta& m) {
@@ -280,7 +278,7 @@ class Learner {
       }
       buckrl_msg_Assignment a{};
       a.incarnation = j.incarnation;
-      service::copy_string(a.run_id, sizeof a.run_id, run_id_);
+      wire::copy_string(a.run_id, sizeof a.run_id, run_id_);
       a.actor_index = g->index;
       a.num_actors = g->num_actors;
       a.learner_epoch = epoch_;
@@ -297,12 +295,12 @@ class Learner {
   void withdraw(std::uint64_t incarnation) {
     buckrl_msg_Assignment a{};
     a.incarnation = incarnation;
-    service::copy_string(a.run_id, sizeof a.run_id, run_id_);
+    wire::copy_string(a.run_id, sizeof a.run_id, run_id_);
     assign_failures_.record(w_assign_.dispose(a));
   }
 
   // Stats every stats_period_s and evaluations every eval_every_s. The actors run at the fill
-  // rate (service::ActorThrottle) until they hear a training rate: one is published 50 ms
+  // rate (actor::ActorThrottle) until they hear a training rate: one is published 50 ms
   // after the first update instead of at the next half second.
   void periodic(Clock::time_point now) {
     const double dt = std::chrono::duration<double>(now - last_stats_).count();
@@ -340,8 +338,8 @@ class Learner {
     const rl::Dqn& dqn = core_.dqn();
     buckrl_msg_LearnerStats s{};
     s.finished = finished;
-    service::copy_string(s.run_id, sizeof s.run_id, run_id_);
-    service::copy_string(s.host, sizeof s.host, host_);
+    wire::copy_string(s.run_id, sizeof s.run_id, run_id_);
+    wire::copy_string(s.host, sizeof s.host, host_);
     s.pid = static_cast<int32_t>(::getpid());
     s.updates = dqn.updates();
     s.inserted = inserted_;
@@ -382,10 +380,10 @@ class Learner {
 
   void publish_eval(const eval::Scenario& sc, const std::string& json) {
     buckrl_msg_EvalResult e{};
-    service::copy_string(e.run_id, sizeof e.run_id, run_id_);
+    wire::copy_string(e.run_id, sizeof e.run_id, run_id_);
     e.weights_version = version_;
     e.updates = core_.dqn().updates();
-    service::copy_string(e.scenario, sizeof e.scenario, sc.name);
+    wire::copy_string(e.scenario, sizeof e.scenario, sc.name);
     // The IDL's unbounded string is a char*: write from an owned, writable copy.
     json_buf_.assign(json.begin(), json.end());
     json_buf_.push_back('\0');
@@ -454,7 +452,7 @@ class Learner {
   const rl::ActionSpace actions_;
   const rl::Architecture arch_;
   const std::uint64_t mdp_;
-  const service::BatchBounds bounds_ = service::batch_bounds(c_);
+  const wire::BatchBounds bounds_ = wire::batch_bounds(c_);
   rl::LearnerCore core_;
   const std::uint64_t resumed_steps_;
   train::RunFolder folder_;
@@ -467,26 +465,26 @@ class Learner {
   transport::Writer<buckrl_msg_EvalResult> w_eval_;
   std::unique_ptr<transport::Reader<buckrl_msg_Join>> r_join_;
   transport::Writer<buckrl_msg_Assignment> w_assign_;
-  service::WriteFailures weights_failures_{"buckrl-learner", "weights"};
-  service::WriteFailures stats_failures_{"buckrl-learner", "learner stats"};
-  service::WriteFailures eval_failures_{"buckrl-learner", "evaluation"};
-  service::WriteFailures assign_failures_{"buckrl-learner", "index assignment"};
-  service::IndexAssigner assigner_;
+  process::WriteFailures weights_failures_{"buckrl-learner", "weights"};
+  process::WriteFailures stats_failures_{"buckrl-learner", "learner stats"};
+  process::WriteFailures eval_failures_{"buckrl-learner", "evaluation"};
+  process::WriteFailures assign_failures_{"buckrl-learner", "index assignment"};
+  learner::IndexAssigner assigner_;
   const std::string host_;
   const Clock::time_point t0_ = Clock::now();
 
-  service::WeightsView wview_;
+  wire::WeightsView wview_;
   buckrl_msg_Weights wmsg_{};
-  const std::uint64_t epoch_ = service::process_start_ns();
+  const std::uint64_t epoch_ = wire::process_start_ns();
   std::uint64_t version_ = 0;
   // An actor's announcement can trail its first batches by seconds with DDS Security (each
   // topic's secure matching is its own): room for about 15 MB of batches.
   static constexpr std::size_t kMaxHeld = 1024;  // batches
   static constexpr double kHoldS = 5.0;
-  std::deque<service::OwnedBatch> held_;
+  std::deque<wire::OwnedBatch> held_;
   std::map<std::int32_t, int> held_of_;  // held batches per actor id
   std::uint64_t inserted_ = 0, unknown_ids_ = 0, refused_joins_ = 0;
-  service::ActorTable actors_;
+  learner::ActorTable actors_;
   std::vector<char> json_buf_;
   bool beaten_ = false, first_update_seen_ = false, rate_published_ = false, completed_ = false;
   std::uint64_t upd_at_stats_, ins_at_stats_ = 0;
@@ -499,7 +497,7 @@ int run_learner(const LearnerOptions& o) {
   const config::RunConfig c = config::load_run_config(o.service.config, o.service.sets);
   if (Status e = transport::validate_run_id(o.service.run_id); !e.ok())
     throw config::ConfigError("--run-id: " + e.message());
-  service::require_keystore(o.service.net);
+  security::require_keystore(o.service.net);
   fs::create_directories(o.run_dir);
   Learner learner(o, c);
   return learner.run();

@@ -7,12 +7,12 @@
 #include <cstdint>
 #include <string>
 
-#include "service/process.hpp"
+#include "process/process.hpp"
 
 namespace buckrl::learner {
 
 struct LearnerOptions {
-  service::ServiceOptions service;
+  process::ServiceOptions service;
   std::string run_dir = "runs/learner";
   std::uint64_t max_inserted =
       0;                       ///< Stop after this many transitions (0 = train.total_env_steps).

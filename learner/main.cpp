@@ -2,7 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include "learner/learner.hpp"
-#include "service/cli.hpp"
+#include "process/cli.hpp"
 
 int main(int argc, char** argv) {
   using namespace buckrl;
@@ -10,20 +10,20 @@ int main(int argc, char** argv) {
       "buckrl-learner: prioritized replay and DQN; ingests actors' transitions, broadcasts "
       "weights"};
   learner::LearnerOptions o;
-  service::add_service_options(app, o.service);
+  process::add_service_options(app, o.service);
   app.add_option("--run-dir", o.run_dir, "checkpoints, config and logs")->capture_default_str();
   app.add_option("--max-transitions", o.max_inserted,
                  "stop after this many transitions (default: train.total_env_steps)");
   app.add_option("--time-limit", o.time_limit_s,
                  "stop after this many seconds (default: train.time_limit_s)")
-      ->check(service::finite_in(0, 1e7));
+      ->check(process::finite_in(0, 1e7));
   app.add_option("--publish-every", o.publish_every_updates,
                  "publish online weights every K updates")
       ->capture_default_str()
       ->check(CLI::Range(1, 1'000'000));
-  service::add_seconds(app, "--publish-interval", o.publish_interval_s,
+  process::add_seconds(app, "--publish-interval", o.publish_interval_s,
                        "publish weights at most once per this many seconds (0 = every K updates)");
-  service::add_seconds(app, "--eval-every", o.eval_every_s,
+  process::add_seconds(app, "--eval-every", o.eval_every_s,
                        "seconds between evaluations on paper-900w (0 = off)");
   app.add_option("--expect-actors", o.expected_actors,
                  "actors the epsilons of handed-out indices are spread over (--actor-index auto)")
@@ -34,9 +34,9 @@ int main(int argc, char** argv) {
                "when the budget is reached, score best.ckpt beside the PI into eval/ and "
                "report.txt");
   app.add_flag("-q,--quiet", o.quiet, "no log lines");
-  if (auto rc = service::parse_cli(app, argc, argv)) return *rc;
+  if (auto rc = process::parse_cli(app, argc, argv)) return *rc;
   o.service.net.security_role = "learner";
-  service::install_signal_handlers();
-  service::die_with_parent();
-  return service::run_guarded("buckrl-learner", [&] { return learner::run_learner(o); });
+  process::install_signal_handlers();
+  process::die_with_parent();
+  return process::run_guarded("buckrl-learner", [&] { return learner::run_learner(o); });
 }

@@ -8,17 +8,17 @@ target_link_libraries(buckrl-bench PRIVATE buckrl_eval buckrl_rl benchmark::benc
 
 # A stranger's participant for the security tests.
 add_executable(buckrl-forge forge.cpp)
-target_link_libraries(buckrl-forge PRIVATE buckrl_service CLI11::CLI11 fmt::fmt)
+target_link_libraries(buckrl-forge PRIVATE buckrl_wire buckrl_process buckrl_security CLI11::CLI11 fmt::fmt)
 
 # Real learner and actor processes over Cyclone DDS on loopback.
-buckrl_test(service_test SOURCES service_test.cpp LIBS buckrl_service buckrl_train buckrl_actor LABELS integration TIMEOUT 900)
+buckrl_test(service_test SOURCES service_test.cpp LIBS buckrl_wire buckrl_process buckrl_security buckrl_train buckrl_actor LABELS integration TIMEOUT 900)
 target_compile_definitions(service_test PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>"
   BUCKRL_LEARNER="$<TARGET_FILE:buckrl-learner>" BUCKRL_ACTOR="$<TARGET_FILE:buckrl-actor>"
   BUCKRL_FORGE="$<TARGET_FILE:buckrl-forge>")
 add_dependencies(service_test buckrl buckrl-learner buckrl-actor buckrl-forge)
 
 add_executable(buckrl-bench-transport bench/transport_bench.cpp)
-target_link_libraries(buckrl-bench-transport PRIVATE buckrl_service fmt::fmt)
+target_link_libraries(buckrl-bench-transport PRIVATE buckrl_wire buckrl_process buckrl_security fmt::fmt)
 
 # The issue's training target end to end: the real `buckrl train`, timed and scored.
 add_executable(buckrl-bench-train bench/train_bench.cpp)
@@ -37,7 +37,7 @@ set_tests_properties(Docker.ComposeTrainingRunEndsWithABestCheckpointOnTheHost P
 
 # Many actors across network-namespace hosts: discovery, ingest, updates, egress (needs root).
 add_executable(buckrl-bench-scale bench/scale_bench.cpp)
-target_link_libraries(buckrl-bench-scale PRIVATE buckrl_service CLI11::CLI11 fmt::fmt)
+target_link_libraries(buckrl-bench-scale PRIVATE buckrl_wire buckrl_process buckrl_security CLI11::CLI11 fmt::fmt)
 add_dependencies(buckrl-bench-scale buckrl-learner buckrl-actor)
 
 # The code's shape: no function over 80 lines outside tests, and clang-format clean. Their

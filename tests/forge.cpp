@@ -10,8 +10,8 @@
 #include <thread>
 
 #include "buckrl.h"
-#include "service/wire.hpp"
 #include "transport/topics.hpp"
+#include "wire/wire.hpp"
 
 using namespace buckrl;
 using namespace std::chrono_literals;
@@ -56,19 +56,19 @@ int main(int argc, char** argv) {
   for (const auto& name : topics) {
     if (name == "weights")
       attempt(pp, t.weights, run, seconds, [&](buckrl_msg_Weights& m) {
-        service::copy_string(m.run_id, sizeof m.run_id, run);
+        wire::copy_string(m.run_id, sizeof m.run_id, run);
         m.learner_epoch = ~0ULL;
         m.version = 1'000'000'000;
       });
     else if (name == "learner_stats")
       attempt(pp, t.learner_stats, run, seconds, [&](buckrl_msg_LearnerStats& m) {
-        service::copy_string(m.run_id, sizeof m.run_id, run);
+        wire::copy_string(m.run_id, sizeof m.run_id, run);
         m.updates_per_s = 1.0;  // would throttle every actor to a crawl
         m.owed_updates = m.max_owed_updates = 1.0;
       });
     else if (name == "transitions")
       attempt(pp, t.batches, run, seconds, [&](buckrl_msg_TransitionBatch& m) {
-        service::copy_string(m.run_id, sizeof m.run_id, run);
+        wire::copy_string(m.run_id, sizeof m.run_id, run);
         m.actor_id = 900;
       });
   }

@@ -22,8 +22,8 @@
 #include "eval/compare.hpp"
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
+#include "process/process.hpp"
 #include "rl/policy.hpp"
-#include "service/process.hpp"
 #include "train/policy_io.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
@@ -47,7 +47,7 @@ fs::path temp(const std::string& name) {
 class Child {
  public:
   Child(const std::vector<std::string>& args, const fs::path& log) : log_(log) {
-    EXPECT_NO_THROW(pid_ = service::spawn_logged(args, log.string(), false)) << args[0];
+    EXPECT_NO_THROW(pid_ = process::spawn_logged(args, log.string(), false)) << args[0];
   }
   ~Child() {
     if (pid_ > 0 && !done_) {

@@ -6,7 +6,7 @@ add_executable(buckrl
   commands/export.cpp commands/report.cpp commands/scenarios.cpp commands/plants.cpp
   commands/config.cpp commands/security.cpp commands/monitor.cpp)
 target_include_directories(buckrl PRIVATE ${CMAKE_SOURCE_DIR})
-target_link_libraries(buckrl PRIVATE buckrl_service buckrl_train buckrl_eval buckrl_codegen
+target_link_libraries(buckrl PRIVATE buckrl_wire buckrl_process buckrl_security buckrl_train buckrl_eval buckrl_codegen
   buckrl_controllers buckrl_report CLI11::CLI11 fmt::fmt)
 # `buckrl train` starts these two from its own directory.
 add_dependencies(buckrl buckrl-learner buckrl-actor)

@@ -11,7 +11,7 @@
 namespace buckrl::tools {
 
 /// Runs a parsed subcommand: returns its exit code (0 ok, 1 failed, 2 bad input, 3 a run
-/// collapsed) or throws what service::run_guarded maps to one.
+/// collapsed) or throws what process::run_guarded maps to one.
 using Handler = std::function<int()>;
 
 /// A subcommand: `add` declares its options on `sub` (bound to storage the handler owns) and

@@ -13,7 +13,7 @@
 #include "buckrl.h"
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
-#include "service/security.hpp"
+#include "security/security.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
 
@@ -36,7 +36,7 @@ std::string exit_text(int status) {
   return "an unknown status";
 }
 
-std::vector<std::string> service_args(const service::ServiceOptions& s) {
+std::vector<std::string> service_args(const process::ServiceOptions& s) {
   std::vector<std::string> a;
   if (!s.config.empty()) a.insert(a.end(), {"--config", s.config});
   for (const auto& kv : s.sets) a.insert(a.end(), {"--set", kv});
@@ -63,14 +63,14 @@ class Launch {
       : o_(o), c_(c), bin_(executable_dir()), actors_(static_cast<std::size_t>(o.num_actors)) {}
 
   int run() {
-    // Children get SIGTERM if this process dies, even by kill -9 (service::die_with_parent).
-    setenv(service::kParentPidEnv, std::to_string(::getpid()).c_str(), 1);
+    // Children get SIGTERM if this process dies, even by kill -9 (process::die_with_parent).
+    setenv(process::kParentPidEnv, std::to_string(::getpid()).c_str(), 1);
     std::vector<std::string> largs{bin_ + "/buckrl-learner", "--run-dir", o_.run_dir};
     for (auto& a : service_args(o_.service)) largs.push_back(a);
     if (o_.time_limit_s > 0)
       largs.insert(largs.end(), {"--time-limit", fmt::format("{}", o_.time_limit_s)});
     if (!o_.resume.empty()) largs.insert(largs.end(), {"--resume", o_.resume});
-    learner_ = service::spawn_logged(largs, (fs::path(o_.run_dir) / "learner.log").string(), false);
+    learner_ = process::spawn_logged(largs, (fs::path(o_.run_dir) / "learner.log").string(), false);
     std::string pids;
     for (int i = 0; i < o_.num_actors; ++i) {
       actors_[i].pid = start_actor(i, false);
@@ -99,7 +99,7 @@ class Launch {
         bin_ + "/buckrl-actor",        "--actor-index", std::to_string(i), "--num-actors",
         std::to_string(o_.num_actors), "--priority",    o_.actor_priority};
     for (auto& a : service_args(o_.service)) args.push_back(a);
-    return service::spawn_logged(
+    return process::spawn_logged(
         args, (fs::path(o_.run_dir) / fmt::format("actor-{}.log", i)).string(), append);
   }
 
@@ -114,7 +114,7 @@ class Launch {
     auto r_a = transport::make_reader(pp, t_a, o_.service.run_id);
     auto last_print = std::chrono::steady_clock::now();
     for (;;) {
-      if ((service::stop_flag().load() || no_actor_left_) && !stopping_) {
+      if ((process::stop_flag().load() || no_actor_left_) && !stopping_) {
         fmt::print(stderr, "buckrl train: stopping (final checkpoint follows)\n");
         kill(learner_, SIGTERM);
         stopping_ = true;
@@ -220,10 +220,10 @@ int launch_training(const LaunchOptions& o) {
   if (o.actor_priority != "idle" && o.actor_priority != "low" && o.actor_priority != "normal")
     throw config::ConfigError("--actor-priority must be idle, low or normal, not \"" +
                               o.actor_priority + "\"");
-  for (const auto& role : service::security_roles()) {
+  for (const auto& role : security::security_roles()) {
     transport::NetworkConfig net = o.service.net;
     net.security_role = role;
-    service::require_keystore(net);  // every role it starts, before anything starts
+    security::require_keystore(net);  // every role it starts, before anything starts
   }
   fs::create_directories(o.run_dir);
   return Launch(o, c).run();

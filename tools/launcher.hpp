@@ -6,12 +6,12 @@
 #include <string>
 #include <vector>
 
-#include "service/process.hpp"
+#include "process/process.hpp"
 
 namespace buckrl::tools {
 
 struct LaunchOptions {
-  service::ServiceOptions service;
+  process::ServiceOptions service;
   int num_actors = 2;
   std::string run_dir;
   bool evaluate = true;

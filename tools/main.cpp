@@ -2,7 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <vector>
 
-#include "service/cli.hpp"
+#include "process/cli.hpp"
 #include "tools/commands.hpp"
 
 int main(int argc, char** argv) {
@@ -15,8 +15,8 @@ int main(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(c.name, c.summary);
     handlers.emplace_back(sub, c.add(*sub));
   }
-  if (const auto rc = service::parse_cli(app, argc, argv)) return *rc;
-  return service::run_guarded("buckrl", [&] {
+  if (const auto rc = process::parse_cli(app, argc, argv)) return *rc;
+  return process::run_guarded("buckrl", [&] {
     for (auto& [sub, handler] : handlers)
       if (*sub) return handler();
     return 0;

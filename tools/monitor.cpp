@@ -7,10 +7,10 @@
 #include <set>
 
 #include "config/toml_reader.hpp"
-#include "service/msg_json.hpp"
-#include "service/security.hpp"
+#include "security/security.hpp"
 #include "transport/discovery.hpp"
 #include "transport/topics.hpp"
+#include "wire/msg_json.hpp"
 
 namespace buckrl::tools {
 
@@ -75,7 +75,7 @@ int stream(const MonitorOptions& o, transport::Participant& pp, bool hz) {
   auto window = Clock::now();
   long n = 0, total = 0;
   std::size_t bytes = 0;
-  while (!service::stop_flag().load()) {
+  while (!process::stop_flag().load()) {
     if (o.duration_s > 0 &&
         std::chrono::duration<double>(Clock::now() - start).count() > o.duration_s)
       break;
@@ -84,8 +84,8 @@ int stream(const MonitorOptions& o, transport::Participant& pp, bool hz) {
       if (!m.valid) return;
       ++n;
       ++total;
-      bytes += service::wire_bytes(s);
-      if (!hz) fmt::print("{}\n", service::to_json(s, o.full).dump());
+      bytes += wire::wire_bytes(s);
+      if (!hz) fmt::print("{}\n", wire::to_json(s, o.full).dump());
     });
     if (!hz) std::fflush(stdout);
     if (!hz && o.count > 0 && total >= o.count) break;
@@ -114,7 +114,7 @@ int stats(const MonitorOptions& o, transport::Participant& pp) {
   std::map<std::uint64_t, int> writer_of;  // SampleMeta::writer -> actor id
   const auto start = Clock::now();
   auto last = Clock::now();
-  while (!service::stop_flag().load()) {
+  while (!process::stop_flag().load()) {
     if (o.duration_s > 0 &&
         std::chrono::duration<double>(Clock::now() - start).count() > o.duration_s)
       break;
@@ -165,7 +165,7 @@ int health(const MonitorOptions& o, transport::Participant& pp) {
   const auto start = Clock::now();
   bool heard = false;
   buckrl_msg_LearnerStats l{};
-  while (!service::stop_flag().load() &&
+  while (!process::stop_flag().load() &&
          std::chrono::duration<double>(Clock::now() - start).count() < within_s) {
     rl->wait(100ms);
     rl->take(8, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
@@ -192,7 +192,7 @@ int run_monitor(const MonitorOptions& o) {
     throw config::ConfigError("--run-id: " + e.message());
   transport::NetworkConfig net = o.service.net;
   net.security_role = "monitor";
-  service::require_keystore(net);
+  security::require_keystore(net);
   transport::Participant pp(o.service.domain, net, "buckrl-monitor");
   if (o.command == "topics") return topics(o, pp);
   if (o.command == "stats") return stats(o, pp);

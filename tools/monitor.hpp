@@ -7,12 +7,12 @@
 
 #include <string>
 
-#include "service/process.hpp"
+#include "process/process.hpp"
 
 namespace buckrl::tools {
 
 struct MonitorOptions {
-  service::ServiceOptions service;
+  process::ServiceOptions service;
   std::string command;  ///< topics | echo | hz | stats
   std::string topic;    ///< for echo / hz: weights, transitions, actor_stats, learner_stats, eval
   double duration_s = 0.0;  ///< Stop after this long (0 = until Ctrl-C; topics: 2 s of discovery).

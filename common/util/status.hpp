@@ -5,7 +5,7 @@
 /// makes a dropped one an error (-Werror=unused-result): a caller handles it or passes it on.
 ///
 /// Exceptions stay for what a caller cannot handle where it stands (a broken invariant, a
-/// failed DDS entity, bad input at load time turned into exit 2 by service::run_guarded).
+/// failed DDS entity, bad input at load time turned into exit 2 by process::run_guarded).
 
 #include <string>
 #include <string_view>

@@ -30,7 +30,7 @@
 #include <vector>
 
 #include "buckrl.h"
-#include "service/process.hpp"
+#include "process/process.hpp"
 #include "transport/topics.hpp"
 
 namespace {
@@ -88,7 +88,7 @@ class Hosts {
 
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
   try {
-    return service::spawn_logged(args, log.string(), false);
+    return process::spawn_logged(args, log.string(), false);
   } catch (const std::exception& e) {
     fmt::print(stderr, "buckrl-bench-scale: {}\n", e.what());
     return -1;

@@ -20,9 +20,9 @@
 #include "rl/critic.hpp"
 #include "rl/nstep.hpp"
 #include "rl/replay.hpp"
-#include "service/security.hpp"
-#include "service/wire.hpp"
+#include "security/security.hpp"
 #include "transport/topics.hpp"
+#include "wire/wire.hpp"
 
 using namespace buckrl;
 using namespace std::chrono_literals;
@@ -51,7 +51,7 @@ void publisher(const std::string& run, int batch, double seconds) {
   transport::Participant pp(g_mode.domain, net("actor"), "bench-publisher");
   transport::Topic<buckrl_msg_TransitionBatch> t(pp);
   auto w = transport::make_writer(pp, t, run);
-  service::BatchBuilder b(kDim, batch);
+  wire::BatchBuilder b(kDim, batch);
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> u(-1, 1);
   std::vector<float> o(kDim), x(kDim);
@@ -93,11 +93,11 @@ double ingest(int batch, double seconds, std::uint64_t& dropped_out) {
   while (waitpid(child, &status, WNOHANG) == 0 || r->wait(50ms)) {
     r->wait(50ms);
     r->take(64, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
-      if (!m.valid || !service::validate_batch(b, run, kMdp, kDim, kActions).ok()) return;
+      if (!m.valid || !wire::validate_batch(b, run, kMdp, kDim, kActions).ok()) return;
       if (n == 0) first = Clock::now();
       if (b.seq > next_seq) dropped += b.seq - next_seq;
       next_seq = b.seq + 1;
-      n += service::insert_batch(
+      n += wire::insert_batch(
           b, [&](const rl::TransitionView& t, double p) { return replay.insert(t, p); });
       last = Clock::now();
     });
@@ -117,12 +117,12 @@ double weights_latency() {
     transport::Topic<buckrl_msg_Weights> t(pp);
     auto w = transport::make_writer(pp, t, run);
     rl::Dqn dqn(rl::DqnConfig{}, rl::make_critic(arch, rl::Matrix::Zero(kActions, 1), 1));
-    service::WeightsView v;
+    wire::WeightsView v;
     buckrl_msg_Weights m{};
     while (w.matched_readers() == 0) std::this_thread::sleep_for(10ms);
     std::this_thread::sleep_for(200ms);
     for (int k = 1; k <= 200; ++k) {
-      v.view(dqn, run, kMdp, service::process_start_ns(), k, m);
+      v.view(dqn, run, kMdp, wire::process_start_ns(), k, m);
       if (!w.write(m).ok()) std::fprintf(stderr, "weights version %d not sent\n", k);
       std::this_thread::sleep_for(5ms);
     }
@@ -184,7 +184,7 @@ int main() {
   // made for this run.
   g_mode.domain = 7;
   g_mode.keystore = fmt::format("/tmp/buckrl-bench-keystore-{}", ::getpid());
-  service::init_keystore(g_mode.keystore, 2);
+  security::init_keystore(g_mode.keystore, 2);
   fmt::print("security on ({}):\n", g_mode.keystore);
   const Figures on = run_all();
   std::filesystem::remove_all(g_mode.keystore);

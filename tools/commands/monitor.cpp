@@ -3,7 +3,7 @@
 
 #include <memory>
 
-#include "service/cli.hpp"
+#include "process/cli.hpp"
 #include "tools/commands.hpp"
 
 namespace buckrl::tools {
@@ -18,18 +18,18 @@ Handler add_monitor(CLI::App& mon) {
                  "for echo and hz: weights, transitions, actor_stats, learner_stats, eval, join, "
                  "assignment");
   mon.add_option("--run-id", mo->service.run_id, "the run to attach to")->required();
-  service::add_network_options(mon, mo->service,
+  process::add_network_options(mon, mo->service,
                                "DDS Security keystore (its monitor role: reads only)");
   mon.add_option("--duration", mo->duration_s,
                  "stop after this many seconds (topics: discovery time, default 2; health: "
                  "wait at most, default 10)")
-      ->check(service::finite_in(0, 1e7));
+      ->check(process::finite_in(0, 1e7));
   mon.add_option("-n,--count", mo->count, "echo: stop after this many samples")
       ->check(CLI::NonNegativeNumber);
   mon.add_flag("--full", mo->full, "echo: whole arrays instead of summaries");
   mon.add_flag("--json", mo->json, "topics: JSON");
   return [mo] {
-    service::install_signal_handlers();
+    process::install_signal_handlers();
     return run_monitor(*mo);
   };
 }

@@ -1,5 +1,5 @@
 // buckrl security init DIR: a DDS Security keystore (service/security.hpp).
-#include "service/security.hpp"
+#include "security/security.hpp"
 
 #include <fmt/format.h>
 
@@ -18,7 +18,7 @@ struct SecurityArgs {
 };
 
 int run_security(const SecurityArgs& a) {
-  if (!service::init_keystore(a.dir, a.days, a.if_missing)) {
+  if (!security::init_keystore(a.dir, a.days, a.if_missing)) {
     fmt::print("keystore in {} kept: it checks for every role\n", a.dir);
     return 0;
   }

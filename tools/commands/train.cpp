@@ -7,7 +7,7 @@
 
 #include "config/paths.hpp"
 #include "config/run_config.hpp"
-#include "service/cli.hpp"
+#include "process/cli.hpp"
 #include "tools/commands.hpp"
 #include "tools/launcher.hpp"
 #include "train/trainer.hpp"
@@ -19,7 +19,7 @@ namespace {
 struct TrainArgs {
   bool local = false;
   int actors = 2;
-  service::ServiceOptions service;
+  process::ServiceOptions service;
   std::string config;
   std::string run_dir;
   std::vector<std::string> sets;
@@ -49,16 +49,16 @@ int train_distributed(const TrainArgs& a, const std::string& path, const std::st
   lo.quiet = a.quiet;
   lo.resume = a.resume;
   lo.actor_priority = a.actor_priority;
-  service::install_signal_handlers();
+  process::install_signal_handlers();
   return launch_training(lo);
 }
 
 int train_in_process(const TrainArgs& a, const config::RunConfig& c, const std::string& path,
                      const std::string& run_dir) {
-  service::install_signal_handlers();
+  process::install_signal_handlers();
   train::TrainOptions o;
   o.run_dir = run_dir;
-  o.stop = &service::stop_flag();
+  o.stop = &process::stop_flag();
   o.resume = a.resume;
   o.evaluate = !a.no_eval;
   o.quiet = a.quiet;
@@ -89,7 +89,7 @@ Handler add_train(CLI::App& tr) {
   tr.add_option("--actors", a->actors, "actor processes")->capture_default_str();
   a->service.run_id.clear();
   tr.add_option("--run-id", a->service.run_id, "run id (default: run-DATE-TIME)");
-  service::add_network_options(tr, a->service,
+  process::add_network_options(tr, a->service,
                                "DDS Security keystore for the learner, the actors and the display");
   tr.add_option("--config", a->config, "run configuration (default: deploy/configs/default.toml)");
   tr.add_option("--run-dir", a->run_dir, "output folder (default: runs/DATE-TIME)");

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace buckrl::service {
+namespace buckrl::learner {
 
 struct ActorInfo {
   std::string host;
@@ -89,4 +89,4 @@ class ActorTable {
   std::uint64_t dropped_ = 0, refused_ = 0;
 };
 
-}  // namespace buckrl::service
+}  // namespace buckrl::learner

@@ -1,4 +1,4 @@
-#include "service/cli.hpp"
+#include "process/cli.hpp"
 
 #include <fmt/format.h>
 
@@ -8,7 +8,7 @@
 #include "rl/checkpoint.hpp"
 #include "transport/dds.hpp"
 
-namespace buckrl::service {
+namespace buckrl::process {
 
 CLI::Validator peer_validator() {
   // CLI11's validators speak strings: "" is accepted.
@@ -84,4 +84,4 @@ int run_guarded(const char* program, const std::function<int()>& body) {
   }
 }
 
-}  // namespace buckrl::service
+}  // namespace buckrl::process

@@ -1,4 +1,4 @@
-#include "service/security.hpp"
+#include "security/security.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -15,7 +15,7 @@
 #include "transport/dds.hpp"
 #include "transport/topics.hpp"
 
-namespace buckrl::service {
+namespace buckrl::security {
 
 namespace fs = std::filesystem;
 
@@ -232,4 +232,4 @@ void require_keystore(const transport::NetworkConfig& net) {
     throw config::ConfigError("--security: " + e);
 }
 
-}  // namespace buckrl::service
+}  // namespace buckrl::security

@@ -6,9 +6,9 @@
 #include <optional>
 #include <string>
 
-#include "service/process.hpp"
+#include "process/process.hpp"
 
-namespace buckrl::service {
+namespace buckrl::process {
 
 /// Refuses a --peers entry transport::validate_peer refuses (empty, malformed, unresolvable).
 CLI::Validator peer_validator();
@@ -36,4 +36,4 @@ CLI::Option* add_seconds(CLI::App& app, const std::string& name, double& value,
 /// (DDS, I/O) to exit 1, each with a message prefixed by `program`.
 int run_guarded(const char* program, const std::function<int()>& body);
 
-}  // namespace buckrl::service
+}  // namespace buckrl::process

@@ -15,12 +15,11 @@
 #include <string>
 #include <vector>
 
-namespace buckrl::service {
+#include "wire/wire.hpp"
 
-struct IndexGrant {
-  std::int32_t index = 0;
-  std::int32_t num_actors = 1;  ///< what its epsilon is spread over: max(expected, index + 1)
-};
+namespace buckrl::learner {
+
+using wire::IndexGrant;
 
 class IndexAssigner {
  public:
@@ -59,4 +58,4 @@ class IndexAssigner {
   std::map<std::uint64_t, Grant> grants_;  // by incarnation
 };
 
-}  // namespace buckrl::service
+}  // namespace buckrl::learner

@@ -11,7 +11,7 @@
 
 #include "transport/dds.hpp"
 
-namespace buckrl::service {
+namespace buckrl::process {
 
 struct ServiceOptions {
   std::string config;             ///< Run config file; empty = the default config.
@@ -38,4 +38,4 @@ void die_with_parent();
 /// program when it cannot be started.
 pid_t spawn_logged(const std::vector<std::string>& args, const std::string& log, bool append);
 
-}  // namespace buckrl::service
+}  // namespace buckrl::process

@@ -1,8 +1,8 @@
-#include "service/actor_table.hpp"
+#include "learner/actor_table.hpp"
 
 #include <fmt/format.h>
 
-namespace buckrl::service {
+namespace buckrl::learner {
 
 ActorInfo* ActorTable::find_or_add(std::int32_t id) {
   if (auto it = actors_.find(id); it != actors_.end()) return &it->second;
@@ -97,4 +97,4 @@ double ActorTable::mean_of(double ActorInfo::*field) const {
   return n ? sum / n : 0.0;
 }
 
-}  // namespace buckrl::service
+}  // namespace buckrl::learner

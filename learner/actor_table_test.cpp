@@ -1,8 +1,8 @@
-#include "service/actor_table.hpp"
+#include "learner/actor_table.hpp"
 
 #include <gtest/gtest.h>
 
-namespace buckrl::service {
+namespace buckrl::learner {
 namespace {
 
 TEST(ActorTable, CountsGapsAsDropsWithinAnIncarnation) {
@@ -86,4 +86,4 @@ TEST(ActorTable, JoinsLeavesAndReturns) {
 }
 
 }  // namespace
-}  // namespace buckrl::service
+}  // namespace buckrl::learner

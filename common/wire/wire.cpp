@@ -1,4 +1,4 @@
-#include "service/wire.hpp"
+#include "wire/wire.hpp"
 
 #include <fmt/format.h>
 
@@ -8,7 +8,7 @@
 
 #include "config/run_config.hpp"
 
-namespace buckrl::service {
+namespace buckrl::wire {
 
 void copy_string(char* dst, std::size_t cap, const std::string& s) {
   const std::size_t n = std::min(cap - 1, s.size());
@@ -252,4 +252,4 @@ void load_weights(const buckrl_msg_Weights& m, rl::Critic& online, rl::Critic* t
   if (target) target->params() = Eigen::Map<const rl::Vector>(m.target._buffer, m.target._length);
 }
 
-}  // namespace buckrl::service
+}  // namespace buckrl::wire

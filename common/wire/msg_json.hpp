@@ -6,7 +6,7 @@
 
 #include "buckrl.h"
 
-namespace buckrl::service {
+namespace buckrl::wire {
 
 nlohmann::json to_json(const buckrl_msg_TransitionBatch& m, bool full);
 nlohmann::json to_json(const buckrl_msg_Weights& m, bool full);
@@ -25,4 +25,4 @@ std::size_t wire_bytes(const buckrl_msg_EvalResult& m);
 std::size_t wire_bytes(const buckrl_msg_Join& m);
 std::size_t wire_bytes(const buckrl_msg_Assignment& m);
 
-}  // namespace buckrl::service
+}  // namespace buckrl::wire

@@ -1,4 +1,4 @@
-#include "service/msg_json.hpp"
+#include "wire/msg_json.hpp"
 
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "service/wire.hpp"
+#include "wire/wire.hpp"
 
-namespace buckrl::service {
+namespace buckrl::wire {
 namespace {
 
 template <class Seq, class T>
@@ -87,4 +87,4 @@ TEST(MsgJson, WireBytesGrowWithThePayload) {
 }
 
 }  // namespace
-}  // namespace buckrl::service
+}  // namespace buckrl::wire

@@ -1,4 +1,4 @@
-#include "service/process.hpp"
+#include "process/process.hpp"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -14,7 +14,7 @@
 
 extern char** environ;
 
-namespace buckrl::service {
+namespace buckrl::process {
 
 std::atomic<bool>& stop_flag() {
   static std::atomic<bool> flag{false};
@@ -65,4 +65,4 @@ pid_t spawn_logged(const std::vector<std::string>& args, const std::string& log,
   return pid;
 }
 
-}  // namespace buckrl::service
+}  // namespace buckrl::process

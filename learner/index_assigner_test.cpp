@@ -1,10 +1,10 @@
-#include "service/index_assigner.hpp"
+#include "learner/index_assigner.hpp"
 
 #include <gtest/gtest.h>
 
 #include <set>
 
-namespace buckrl::service {
+namespace buckrl::learner {
 namespace {
 
 const auto kNoneHeld = [](std::int32_t) { return false; };
@@ -66,4 +66,4 @@ TEST(IndexAssigner, AFullTableRefusesNewJoins) {
 }
 
 }  // namespace
-}  // namespace buckrl::service
+}  // namespace buckrl::learner

@@ -1,10 +1,10 @@
-#include "service/index_assigner.hpp"
+#include "learner/index_assigner.hpp"
 
 #include <algorithm>
 #include <stdexcept>
 #include <vector>
 
-namespace buckrl::service {
+namespace buckrl::learner {
 
 IndexAssigner::IndexAssigner(int expected_actors, std::size_t max_grants,
                              double unannounced_grace_s)
@@ -57,4 +57,4 @@ std::vector<std::uint64_t> IndexAssigner::expire(double now_s) {
   return gone;
 }
 
-}  // namespace buckrl::service
+}  // namespace buckrl::learner

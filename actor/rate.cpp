@@ -1,9 +1,9 @@
-#include "service/rate.hpp"
+#include "actor/rate.hpp"
 
 #include <algorithm>
 #include <stdexcept>
 
-namespace buckrl::service {
+namespace buckrl::actor {
 
 ActorThrottle::ActorThrottle(double updates_per_insert, int num_actors, double burst_s)
     : per_insert_(updates_per_insert),
@@ -35,4 +35,4 @@ double ActorThrottle::charge(double now_s, std::size_t steps) {
   return tokens_ < 0.0 ? std::min(-tokens_ / allowed_, 0.05) : 0.0;
 }
 
-}  // namespace buckrl::service
+}  // namespace buckrl::actor

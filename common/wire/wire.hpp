@@ -18,7 +18,7 @@ struct RunConfig;
 #include "rl/replay.hpp"
 #include "sim/plant_sampler.hpp"
 
-namespace buckrl::service {
+namespace buckrl::wire {
 
 /// `mdp` is config::mdp_fingerprint of the sender's config.
 void to_msg(const rl::Architecture& a, std::uint64_t mdp, buckrl_msg_Architecture& m,
@@ -143,9 +143,15 @@ inline std::uint64_t staleness(std::uint64_t epoch, std::uint64_t version,
 /// Larger for a process started later on any host whose clock is synchronized.
 std::uint64_t process_start_ns();
 
+/// An actor index the learner gives an actor that asked for one (the Assignment message).
+struct IndexGrant {
+  std::int32_t index = 0;
+  std::int32_t num_actors = 1;  ///< what its epsilon is spread over: max(expected, index + 1)
+};
+
 /// Copies validated weights into `online` (and `target` if non-null).
 void load_weights(const buckrl_msg_Weights& m, rl::Critic& online, rl::Critic* target);
 
 void copy_string(char* dst, std::size_t cap, const std::string& s);
 
-}  // namespace buckrl::service
+}  // namespace buckrl::wire

@@ -1,11 +1,11 @@
-#include "service/msg_json.hpp"
+#include "wire/msg_json.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cstring>
 
-namespace buckrl::service {
+namespace buckrl::wire {
 
 namespace {
 template <class Seq>
@@ -151,4 +151,4 @@ std::size_t wire_bytes(const buckrl_msg_EvalResult& m) {
   return 160 + (m.json ? std::strlen(m.json) : 0);
 }
 
-}  // namespace buckrl::service
+}  // namespace buckrl::wire

@@ -16,7 +16,7 @@
 
 #include "transport/dds.hpp"
 
-namespace buckrl::service {
+namespace buckrl::security {
 
 inline const std::vector<std::string>& security_roles() {
   static const std::vector<std::string> roles{"learner", "actor", "monitor"};
@@ -38,4 +38,4 @@ std::string check_keystore(const std::string& dir, const std::string& role);
 /// config::ConfigError (exit 2). No-op with security off.
 void require_keystore(const transport::NetworkConfig& net);
 
-}  // namespace buckrl::service
+}  // namespace buckrl::security

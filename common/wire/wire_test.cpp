@@ -1,4 +1,4 @@
-#include "service/wire.hpp"
+#include "wire/wire.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 
 #include "config/run_config.hpp"
 
-namespace buckrl::service {
+namespace buckrl::wire {
 namespace {
 
 constexpr int kDim = 3;
@@ -164,4 +164,4 @@ TEST(Wire, StalenessCountsUnactedVersionsAcrossALearnerRestart) {
 }
 
 }  // namespace
-}  // namespace buckrl::service
+}  // namespace buckrl::wire

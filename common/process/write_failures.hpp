@@ -10,7 +10,7 @@
 
 #include "util/status.hpp"
 
-namespace buckrl::service {
+namespace buckrl::process {
 
 class WriteFailures {
  public:
@@ -33,4 +33,4 @@ class WriteFailures {
   std::uint64_t count_ = 0;
 };
 
-}  // namespace buckrl::service
+}  // namespace buckrl::process

@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace buckrl::service {
+namespace buckrl::actor {
 
 class ActorThrottle {
  public:
@@ -40,4 +40,4 @@ class ActorThrottle {
   double allowed_, tokens_ = 0.0, last_s_ = -1.0;
 };
 
-}  // namespace buckrl::service
+}  // namespace buckrl::actor

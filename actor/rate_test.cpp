@@ -1,10 +1,10 @@
-#include "service/rate.hpp"
+#include "actor/rate.hpp"
 
 #include <gtest/gtest.h>
 
 #include <stdexcept>
 
-namespace buckrl::service {
+namespace buckrl::actor {
 namespace {
 
 TEST(ActorThrottle, ShareFollowsTheLearnersDebtAndTheLargerActorCount) {
@@ -65,4 +65,4 @@ TEST(ActorThrottle, TokenBucketHoldsTheRateAndLimitsTheBurst) {
 }
 
 }  // namespace
-}  // namespace buckrl::service
+}  // namespace buckrl::actor
