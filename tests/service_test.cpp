@@ -558,6 +558,20 @@ TEST(Launcher, EndsTheRunWhenNoActorCanBeRestarted) {
   EXPECT_TRUE(fs::exists(dir / "run" / "policy.ckpt"));
 }
 
+// A run that reaches its budget ends by itself: the learner's last stats stop the actors
+// (exit 0), and the launcher does not take a finished actor for a dead one and restart it.
+TEST(Launcher, ARunThatReachesItsBudgetEndsWithoutRestartingItsActors) {
+  const std::string run = unique("budget");
+  const fs::path dir = temp("budget");
+  std::vector<std::string> args = train_args(run, dir, 2);
+  args.insert(args.end(), {"--set", "train.total_env_steps=200000", "-q"});
+  Child launcher(args, dir / "launcher.log");
+  EXPECT_EQ(launcher.wait(120s), 0) << launcher.log();
+  EXPECT_EQ(launcher.log().find("restarted as pid"), std::string::npos) << launcher.log();
+  EXPECT_EQ(launcher.log().find("every actor is gone"), std::string::npos) << launcher.log();
+  EXPECT_TRUE(fs::exists(dir / "run" / "best.ckpt"));
+}
+
 // `buckrl train --resume CKPT` hands the checkpoint to its learner: the resumed run goes on from
 // the stopped one's update count instead of starting at 0.
 TEST(Launcher, ResumeIsPassedToTheLearner) {

@@ -92,6 +92,7 @@ class Launch {
   struct ActorProcess {
     pid_t pid = -1;  ///< -1 once it is gone for good
     int restarts = 0;
+    bool finished = false;  ///< exited 0: the learner's last stats said the run is over
   };
 
   pid_t start_actor(int i, bool append) {
@@ -143,7 +144,10 @@ class Launch {
       ActorProcess& a = actors_[i];
       int st = 0;
       if (a.pid > 0 && waitpid(a.pid, &st, WNOHANG) == a.pid) {
-        if (a.restarts < kMaxRestarts) {
+        if (WIFEXITED(st) && WEXITSTATUS(st) == 0) {  // done, not dead: no restart
+          a.pid = -1;
+          a.finished = true;
+        } else if (a.restarts < kMaxRestarts) {
           ++a.restarts;
           const pid_t old = a.pid;
           a.pid = start_actor(i, true);
@@ -159,7 +163,7 @@ class Launch {
           a.pid = -1;
         }
       }
-      left += a.pid > 0;
+      left += a.pid > 0 || a.finished;
     }
     if (left == 0 && !no_actor_left_) {
       no_actor_left_ = true;
