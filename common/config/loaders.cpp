@@ -72,6 +72,42 @@ const Key<Pi> kPiKeys[] = {
      .doc = "current reference clamp, lower"},
 };
 
+using Pf = sim::PlatformConfig;
+const Key<Pf> kPlatformKeys[] = {
+    {.name = "delay_periods",
+     .member = &Pf::delay_periods,
+     .unit = "periods",
+     .lo = 0,
+     .hi = 1,
+     .doc = "computation delay: 0 at once, 1 the next period, a fraction mid-period"},
+    {.name = "dpwm_counts",
+     .member = &Pf::dpwm_counts,
+     .lo = 0,
+     .hi = 1e7,
+     .doc = "PWM timer counts per period (0 = exact duty)"},
+    {.name = "seed", .member = &Pf::seed, .doc = "the ADC noise stream"},
+};
+
+using Adc = sim::AdcChannel;
+const Key<Adc> kAdcKeys[] = {
+    {.name = "bits", .member = &Adc::bits, .lo = 0, .hi = 24, .doc = "resolution (0 = exact)"},
+    {.name = "min", .member = &Adc::min, .unit = "V or A", .doc = "input range, lower end"},
+    {.name = "max", .member = &Adc::max, .unit = "V or A", .doc = "input range, upper end"},
+    {.name = "noise_rms",
+     .member = &Adc::noise_rms,
+     .unit = "V or A",
+     .lo = 0,
+     .doc = "Gaussian noise"},
+    {.name = "gain_error",
+     .member = &Adc::gain_error,
+     .lo = -0.5,
+     .hi = 0.5,
+     .lo_open = true,
+     .hi_open = true,
+     .doc = "relative gain error"},
+    {.name = "offset", .member = &Adc::offset, .unit = "V or A", .doc = "offset error"},
+};
+
 }  // namespace
 
 std::span<const Key<sim::PlantParams>> plant_keys() { return kPlantKeys; }
@@ -122,6 +158,19 @@ void write_ranges(toml::table& out, const sim::PlantRanges& r) {
   out.insert("p_cpl_w", pair(r.p_cpl_w));
   out.insert("max_steady_duty", r.max_steady_duty);
   if (r.resistive_load) out.insert("load_resistance_ohm", pair(r.load_resistance_ohm));
+}
+
+sim::PlatformConfig read_platform(TableReader& t) {
+  sim::PlatformConfig c;
+  read_keys(t, c, std::span<const Key<Pf>>(kPlatformKeys));
+  for (auto [name, ch] : {std::pair{"vo", &c.vo}, {"il", &c.il}, {"vin", &c.vin}}) {
+    TableReader adc = t.table(name);
+    read_keys(adc, *ch, std::span<const Key<Adc>>(kAdcKeys));
+    adc.finish();
+  }
+  t.refuse(sim::validate(c));
+  t.finish();
+  return c;
 }
 
 control::PiConfig read_pi(TableReader& t, control::PiConfig c) {

@@ -8,6 +8,7 @@
 #include "control/pi.hpp"
 #include "sim/plant.hpp"
 #include "sim/plant_sampler.hpp"
+#include "sim/platform.hpp"
 #include "sim/simulator.hpp"
 
 namespace buckrl::config {
@@ -27,6 +28,11 @@ void write_plant(toml::table& out, const sim::PlantParams& p);
 sim::PlantRanges read_ranges(TableReader& t, const sim::PlantParams& nominal, double p_cpl_w);
 /// Every [randomize] key of `r` as [low, high], loadable by read_ranges.
 void write_ranges(toml::table& out, const sim::PlantRanges& r);
+
+/// [platform]: delay_periods, dpwm_counts, seed, and one table per ADC channel ([platform.vo],
+/// [platform.il], [platform.vin]: bits, min, max, noise_rms, gain_error, offset). Absent keys
+/// are the ideal platform's zeros. Throws ConfigError naming the key.
+sim::PlatformConfig read_platform(TableReader& t);
 
 /// Keys: pi_keys() (Table II defaults). Throws ConfigError naming the key.
 control::PiConfig read_pi(TableReader& t, control::PiConfig defaults);

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "sim/platform.hpp"
+
 namespace buckrl::eval {
 
 RunResult run_scenario(const Scenario& s, control::Controller& controller,
@@ -16,6 +18,9 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
   const double period = simulator.period_s();
   const long periods = std::lround(s.t_end_s / period);
   r.trace.reserve(static_cast<size_t>(periods) * 2 * options.observe_per_segment + 1);
+  r.samples.reserve(static_cast<size_t>(periods));
+  sim::Platform platform(s.platform);
+  const sim::PlatformConfig& pc = platform.config();
 
   sim::PlantState x;
   double duty = 0.0;
@@ -48,16 +53,20 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
   };
 
   controller.reset();
+  platform.reset();
   r.trace.push_back({0.0, x.vo_v, x.il_a, 0.0, s.load_w.value_at(0), s.vin_v.value_at(0), 0, 0});
   for (long k = 0; k < periods && !bad; ++k) {
     double t = k * period;  // from the index, so load steps land exactly on period boundaries
-    control::Measurement m{t, x.vo_v, x.il_a, simulator.vin_v(t)};
-    duty = controller.update(m);
-    if (!std::isfinite(duty)) {
+    const control::Measurement m{t, platform.read(pc.vo, x.vo_v), platform.read(pc.il, x.il_a),
+                                 platform.read(pc.vin, simulator.vin_v(t))};
+    const double commanded = controller.update(m);
+    if (!std::isfinite(commanded)) {
       r.status = RunStatus::kDiverged;
       r.message = fmt::format("controller returned a non-finite duty at t = {:.6f} s", t);
       break;
     }
+    duty = platform.apply(commanded);
+    r.samples.push_back({t, m.vo_v, m.il_a, m.vin_v, commanded, duty});
     Status st = simulator.step_period(duty, t, x, &observer);
     if (!st.ok()) {
       r.status = RunStatus::kSolverFailed;

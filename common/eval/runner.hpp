@@ -31,16 +31,25 @@ inline constexpr std::array<util::EnumName<RunStatus>, 4> kRunStatusNames{
      {RunStatus::kSolverFailed, "solver_failed"}}};
 inline std::string_view to_string(RunStatus s) { return util::name_of(kRunStatusNames, s); }
 
+/// What the controller was given and what it commanded, once per period: the ADC's readings
+/// (the true state is in the trace), its duty, and the duty the PWM applied that period.
+struct SamplePoint {
+  double t_s, vo_read_v, il_read_a, vin_read_v, duty_commanded, duty_applied;
+};
+
 struct RunResult {
   std::string controller;
   RunStatus status = RunStatus::kOk;
-  std::string message;            ///< Why the run ended early, empty when it did not.
-  std::vector<TracePoint> trace;  ///< Only finite values; ends where the run stopped.
-  double wall_s = 0.0;            ///< Wall-clock time of the simulation (s).
+  std::string message;               ///< Why the run ended early, empty when it did not.
+  std::vector<TracePoint> trace;     ///< Only finite values; ends where the run stopped.
+  std::vector<SamplePoint> samples;  ///< One per period run.
+  double wall_s = 0.0;               ///< Wall-clock time of the simulation (s).
 };
 
 /// Runs `controller` (reset first) from rest (iL = vo = 0) to the scenario's end. The controller
-/// samples once per period at its start; its duty applies to that same period.
+/// samples once per period at its start through the scenario's platform (its ADC); the duty it
+/// returns reaches the PWM as the platform says (quantized, delayed; at once and exact on the
+/// ideal platform).
 RunResult run_scenario(const Scenario& s, control::Controller& controller,
                        const sim::SimulatorOptions& options);
 

@@ -123,6 +123,8 @@ Scenario load_scenario(const std::string& name_or_path, const Overrides& overrid
   pi_defaults.vref_v = s.vref_v;
   pi_defaults.sample_period_s = s.plant.period_s();
   s.pi = config::read_pi(pi, pi_defaults);
+  TableReader platform = root.table("platform");
+  s.platform = config::read_platform(platform);
   root.finish();
   return s;
 }

@@ -9,6 +9,7 @@
 
 #include "control/pi.hpp"
 #include "sim/plant.hpp"
+#include "sim/platform.hpp"
 #include "sim/schedule.hpp"
 
 namespace buckrl::eval {
@@ -28,6 +29,9 @@ struct Scenario {
   /// The converter's inductor current rating (A): every controller is held to it (the PI's
   /// clamp by default). A peak above it by more than one period's rise is a violation.
   double current_max_a = 20.0;
+  /// The controller's digital platform ([platform]): computation delay, ADC, DPWM. All zero
+  /// (the default) is the ideal sampled controller.
+  sim::PlatformConfig platform;
 };
 
 /// `s` run on another plant: L, C, Vin (the first Vin step) and R from `p`, everything else

@@ -1,0 +1,136 @@
+// The controller on its digital platform (computation delay, ADC, DPWM), run on the switched
+// plant: each effect seen where analysis puts it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "eval/baselines.hpp"
+#include "eval/metrics.hpp"
+#include "eval/runner.hpp"
+
+namespace buckrl::eval {
+namespace {
+
+sim::SimulatorOptions rk4() {
+  sim::SimulatorOptions o;
+  o.integrator = sim::IntegratorKind::kRk4;  // held against CVODE by the integrator tests
+  return o;
+}
+
+struct PlatformRunResult {
+  RunResult run;
+  Metrics metrics;
+  bool limit_cycles() const {
+    for (const auto& e : metrics.events)
+      if (e.limit_cycle) return true;
+    return false;
+  }
+};
+
+PlatformRunResult run(const std::string& controller, const Scenario& s) {
+  auto c = make_baseline(controller, s);
+  PlatformRunResult r{run_scenario(s, *c, rk4()), {}};
+  r.metrics = compute_metrics(s, r.run);
+  return r;
+}
+
+TEST(PlatformRun, AnAllZeroPlatformSectionReproducesTheIdealRunBitForBit) {
+  const Scenario ideal = load_scenario("paper-900w");
+  const std::string path = ::testing::TempDir() + "/zero-platform.toml";
+  {
+    std::ifstream in(ideal.file);
+    std::ofstream out(path);
+    out << in.rdbuf()
+        << "\n[platform]\ndelay_periods = 0.0\ndpwm_counts = 0\n[platform.vo]\nbits = 0\n"
+           "noise_rms = 0.0\n";
+  }
+  const Scenario zero = load_scenario(path);
+  const RunResult a = run("pi-tuned", ideal).run, b = run("pi-tuned", zero).run;
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (std::size_t i = 0; i < a.trace.size(); ++i) {
+    ASSERT_EQ(a.trace[i].vo_v, b.trace[i].vo_v) << i;
+    ASSERT_EQ(a.trace[i].il_a, b.trace[i].il_a) << i;
+    ASSERT_EQ(a.trace[i].duty, b.trace[i].duty) << i;
+  }
+  for (const SamplePoint& p : a.samples) ASSERT_EQ(p.duty_commanded, p.duty_applied);
+}
+
+TEST(PlatformRun, TheControllerSeesTheAdcsReadingsAndTheTraceKeepsTheTrueState) {
+  Scenario s = load_scenario("paper-900w");
+  s.platform.vo = {12, 0.0, 150.0};
+  s.platform.il = {12, -10.0, 30.0};
+  const PlatformRunResult r = run("pi", s);
+  ASSERT_EQ(r.run.status, RunStatus::kOk) << r.run.message;
+  const double lsb_v = 150.0 / 4096, lsb_a = 40.0 / 4096;
+  std::size_t k = 0;  // the trace point at each sampling instant
+  for (const SamplePoint& p : r.run.samples) {
+    ASSERT_NEAR(p.vo_read_v / lsb_v, std::round(p.vo_read_v / lsb_v), 1e-6) << p.t_s;
+    ASSERT_NEAR((p.il_read_a + 10.0) / lsb_a, std::round((p.il_read_a + 10.0) / lsb_a), 1e-6);
+    while (k < r.run.trace.size() && r.run.trace[k].t_s < p.t_s - 1e-12) ++k;
+    ASSERT_LT(k, r.run.trace.size());
+    ASSERT_LE(std::fabs(p.vo_read_v - r.run.trace[k].vo_v), 0.5 * lsb_v + 1e-9) << p.t_s;
+  }
+}
+
+TEST(PlatformRun, TheDpwmQuantizesEveryAppliedDutyToTimerCounts) {
+  Scenario s = load_scenario("paper-900w");
+  s.platform.dpwm_counts = 5000;  // a 100 MHz timer at 20 kHz
+  const PlatformRunResult r = run("pi-tuned", s);
+  bool any_off_grid = false;
+  for (const SamplePoint& p : r.run.samples) {
+    ASSERT_NEAR(p.duty_applied * 5000, std::round(p.duty_applied * 5000), 1e-9) << p.t_s;
+    any_off_grid = any_off_grid ||
+                   std::fabs(p.duty_commanded * 5000 - std::round(p.duty_commanded * 5000)) > 1e-6;
+  }
+  EXPECT_TRUE(any_off_grid);  // the PI commands finer duties than the timer makes
+  for (const TracePoint& p : r.run.trace)
+    ASSERT_NEAR(p.duty * 5000, std::round(p.duty * 5000), 1e-9) << p.t_s;
+}
+
+TEST(PlatformRun, TheNoiseTheControllerSeesHasTheConfiguredSpread) {
+  Scenario s = load_scenario("paper-900w");
+  s.platform.vo.noise_rms = 0.2;
+  const PlatformRunResult r = run("pi", s);
+  double sum = 0, sq = 0;
+  long n = 0;
+  std::size_t k = 0;
+  for (const SamplePoint& p : r.run.samples) {
+    while (k < r.run.trace.size() && r.run.trace[k].t_s < p.t_s - 1e-12) ++k;
+    const double e = p.vo_read_v - r.run.trace[k].vo_v;
+    sum += e;
+    sq += e * e;
+    ++n;
+  }
+  const double sd = std::sqrt(sq / n - (sum / n) * (sum / n));
+  EXPECT_NEAR(sd, 0.2, 0.2 * 0.06);  // 4000 samples: the spread within a few % of sigma
+  EXPECT_NEAR(sum / n, 0.0, 4 * 0.2 / std::sqrt(n));
+}
+
+// One period of computation delay costs the loops omega_c T of phase: about 26 degrees at
+// Table II's 9000 rad/s current loop, more at pi-tuned's faster loops, which then oscillate.
+TEST(PlatformRun, OnePeriodOfDelayMakesTheTunedPiLimitCycleButNotTheSlowTableTwoPi) {
+  Scenario s = load_scenario("paper-900w");
+  EXPECT_FALSE(run("pi-tuned", s).limit_cycles());
+  s.platform.delay_periods = 1.0;
+  const PlatformRunResult tuned = run("pi-tuned", s), table_two = run("pi", s);
+  EXPECT_TRUE(tuned.limit_cycles());
+  EXPECT_FALSE(table_two.limit_cycles());
+  EXPECT_EQ(table_two.run.status, RunStatus::kOk) << table_two.run.message;
+}
+
+// Peterchev and Sanders: with integral action, a DPWM step coarser than what one ADC LSB means
+// at the output has no level that reads Vref, so the loop hunts between two; a finer DPWM
+// holds a level within the LSB.
+TEST(PlatformRun, ADpwmCoarserThanTheAdcLsbLimitCyclesUnderIntegralActionAndAFinerOneDoesNot) {
+  Scenario s = load_scenario("paper-900w");
+  s.platform.vo = {12, 0.0, 150.0};  // 36.6 mV per LSB
+  s.platform.dpwm_counts = 200;      // Vin / 200 = 1 V per count at the output
+  EXPECT_TRUE(run("pi", s).limit_cycles());
+  s.platform.dpwm_counts = 100000;  // 2 mV per count
+  EXPECT_FALSE(run("pi", s).limit_cycles());
+}
+
+}  // namespace
+}  // namespace buckrl::eval

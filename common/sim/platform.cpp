@@ -1,0 +1,75 @@
+#include "sim/platform.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace buckrl::sim {
+
+double AdcChannel::lsb() const { return bits > 0 ? (max - min) / std::ldexp(1.0, bits) : 0.0; }
+
+namespace {
+
+Status check_channel(const char* name, const AdcChannel& a) {
+  if (a.bits < 0 || a.bits > 24)
+    return Status::error(fmt::format("{}.bits must be in [0, 24] (got {})", name, a.bits));
+  for (double v : {a.min, a.max, a.noise_rms, a.gain_error, a.offset})
+    if (!std::isfinite(v)) return Status::error(fmt::format("{}: values must be finite", name));
+  if (a.bits > 0 && !(a.max > a.min))
+    return Status::error(fmt::format("{}.max must exceed {}.min when {}.bits > 0 (got [{}, {}])",
+                                     name, name, name, a.min, a.max));
+  if (a.noise_rms < 0.0)
+    return Status::error(fmt::format("{}.noise_rms must be >= 0 (got {})", name, a.noise_rms));
+  if (!(std::fabs(a.gain_error) < 0.5))
+    return Status::error(
+        fmt::format("{}.gain_error must be in (-0.5, 0.5) (got {})", name, a.gain_error));
+  return {};
+}
+
+}  // namespace
+
+Status validate(const PlatformConfig& c) {
+  if (!(c.delay_periods >= 0.0 && c.delay_periods <= 1.0))
+    return Status::error(fmt::format("delay_periods must be in [0, 1] (got {})", c.delay_periods));
+  if (c.dpwm_counts < 0 || c.dpwm_counts > 10'000'000)
+    return Status::error(
+        fmt::format("dpwm_counts must be in [0, 10000000] (got {})", c.dpwm_counts));
+  for (auto [name, ch] : {std::pair{"vo", &c.vo}, {"il", &c.il}, {"vin", &c.vin}})
+    if (Status e = check_channel(name, *ch); !e.ok()) return e;
+  return {};
+}
+
+Platform::Platform(const PlatformConfig& c) : c_(c), rng_(c.seed) {
+  if (Status e = validate(c); !e.ok()) throw std::invalid_argument("platform: " + e.message());
+}
+
+void Platform::reset() {
+  committed_ = 0.0;
+  rng_.seed(c_.seed);
+  normal_.reset();
+}
+
+double Platform::read(const AdcChannel& a, double x) {
+  if (a.ideal()) return x;  // bit for bit: no arithmetic on the true value
+  double v = (1.0 + a.gain_error) * x + a.offset;
+  if (a.noise_rms > 0.0) v += a.noise_rms * normal_(rng_);
+  if (a.bits == 0) return v;
+  const double lsb = a.lsb();
+  const double top = std::ldexp(1.0, a.bits) - 1.0;
+  const double code = std::clamp(std::round((v - a.min) / lsb), 0.0, top);
+  return a.min + code * lsb;
+}
+
+double Platform::apply(double duty) {
+  double d = duty;
+  if (c_.dpwm_counts > 0) d = std::round(d * c_.dpwm_counts) / c_.dpwm_counts;
+  if (c_.delay_periods == 0.0) return d;
+  const double f = c_.delay_periods;
+  const double seen = committed_ < f ? committed_ : std::max(f, d);
+  committed_ = d;
+  return seen;
+}
+
+}  // namespace buckrl::sim
