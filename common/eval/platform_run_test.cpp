@@ -132,5 +132,22 @@ TEST(PlatformRun, ADpwmCoarserThanTheAdcLsbLimitCyclesUnderIntegralActionAndAFin
   EXPECT_FALSE(run("pi", s).limit_cycles());
 }
 
+// The shipped MCU scenarios: the paper's plant and steps on one typical digital-control setup.
+TEST(PlatformRun, TheMcuScenariosCarryTheirPlatformAndEveryControllerRunsThem) {
+  for (const char* name : {"mcu-startup", "mcu-500w", "mcu-900w"}) {
+    const Scenario s = load_scenario(name);
+    EXPECT_EQ(s.platform.delay_periods, 1.0) << name;
+    EXPECT_EQ(s.platform.dpwm_counts, 5000) << name;
+    for (const sim::AdcChannel* ch : {&s.platform.vo, &s.platform.il, &s.platform.vin}) {
+      EXPECT_EQ(ch->bits, 12) << name;
+      EXPECT_GT(ch->noise_rms, 0.0) << name;
+    }
+    const Scenario paper = load_scenario(std::string("paper-") + (name + 4));
+    EXPECT_EQ(s.load_w.steps().size(), paper.load_w.steps().size()) << name;
+    for (const char* c : {"pi", "pi-tuned", "smc"})
+      EXPECT_EQ(run(c, s).run.status, RunStatus::kOk) << name << " " << c;
+  }
+}
+
 }  // namespace
 }  // namespace buckrl::eval

@@ -103,7 +103,15 @@ INSTANTIATE_TEST_SUITE_P(
                 "2.0\n[[load]]\nt_s = 0.02\np_w = 2.0\n",
                 "load", "not after"},
         BadCase{"bad_gain", std::string(kGood) + "[pi]\nkvp = -1.0\n", "pi.kvp", ">= 0"},
-        BadCase{"syntax", std::string("t_end_s = = 1\n"), ":1:", "parsing"}),
+        BadCase{"syntax", std::string("t_end_s = = 1\n"), ":1:", "parsing"},
+        BadCase{"platform_delay", std::string(kGood) + "[platform]\ndelay_periods = 2.0\n",
+                "platform.delay_periods", "must be in [0, 1], got 2"},
+        BadCase{"platform_range", std::string(kGood) + "[platform.vo]\nbits = 12\nmax = 0.0\n",
+                "platform", "vo.max must exceed vo.min"},
+        BadCase{"platform_key", std::string(kGood) + "[platform.il]\nbit = 12\n", "platform.il.bit",
+                "unknown key"},
+        BadCase{"platform_bits", std::string(kGood) + "[platform.vin]\nbits = 40\n",
+                "platform.vin.bits", "must be in [0, 24], got 40"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(Scenario, UnknownNameListsKnownOnes) {
