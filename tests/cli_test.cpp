@@ -256,6 +256,8 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"tune_bad_start", "tune --start lqr -o /nonexistent/x.toml", "--start lqr"},
         Bad{"tune_grid_too_fine", "tune --grid 10 -o /nonexistent/x.toml",
             "grid must be in [1, 9]"},
+        Bad{"tune_unknown_platform", "tune --platform nope -o /nonexistent/x.toml",
+            "unknown scenario \"nope\""},
         Bad{"tune_plants_negative", "tune --plants -1 -o /nonexistent/x.toml", "--plants"},
         Bad{"robustness_space_and_config", "robustness -c pi --space wide --config x",
             "give one of them"},

@@ -14,7 +14,7 @@ eval::Scenario scenario() { return eval::load_scenario("paper-900w"); }
 
 TEST(Registry, BaselinesAndOpenLoopAreMadeByName) {
   const eval::Scenario s = scenario();
-  for (const char* spec : {"pi", "pi-tuned", "pi-tuned-wide", "smc", "duty:0.5"}) {
+  for (const char* spec : {"pi", "pi-tuned", "pi-tuned-wide", "pi-tuned-mcu", "smc", "duty:0.5"}) {
     auto c = make_controller(spec, s);
     ASSERT_NE(c, nullptr) << spec;
     c->reset();

@@ -50,9 +50,17 @@ Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
     add("settle_0p2pct_s", or_never(a.settling_0p2pct_s), or_never(b.settling_0p2pct_s),
         tol.time_s);
     if (a.window_complete && b.window_complete) {
-      add("abs_ss_error_v", std::abs(a.ss_mean_error_v), std::abs(b.ss_mean_error_v),
-          tol.voltage_v);
-      add("ripple_v", a.ss_ripple_pp_v, b.ss_ripple_pp_v, tol.voltage_v);
+      // Within the sensor's error floor and below the noise's ripple floor every controller is
+      // as good as its sensor lets it be: those parts tie (both floors are 0 when ideal).
+      auto beyond = [](double x, double floor) { return floor > 0 ? std::max(x - floor, 0.0) : x; };
+      add("abs_ss_error_v", beyond(std::abs(a.ss_mean_error_v), a.sensor_error_floor_v),
+          beyond(std::abs(b.ss_mean_error_v), b.sensor_error_floor_v), tol.voltage_v);
+      auto floored = [](const EventMetrics& e) {
+        return e.noise_ripple_floor_v > 0
+                   ? std::max(e.ss_ripple_pp_v, e.ripple_floor_v + e.noise_ripple_floor_v)
+                   : e.ss_ripple_pp_v;
+      };
+      add("ripple_v", floored(a), floored(b), tol.voltage_v);
     } else {
       c.complete = false;
     }

@@ -66,6 +66,20 @@ double time_optimal_rise_s(const sim::PlantParams& p, double vref_v, double p_cp
   return t_peak;
 }
 
+double sensor_error_floor_v(const sim::AdcChannel& vo, double vref_v) {
+  if (vo.ideal()) return 0.0;
+  // The reading (1 + g) v + offset equals Vref at v = (Vref - offset) / (1 + g).
+  return std::abs(vref_v - (vref_v - vo.offset) / (1.0 + vo.gain_error)) + 0.5 * vo.lsb();
+}
+
+double noise_ripple_floor_v(const sim::AdcChannel& vo) {
+  // Without noise a quantizer adds no random ripple (a steady reading holds one code: what
+  // ripples then is a limit cycle); with noise it dithers and adds LSB^2 / 12 of variance.
+  if (vo.noise_rms == 0.0) return 0.0;
+  const double lsb = vo.lsb();
+  return kNoiseRippleFactor * std::sqrt(vo.noise_rms * vo.noise_rms + lsb * lsb / 12.0);
+}
+
 double pwm_ripple_floor_v(const sim::PlantParams& p, double vin_v, double vo_v) {
   const double f = p.switching_frequency_hz;
   const double di = (vin_v - vo_v) * (vo_v / vin_v) / (p.inductance_h * f);
@@ -151,8 +165,13 @@ void steady_metrics(const Scenario& s, TraceIt first, TraceIt last, EventMetrics
     em.ss_ripple_pp_v = vmax - vmin;
   }
   em.ripple_floor_v = pwm_ripple_floor_v(s.plant, s.vin_v.value_at(em.t_end_s - 1e-9), vref);
-  em.limit_cycle = em.window_complete && em.ss_ripple_pp_v > kLimitCycleRatio * em.ripple_floor_v;
-  em.offset = em.window_complete && std::abs(em.ss_mean_error_v) > kOffsetV;
+  em.sensor_error_floor_v = sensor_error_floor_v(s.platform.vo, vref);
+  em.noise_ripple_floor_v = noise_ripple_floor_v(s.platform.vo);
+  em.limit_cycle =
+      em.window_complete &&
+      em.ss_ripple_pp_v > kLimitCycleRatio * (em.ripple_floor_v + em.noise_ripple_floor_v);
+  em.offset =
+      em.window_complete && std::abs(em.ss_mean_error_v) > kOffsetV + em.sensor_error_floor_v;
 }
 
 // The time-optimal bounds: the rise time at start-up, the least deviation after a load step.

@@ -53,14 +53,29 @@ struct EventMetrics {
   bool current_violation = false;  ///< peak_il_a > il_allowed_a.
   /// Output ripple of pure PWM at Vref on this plant (V): the floor of any controller.
   double ripple_floor_v = 0.0;
-  bool limit_cycle = false;  ///< Steady ripple above kLimitCycleRatio x the PWM floor.
-  bool offset = false;       ///< |steady mean error| above kOffsetV.
+  /// The steady error a controller holding its vo reading exactly at Vref leaves on the true
+  /// output (V): the vo ADC's gain and offset error and half an LSB. 0 on the ideal platform.
+  double sensor_error_floor_v = 0.0;
+  /// The ripple the vo ADC's noise (dithering its quantization) brings to the true output
+  /// through a loop (V p-p): kNoiseRippleFactor x their rms. 0 without noise.
+  double noise_ripple_floor_v = 0.0;
+  /// Steady ripple above kLimitCycleRatio x (the PWM floor + the noise floor).
+  bool limit_cycle = false;
+  bool offset = false;  ///< |steady mean error| above kOffsetV + the sensor's error floor.
 };
 
 /// A steady ripple above this multiple of the PWM floor is a limit cycle, not switching ripple.
 inline constexpr double kLimitCycleRatio = 1.5;
 /// A steady mean error above this (V) is an offset.
 inline constexpr double kOffsetV = 0.05;
+/// Peak-to-peak over rms of measurement noise on the true output: about 6 sigma over the
+/// steady tail's samples, doubled for the loops' noise peaking near crossover.
+inline constexpr double kNoiseRippleFactor = 12.0;
+
+/// EventMetrics::sensor_error_floor_v of a vo channel at reference `vref_v` (V).
+double sensor_error_floor_v(const sim::AdcChannel& vo, double vref_v);
+/// EventMetrics::noise_ripple_floor_v of a vo channel (V p-p).
+double noise_ripple_floor_v(const sim::AdcChannel& vo);
 
 /// Peak-to-peak output ripple of a synchronous buck in CCM at output `vo_v` (V), lossless:
 /// dI = (Vin - vo) D / (L f) with D = vo / Vin, dV = dI / (8 C f).

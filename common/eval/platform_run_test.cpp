@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "eval/baselines.hpp"
+#include "eval/compare.hpp"
 #include "eval/metrics.hpp"
 #include "eval/runner.hpp"
 
@@ -147,6 +148,27 @@ TEST(PlatformRun, TheMcuScenariosCarryTheirPlatformAndEveryControllerRunsThem) {
     for (const char* c : {"pi", "pi-tuned", "smc"})
       EXPECT_EQ(run(c, s).run.status, RunStatus::kOk) << name << " " << c;
   }
+}
+
+// On a real sensor every controller sits at the vo ADC's gain error and ripples with its noise:
+// those floors are not offsets or limit cycles, and two controllers at them tie.
+TEST(PlatformRun, TheVerdictAllowsForTheSensorsErrorAndNoiseFloors) {
+  const Scenario s = load_scenario("mcu-900w");
+  EXPECT_NEAR(sensor_error_floor_v(s.platform.vo, 100.0), 100.0 - 100.0 / 1.002 + 75.0 / 4096,
+              1e-9);
+  const PlatformRunResult pi = run("pi", s), smc = run("smc", s), tuned = run("pi-tuned", s);
+  for (const PlatformRunResult* r : {&pi, &smc})
+    for (const EventMetrics& e : r->metrics.events) {
+      EXPECT_GT(std::fabs(e.ss_mean_error_v), kOffsetV) << e.kind;    // the gain error shows
+      EXPECT_FALSE(e.offset) << e.kind;                               // but is no offset
+      EXPECT_GT(e.ss_ripple_pp_v, 1.5 * e.ripple_floor_v) << e.kind;  // noise ripple shows
+      EXPECT_FALSE(e.limit_cycle) << e.kind;                          // but is no limit cycle
+    }
+  EXPECT_TRUE(tuned.limit_cycles());  // 3.4-3.6 V p-p is far above the noise floor
+  const Comparison c = compare_metrics(smc.metrics, pi.metrics);
+  for (const MetricComparison& m : c.metrics)
+    if (m.metric == "abs_ss_error_v" || m.metric == "ripple_v")
+      EXPECT_EQ(m.outcome, 0) << m.event << " " << m.metric;  // both at the floors: a tie
 }
 
 }  // namespace

@@ -142,6 +142,8 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
                     {"il_allowed_a", e.il_allowed_a},
                     {"current_violation", e.current_violation},
                     {"ripple_floor_v", e.ripple_floor_v},
+                    {"sensor_error_floor_v", e.sensor_error_floor_v},
+                    {"noise_ripple_floor_v", e.noise_ripple_floor_v},
                     {"limit_cycle", e.limit_cycle},
                     {"offset", e.offset}});
     }

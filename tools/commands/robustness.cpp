@@ -202,7 +202,8 @@ int run_robustness(const RobustnessArgs& a) {
   else
     fmt::print(
         "cells: better/tied/worse against {} then {}; flags name events that limit-cycle "
-        "(ripple > {:g} x the PWM floor), offset (> {:g} V) or break the current limit\n",
+        "(ripple > {:g} x the PWM and sensor-noise floors), offset (> {:g} V beyond the "
+        "sensor's error) or break the current limit\n",
         baselines[0], baselines[1], eval::kLimitCycleRatio, eval::kOffsetV);
   return 0;
 }

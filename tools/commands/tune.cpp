@@ -27,6 +27,7 @@ struct TuneArgs {
   std::string start = "pi";
   std::string out;
   std::string name = "pi-tuned";
+  std::string platform;  // a scenario whose [platform] every case runs on (empty = ideal)
   int plants = 6;
   int env_id = 200000;  // apart from the training environments and from `robustness`
   int grid = 3;
@@ -70,10 +71,12 @@ void write_result(const TuneArgs& a, const eval::TuneResult& r, const std::strin
       std::filesystem::path(config_path).filename().string(), corners, a.plants, seed);
   f.pi = r.best;
   const std::string config_shown = a.config.empty() ? "deploy/configs/default.toml" : a.config;
+  if (!a.platform.empty()) f.description += fmt::format(", on the platform of {}", a.platform);
   eval::write_controller_file(
       a.out, f,
-      {fmt::format("buckrl tune --config {} --plants {} --env-id {} --grid {} --budget {}",
-                   config_shown, a.plants, a.env_id, a.grid, a.budget),
+      {fmt::format("buckrl tune --config {} --plants {} --env-id {} --grid {} --budget {}{}",
+                   config_shown, a.plants, a.env_id, a.grid, a.budget,
+                   a.platform.empty() ? "" : " --platform " + a.platform),
        fmt::format("objective {:.2f} (start {:.2f}{}), {} evaluations", r.cost.cost,
                    r.start_cost.cost, r.start_cost.feasible() ? "" : ", infeasible",
                    r.evaluations)});
@@ -85,6 +88,10 @@ int run_tune(const TuneArgs& a) {
   const config::RunConfig c = config::load_run_config(config_path);
   std::vector<eval::Scenario> paper;
   for (const std::string& n : train::paper_scenarios()) paper.push_back(eval::load_scenario(n));
+  if (!a.platform.empty()) {
+    const sim::PlatformConfig pf = eval::load_scenario(a.platform).platform;
+    for (eval::Scenario& s : paper) s.platform = pf;  // the corners and plants inherit it
+  }
   const std::uint64_t seed = util::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   const eval::TuningCases tc =
       eval::tuning_cases(paper, c.plant, c.randomize, c.vref_v, a.plants, seed);
@@ -127,6 +134,9 @@ Handler add_tune(CLI::App& tu) {
   tu.add_option("-o,--out", a->out, "controller file to write (load it with -c pi:FILE)")
       ->required();
   tu.add_option("--name", a->name, "controller name in the file")->capture_default_str();
+  tu.add_option("--platform", a->platform,
+                "a scenario (name or file) whose [platform] every case runs on: delay, ADC, "
+                "DPWM (default: the ideal sampled controller)");
   tu.add_option("-n,--plants", a->plants, "plants drawn from the plant space")
       ->capture_default_str();
   tu.add_option("--env-id", a->env_id, "plant stream: seed = run.seed + env id")
