@@ -89,10 +89,20 @@ done
 [ -n "$healthy" ] || { "${compose[@]}" logs --no-color | tail -n 40; fail "the learner never became healthy ($state)"; }
 say "learner healthy (ingesting)"
 
-"${compose[@]}" run --rm monitor topics >"$work/topics.txt" 2>&1 || { cat "$work/topics.txt"; fail "monitor topics"; }
-for want in buckrl-learner buckrl-actor buckrl_weights buckrl_transitions buckrl_learner_stats; do
-  grep -q "$want" "$work/topics.txt" || { cat "$work/topics.txt"; fail "the monitor container did not see $want"; }
+# Secure discovery of the actors (idle-priority processes beside a training learner) can take
+# longer than one listening window: up to three windows of 5 s before the test gives up.
+seen=""
+for attempt in 1 2 3; do
+  "${compose[@]}" run --rm monitor topics --duration 5 >"$work/topics.txt" 2>&1 ||
+    { cat "$work/topics.txt"; fail "monitor topics"; }
+  missing=""
+  for want in buckrl-learner buckrl-actor buckrl_weights buckrl_transitions buckrl_learner_stats; do
+    grep -q "$want" "$work/topics.txt" || missing="$missing $want"
+  done
+  [ -z "$missing" ] && { seen=1; break; }
+  say "monitor window $attempt did not see:$missing"
 done
+[ -n "$seen" ] || { cat "$work/topics.txt"; fail "the monitor container did not see$missing"; }
 say "a monitor container saw the run's participants and topics"
 
 code="$(timeout 900 "$docker" wait "$learner")" || fail "the learner did not end within 15 min"
