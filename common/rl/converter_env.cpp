@@ -25,7 +25,7 @@ Status validate(const EnvConfig& c) {
 ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
                            const RewardConfig& reward, const ActionSpace& actions,
                            const sim::PlantParams& nominal, const sim::PlantRanges& ranges,
-                           double vref_v, std::uint64_t seed)
+                           double vref_v, std::uint64_t seed, const sim::PlatformConfig& platform)
     : env_(env),
       reward_cfg_(reward),
       actions_(actions),
@@ -42,7 +42,11 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
     rngs_.emplace_back(util::env_event_seed(seed, lane));
     builders_.emplace_back(obs);
     modulators_.emplace_back(actions.config(), vref_v, agent_dt_s());
+    sim::PlatformConfig lane_platform = platform;
+    lane_platform.seed = platform.seed + lane;
+    platforms_.emplace_back(lane_platform);
   }
+  meas_.resize(env.num_envs);
   draws_.resize(env.num_envs);
   load_steps_.resize(env.num_envs);
   for (auto& l : load_steps_) l.reserve(env.load_steps_per_episode);
@@ -51,6 +55,7 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
   prev_duty_.assign(env.num_envs, 0.0);
   was_up_.assign(env.num_envs, 0);
   duty_.setZero(env.num_envs);
+  duty_rest_.setZero(env.num_envs);
   out_.obs.resize(obs_dim_, env.num_envs);
   out_.final_obs.resize(obs_dim_, env.num_envs);
   out_.reward.resize(env.num_envs);
@@ -58,10 +63,15 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
   out_.truncated.assign(env.num_envs, 0);
 }
 
+void ConverterEnv::sample_lane(int i) {
+  sim::Platform& p = platforms_[i];
+  const sim::PlatformConfig& c = p.config();
+  meas_[i] = {t_[i] * agent_dt_s(), p.read(c.vo, sim_.vo_v()[i]), p.read(c.il, sim_.il_a()[i]),
+              p.read(c.vin, sim_.vin_v()[i])};
+}
+
 void ConverterEnv::observe_lane(int i, float* out) {
-  const control::Measurement m{t_[i] * agent_dt_s(), sim_.vo_v()[i], sim_.il_a()[i],
-                               sim_.vin_v()[i]};
-  builders_[i].observe(m, agent_dt_s(), prev_duty_[i], out);
+  builders_[i].observe(meas_[i], agent_dt_s(), prev_duty_[i], out);
 }
 
 void ConverterEnv::reset_lane(int i) {
@@ -87,8 +97,10 @@ void ConverterEnv::reset_lane(int i) {
   ret_[i] = 0.0;
   prev_duty_[i] = rest ? 0.0 : vref_v_ / draws_[i].plant.vin_v;
   was_up_[i] = rest ? 0 : 1;
-  builders_[i].reset({0.0, sim_.vo_v()[i], sim_.il_a()[i], sim_.vin_v()[i]});
-  modulators_[i].reset(sim_.vo_v()[i]);
+  platforms_[i].reset(prev_duty_[i]);
+  sample_lane(i);
+  builders_[i].reset(meas_[i]);
+  modulators_[i].reset(meas_[i].vo_v);
 }
 
 void ConverterEnv::reset_all() {
@@ -101,19 +113,24 @@ void ConverterEnv::reset_all() {
 void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<EpisodeEnd>* ended) {
   for (int i = 0; i < env_.num_envs; ++i) {
     Modulator& m = modulators_[i];
-    const control::Measurement meas{t_[i] * agent_dt_s(), sim_.vo_v()[i], sim_.il_a()[i],
-                                    sim_.vin_v()[i]};
-    duty_[i] = m.finish(actions_.duty(actions[i], m.level(meas, agent_dt_s())), meas);
+    const control::Measurement& meas = meas_[i];
+    const double commanded = m.finish(actions_.duty(actions[i], m.level(meas, agent_dt_s())), meas);
+    duty_[i] = platforms_[i].apply(commanded);
+    duty_rest_[i] = platforms_[i].committed();
   }
-  for (int k = 0; k < env_.periods_per_step; ++k) sim_.step(duty_);
+  for (int k = 0; k < env_.periods_per_step; ++k) sim_.step(k == 0 ? duty_ : duty_rest_);
   for (int i = 0; i < env_.num_envs; ++i) {
-    const double duty_change = std::abs(duty_[i] - prev_duty_[i]);
-    prev_duty_[i] = duty_[i];
+    // The duty the lane's PWM now holds (commanded, quantized): under a delay the one the next
+    // period applies, so prev_duty in the observation keeps the state Markov.
+    const double committed = platforms_[i].committed();
+    const double duty_change = std::abs(committed - prev_duty_[i]);
+    prev_duty_[i] = committed;
     ++t_[i];
     for (const auto& [when, p] : load_steps_[i])
       if (when == t_[i]) sim_.set_load_w(i, p);
     const double vo = sim_.vo_v()[i];
     float* fin = out_.final_obs.col(i).data();
+    sample_lane(i);
     observe_lane(i, fin);
     if (vo > reward_cfg_.v_low_v) was_up_[i] = 1;
     const bool bad =

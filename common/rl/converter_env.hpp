@@ -16,6 +16,7 @@
 #include "rl/mdp.hpp"
 #include "sim/batched.hpp"
 #include "sim/plant_sampler.hpp"
+#include "sim/platform.hpp"
 #include "util/status.hpp"
 
 namespace buckrl::rl {
@@ -52,7 +53,8 @@ class ConverterEnv {
  public:
   ConverterEnv(const EnvConfig& env, const ObservationConfig& obs, const RewardConfig& reward,
                const ActionSpace& actions, const sim::PlantParams& nominal,
-               const sim::PlantRanges& ranges, double vref_v, std::uint64_t seed);
+               const sim::PlantRanges& ranges, double vref_v, std::uint64_t seed,
+               const sim::PlatformConfig& platform = {});
 
   int num_envs() const { return env_.num_envs; }
   int obs_dim() const { return obs_dim_; }
@@ -69,6 +71,7 @@ class ConverterEnv {
  private:
   void reset_lane(int i);
   void observe_lane(int i, float* out);
+  void sample_lane(int i);  // the ADC reads lane i's state into meas_[i]
 
   EnvConfig env_;
   RewardConfig reward_cfg_;
@@ -81,13 +84,18 @@ class ConverterEnv {
   std::vector<std::mt19937_64> rngs_;
   std::vector<ObservationBuilder> builders_;
   std::vector<Modulator> modulators_;
+  /// Each lane's MCU (noise seed = platform seed + lane) and what its ADC read at the current
+  /// agent step: the observation and the law see the same sample.
+  std::vector<sim::Platform> platforms_;
+  std::vector<control::Measurement> meas_;
   std::vector<sim::PlantDraw> draws_;
   std::vector<std::vector<std::pair<int, double>>> load_steps_;  // (step index, W) per lane
   std::vector<int> t_;                                           // agent steps into the episode
   std::vector<double> ret_;
   std::vector<double> prev_duty_;
   std::vector<std::uint8_t> was_up_;
-  Eigen::ArrayXd duty_;
+  Eigen::ArrayXd duty_;       // applied in the first period of a step
+  Eigen::ArrayXd duty_rest_;  // applied in its later periods (the committed duty)
   sim::PlantRanges ranges_;
   EnvStep out_;
 };

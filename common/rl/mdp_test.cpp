@@ -74,6 +74,45 @@ TEST(ConverterEnv, DutyChangePenaltyIsChargedPerUnitOfChange) {
   EXPECT_NEAR(b.last().reward[0], a.last().reward[0] - 0.5 * 0.02, 1e-6);
 }
 
+// The training environment runs the controller's platform too: a one-period delay applies
+// the previous duty first, the observation is what the ADC read, and all zero is the ideal env.
+TEST(ConverterEnv, ADelayedPlatformAppliesTheCommittedDutyFirst) {
+  EnvConfig e;
+  e.num_envs = 1;
+  e.start_rest_prob = 1.0;  // from 0 V: with duty 0 nothing moves
+  ActionSpace actions(ActionConfig::authors_duties());
+  sim::PlatformConfig delayed;
+  delayed.delay_periods = 1.0;
+  ConverterEnv ideal(e, {}, {}, actions, {}, {}, 100.0, 3),
+      late(e, {}, {}, actions, {}, {}, 100.0, 3, delayed);
+  ideal.reset_all();
+  late.reset_all();
+  ideal.step({6}, nullptr);
+  late.step({6}, nullptr);
+  EXPECT_GT(ideal.last().obs(0, 0), 0.0f);  // vo / 100 V rose at duty 0.5
+  EXPECT_EQ(late.last().obs(0, 0), 0.0f);   // the register still held 0
+  late.step({6}, nullptr);
+  EXPECT_GT(late.last().obs(0, 0), 0.0f);  // now 0.5 applies
+}
+
+TEST(ConverterEnv, TheObservationIsWhatTheAdcRead) {
+  EnvConfig e;
+  e.num_envs = 2;
+  e.start_rest_prob = 0.0;
+  ActionSpace actions(ActionConfig::authors_duties());
+  sim::PlatformConfig coarse;
+  coarse.vo = {4, 0.0, 160.0};  // 10 V per LSB: vo / 100 V reads in steps of 0.1
+  ConverterEnv env(e, {}, {}, actions, {}, {}, 100.0, 3, coarse);
+  env.reset_all();
+  for (int k = 0; k < 5; ++k) {
+    env.step({6, 7}, nullptr);
+    for (int i = 0; i < 2; ++i) {
+      const float vo = env.last().obs(0, i);
+      EXPECT_NEAR(vo * 10.0f, std::round(vo * 10.0f), 1e-4f) << vo;
+    }
+  }
+}
+
 TEST(Observation, PaperFeaturesAreScaledDelaysAndDifferences) {
   ObservationConfig c;
   ObservationBuilder b(c);

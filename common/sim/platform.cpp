@@ -45,8 +45,8 @@ Platform::Platform(const PlatformConfig& c) : c_(c), rng_(c.seed) {
   if (Status e = validate(c); !e.ok()) throw std::invalid_argument("platform: " + e.message());
 }
 
-void Platform::reset() {
-  committed_ = 0.0;
+void Platform::reset(double committed_duty) {
+  committed_ = committed_duty;
   rng_.seed(c_.seed);
   normal_.reset();
 }
@@ -65,7 +65,7 @@ double Platform::read(const AdcChannel& a, double x) {
 double Platform::apply(double duty) {
   double d = duty;
   if (c_.dpwm_counts > 0) d = std::round(d * c_.dpwm_counts) / c_.dpwm_counts;
-  if (c_.delay_periods == 0.0) return d;
+  if (c_.delay_periods == 0.0) return committed_ = d;
   const double f = c_.delay_periods;
   const double seen = committed_ < f ? committed_ : std::max(f, d);
   committed_ = d;

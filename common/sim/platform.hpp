@@ -52,8 +52,9 @@ class Platform {
   /// Precondition: validate(c) is ok (throws std::invalid_argument otherwise).
   explicit Platform(const PlatformConfig& c);
 
-  /// Before a run: the committed duty is 0 and the noise stream restarts from the seed.
-  void reset();
+  /// Before a run: the committed duty is `committed_duty` (0 from rest; the steady duty for a
+  /// converter already running) and the noise stream restarts from the seed.
+  void reset(double committed_duty = 0.0);
 
   /// What the ADC reads of the true value `x` on `channel` (one of config().vo, il, vin).
   double read(const AdcChannel& channel, double x);
@@ -66,6 +67,9 @@ class Platform {
   double apply(double duty);
 
   const PlatformConfig& config() const { return c_; }
+  /// The duty in the PWM's compare register: what apply() returned for an undelayed platform,
+  /// the last commanded (quantized) duty for a delayed one. Later periods of a step apply it.
+  double committed() const { return committed_; }
 
  private:
   PlatformConfig c_;
