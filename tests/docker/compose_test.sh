@@ -40,9 +40,10 @@ compose=(docker-compose -p "$project" -f "$src/deploy/docker-compose.yml")
 run_id="compose-test-$$"
 export BUCKRL_IMAGE=buckrl:test BUCKRL_RUN_ID="$run_id" BUCKRL_DOMAIN=$((200 + $$ % 30))
 export BUCKRL_RUNS="$work/runs" BUCKRL_KEYSTORE="$work/keystore" BUCKRL_ACTORS=2
-# Long enough for the healthcheck (every 5 s) and a monitor container to see the run: about
-# 20 s of training on 2 cores.
-export BUCKRL_TRANSITIONS=2000000
+# Long enough for the healthcheck (every 5 s) and then a monitor container (several seconds to
+# start, 5 s to listen) to see the run while it trains: about 60 s of training on 2 cores. With
+# 20 s the actors had sometimes finished (and exited) before the monitor listened.
+export BUCKRL_TRANSITIONS=6000000
 
 cleanup() {
   local rc=$?
