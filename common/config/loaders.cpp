@@ -163,9 +163,9 @@ void write_ranges(toml::table& out, const sim::PlantRanges& r) {
 sim::PlatformConfig read_platform(TableReader& t) {
   sim::PlatformConfig c;
   read_keys(t, c, std::span<const Key<Pf>>(kPlatformKeys));
-  for (auto [name, ch] : {std::pair{"vo", &c.vo}, {"il", &c.il}, {"vin", &c.vin}}) {
+  for (const auto& [name, member] : sim::kAdcChannels) {
     TableReader adc = t.table(name);
-    read_keys(adc, *ch, std::span<const Key<Adc>>(kAdcKeys));
+    read_keys(adc, c.*member, std::span<const Key<Adc>>(kAdcKeys));
     adc.finish();
   }
   t.refuse(sim::validate(c));

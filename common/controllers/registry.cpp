@@ -1,6 +1,7 @@
 #include "controllers/registry.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <charconv>
 #include <cstdlib>
@@ -75,7 +76,7 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
   if (spec.starts_with("duty:")) return make_duty(spec);
   throw config::ConfigError(
       fmt::format("--controller {}: unknown controller (expected {}; NAME one of {})", spec,
-                  forms(), fmt::format("{}", fmt::join(eval::named_controllers(), ", "))));
+                  forms(), fmt::join(eval::named_controllers(), ", ")));
 }
 
 }  // namespace buckrl::controllers

@@ -20,7 +20,6 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
   r.trace.reserve(static_cast<size_t>(periods) * 2 * options.observe_per_segment + 1);
   r.samples.reserve(static_cast<size_t>(periods));
   sim::Platform platform(s.platform);
-  const sim::PlatformConfig& pc = platform.config();
 
   sim::PlantState x;
   double duty = 0.0;
@@ -57,8 +56,8 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
   r.trace.push_back({0.0, x.vo_v, x.il_a, 0.0, s.load_w.value_at(0), s.vin_v.value_at(0), 0, 0});
   for (long k = 0; k < periods && !bad; ++k) {
     double t = k * period;  // from the index, so load steps land exactly on period boundaries
-    const control::Measurement m{t, platform.read(pc.vo, x.vo_v), platform.read(pc.il, x.il_a),
-                                 platform.read(pc.vin, simulator.vin_v(t))};
+    const sim::AdcReading a = platform.read_all(x.vo_v, x.il_a, simulator.vin_v(t));
+    const control::Measurement m{t, a.vo_v, a.il_a, a.vin_v};
     const double commanded = controller.update(m);
     if (!std::isfinite(commanded)) {
       r.status = RunStatus::kDiverged;

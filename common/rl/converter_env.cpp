@@ -64,10 +64,8 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
 }
 
 void ConverterEnv::sample_lane(int i) {
-  sim::Platform& p = platforms_[i];
-  const sim::PlatformConfig& c = p.config();
-  meas_[i] = {t_[i] * agent_dt_s(), p.read(c.vo, sim_.vo_v()[i]), p.read(c.il, sim_.il_a()[i]),
-              p.read(c.vin, sim_.vin_v()[i])};
+  const sim::AdcReading a = platforms_[i].read_all(sim_.vo_v()[i], sim_.il_a()[i], sim_.vin_v()[i]);
+  meas_[i] = {t_[i] * agent_dt_s(), a.vo_v, a.il_a, a.vin_v};
 }
 
 void ConverterEnv::observe_lane(int i, float* out) {

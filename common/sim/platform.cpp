@@ -36,8 +36,8 @@ Status validate(const PlatformConfig& c) {
   if (c.dpwm_counts < 0 || c.dpwm_counts > 10'000'000)
     return Status::error(
         fmt::format("dpwm_counts must be in [0, 10000000] (got {})", c.dpwm_counts));
-  for (auto [name, ch] : {std::pair{"vo", &c.vo}, {"il", &c.il}, {"vin", &c.vin}})
-    if (Status e = check_channel(name, *ch); !e.ok()) return e;
+  for (const auto& [name, member] : kAdcChannels)
+    if (Status e = check_channel(name, c.*member); !e.ok()) return e;
   return {};
 }
 

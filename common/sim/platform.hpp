@@ -8,8 +8,10 @@
 /// Contract: a Platform is not thread-safe (one per run); read and apply are O(1) and do not
 /// allocate; the same config and seed give the same readings.
 
+#include <array>
 #include <cstdint>
 #include <random>
+#include <utility>
 
 #include "util/status.hpp"
 
@@ -42,6 +44,15 @@ struct PlatformConfig {
   }
 };
 
+/// The ADC channels by their key names ([platform.vo], ...), in the order they are sampled.
+inline constexpr std::array<std::pair<const char*, AdcChannel PlatformConfig::*>, 3> kAdcChannels{
+    {{"vo", &PlatformConfig::vo}, {"il", &PlatformConfig::il}, {"vin", &PlatformConfig::vin}}};
+
+/// One sample of the three channels as the ADCs read them (V, A, V).
+struct AdcReading {
+  double vo_v, il_a, vin_v;
+};
+
 /// Ok when `c` is usable, else an error naming the field: delay in [0, 1], bits in [0, 24],
 /// a range with max > min where bits > 0, noise >= 0, |gain_error| < 0.5, finite values,
 /// dpwm_counts in [0, 10^7].
@@ -58,6 +69,10 @@ class Platform {
 
   /// What the ADC reads of the true value `x` on `channel` (one of config().vo, il, vin).
   double read(const AdcChannel& channel, double x);
+  /// The three channels sampled at one instant, vo, iL, then Vin (the noise stream's order).
+  AdcReading read_all(double vo_v, double il_a, double vin_v) {
+    return {read(c_.vo, vo_v), read(c_.il, il_a), read(c_.vin, vin_v)};
+  }
 
   /// The duty the converter sees this period when the controller computed `duty` (in [0, 1])
   /// from this period's samples: quantized to the timer's counts, then delayed. With trailing-

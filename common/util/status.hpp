@@ -24,10 +24,6 @@ class [[nodiscard]] Status {
     s.message_ = message.empty() ? std::string("unknown error") : std::move(message);
     return s;
   }
-  /// An error with `message` when it is non-empty, else ok: for checks that build a message.
-  static Status error_if(std::string message) {
-    return message.empty() ? Status() : error(std::move(message));
-  }
 
   bool ok() const { return ok_; }
   /// Empty when ok.

@@ -20,9 +20,7 @@ TEST(Status, AnErrorAlwaysSaysSomething) {
   EXPECT_FALSE(e.message().empty());
 }
 
-TEST(Status, ErrorIfAndPrefixKeepOkOk) {
-  EXPECT_TRUE(Status::error_if("").ok());
-  EXPECT_EQ(Status::error_if("bad").message(), "bad");
+TEST(Status, APrefixKeepsOkOk) {
   EXPECT_TRUE(Status().prefixed("replay: ").ok());
   EXPECT_EQ(Status::error("full").prefixed("replay: ").message(), "replay: full");
 }
