@@ -74,7 +74,7 @@ class Actor {
         target_(online_->clone()),
         seeds_(util::actor_seeds(c.seed, o.actor_index)),
         env_(c.env, c.observation, c.reward, actions_, c.plant, c.randomize, c.vref_v,
-             seeds_.env_base),
+             seeds_.env_base, rl::with_seed(c.platform, c.platform.seed + seeds_.env_base)),
         collector_(env_, c.dqn.n_step, c.dqn.gamma, seeds_.exploration),
         pp_(pp),
         topics_(topics),

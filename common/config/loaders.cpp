@@ -36,7 +36,31 @@ const Key<P> kPlantKeys[] = {
      .unit = "ohm",
      .lo = 0,
      .hi = 1e3,
-     .doc = "series resistance of L"},
+     .doc = "series resistance of L (its DCR)"},
+    {.name = "switch_resistance_ohm",
+     .member = &P::switch_resistance_ohm,
+     .unit = "ohm",
+     .lo = 0,
+     .hi = 1e3,
+     .doc = "on-resistance of a conducting switch"},
+    {.name = "dead_time_s",
+     .member = &P::dead_time_s,
+     .unit = "s",
+     .lo = 0,
+     .hi = 1e-4,
+     .doc = "both switches off after each edge (synchronous only; under a tenth of the period)"},
+    {.name = "body_diode_drop_v",
+     .member = &P::body_diode_drop_v,
+     .unit = "V",
+     .lo = 0,
+     .hi = 10,
+     .doc = "forward drop of the body diode that carries iL in dead time"},
+    {.name = "capacitor_esr_ohm",
+     .member = &P::capacitor_esr_ohm,
+     .unit = "ohm",
+     .lo = 0,
+     .hi = 1e3,
+     .doc = "series resistance of C; the output is across C and ESR"},
     {.name = "cpl_vmin_v",
      .member = &P::cpl_vmin_v,
      .unit = "V",
@@ -145,6 +169,24 @@ sim::PlantRanges read_ranges(TableReader& t, const sim::PlantParams& nominal, do
   if (r.resistive_load) r.load_resistance_ohm = rng("load_resistance_ohm", 1.0);
   r.p_cpl_w = rng("p_cpl_w", p_cpl_w);
   r.max_steady_duty = t.number("max_steady_duty", r.max_steady_duty);
+  auto maybe = [](TableReader& in, const char* key) -> sim::MaybeRange {
+    if (!in.has(key)) return std::nullopt;
+    auto [lo, hi] = in.range(key, {0.0, 0.0});
+    return sim::Range{lo, hi};
+  };
+  for (const auto& [name, range, member] : sim::kParasitics) r.*range = maybe(t, name);
+  if (t.has("platform")) {
+    TableReader pf = t.table("platform");
+    r.platform.delay_periods = maybe(pf, "delay_periods");
+    for (const auto& [channel, ranges] : sim::kAdcRanges) {
+      if (!pf.has(channel)) continue;
+      TableReader adc = pf.table(channel);
+      for (std::size_t k = 0; k < sim::kAdcErrorKeys.size(); ++k)
+        r.platform.*ranges.*sim::kAdcErrorMembers[k].first = maybe(adc, sim::kAdcErrorKeys[k]);
+      adc.finish();
+    }
+    pf.finish();
+  }
   t.refuse(sim::validate(r));
   t.finish();
   return r;
@@ -158,6 +200,35 @@ void write_ranges(toml::table& out, const sim::PlantRanges& r) {
   out.insert("p_cpl_w", pair(r.p_cpl_w));
   out.insert("max_steady_duty", r.max_steady_duty);
   if (r.resistive_load) out.insert("load_resistance_ohm", pair(r.load_resistance_ohm));
+  for (const auto& [name, range, member] : sim::kParasitics)
+    if (r.*range) out.insert(name, pair(*(r.*range)));
+  toml::table platform;
+  if (r.platform.delay_periods) platform.insert("delay_periods", pair(*r.platform.delay_periods));
+  for (const auto& [channel, ranges] : sim::kAdcRanges) {
+    toml::table adc;
+    for (std::size_t k = 0; k < sim::kAdcErrorKeys.size(); ++k)
+      if (const auto& x = r.platform.*ranges.*sim::kAdcErrorMembers[k].first)
+        adc.insert(sim::kAdcErrorKeys[k], pair(*x));
+    if (!adc.empty()) platform.insert(channel, std::move(adc));
+  }
+  if (!platform.empty()) out.insert("platform", std::move(platform));
+}
+
+void write_platform(toml::table& out, const sim::PlatformConfig& c) {
+  write_keys(out, c, std::span<const Key<Pf>>(kPlatformKeys));
+  for (const auto& [name, member] : sim::kAdcChannels) {
+    toml::table adc;
+    write_keys(adc, c.*member, std::span<const Key<Adc>>(kAdcKeys));
+    out.insert(name, std::move(adc));
+  }
+}
+
+std::string platform_key_reference() {
+  std::string text = describe_keys("platform", std::span<const Key<Pf>>(kPlatformKeys), {});
+  for (const auto& [name, member] : sim::kAdcChannels)
+    text += describe_keys(fmt::format("platform.{}", name).c_str(),
+                          std::span<const Key<Adc>>(kAdcKeys), {});
+  return text;
 }
 
 sim::PlatformConfig read_platform(TableReader& t) {

@@ -2,6 +2,7 @@
 /// Typed sections shared by config and scenario files: [plant], [randomize], [pi].
 
 #include <span>
+#include <string>
 
 #include "config/schema.hpp"
 #include "config/toml_reader.hpp"
@@ -24,7 +25,9 @@ sim::PlantParams read_plant(TableReader& t, const sim::PlantParams& defaults);
 void write_plant(toml::table& out, const sim::PlantParams& p);
 
 /// Keys: each of vin_v, inductance_h, capacitance_f, load_resistance_ohm, p_cpl_w as a number or
-/// [low, high]; max_steady_duty. Defaults are the nominal values (no randomization).
+/// [low, high]; max_steady_duty; the parasitics (sim::kParasitics) and [randomize.platform]
+/// delay_periods and [randomize.platform.vo|il|vin] noise_rms, gain_error, offset, each a
+/// number or [low, high]. Defaults are the nominal values (no randomization).
 sim::PlantRanges read_ranges(TableReader& t, const sim::PlantParams& nominal, double p_cpl_w);
 /// Every [randomize] key of `r` as [low, high], loadable by read_ranges.
 void write_ranges(toml::table& out, const sim::PlantRanges& r);
@@ -33,6 +36,11 @@ void write_ranges(toml::table& out, const sim::PlantRanges& r);
 /// [platform.il], [platform.vin]: bits, min, max, noise_rms, gain_error, offset). Absent keys
 /// are the ideal platform's zeros. Throws ConfigError naming the key.
 sim::PlatformConfig read_platform(TableReader& t);
+
+/// Every [platform] key of `c`, loadable by read_platform.
+void write_platform(toml::table& out, const sim::PlatformConfig& c);
+/// The [platform] keys with their units and ranges, for `buckrl config keys`.
+std::string platform_key_reference();
 
 /// Keys: pi_keys() (Table II defaults). Throws ConfigError naming the key.
 control::PiConfig read_pi(TableReader& t, control::PiConfig defaults);

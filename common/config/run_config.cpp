@@ -359,6 +359,10 @@ RunConfig parse_run_config(const toml::table& doc, const std::string& path) {
     c.plant = read_plant(plant, sim::PlantParams{});
     if (c.plant.vin_v <= c.vref_v) plant.fail("vin_v", "must exceed run.vref_v for a buck");
   }
+  {
+    TableReader platform = root.table("platform");
+    c.platform = read_platform(platform);
+  }
   TableReader randomize = root.table("randomize");
   c.randomize = read_ranges(randomize, c.plant, c.p_cpl_w);
   section(
@@ -438,6 +442,9 @@ std::string to_toml(const RunConfig& c) {
   toml::table plant;
   write_plant(plant, c.plant);
   t.insert("plant", std::move(plant));
+  toml::table platform;
+  write_platform(platform, c.platform);
+  t.insert("platform", std::move(platform));
   toml::table randomize;
   write_ranges(randomize, c.randomize);
   t.insert("randomize", std::move(randomize));
@@ -477,7 +484,13 @@ std::string key_reference() {
   add("plant", plant_keys());
   text += fmt::format("{:<36} {:<8} {:<22} {}\n", "plant.load_resistance_ohm", "ohm", ">= 0",
                       "resistive load beside the CPL (0 = none)");
-  text += "randomize.* (each plant key and p_cpl_w: a number or [low, high]; max_steady_duty)\n";
+  text += platform_key_reference();
+  text +=
+      "randomize.* (vin_v, inductance_h, capacitance_f, load_resistance_ohm, p_cpl_w and the "
+      "parasitics inductor_resistance_ohm, switch_resistance_ohm, dead_time_s, "
+      "body_diode_drop_v, capacitor_esr_ohm: a number or [low, high]; max_steady_duty)\n"
+      "randomize.platform.delay_periods, randomize.platform.vo|il|vin.noise_rms|gain_error|offset"
+      " (a number or [low, high], per episode in training, per plant in robustness)\n";
   add("env", kEnvKeys);
   text += fmt::format("{:<36} {:<8} {:<22} {}\n", "observation.features", "",
                       util::quoted_names(rl::kFeatureNames), "the state, eq. 11 by default");

@@ -53,11 +53,12 @@ struct TrainConfig {
 
 struct RunConfig {
   std::string file;
-  std::uint64_t seed = 1;      ///< The run's seed; every stream derives from it (util/seeds.hpp).
-  double vref_v = 100.0;       ///< Voltage reference (V).
-  double p_cpl_w = 300.0;      ///< Nominal CPL power (W).
-  sim::PlantParams plant;      ///< Nominal plant (Table I by default).
-  sim::PlantRanges randomize;  ///< Ranges sampled per episode.
+  std::uint64_t seed = 1;        ///< The run's seed; every stream derives from it (util/seeds.hpp).
+  double vref_v = 100.0;         ///< Voltage reference (V).
+  double p_cpl_w = 300.0;        ///< Nominal CPL power (W).
+  sim::PlantParams plant;        ///< Nominal plant (Table I by default).
+  sim::PlatformConfig platform;  ///< The nominal digital platform (ideal by default).
+  sim::PlantRanges randomize;    ///< Ranges sampled per episode.
   rl::EnvConfig env;
   rl::ObservationConfig observation;
   rl::ActionConfig actions = rl::ActionConfig::paper_carrier();
@@ -80,7 +81,7 @@ rl::Architecture architecture(const RunConfig& c);
 /// (e.g. a constant against a feedback carrier). Plant ranges may differ between actors.
 std::uint64_t mdp_fingerprint(const RunConfig& c);
 
-/// Sections: [run] seed, vref_v, p_cpl_w; [plant]; [randomize]; [env]; [observation];
+/// Sections: [run] seed, vref_v, p_cpl_w; [plant]; [platform]; [randomize]; [env]; [observation];
 /// [actions]; [reward]; [network]; [dqn]; [replay]; [train]. Throws ConfigError naming the
 /// file, key and reason for any unknown key or bad value.
 RunConfig parse_run_config(const toml::table& doc, const std::string& file);

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "config/toml_reader.hpp"
 
@@ -25,14 +26,22 @@ TEST(RunConfig, KeyReferenceNamesEveryResolvedKey) {
   for (const auto& e :
        std::filesystem::directory_iterator(std::string(BUCKRL_DATA_DIR) + "/configs")) {
     const toml::table t = toml::parse(to_toml(load_run_config(e.path().string())));
-    for (const auto& [section, table] : t) {
-      if (section.str() == "randomize") continue;
-      for (const auto& [key, value] : *table.as_table()) {
-        const std::string name = std::string(section.str()) + "." + std::string(key.str()) + " ";
-        EXPECT_NE(ref.find(name), std::string::npos) << name << " missing from key_reference()";
-        ++keys;
-      }
-    }
+    // Every leaf key, with its tables' names: platform.vo.bits.
+    std::function<void(const toml::table&, const std::string&)> check =
+        [&](const toml::table& table, const std::string& prefix) {
+          for (const auto& [key, value] : table) {
+            const std::string name = prefix + std::string(key.str());
+            if (const toml::table* sub = value.as_table()) {
+              check(*sub, name + ".");
+              continue;
+            }
+            EXPECT_NE(ref.find(name + " "), std::string::npos)
+                << name << " missing from key_reference()";
+            ++keys;
+          }
+        };
+    for (const auto& [section, table] : t)
+      if (section.str() != "randomize") check(*table.as_table(), std::string(section.str()) + ".");
   }
   EXPECT_GT(keys, 250);
 }
@@ -141,29 +150,67 @@ TEST(RunConfig, EmptyFileGivesNominalWithoutRandomization) {
   EXPECT_EQ(c.randomize.p_cpl_w.lo, 300.0);
 }
 
+// The error a config file of `text` is refused with, empty if it loads.
+std::string load_error(const std::string& text) {
+  try {
+    load_run_config(write("bad.toml", text));
+  } catch (const ConfigError& e) {
+    return std::string(e.what());
+  }
+  return std::string();
+}
+
 TEST(RunConfig, RefusesUnknownSectionsAndBadValues) {
-  auto err = [](const std::string& text) {
-    try {
-      load_run_config(write("bad.toml", text));
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
-  EXPECT_NE(err("[learner]\nlr = 1\n").find("learner: unknown key"), std::string::npos);
-  EXPECT_NE(err("[run]\nseed = -3\n").find("run.seed"), std::string::npos);
-  EXPECT_NE(err("[randomize]\ncapacitance_f = [0.0, 1e-4]\n").find("randomize.capacitance_f"),
-            std::string::npos);
-  EXPECT_NE(err("[plant]\nvin_v = 80.0\n").find("plant.vin_v"), std::string::npos);
+  EXPECT_NE(load_error("[learner]\nlr = 1\n").find("learner: unknown key"), std::string::npos);
+  EXPECT_NE(load_error("[run]\nseed = -3\n").find("run.seed"), std::string::npos);
+  EXPECT_NE(
+      load_error("[randomize]\ncapacitance_f = [0.0, 1e-4]\n").find("randomize.capacitance_f"),
+      std::string::npos);
+  EXPECT_NE(load_error("[plant]\nvin_v = 80.0\n").find("plant.vin_v"), std::string::npos);
   // A reason that names no key of the table is reported against the table, whole.
-  EXPECT_NE(err("[actions]\nmode = 'carrier'\nzeta = []\n")
+  EXPECT_NE(load_error("[actions]\nmode = 'carrier'\nzeta = []\n")
                 .find("actions: carrier mode needs xi and zeta"),
             std::string::npos);
-  EXPECT_NE(err("[dqn]\ngamma = 1.5\n").find("dqn.gamma: must be in [0, 1)"), std::string::npos);
-  EXPECT_NE(err("[actions]\nsignal = 'analog'\n").find("actions.signal: expected"),
+  EXPECT_NE(load_error("[dqn]\ngamma = 1.5\n").find("dqn.gamma: must be in [0, 1)"),
             std::string::npos);
-  EXPECT_NE(err("[actions]\nsignal = 'feedback'\nki_per_v_s = -1.0\n")
+  EXPECT_NE(load_error("[actions]\nsignal = 'analog'\n").find("actions.signal: expected"),
+            std::string::npos);
+  EXPECT_NE(load_error("[actions]\nsignal = 'feedback'\nki_per_v_s = -1.0\n")
                 .find("actions.ki_per_v_s: must be >= 0"),
+            std::string::npos);
+}
+
+// The digital platform and the parasitics in a run config: nominal values, [randomize] ranges
+// for each, a resolved config that loads back to itself, bad values refused by their key.
+TEST(RunConfig, PlatformAndParasiticsAreKeysAndRangesLikeThePlants) {
+  const RunConfig c = load_run_config(
+      write("mcu.toml",
+            "[plant]\ncapacitor_esr_ohm = 0.1\ndead_time_s = 2e-7\nbody_diode_drop_v = 1.0\n"
+            "[platform]\ndelay_periods = 1.0\ndpwm_counts = 5000\n[platform.vo]\nbits = 12\n"
+            "min = 0.0\nmax = 150.0\nnoise_rms = 0.037\n"
+            "[randomize]\ncapacitor_esr_ohm = [0.02, 0.2]\ndead_time_s = [0.0, 4e-7]\n"
+            "[randomize.platform]\ndelay_periods = [0.0, 1.0]\n"
+            "[randomize.platform.il]\nnoise_rms = [0.0, 0.1]\ngain_error = [-0.01, 0.01]\n"));
+  EXPECT_EQ(c.plant.capacitor_esr_ohm, 0.1);
+  EXPECT_EQ(c.platform.delay_periods, 1.0);
+  EXPECT_EQ(c.platform.vo.bits, 12);
+  ASSERT_TRUE(c.randomize.capacitor_esr_ohm.has_value());
+  EXPECT_EQ(c.randomize.capacitor_esr_ohm->hi, 0.2);
+  EXPECT_FALSE(c.randomize.switch_resistance_ohm.has_value());  // absent: the nominal's
+  ASSERT_TRUE(c.randomize.platform.il.gain_error.has_value());
+  EXPECT_EQ(c.randomize.platform.il.gain_error->lo, -0.01);
+  EXPECT_FALSE(c.randomize.platform.vo.noise_rms.has_value());
+  const RunConfig again = parse_run_config(toml::parse(to_toml(c)), "resolved");
+  EXPECT_EQ(to_toml(again), to_toml(c));
+  EXPECT_NE(load_error("[platform]\ndelay_periods = 2.0\n").find("platform.delay_periods"),
+            std::string::npos);
+  EXPECT_NE(load_error("[plant]\ndead_time_s = -1e-7\n").find("plant.dead_time_s"),
+            std::string::npos);
+  EXPECT_NE(load_error("[randomize.platform]\ndelay_periods = [0.0, 1.5]\n").find("delay_periods"),
+            std::string::npos);
+  EXPECT_NE(load_error("[randomize]\ncapacitor_esr_ohm = [-0.1, 0.1]\n").find("capacitor_esr_ohm"),
+            std::string::npos);
+  EXPECT_NE(load_error("[randomize.platform.vo]\nbits = [8, 12]\n").find("bits"),
             std::string::npos);
 }
 

@@ -30,11 +30,11 @@ double time_optimal_rise_s(const sim::PlantParams& p, double vref_v, double p_cp
     const sim::SegmentInput u{mu, p.vin_v, p_cpl_w};
     double k1i, k1v, k2i, k2v, k3i, k3v, k4i, k4v;
     sim::plant_rhs(p, u, x, k1i, k1v);
-    sim::plant_rhs(p, u, {x.il_a + 0.5 * h * k1i, x.vo_v + 0.5 * h * k1v}, k2i, k2v);
-    sim::plant_rhs(p, u, {x.il_a + 0.5 * h * k2i, x.vo_v + 0.5 * h * k2v}, k3i, k3v);
-    sim::plant_rhs(p, u, {x.il_a + h * k3i, x.vo_v + h * k3v}, k4i, k4v);
+    sim::plant_rhs(p, u, {x.il_a + 0.5 * h * k1i, x.vc_v + 0.5 * h * k1v}, k2i, k2v);
+    sim::plant_rhs(p, u, {x.il_a + 0.5 * h * k2i, x.vc_v + 0.5 * h * k2v}, k3i, k3v);
+    sim::plant_rhs(p, u, {x.il_a + h * k3i, x.vc_v + h * k3v}, k4i, k4v);
     x.il_a += h / 6 * (k1i + 2 * k2i + 2 * k3i + k4i);
-    x.vo_v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    x.vc_v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
     if (p.topology == sim::Topology::kDiode) x.il_a = std::max(x.il_a, 0.0);
   };
   // Peak vo, and when it is reached, if the switch opens after `on_steps` steps.
@@ -42,11 +42,11 @@ double time_optimal_rise_s(const sim::PlantParams& p, double vref_v, double p_cp
     sim::PlantState x;
     for (long k = 0; k < on_steps; ++k) rk4(x, 1.0);
     long k = on_steps;
-    double prev = x.vo_v;
+    double prev = x.vc_v;
     for (; k < on_steps + 400000; ++k) {
       rk4(x, 0.0);
-      if (x.vo_v < prev) break;
-      prev = x.vo_v;
+      if (x.vc_v < prev) break;
+      prev = x.vc_v;
     }
     t_peak = k * h;
     return prev;
@@ -83,7 +83,8 @@ double noise_ripple_floor_v(const sim::AdcChannel& vo) {
 double pwm_ripple_floor_v(const sim::PlantParams& p, double vin_v, double vo_v) {
   const double f = p.switching_frequency_hz;
   const double di = (vin_v - vo_v) * (vo_v / vin_v) / (p.inductance_h * f);
-  return di / (8.0 * p.capacitance_f * f);
+  // C's share and the ESR's (in phase with iL): their sum bounds the output's ripple.
+  return di / (8.0 * p.capacitance_f * f) + p.capacitor_esr_ohm * di;
 }
 
 namespace {

@@ -78,7 +78,8 @@ double sensor_error_floor_v(const sim::AdcChannel& vo, double vref_v);
 double noise_ripple_floor_v(const sim::AdcChannel& vo);
 
 /// Peak-to-peak output ripple of a synchronous buck in CCM at output `vo_v` (V), lossless:
-/// dI = (Vin - vo) D / (L f) with D = vo / Vin, dV = dI / (8 C f).
+/// dI = (Vin - vo) D / (L f) with D = vo / Vin, dV = dI / (8 C f) + ESR dI (the two add in
+/// quadrature phase: their sum bounds it).
 double pwm_ripple_floor_v(const sim::PlantParams& p, double vin_v, double vo_v);
 
 struct Metrics {

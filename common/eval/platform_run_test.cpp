@@ -2,6 +2,7 @@
 // plant: each effect seen where analysis puts it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -133,11 +134,57 @@ TEST(PlatformRun, ADpwmCoarserThanTheAdcLsbLimitCyclesUnderIntegralActionAndAFin
   EXPECT_FALSE(run("pi", s).limit_cycles());
 }
 
+// Dead time (iL > 0) loses Vin td f + 2 Vf td f of the node's average and a conducting switch
+// Ron IL: an integrating loop holding Vref makes them up with duty, (td f (Vin + 2 Vf) +
+// Ron IL) / Vin more of it (0.0048 here).
+TEST(PlatformRun, DeadTimeAndSwitchResistanceShiftTheSteadyDutyByTheirVoltSecondLoss) {
+  Scenario s = load_scenario("paper-startup");  // 300 W held at 100 V: IL = 3 A
+  auto steady_duty = [&] {
+    const PlatformRunResult r = run("pi-tuned", s);
+    double sum = 0.0;
+    long n = 0;
+    for (const SamplePoint& p : r.run.samples)
+      if (p.t_s > s.t_end_s - 0.01) sum += p.duty_applied, ++n;
+    return sum / n;
+  };
+  const double ideal = steady_duty();
+  s.plant.dead_time_s = 200e-9;
+  s.plant.body_diode_drop_v = 1.0;
+  s.plant.switch_resistance_ohm = 0.05;
+  const double tdf = s.plant.dead_time_s * s.plant.switching_frequency_hz;
+  const double expected = (tdf * (200.0 + 2.0 * 1.0) + 0.05 * 3.0) / 200.0;
+  EXPECT_NEAR(steady_duty() - ideal, expected, 0.03 * expected);
+}
+
+// A load step changes the capacitor current at once, so the output (across C and its ESR) and
+// what the vo sensor reads jump by ESR x dI while the capacitor voltage is continuous.
+TEST(PlatformRun, TheOutputJumpsByEsrTimesTheLoadStepAndTheSensorSeesIt) {
+  Scenario s = load_scenario("paper-900w");
+  s.plant.capacitor_esr_ohm = 0.1;
+  const PlatformRunResult r = run("pi-tuned", s);
+  ASSERT_EQ(r.run.status, RunStatus::kOk) << r.run.message;
+  const double t_step = 0.08;
+  const auto before = std::find_if(
+      r.run.trace.begin(), r.run.trace.end(),
+      [&](const TracePoint& p) { return std::fabs(p.t_s - t_step) < 1e-9 && p.p_cpl_w == 300.0; });
+  const auto read =
+      std::find_if(r.run.samples.begin(), r.run.samples.end(),
+                   [&](const SamplePoint& p) { return std::fabs(p.t_s - t_step) < 1e-9; });
+  ASSERT_NE(before, r.run.trace.end());
+  ASSERT_NE(read, r.run.samples.end());
+  const double di_a = (900.0 - 300.0) / before->vo_v;  // the CPL's current step at this voltage
+  EXPECT_NEAR(before->vo_v - read->vo_read_v, 0.1 * di_a, 0.01 * 0.1 * di_a);
+}
+
 // The shipped MCU scenarios: the paper's plant and steps on one typical digital-control setup.
 TEST(PlatformRun, TheMcuScenariosCarryTheirPlatformAndEveryControllerRunsThem) {
   for (const char* name : {"mcu-startup", "mcu-500w", "mcu-900w"}) {
     const Scenario s = load_scenario(name);
     EXPECT_EQ(s.platform.delay_periods, 1.0) << name;
+    EXPECT_GT(s.plant.dead_time_s, 0.0) << name;
+    EXPECT_GT(s.plant.body_diode_drop_v, 0.0) << name;
+    EXPECT_GT(s.plant.switch_resistance_ohm, 0.0) << name;
+    EXPECT_GT(s.plant.capacitor_esr_ohm, 0.0) << name;
     EXPECT_EQ(s.platform.dpwm_counts, 5000) << name;
     for (const sim::AdcChannel* ch : {&s.platform.vo, &s.platform.il, &s.platform.vin}) {
       EXPECT_EQ(ch->bits, 12) << name;

@@ -28,7 +28,8 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
   const sim::Observer observer = [&](double t, const sim::PlantState& st,
                                      const sim::SegmentInput& u) {
     if (bad) return;
-    if (!std::isfinite(st.vo_v) || !std::isfinite(st.il_a) || std::abs(st.vo_v) > 3.0 * u.vin_v ||
+    const double vo = sim::output_voltage(s.plant, st, u.p_cpl_w);
+    if (!std::isfinite(vo) || !std::isfinite(st.il_a) || std::abs(vo) > 3.0 * u.vin_v ||
         std::abs(st.il_a) > 1e3) {
       bad = true;
       r.status = RunStatus::kDiverged;
@@ -41,9 +42,9 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
     nominal_in.vin_v = s.nominal.vin_v;
     if (s.nominal_p_cpl_w) nominal_in.p_cpl_w = *s.nominal_p_cpl_w;
     const sim::Uncertainty d = sim::lumped_uncertainty(s.plant, avg, s.nominal, nominal_in, st);
-    r.trace.push_back({t, st.vo_v, st.il_a, duty, u.p_cpl_w, u.vin_v, d.d1_a_per_s, d.d2_v_per_s});
-    if (st.vo_v > s.plant.cpl_vmin_v) was_up = true;
-    if (was_up && st.vo_v < s.plant.cpl_vmin_v && r.status == RunStatus::kOk) {
+    r.trace.push_back({t, vo, st.il_a, duty, u.p_cpl_w, u.vin_v, d.d1_a_per_s, d.d2_v_per_s});
+    if (vo > s.plant.cpl_vmin_v) was_up = true;
+    if (was_up && vo < s.plant.cpl_vmin_v && r.status == RunStatus::kOk) {
       bad = true;
       r.status = RunStatus::kCollapsed;
       r.message = fmt::format("output collapsed below the CPL cut-off {} V at t = {:.6f} s",
@@ -53,10 +54,12 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
 
   controller.reset();
   platform.reset();
-  r.trace.push_back({0.0, x.vo_v, x.il_a, 0.0, s.load_w.value_at(0), s.vin_v.value_at(0), 0, 0});
+  r.trace.push_back({0.0, sim::output_voltage(s.plant, x, s.load_w.value_at(0)), x.il_a, 0.0,
+                     s.load_w.value_at(0), s.vin_v.value_at(0), 0, 0});
   for (long k = 0; k < periods && !bad; ++k) {
     double t = k * period;  // from the index, so load steps land exactly on period boundaries
-    const sim::AdcReading a = platform.read_all(x.vo_v, x.il_a, simulator.vin_v(t));
+    const double vo = sim::output_voltage(s.plant, x, simulator.load_w(t));
+    const sim::AdcReading a = platform.read_all(vo, x.il_a, simulator.vin_v(t));
     const control::Measurement m{t, a.vo_v, a.il_a, a.vin_v};
     const double commanded = controller.update(m);
     if (!std::isfinite(commanded)) {

@@ -38,12 +38,12 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
   steps_per_episode_ = std::max(1, static_cast<int>(std::lround(env.episode_s / agent_dt_s())));
   for (int i = 0; i < env.num_envs; ++i) {
     const auto lane = static_cast<std::uint64_t>(i);
-    samplers_.emplace_back(nominal, ranges, vref_v, util::env_seed(seed, lane));
+    sim::PlatformConfig lane_platform = platform;
+    lane_platform.seed = platform.seed + lane;
+    samplers_.emplace_back(nominal, ranges, vref_v, util::env_seed(seed, lane), lane_platform);
     rngs_.emplace_back(util::env_event_seed(seed, lane));
     builders_.emplace_back(obs);
     modulators_.emplace_back(actions.config(), vref_v, agent_dt_s());
-    sim::PlatformConfig lane_platform = platform;
-    lane_platform.seed = platform.seed + lane;
     platforms_.emplace_back(lane_platform);
   }
   meas_.resize(env.num_envs);
@@ -51,6 +51,7 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
   load_steps_.resize(env.num_envs);
   for (auto& l : load_steps_) l.reserve(env.load_steps_per_episode);
   t_.assign(env.num_envs, 0);
+  episodes_.assign(env.num_envs, 0);
   ret_.assign(env.num_envs, 0.0);
   prev_duty_.assign(env.num_envs, 0.0);
   was_up_.assign(env.num_envs, 0);
@@ -63,8 +64,13 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
   out_.truncated.assign(env.num_envs, 0);
 }
 
+double ConverterEnv::output_voltage_v(int i) const {
+  return sim::output_voltage(draws_[i].plant, {sim_.il_a()[i], sim_.vc_v()[i]}, sim_.load_w()[i]);
+}
+
 void ConverterEnv::sample_lane(int i) {
-  const sim::AdcReading a = platforms_[i].read_all(sim_.vo_v()[i], sim_.il_a()[i], sim_.vin_v()[i]);
+  const sim::AdcReading a =
+      platforms_[i].read_all(output_voltage_v(i), sim_.il_a()[i], sim_.vin_v()[i]);
   meas_[i] = {t_[i] * agent_dt_s(), a.vo_v, a.il_a, a.vin_v};
 }
 
@@ -74,6 +80,9 @@ void ConverterEnv::observe_lane(int i, float* out) {
 
 void ConverterEnv::reset_lane(int i) {
   draws_[i] = samplers_[i].sample();
+  // A new noise stream each episode: lane seed + num_envs x the lane's episode count.
+  draws_[i].platform.seed += static_cast<std::uint64_t>(env_.num_envs) * episodes_[i]++;
+  platforms_[i] = sim::Platform(draws_[i].platform);
   sim_.set_plant(i, draws_[i].plant);
   sim_.set_load_w(i, draws_[i].p_cpl_w);
   std::mt19937_64& rng = rngs_[i];
@@ -126,7 +135,7 @@ void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<Ep
     ++t_[i];
     for (const auto& [when, p] : load_steps_[i])
       if (when == t_[i]) sim_.set_load_w(i, p);
-    const double vo = sim_.vo_v()[i];
+    const double vo = output_voltage_v(i);
     float* fin = out_.final_obs.col(i).data();
     sample_lane(i);
     observe_lane(i, fin);

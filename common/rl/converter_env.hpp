@@ -1,7 +1,8 @@
 #pragma once
 /// A vector of buck-converter environments on the batched simulator (EnvPool style).
 ///
-/// Each lane runs episodes of a randomized plant (PlantSampler, seed = base seed + lane id)
+/// Each lane runs episodes of a randomized plant and digital platform (PlantSampler, seed =
+/// base seed + lane id; the platform's noise seed = its seed + lane + N x episode)
 /// with random CPL steps on the period grid. `step` advances every lane by one agent step
 /// (`periods_per_step` switching periods at the chosen duty) and auto-resets lanes whose
 /// episode ended, returning the final observation of the ended episode separately so a
@@ -49,6 +50,12 @@ struct EpisodeEnd {
   bool terminated;
 };
 
+/// `c` with its noise seed set to `seed` (each process's environments get their own streams).
+inline sim::PlatformConfig with_seed(sim::PlatformConfig c, std::uint64_t seed) {
+  c.seed = seed;
+  return c;
+}
+
 class ConverterEnv {
  public:
   ConverterEnv(const EnvConfig& env, const ObservationConfig& obs, const RewardConfig& reward,
@@ -71,7 +78,8 @@ class ConverterEnv {
  private:
   void reset_lane(int i);
   void observe_lane(int i, float* out);
-  void sample_lane(int i);  // the ADC reads lane i's state into meas_[i]
+  double output_voltage_v(int i) const;  // lane i across C and ESR (V), what a sensor reads
+  void sample_lane(int i);               // the ADC reads lane i's state into meas_[i]
 
   EnvConfig env_;
   RewardConfig reward_cfg_;
@@ -91,6 +99,7 @@ class ConverterEnv {
   std::vector<sim::PlantDraw> draws_;
   std::vector<std::vector<std::pair<int, double>>> load_steps_;  // (step index, W) per lane
   std::vector<int> t_;                                           // agent steps into the episode
+  std::vector<std::uint64_t> episodes_;                          // episodes begun per lane
   std::vector<double> ret_;
   std::vector<double> prev_duty_;
   std::vector<std::uint8_t> was_up_;

@@ -5,9 +5,10 @@ namespace buckrl::sim {
 BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps)
     : fidelity_(fidelity), substeps_(substeps) {
   const Eigen::Index n = num_envs;
-  for (Array* a : {&il_,     &vo_,  &vin_v_, &p_cpl_w_, &inv_l_, &inv_c_, &inv_r_, &r_l_,
-                   &vmin_v_, &d_,   &drive_, &zero_,    &h_,     &k1i_,   &k1v_,   &k2i_,
-                   &k2v_,    &k3i_, &k3v_,   &k4i_,     &k4v_,   &ti_,    &tv_})
+  for (Array* a :
+       {&il_,  &vc_,  &vin_v_,  &p_cpl_w_, &inv_l_, &inv_c_, &inv_r_, &r_l_, &ron_,   &esr_,
+        &td_,  &vf_,  &vmin_v_, &d_,       &drive_, &zero_,  &r_,     &off_, &share_, &h_,
+        &k1i_, &k1v_, &k2i_,    &k2v_,     &k3i_,   &k3v_,   &k4i_,   &k4v_, &ti_,    &tv_})
     a->setZero(n);
   diode_.setConstant(n, false);
   const PlantParams nominal;
@@ -20,46 +21,103 @@ void BatchedBuck::set_plant(int env, const PlantParams& p) {
   inv_c_[env] = 1.0 / p.capacitance_f;
   inv_r_[env] = 1.0 / p.load_resistance_ohm;
   r_l_[env] = p.inductor_resistance_ohm;
+  ron_[env] = p.switch_resistance_ohm;
+  esr_[env] = p.capacitor_esr_ohm;
+  td_[env] = p.dead_time_s;
+  vf_[env] = p.body_diode_drop_v;
   vmin_v_[env] = p.cpl_vmin_v;
   vin_v_[env] = p.vin_v;
   diode_[env] = p.topology == Topology::kDiode;
   any_diode_ = diode_.any();
+  any_dead_time_ = (td_ > 0.0).any();
 }
 
-void BatchedBuck::integrate(const Array& drive_v, const Array& h_s) {
-  auto rhs = [&](const Array& il, const Array& vo, Array& dil, Array& dvo) {
-    buck_rhs(il, vo, drive_v, p_cpl_w_, inv_l_, inv_c_, inv_r_, r_l_, vmin_v_, dil, dvo);
+void BatchedBuck::integrate(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
+  auto rhs = [&](const Array& il, const Array& vc, Array& dil, Array& dvc) {
+    buck_rhs(il, vc, drive_v, p_cpl_w_, inv_l_, inv_c_, inv_r_, r_ohm, vmin_v_, esr_, dil, dvc);
   };
   for (int s = 0; s < substeps_; ++s) {
-    rhs(il_, vo_, k1i_, k1v_);
+    rhs(il_, vc_, k1i_, k1v_);
     ti_ = il_ + 0.5 * h_s * k1i_;
-    tv_ = vo_ + 0.5 * h_s * k1v_;
+    tv_ = vc_ + 0.5 * h_s * k1v_;
     rhs(ti_, tv_, k2i_, k2v_);
     ti_ = il_ + 0.5 * h_s * k2i_;
-    tv_ = vo_ + 0.5 * h_s * k2v_;
+    tv_ = vc_ + 0.5 * h_s * k2v_;
     rhs(ti_, tv_, k3i_, k3v_);
     ti_ = il_ + h_s * k3i_;
-    tv_ = vo_ + h_s * k3v_;
+    tv_ = vc_ + h_s * k3v_;
     rhs(ti_, tv_, k4i_, k4v_);
     il_ += h_s / 6.0 * (k1i_ + 2.0 * k2i_ + 2.0 * k3i_ + k4i_);
-    vo_ += h_s / 6.0 * (k1v_ + 2.0 * k2v_ + 2.0 * k3v_ + k4v_);
+    vc_ += h_s / 6.0 * (k1v_ + 2.0 * k2v_ + 2.0 * k3v_ + k4v_);
     if (any_diode_) il_ = diode_.select(il_.max(0.0), il_);
   }
 }
 
-void BatchedBuck::step(const Eigen::Ref<const Array>& duty) {
-  d_ = duty.max(0.0).min(1.0);
+void BatchedBuck::dead_share(const Array& interval) {
+  // share_ = min(td, interval T) / (interval T) where the period switches, else 0.
+  const auto switching = (d_ > 0.0) && (d_ < 1.0);
+  share_ = switching.select(td_.min(interval * period_s_) / (interval * period_s_), 0.0);
+  // The body diode by the sign of iL: the low-side one (-Vf) for iL >= 0, else the high side's.
+  drive_ = (il_ >= 0.0).select(-vf_, vin_v_ + vf_) * share_;
+}
+
+void BatchedBuck::step_averaged() {
   const double inv_n = 1.0 / substeps_;
-  if (fidelity_ == Fidelity::kAveraged) {
+  h_.setConstant(period_s_ * inv_n);
+  if (!any_dead_time_) {
     drive_ = d_ * vin_v_;
-    h_.setConstant(period_s_ * inv_n);
-    integrate(drive_, h_);
+    r_ = r_l_ + ron_ * diode_.select(d_, 1.0);
+    integrate(drive_, r_, h_);
     return;
   }
-  h_ = d_ * (period_s_ * inv_n);
-  integrate(vin_v_, h_);
-  h_ = (1.0 - d_) * (period_s_ * inv_n);
-  integrate(zero_, h_);
+  // Dead time after each edge: drive_ and share_ of both edges, summed (scalar averaged_input).
+  dead_share(d_);
+  ti_ = drive_;
+  tv_ = share_;
+  dead_share(off_);
+  share_ = share_ * off_ + tv_ * d_;  // dead time as a share of the period
+  drive_ = d_ * vin_v_ - tv_ * d_ * vin_v_ + ti_ * d_ + drive_ * off_;
+  r_ = r_l_ + ron_ * (1.0 - share_);
+  integrate(drive_, r_, h_);
+}
+
+void BatchedBuck::dead_step(const Array& interval) {
+  // The dead time at the start of an interval `interval` periods long, of lanes that switch.
+  const auto switching = (d_ > 0.0) && (d_ < 1.0);
+  share_ = switching.select(td_.min(interval * period_s_), 0.0);  // its length (s)
+  drive_ = (il_ >= 0.0).select(-vf_, vin_v_ + vf_);
+  buck_rhs(il_, vc_, drive_, p_cpl_w_, inv_l_, inv_c_, inv_r_, r_l_, vmin_v_, esr_, k1i_, k1v_);
+  // iL is linear in time over so short a step (td^2 / 2 |iL''| is 1e-7 A); vc integrates it.
+  vc_ += share_ * (k1v_ + 0.5 * share_ * k1i_ * inv_c_);
+  il_ += share_ * k1i_;
+}
+
+void BatchedBuck::step(const Eigen::Ref<const Array>& duty) {
+  d_ = duty.max(0.0).min(1.0);
+  off_ = 1.0 - d_;
+  if (fidelity_ == Fidelity::kAveraged) {
+    step_averaged();
+    return;
+  }
+  const double inv_n = 1.0 / substeps_;
+  r_ = r_l_ + ron_;
+  // On interval, after the dead time at its start (if any): the high-side switch.
+  if (any_dead_time_) {
+    dead_step(d_);
+    h_ = (d_ * period_s_ - share_) * inv_n;
+  } else {
+    h_ = d_ * (period_s_ * inv_n);
+  }
+  integrate(vin_v_, r_, h_);
+  // Off interval, after its dead time: the low-side switch (or the diode, without Ron).
+  if (any_dead_time_) {
+    dead_step(off_);
+    h_ = (off_ * period_s_ - share_) * inv_n;
+  } else {
+    h_ = off_ * (period_s_ * inv_n);
+  }
+  r_ = diode_.select(r_l_, r_);
+  integrate(zero_, r_, h_);
 }
 
 }  // namespace buckrl::sim

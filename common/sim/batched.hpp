@@ -7,7 +7,9 @@
 /// interval d T and the off interval (1 - d) T with the same number of substeps in every lane,
 /// each lane with its own step size, so edges are exact and the loop vectorizes. The diode
 /// topology clamps iL at 0 per substep (no event location: use the scalar integrators for DCM
-/// studies). No allocation in `step`.
+/// studies). The dead time starting each interval is one explicit step (its body diode chosen
+/// by iL at its start, as the scalar simulator does), exact to second order in td. No
+/// allocation in `step`.
 
 #include <Eigen/Core>
 
@@ -30,15 +32,16 @@ class BatchedBuck {
   void set_plant(int env, const PlantParams& p);
   void set_load_w(int env, double p_cpl_w) { p_cpl_w_[env] = p_cpl_w; }
   void set_vin_v(int env, double vin_v) { vin_v_[env] = vin_v; }
-  void set_state(int env, double il_a, double vo_v) {
+  void set_state(int env, double il_a, double vc_v) {
     il_[env] = il_a;
-    vo_[env] = vo_v;
+    vc_[env] = vc_v;
   }
   void set_period_s(double period_s) { period_s_ = period_s; }
   double period_s() const { return period_s_; }
 
   const Array& il_a() const { return il_; }
-  const Array& vo_v() const { return vo_; }
+  /// Capacitor voltages (V); the output voltages when every ESR is 0 (else sim::output_voltage).
+  const Array& vc_v() const { return vc_; }
   const Array& load_w() const { return p_cpl_w_; }
   const Array& vin_v() const { return vin_v_; }
 
@@ -46,18 +49,26 @@ class BatchedBuck {
   void step(const Eigen::Ref<const Array>& duty);
 
  private:
-  void integrate(const Array& drive_v, const Array& h_s);
+  void integrate(const Array& drive_v, const Array& r_ohm, const Array& h_s);
+  /// share_ = the dead time's share of an interval `interval` periods long (d_ or off_), and
+  /// drive_ its body diode's node voltage times that share (lanes that do not switch: 0).
+  void dead_share(const Array& interval);
+  void step_averaged();
+  /// One step over the dead time starting an interval `interval` periods long (d_ or off_) of
+  /// the lanes that switch; leaves its length (s) in share_.
+  void dead_step(const Array& interval);
 
   Fidelity fidelity_;
   int substeps_;
   double period_s_ = 50e-6;
-  Array il_, vo_;                                                  // state
-  Array vin_v_, p_cpl_w_;                                          // inputs
-  Array inv_l_, inv_c_, inv_r_, r_l_, vmin_v_;                     // plant
-  Eigen::Array<bool, Eigen::Dynamic, 1> diode_;                    // topology per lane
-  Array d_, drive_, zero_, h_;                                     // per-period scratch
-  Array k1i_, k1v_, k2i_, k2v_, k3i_, k3v_, k4i_, k4v_, ti_, tv_;  // RK4 scratch
+  Array il_, vc_;                                                     // state
+  Array vin_v_, p_cpl_w_;                                             // inputs
+  Array inv_l_, inv_c_, inv_r_, r_l_, ron_, esr_, td_, vf_, vmin_v_;  // plant
+  Eigen::Array<bool, Eigen::Dynamic, 1> diode_;                       // topology per lane
+  Array d_, off_, drive_, zero_, r_, share_, h_;                      // per-period scratch
+  Array k1i_, k1v_, k2i_, k2v_, k3i_, k3v_, k4i_, k4v_, ti_, tv_;     // RK4 scratch
   bool any_diode_ = false;
+  bool any_dead_time_ = false;
 };
 
 }  // namespace buckrl::sim

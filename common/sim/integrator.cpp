@@ -12,9 +12,9 @@
 namespace buckrl::sim {
 
 namespace detail {
-double conduction_event(const PlantParams& /*p*/, const SegmentInput& u, const PlantState& x) {
+double conduction_event(const PlantParams& p, const SegmentInput& u, const PlantState& x) {
   if (!x.dcm) return x.il_a;
-  return u.mu * u.vin_v - x.vo_v;
+  return drive_voltage(u) - output_voltage(p, x, u.p_cpl_w);
 }
 
 void settle_conduction_mode(const PlantParams& p, const SegmentInput& u, PlantState& x) {
@@ -22,7 +22,8 @@ void settle_conduction_mode(const PlantParams& p, const SegmentInput& u, PlantSt
     x.dcm = false;
     return;
   }
-  const double inductor_v = u.mu * u.vin_v - x.vo_v - p.inductor_resistance_ohm * x.il_a;
+  const double inductor_v =
+      drive_voltage(u) - output_voltage(p, x, u.p_cpl_w) - series_resistance(p, u) * x.il_a;
   if (x.dcm && inductor_v > 0.0) x.dcm = false;
   if (!x.dcm && x.il_a <= 0.0 && inductor_v <= 0.0) x.dcm = true;
   if (x.dcm || x.il_a < 0.0) x.il_a = 0.0;
@@ -83,15 +84,15 @@ class SundialsBase : public Integrator {
   }
   void load(const PlantState& x) {
     N_VGetArrayPointer(y_)[0] = x.il_a;
-    N_VGetArrayPointer(y_)[1] = x.vo_v;
+    N_VGetArrayPointer(y_)[1] = x.vc_v;
   }
   void store(PlantState& x) const {
     x.il_a = N_VGetArrayPointer(y_)[0];
-    x.vo_v = N_VGetArrayPointer(y_)[1];
+    x.vc_v = N_VGetArrayPointer(y_)[1];
   }
   void set_atol(const IntegratorOptions& o) {
     N_VGetArrayPointer(atol_)[0] = o.atol_il_a;
-    N_VGetArrayPointer(atol_)[1] = o.atol_vo_v;
+    N_VGetArrayPointer(atol_)[1] = o.atol_vc_v;
   }
 
   explicit SundialsBase(const SundialsApi& api) : SundialsBase() { api_ = &api; }
@@ -229,7 +230,7 @@ class Rk4Integrator final : public Integrator {
       }
     }
     detail::settle_conduction_mode(p, u, x);
-    if (!std::isfinite(x.il_a) || !std::isfinite(x.vo_v))
+    if (!std::isfinite(x.il_a) || !std::isfinite(x.vc_v))
       return Status::error("RK4 produced a non-finite state");
     return {};
   }
@@ -239,11 +240,11 @@ class Rk4Integrator final : public Integrator {
                          double h) {
     double k1i, k1v, k2i, k2v, k3i, k3v, k4i, k4v;
     plant_rhs(p, u, x, k1i, k1v);
-    plant_rhs(p, u, {x.il_a + 0.5 * h * k1i, x.vo_v + 0.5 * h * k1v, x.dcm}, k2i, k2v);
-    plant_rhs(p, u, {x.il_a + 0.5 * h * k2i, x.vo_v + 0.5 * h * k2v, x.dcm}, k3i, k3v);
-    plant_rhs(p, u, {x.il_a + h * k3i, x.vo_v + h * k3v, x.dcm}, k4i, k4v);
+    plant_rhs(p, u, {x.il_a + 0.5 * h * k1i, x.vc_v + 0.5 * h * k1v, x.dcm}, k2i, k2v);
+    plant_rhs(p, u, {x.il_a + 0.5 * h * k2i, x.vc_v + 0.5 * h * k2v, x.dcm}, k3i, k3v);
+    plant_rhs(p, u, {x.il_a + h * k3i, x.vc_v + h * k3v, x.dcm}, k4i, k4v);
     return {x.il_a + h / 6.0 * (k1i + 2 * k2i + 2 * k3i + k4i),
-            x.vo_v + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v), x.dcm};
+            x.vc_v + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v), x.dcm};
   }
   int substeps_;
 };

@@ -38,7 +38,7 @@ inline std::string_view to_string(IntegratorKind kind) {
 struct IntegratorOptions {
   double rtol = 1e-10;      ///< Relative tolerance (CVODE, ERK).
   double atol_il_a = 1e-9;  ///< Absolute tolerance on iL (A).
-  double atol_vo_v = 1e-8;  ///< Absolute tolerance on vo (V).
+  double atol_vc_v = 1e-8;  ///< Absolute tolerance on vc (V).
   int rk4_substeps = 2;     ///< RK4 steps per segment.
 };
 

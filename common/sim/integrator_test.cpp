@@ -23,7 +23,7 @@ TEST_P(EachIntegrator, AveragedSteadyStateIsDutyTimesVinOnResistiveLoad) {
   for (int k = 0; k < 4000; ++k) {  // 0.2 s, many LC damping time constants (2RC = 3 ms)
     ASSERT_TRUE(integ->advance(p, {duty, 200.0, 0.0}, 50e-6, x).ok());
   }
-  EXPECT_NEAR(x.vo_v, duty * 200.0, 1e-6);
+  EXPECT_NEAR(x.vc_v, duty * 200.0, 1e-6);
   EXPECT_NEAR(x.il_a, duty * 200.0 / 10.0, 1e-7);
 }
 
@@ -51,7 +51,7 @@ std::vector<PlantState> pwm_run(IntegratorKind kind, Topology topology, double r
 
 double max_vo_diff(const std::vector<PlantState>& a, const std::vector<PlantState>& b) {
   double m = 0;
-  for (size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i].vo_v - b[i].vo_v));
+  for (size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i].vc_v - b[i].vc_v));
   return m;
 }
 
@@ -61,7 +61,7 @@ TEST_P(EachIntegrator, AgreesWithCvodeOnSwitchedSegments) {
   // RK4 with 2 steps per segment: about 3 ppm of 100 V after 400 periods.
   const double tol = GetParam() == IntegratorKind::kRk4 ? 5e-4 : 1e-5;
   EXPECT_LT(max_vo_diff(ref, got), tol);
-  EXPECT_GT(ref.back().vo_v, 50.0);  // the run did something
+  EXPECT_GT(ref.back().vc_v, 50.0);  // the run did something
 }
 
 TEST_P(EachIntegrator, DiodeCurrentStopsAtZeroInDiscontinuousConduction) {
@@ -75,8 +75,8 @@ TEST_P(EachIntegrator, DiodeCurrentStopsAtZeroInDiscontinuousConduction) {
   EXPECT_TRUE(x.dcm);
   EXPECT_EQ(x.il_a, 0.0);
   // Charge delivered before the stop: about 0.5 * 1 A * 20 us = 10 uC, i.e. +0.067 V.
-  EXPECT_GT(x.vo_v, 100.0);
-  EXPECT_LT(x.vo_v, 100.1);
+  EXPECT_GT(x.vc_v, 100.0);
+  EXPECT_LT(x.vc_v, 100.1);
   // The on interval ends DCM: the current rises again.
   ASSERT_TRUE(integ->advance(p, {1.0, 200.0, 0.0}, 10e-6, x).ok());
   EXPECT_FALSE(x.dcm);

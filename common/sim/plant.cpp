@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <utility>
+
 namespace buckrl::sim {
 
 namespace {
@@ -23,6 +25,17 @@ Status validate(const PlantParams& p) {
   if (!std::isfinite(p.inductor_resistance_ohm) || p.inductor_resistance_ohm < 0.0)
     return Status::error(fmt::format("inductor_resistance_ohm must be >= 0 and finite (got {})",
                                      p.inductor_resistance_ohm));
+  for (const auto& [name, value] : {std::pair{"switch_resistance_ohm", p.switch_resistance_ohm},
+                                    std::pair{"body_diode_drop_v", p.body_diode_drop_v},
+                                    std::pair{"capacitor_esr_ohm", p.capacitor_esr_ohm},
+                                    std::pair{"dead_time_s", p.dead_time_s}})
+    if (!std::isfinite(value) || value < 0.0)
+      return Status::error(fmt::format("{} must be >= 0 and finite (got {})", name, value));
+  if (p.dead_time_s > 0.0 && p.topology == Topology::kDiode)
+    return Status::error("dead_time_s must be 0 in the diode topology (it has no low-side switch)");
+  if (positive_finite(p.switching_frequency_hz) && p.dead_time_s >= 0.1 * p.period_s())
+    return Status::error(
+        fmt::format("dead_time_s must be under a tenth of the period (got {} s)", p.dead_time_s));
   if (!positive_finite(p.cpl_vmin_v))
     return Status::error(fmt::format("cpl_vmin_v must be > 0 and finite (got {})", p.cpl_vmin_v));
   if (!positive_finite(p.switching_frequency_hz))

@@ -30,7 +30,16 @@ struct PlantParams {
   double inductance_h = 2e-3;     ///< L (H).
   double capacitance_f = 150e-6;  ///< C (F).
   double load_resistance_ohm = std::numeric_limits<double>::infinity();  ///< R (ohm); inf = none.
-  double inductor_resistance_ohm = 0.0;  ///< Series resistance of L (ohm).
+  double inductor_resistance_ohm = 0.0;  ///< Series resistance of L (ohm), its DCR.
+  /// On-resistance of a conducting switch (ohm): the high-side switch while on and, in the
+  /// synchronous topology, the low-side switch while off. The diode topology's diode has none.
+  double switch_resistance_ohm = 0.0;
+  /// Synchronous topology only: both switches off after each commanded edge (s), the inductor
+  /// current through a body diode (the low-side one for iL >= 0, else the high-side one).
+  double dead_time_s = 0.0;
+  double body_diode_drop_v = 0.0;  ///< Forward drop of a conducting body diode (V).
+  /// Series resistance of C (ohm): the output (and what a sensor reads) is across C and ESR.
+  double capacitor_esr_ohm = 0.0;
   /// Below this voltage the CPL acts as the resistor Vmin^2/P (continuous at Vmin), as
   /// Simscape's CPL does; avoids the P/v singularity as v -> 0.
   double cpl_vmin_v = 50.0;
@@ -43,17 +52,22 @@ struct PlantParams {
 /// Ok when `p` is physical, else an error naming the field and the reason.
 Status validate(const PlantParams& p);
 
-/// Inputs held constant over one integration segment.
+/// Inputs held constant over one integration segment. The switch-node voltage is
+/// mu Vin + drive_offset_v; the series resistance is the DCR plus switch_fraction x Ron.
 struct SegmentInput {
   double mu = 0.0;       ///< Switch function (0/1 switched) or duty (averaged), in [0, 1].
   double vin_v = 200.0;  ///< Input voltage (V).
   double p_cpl_w = 0.0;  ///< CPL power (W).
+  /// Added to mu Vin (V): a body diode's drop in a dead-time segment, its average (averaged).
+  double drive_offset_v = 0.0;
+  /// Share of the segment a switch conducts (0 in dead time and the diode's off interval).
+  double switch_fraction = 1.0;
 };
 
 /// Electrical state. `dcm` marks a diode buck whose inductor current sits at zero.
 struct PlantState {
   double il_a = 0.0;  ///< Inductor current (A).
-  double vo_v = 0.0;  ///< Output (capacitor) voltage (V).
+  double vc_v = 0.0;  ///< Capacitor voltage (V); the output voltage when ESR is 0.
   bool dcm = false;   ///< Diode topology only: iL frozen at 0 until the inductor voltage > 0.
 };
 
@@ -80,22 +94,49 @@ auto cpl_current(const T& vo_v, const P& p_cpl_w, const V& vmin_v) {
                 detail::pos(vo_v) * p_cpl_w / (vmin_v * vmin_v));
 }
 
-/// The shared right-hand side of eq. (1) with inductor series resistance and optional R load.
-/// Works for scalars (double) and Eigen arrays (one lane per environment).
-/// `drive_v` = mu Vin (V), the switch-node voltage; `inv_l` = 1/L (1/H), `inv_c` = 1/C (1/F),
-/// `inv_r` = 1/R (S), `r_l_ohm` = series resistance of L (ohm).
-template <class T, class U, class D, class W>
-void buck_rhs(const T& il_a, const T& vo_v, const D& drive_v, const W& p_cpl_w, const U& inv_l,
-              const U& inv_c, const U& inv_r, const U& r_l_ohm, const U& vmin_v, T& dil, T& dvo) {
-  dil = (drive_v - vo_v - r_l_ohm * il_a) * inv_l;
-  dvo = (il_a - vo_v * inv_r - cpl_current(vo_v, p_cpl_w, vmin_v)) * inv_c;
+/// Capacitor current (A) at capacitor voltage `vc_v`: iL less the R and CPL load currents. The
+/// loads are evaluated at vc rather than at the output vc + ESR ic, which is first order in the
+/// ESR: the relative error of ic is ESR P / vc^2 (4.5e-3 for 50 mohm at 900 W and 100 V).
+template <class T, class W, class U>
+auto capacitor_current(const T& il_a, const T& vc_v, const W& p_cpl_w, const U& inv_r,
+                       const U& vmin_v) {
+  return il_a - vc_v * inv_r - cpl_current(vc_v, p_cpl_w, vmin_v);
+}
+
+/// The shared right-hand side of eq. (1) with series resistance, capacitor ESR and optional R
+/// load. Works for scalars (double) and Eigen arrays (one lane per environment); with
+/// `esr_ohm` 0 it computes eq. (1) exactly as without it.
+/// `drive_v` (V) is the switch-node voltage; `inv_l` = 1/L (1/H), `inv_c` = 1/C (1/F),
+/// `inv_r` = 1/R (S), `r_ohm` = DCR plus the conducting switch's resistance (ohm). `dvc`
+/// carries the capacitor current between the two lines (no temporary for Eigen arrays).
+template <class T, class U, class D, class W, class R>
+void buck_rhs(const T& il_a, const T& vc_v, const D& drive_v, const W& p_cpl_w, const U& inv_l,
+              const U& inv_c, const U& inv_r, const R& r_ohm, const U& vmin_v, const U& esr_ohm,
+              T& dil, T& dvc) {
+  dvc = capacitor_current(il_a, vc_v, p_cpl_w, inv_r, vmin_v);
+  dil = (drive_v - (vc_v + esr_ohm * dvc) - r_ohm * il_a) * inv_l;
+  dvc = dvc * inv_c;
+}
+
+/// The switch-node voltage of a segment (V).
+inline double drive_voltage(const SegmentInput& u) { return u.mu * u.vin_v + u.drive_offset_v; }
+/// The series resistance of the inductor's path in a segment (ohm).
+inline double series_resistance(const PlantParams& p, const SegmentInput& u) {
+  return p.inductor_resistance_ohm + u.switch_fraction * p.switch_resistance_ohm;
+}
+/// The output voltage (V) across C and its ESR, what the load sees and a sensor reads.
+inline double output_voltage(const PlantParams& p, const PlantState& x, double p_cpl_w) {
+  return x.vc_v + p.capacitor_esr_ohm * capacitor_current(x.il_a, x.vc_v, p_cpl_w,
+                                                          1.0 / p.load_resistance_ohm,
+                                                          p.cpl_vmin_v);
 }
 
 /// Scalar convenience over `PlantParams`; in DCM the inductor current derivative is 0.
 inline void plant_rhs(const PlantParams& p, const SegmentInput& u, const PlantState& x, double& dil,
-                      double& dvo) {
-  buck_rhs(x.il_a, x.vo_v, u.mu * u.vin_v, u.p_cpl_w, 1.0 / p.inductance_h, 1.0 / p.capacitance_f,
-           1.0 / p.load_resistance_ohm, p.inductor_resistance_ohm, p.cpl_vmin_v, dil, dvo);
+                      double& dvc) {
+  buck_rhs(x.il_a, x.vc_v, drive_voltage(u), u.p_cpl_w, 1.0 / p.inductance_h, 1.0 / p.capacitance_f,
+           1.0 / p.load_resistance_ohm, series_resistance(p, u), p.cpl_vmin_v, p.capacitor_esr_ohm,
+           dil, dvc);
   if (x.dcm) dil = 0.0;
 }
 

@@ -34,12 +34,46 @@ Status validate(const PlantRanges& r) {
   if (!(r.max_steady_duty > 0.0 && r.max_steady_duty <= 1.0))
     return Status::error(
         fmt::format("max_steady_duty: must be in (0, 1] (got {})", r.max_steady_duty));
+  for (const auto& [name, range, member] : kParasitics)
+    if (r.*range) {
+      if (!(e = check_range(name, *(r.*range), false)).ok()) return e;
+      if ((r.*range)->lo < 0.0)
+        return Status::error(fmt::format("{}: must be >= 0 (got {})", name, (r.*range)->lo));
+    }
+  return validate(r.platform);
+}
+
+Status validate(const PlatformRanges& r) {
+  // Every draw lies between the all-low and the all-high platform: both must be valid.
+  PlatformConfig lo, hi;
+  auto bounds = [&](const char* name, const MaybeRange& range, double& at_lo, double& at_hi) {
+    if (!range) return Status();
+    at_lo = range->lo;
+    at_hi = range->hi;
+    return check_range(name, *range, false);
+  };
+  Status e;
+  if (!(e = bounds("platform.delay_periods", r.delay_periods, lo.delay_periods, hi.delay_periods))
+           .ok())
+    return e;
+  for (std::size_t c = 0; c < kAdcRanges.size(); ++c) {
+    const auto& [channel, ranges] = kAdcRanges[c];
+    for (std::size_t k = 0; k < kAdcErrorMembers.size(); ++k) {
+      const auto [range, member] = kAdcErrorMembers[k];
+      const std::string name = fmt::format("platform.{}.{}", channel, kAdcErrorKeys[k]);
+      if (!(e = bounds(name.c_str(), r.*ranges.*range, lo.*kAdcChannels[c].second.*member,
+                       hi.*kAdcChannels[c].second.*member))
+               .ok())
+        return e;
+    }
+  }
+  if (!(e = validate(lo)).ok() || !(e = validate(hi)).ok()) return e.prefixed("platform ranges");
   return {};
 }
 
 PlantSampler::PlantSampler(const PlantParams& nominal, const PlantRanges& ranges, double vref_v,
-                           std::uint64_t seed)
-    : nominal_(nominal), ranges_(ranges), vref_v_(vref_v), rng_(seed) {
+                           std::uint64_t seed, const PlatformConfig& platform)
+    : nominal_(nominal), platform_(platform), ranges_(ranges), vref_v_(vref_v), rng_(seed) {
   if (Status e = validate(ranges); !e.ok()) throw std::invalid_argument(e.message());
 }
 
@@ -53,13 +87,30 @@ std::string PlantSampler::reject_reason(const PlantDraw& d) const {
   if (Status e = validate(p); !e.ok()) return e.message();
   // Steady state at Vref: load current and the duty it needs, with the series-resistance drop.
   const double i_load = d.p_cpl_w / vref_v_ + vref_v_ / p.load_resistance_ohm;
-  const double duty = (vref_v_ + p.inductor_resistance_ohm * i_load) / p.vin_v;
+  // Dead time with iL > 0 loses td f (Vin + 2 Vf) of the node's average; Ron adds to the DCR.
+  const double duty =
+      (vref_v_ + (p.inductor_resistance_ohm + p.switch_resistance_ohm) * i_load) / p.vin_v +
+      p.dead_time_s * p.switching_frequency_hz * (1.0 + 2.0 * p.body_diode_drop_v / p.vin_v);
   if (duty > ranges_.max_steady_duty)
     return fmt::format("needs steady duty {:.3f} > {:.3f} (Vin {:.1f} V too low)", duty,
                        ranges_.max_steady_duty, p.vin_v);
   if (vref_v_ <= p.cpl_vmin_v)
     return fmt::format("Vref {} V is below the CPL cut-off {} V", vref_v_, p.cpl_vmin_v);
   return {};
+}
+
+void PlantSampler::draw_parasitics(PlantParams& p) {
+  for (const auto& [name, range, member] : kParasitics)
+    if (ranges_.*range) p.*member = uniform(*(ranges_.*range));
+}
+
+void PlantSampler::draw_platform(PlatformConfig& c) {
+  const PlatformRanges& r = ranges_.platform;
+  if (r.delay_periods) c.delay_periods = uniform(*r.delay_periods);
+  for (std::size_t ch = 0; ch < kAdcRanges.size(); ++ch)
+    for (const auto& [range, member] : kAdcErrorMembers)
+      if (const MaybeRange& x = r.*kAdcRanges[ch].second.*range; x)
+        c.*kAdcChannels[ch].second.*member = uniform(*x);
 }
 
 PlantDraw PlantSampler::sample() {
@@ -72,6 +123,9 @@ PlantDraw PlantSampler::sample() {
     d.plant.load_resistance_ohm = ranges_.resistive_load ? uniform(ranges_.load_resistance_ohm)
                                                          : nominal_.load_resistance_ohm;
     d.p_cpl_w = uniform(ranges_.p_cpl_w);
+    draw_parasitics(d.plant);
+    d.platform = platform_;
+    draw_platform(d.platform);
     if (reject_reason(d).empty()) return d;
     ++rejected_;
   }

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 namespace buckrl::sim {
 namespace {
 
@@ -66,6 +69,53 @@ TEST(PlantSampler, RefusesImpossibleRanges) {
   r = PlantRanges{};
   r.inductance_h = {-1.0, 1e-3};
   EXPECT_THROW(PlantSampler({}, r, 100.0, 1), std::invalid_argument);
+}
+
+// Parasitic and platform ranges draw within their bounds; an absent one keeps the nominal's
+// value, and ranges that draw nothing leave the plant stream as it was without them.
+TEST(PlantSampler, ParasiticAndPlatformRangesDrawInsideAndAbsentOnesKeepTheNominal) {
+  PlantParams nominal;
+  nominal.switch_resistance_ohm = 0.05;
+  PlatformConfig platform;
+  platform.dpwm_counts = 5000;
+  platform.vo.noise_rms = 0.037;
+  PlantRanges r = wide();
+  r.capacitor_esr_ohm = Range{0.02, 0.2};
+  r.dead_time_s = Range{0.0, 4e-7};
+  r.platform.delay_periods = Range{0.0, 1.0};
+  r.platform.il.gain_error = Range{-0.01, 0.01};
+  ASSERT_TRUE(validate(r).ok()) << validate(r).message();
+  PlantSampler s(nominal, r, 100.0, 3, platform);
+  double delay_min = 1.0, delay_max = 0.0;
+  for (int i = 0; i < 500; ++i) {
+    const PlantDraw d = s.sample();
+    EXPECT_GE(d.plant.capacitor_esr_ohm, 0.02);
+    EXPECT_LE(d.plant.capacitor_esr_ohm, 0.2);
+    EXPECT_LE(d.plant.dead_time_s, 4e-7);
+    EXPECT_EQ(d.plant.switch_resistance_ohm, 0.05);  // absent range: the nominal's
+    EXPECT_LE(std::fabs(d.platform.il.gain_error), 0.01);
+    EXPECT_EQ(d.platform.vo.noise_rms, 0.037);
+    EXPECT_EQ(d.platform.dpwm_counts, 5000);
+    delay_min = std::min(delay_min, d.platform.delay_periods);
+    delay_max = std::max(delay_max, d.platform.delay_periods);
+  }
+  EXPECT_LT(delay_min, 0.05);
+  EXPECT_GT(delay_max, 0.95);
+  PlantRanges fixed = wide();
+  fixed.capacitor_esr_ohm = Range{0.1, 0.1};
+  fixed.platform.delay_periods = Range{1.0, 1.0};
+  PlantSampler a({}, wide(), 100.0, 9), b({}, fixed, 100.0, 9);
+  for (int i = 0; i < 50; ++i) {
+    const PlantDraw x = a.sample(), y = b.sample();
+    EXPECT_EQ(x.plant.inductance_h, y.plant.inductance_h);
+    EXPECT_EQ(y.plant.capacitor_esr_ohm, 0.1);
+    EXPECT_EQ(y.platform.delay_periods, 1.0);
+  }
+  r.platform.delay_periods = Range{0.0, 2.0};
+  EXPECT_NE(validate(r).message().find("delay_periods"), std::string::npos);
+  r.platform.delay_periods.reset();
+  r.dead_time_s = Range{-1e-7, 1e-7};
+  EXPECT_NE(validate(r).message().find("dead_time_s"), std::string::npos);
 }
 
 }  // namespace

@@ -1,6 +1,9 @@
 #include "sim/simulator.hpp"
 
 #include <algorithm>
+#include <array>
+#include <tuple>
+#include <utility>
 
 namespace buckrl::sim {
 
@@ -24,26 +27,86 @@ Status Simulator::advance_observed(const SegmentInput& u, double t0, double t1, 
   return {};
 }
 
+namespace {
+
+/// Dead time applies only around the two edges of a period that switches (0 < d < 1) in the
+/// synchronous topology; it takes its time from the start of the on and of the off interval.
+double dead_time(const PlantParams& p, double duty) {
+  const bool edges = duty > 0.0 && duty < 1.0 && p.topology == Topology::kSynchronous;
+  return edges ? p.dead_time_s : 0.0;
+}
+
+/// The node voltage's body-diode share in dead time: the low-side diode (-Vf) carries iL >= 0,
+/// the high-side one (Vin + Vf) a negative current. Returned as (mu, offset).
+std::pair<double, double> dead_drive(const PlantParams& p, double il_a) {
+  return il_a >= 0.0 ? std::pair{0.0, -p.body_diode_drop_v} : std::pair{1.0, p.body_diode_drop_v};
+}
+
+}  // namespace
+
+SegmentInput Simulator::switched_input(Phase phase, double il_a, double vin_v,
+                                       double p_cpl_w) const {
+  SegmentInput u;
+  u.vin_v = vin_v;
+  u.p_cpl_w = p_cpl_w;
+  if (phase == Phase::kOn) {
+    u.mu = 1.0;
+  } else if (phase == Phase::kDead) {
+    std::tie(u.mu, u.drive_offset_v) = dead_drive(plant_, il_a);
+    u.switch_fraction = 0.0;
+  } else {
+    u.switch_fraction = plant_.topology == Topology::kDiode ? 0.0 : 1.0;
+  }
+  return u;
+}
+
+SegmentInput Simulator::averaged_input(double duty, double il_a, double vin_v,
+                                       double p_cpl_w) const {
+  const double period = period_s();
+  const double td = dead_time(plant_, duty);
+  const double dead_s = std::min(td, duty * period) + std::min(td, (1.0 - duty) * period);
+  SegmentInput u;
+  u.vin_v = vin_v;
+  u.p_cpl_w = p_cpl_w;
+  u.mu = duty;
+  if (dead_s > 0.0) {  // the period's average node voltage and switch conduction
+    const auto [dead_mu, dead_offset] = dead_drive(plant_, il_a);
+    u.mu = duty - std::min(td, duty * period) / period + dead_mu * dead_s / period;
+    u.drive_offset_v = dead_offset * dead_s / period;
+    u.switch_fraction = 1.0 - dead_s / period;
+  }
+  if (plant_.topology == Topology::kDiode) u.switch_fraction = duty;
+  return u;
+}
+
 Status Simulator::step_period(double duty, double& t_s, PlantState& x, const Observer* observer) {
   duty = std::clamp(duty, 0.0, 1.0);
   const double period = period_s();
   const double t_end = t_s + period;
   const double t_edge = t_s + duty * period;
+  const double td = dead_time(plant_, duty);
+  // The period's phases, each to its end: dead, on, dead, off (zero-length ones are skipped).
+  const std::array<std::pair<double, Phase>, 4> phases{
+      {{std::min(t_s + td, t_edge), Phase::kDead},
+       {t_edge, Phase::kOn},
+       {std::min(t_edge + td, t_end), Phase::kDead},
+       {t_end, Phase::kOff}}};
+  const bool switched = options_.fidelity == Fidelity::kSwitched;
   // Points closer than this are one point: avoids zero-length segments from rounding.
   const double eps = period * 1e-9;
   double a = t_s;
   while (a < t_end - eps) {
     double b = std::min(load_w_.next_change(a, t_end), vin_v_.next_change(a, t_end));
-    const bool on = options_.fidelity == Fidelity::kSwitched && a < t_edge - eps;
-    if (on && t_edge < b) b = t_edge;
+    std::size_t k = 0;
+    while (switched && a >= phases[k].first - eps) ++k;  // the phase a lies in
+    if (switched && phases[k].first < b) b = phases[k].first;
     if (b - a <= eps) {  // a change sits at a; its value already applies from a
       a = b;
       continue;
     }
-    SegmentInput u;
-    u.mu = options_.fidelity == Fidelity::kSwitched ? (on ? 1.0 : 0.0) : duty;
-    u.vin_v = vin_v_.value_at(a);
-    u.p_cpl_w = load_w_.value_at(a);
+    const SegmentInput u =
+        switched ? switched_input(phases[k].second, x.il_a, vin_v_.value_at(a), load_w_.value_at(a))
+                 : averaged_input(duty, x.il_a, vin_v_.value_at(a), load_w_.value_at(a));
     Status s = advance_observed(u, a, b, x, observer);
     if (!s.ok()) return s;
     a = b;

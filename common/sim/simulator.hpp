@@ -41,6 +41,11 @@ class Simulator {
   Status step_period(double duty, double& t_s, PlantState& x, const Observer* observer);
 
  private:
+  enum class Phase { kOn, kDead, kOff };
+  /// A switched segment's inputs; a dead-time segment takes its diode from the sign of `il_a`.
+  SegmentInput switched_input(Phase phase, double il_a, double vin_v, double p_cpl_w) const;
+  /// An averaged period's inputs: the node voltage and switch conduction averaged over it.
+  SegmentInput averaged_input(double duty, double il_a, double vin_v, double p_cpl_w) const;
   Status advance_observed(const SegmentInput& u, double t0, double t1, PlantState& x,
                           const Observer* observer);
 

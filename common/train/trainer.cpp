@@ -44,7 +44,7 @@ class LocalTrainer {
         resumed_steps_(resume()),
         seeds_(util::local_seeds(c.seed, resumed_steps_)),
         env_(c.env, c.observation, c.reward, actions_, c.plant, c.randomize, c.vref_v,
-             seeds_.env_base),
+             seeds_.env_base, rl::with_seed(c.platform, c.platform.seed + seeds_.env_base)),
         collector_(env_, c.dqn.n_step, c.dqn.gamma, seeds_.exploration),
         folder_(c, o.run_dir, core_.dqn().updates()),
         env_steps_(resumed_steps_),
