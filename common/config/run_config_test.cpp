@@ -106,12 +106,21 @@ void expect_law_is(const RunConfig& c, const std::string& controller) {
 
 // The default's law is the shipped strongest baseline: the same gains and current clamp as
 // deploy/controllers/pi-tuned.toml, so holding the law is pi-tuned exactly; wide.toml's is
-// pi-tuned-wide, tuned on the wide space.
+// pi-tuned-wide, tuned on the wide space; mcu.toml's is pi-tuned-mcu, tuned on the MCU setup,
+// and its nominal plant and platform are the MCU scenarios'.
 TEST(RunConfig, DefaultCascadeLawIsThePiTunedController) {
   const RunConfig def = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/default.toml");
   expect_law_is(def, "pi-tuned");
   expect_law_is(load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/wide.toml"),
                 "pi-tuned-wide");
+  const RunConfig mcu = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/mcu.toml");
+  expect_law_is(mcu, "pi-tuned-mcu");
+  const toml::table scenario =
+      toml::parse_file(std::string(BUCKRL_DATA_DIR) + "/scenarios/mcu-900w.toml");
+  for (const auto& [name, range, member] : sim::kParasitics)
+    EXPECT_EQ(mcu.plant.*member, scenario["plant"][name].value_or(0.0)) << name;
+  EXPECT_EQ(mcu.platform.delay_periods, scenario["platform"]["delay_periods"].value_or(-1.0));
+  EXPECT_EQ(mcu.platform.vo.noise_rms, scenario["platform"]["vo"]["noise_rms"].value_or(-1.0));
   EXPECT_GT(def.actions.law_band_v, 0.0);
   EXPECT_TRUE(def.actions.law_at_startup);
   EXPECT_GT(def.actions.law_settle_s, 0.0);

@@ -41,6 +41,15 @@ int main(int argc, char** argv) {
         "  batched switched, 4096 envs: {:.2f} M env-periods/s = {:.2f} x the 10 M/s target, "
         "{:.1f} x scalar RK4\n",
         big / 1e6, big / 10e6, rk4 > 0 ? big / rk4 : 0.0);
+  for (int f : {0, 1}) {
+    const double off = c.r(fmt::format("BM_Batched/envs:4096/fidelity:{}", f));
+    const double on = c.r(fmt::format("BM_BatchedParasitics/fidelity:{}", f));
+    if (off > 0 && on > 0)
+      fmt::print(
+          "  batched {}, 4096 envs, parasitics on: {:.2f} M env-periods/s = {:.0f} % of off "
+          "(target >= 80 %)\n",
+          f == 0 ? "switched" : "averaged", on / 1e6, 100.0 * on / off);
+  }
   for (const char* n : {"BM_Scalar/integrator:0/fidelity:0", "BM_Scalar/integrator:1/fidelity:0",
                         "BM_Scalar/integrator:2/fidelity:0", "BM_Scalar/integrator:2/fidelity:1"})
     if (c.r(n) > 0)

@@ -42,13 +42,20 @@ void BM_Scalar(benchmark::State& state) {
 }
 BENCHMARK(BM_Scalar)->ArgNames({"integrator", "fidelity"})->ArgsProduct({{0, 1, 2}, {0, 1}});
 
-void BM_Batched(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  const auto f = static_cast<sim::Fidelity>(state.range(1));
+// `effects`: the MCU scenarios' power stage (DCR, Ron, dead time and body diode, ESR) in
+// every lane, against none.
+void run_batched(benchmark::State& state, int n, sim::Fidelity f, bool effects) {
   sim::BatchedBuck b(n, f, 2);
   for (int i = 0; i < n; ++i) {
     sim::PlantParams p = bench_plant();
     p.inductance_h *= 1.0 + 0.2 * (i % 5) / 5.0;
+    if (effects) {
+      p.inductor_resistance_ohm = 0.05;
+      p.switch_resistance_ohm = 0.05;
+      p.dead_time_s = 200e-9;
+      p.body_diode_drop_v = 1.0;
+      p.capacitor_esr_ohm = 0.1;
+    }
     b.set_plant(i, p);
     b.set_load_w(i, 300.0);
     b.set_state(i, 8.0, 100.0);
@@ -62,9 +69,19 @@ void BM_Batched(benchmark::State& state) {
     ++k;
   }
   state.SetItemsProcessed(k * n);
-  state.SetLabel(fmt::format("batched/{}", sim::to_string(f)));
+  state.SetLabel(fmt::format("batched/{}{}", sim::to_string(f), effects ? "/parasitics" : ""));
+}
+
+void BM_Batched(benchmark::State& state) {
+  run_batched(state, static_cast<int>(state.range(0)), static_cast<sim::Fidelity>(state.range(1)),
+              false);
 }
 BENCHMARK(BM_Batched)->ArgNames({"envs", "fidelity"})->ArgsProduct({{1, 64, 256, 4096}, {0, 1}});
+
+void BM_BatchedParasitics(benchmark::State& state) {
+  run_batched(state, 4096, static_cast<sim::Fidelity>(state.range(0)), true);
+}
+BENCHMARK(BM_BatchedParasitics)->ArgNames({"fidelity"})->Arg(0)->Arg(1);
 
 void BM_CvodePaper900w(benchmark::State& state) {
   const eval::Scenario s = eval::load_scenario("paper-900w");

@@ -110,11 +110,30 @@ std::string score(const eval::Metrics& m, const std::vector<eval::Metrics>& mb,
 }
 
 // One plant: the baselines, then every controller against them; the JSON row.
-nlohmann::json run_plant(int k, const sim::PlantDraw& d, const eval::Scenario& base,
+// The scenario on a drawn plant. A space that models no digital control (an ideal [platform],
+// no parasitics, none randomized) keeps the scenario's own: mcu-900w stays on its MCU.
+eval::Scenario on_draw(const eval::Scenario& base, const sim::PlantDraw& d,
+                       const config::RunConfig& space) {
+  sim::PlantParams plant = d.plant;
+  bool parasitics = false;
+  for (const auto& [name, range, member] : sim::kParasitics)
+    parasitics = parasitics || space.plant.*member != 0.0 || (space.randomize.*range).has_value();
+  if (!parasitics)
+    for (const auto& [name, range, member] : sim::kParasitics) plant.*member = base.plant.*member;
+  eval::Scenario s = eval::with_plant(base, plant);
+  const sim::PlatformRanges& pr = space.randomize.platform;
+  bool platform = !space.platform.ideal() || pr.delay_periods.has_value();
+  for (const auto& [channel, ranges] : sim::kAdcRanges)
+    for (const auto& [range, member] : sim::kAdcErrorMembers)
+      platform = platform || (pr.*ranges.*range).has_value();
+  if (platform) s.platform = d.platform;
+  return s;
+}
+
+nlohmann::json run_plant(int k, const eval::Scenario& s, const sim::PlantDraw& d,
                          const RobustnessArgs& a, const std::vector<std::string>& baselines,
                          std::vector<std::unique_ptr<control::Controller>>& ctrls,
                          std::vector<Tally>& tallies) {
-  const eval::Scenario s = eval::with_plant(base, d.plant);
   std::vector<eval::Metrics> mb;
   for (const auto& b : baselines) mb.push_back(eval::evaluate_baseline(b, s, {}).metrics);
   nlohmann::json row = {{"inductance_h", d.plant.inductance_h},
@@ -172,7 +191,7 @@ int run_robustness(const RobustnessArgs& a) {
   const config::RunConfig c = config::load_run_config(space_path(a), a.sets);
   const eval::Scenario base = eval::load_scenario(a.scenario);
   const std::uint64_t seed = util::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
-  sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed);
+  sim::PlantSampler sampler(c.plant, c.randomize, c.vref_v, seed, c.platform);
   std::vector<std::unique_ptr<control::Controller>> ctrls;
   for (const auto& spec : a.controllers) ctrls.push_back(controllers::make_controller(spec, base));
   const std::vector<std::string> baselines{"pi", a.baseline};
@@ -188,8 +207,10 @@ int run_robustness(const RobustnessArgs& a) {
     fmt::print("\n");
   }
   nlohmann::json rows = nlohmann::json::array();
-  for (int k = 0; k < a.count; ++k)
-    rows.push_back(run_plant(k, sampler.sample(), base, a, baselines, ctrls, tallies));
+  for (int k = 0; k < a.count; ++k) {
+    const sim::PlantDraw d = sampler.sample();
+    rows.push_back(run_plant(k, on_draw(base, d, c), d, a, baselines, ctrls, tallies));
+  }
   const nlohmann::json summary = summarize(a, baselines, tallies);
   if (a.json)
     fmt::print("{}\n", nlohmann::json{{"scenario", base.name},

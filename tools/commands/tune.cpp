@@ -71,7 +71,8 @@ void write_result(const TuneArgs& a, const eval::TuneResult& r, const std::strin
       std::filesystem::path(config_path).filename().string(), corners, a.plants, seed);
   f.pi = r.best;
   const std::string config_shown = a.config.empty() ? "deploy/configs/default.toml" : a.config;
-  if (!a.platform.empty()) f.description += fmt::format(", on the platform of {}", a.platform);
+  if (!a.platform.empty())
+    f.description += fmt::format(", on the platform and power stage of {}", a.platform);
   eval::write_controller_file(
       a.out, f,
       {fmt::format("buckrl tune --config {} --plants {} --env-id {} --grid {} --budget {}{}",
@@ -85,12 +86,17 @@ void write_result(const TuneArgs& a, const eval::TuneResult& r, const std::strin
 int run_tune(const TuneArgs& a) {
   eval::TuneOptions o = tune_options(a);
   const std::string config_path = a.config.empty() ? config::default_config_path() : a.config;
-  const config::RunConfig c = config::load_run_config(config_path);
+  config::RunConfig c = config::load_run_config(config_path);
   std::vector<eval::Scenario> paper;
   for (const std::string& n : train::paper_scenarios()) paper.push_back(eval::load_scenario(n));
   if (!a.platform.empty()) {
-    const sim::PlatformConfig pf = eval::load_scenario(a.platform).platform;
-    for (eval::Scenario& s : paper) s.platform = pf;  // the corners and plants inherit it
+    // The scenario's digital platform and power-stage parasitics: every case inherits them.
+    const eval::Scenario on = eval::load_scenario(a.platform);
+    for (const auto& [name, range, member] : sim::kParasitics) {
+      c.plant.*member = on.plant.*member;
+      for (eval::Scenario& s : paper) s.plant.*member = on.plant.*member;
+    }
+    for (eval::Scenario& s : paper) s.platform = on.platform;
   }
   const std::uint64_t seed = util::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   const eval::TuningCases tc =
@@ -134,9 +140,10 @@ Handler add_tune(CLI::App& tu) {
   tu.add_option("-o,--out", a->out, "controller file to write (load it with -c pi:FILE)")
       ->required();
   tu.add_option("--name", a->name, "controller name in the file")->capture_default_str();
-  tu.add_option("--platform", a->platform,
-                "a scenario (name or file) whose [platform] every case runs on: delay, ADC, "
-                "DPWM (default: the ideal sampled controller)");
+  tu.add_option(
+      "--platform", a->platform,
+      "a scenario (name or file) whose [platform] and parasitics every case runs on: delay, ADC, "
+      "DPWM (default: the ideal sampled controller)");
   tu.add_option("-n,--plants", a->plants, "plants drawn from the plant space")
       ->capture_default_str();
   tu.add_option("--env-id", a->env_id, "plant stream: seed = run.seed + env id")
