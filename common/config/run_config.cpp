@@ -278,6 +278,9 @@ const Key<T> kTrainKeys[] = {
     {.name = "checkpoint_replay", .member = &T::checkpoint_replay},
     {.name = "validate_every_updates", .member = &T::validate_every_updates, .doc = "0 = off"},
     {.name = "validation_scenarios", .member = &T::validation_scenarios},
+    {.name = "strongest_baseline",
+     .member = &T::strongest_baseline,
+     .doc = "the controller validation scores losses against"},
 };
 
 template <class S, std::size_t K>
@@ -394,7 +397,19 @@ RunConfig parse_run_config(const toml::table& doc, const std::string& path) {
       "replay", [&](TableReader& t) { read_section(t, c.replay, kReplayKeys); },
       [&] { return rl::validate(c.replay); });
   section(
-      "train", [&](TableReader& t) { read_section(t, c.train, kTrainKeys); }, none);
+      "train",
+      [&](TableReader& t) {
+        read_section(t, c.train, kTrainKeys);
+        const std::string& b = c.train.strongest_baseline;
+        const bool known = b == "pi" || b == "smc" ||
+                           (!b.empty() && b.find('/') == std::string::npos &&
+                            std::filesystem::exists(data_dir() + "/controllers/" + b + ".toml"));
+        if (!known)
+          t.fail("strongest_baseline",
+                 fmt::format("expected pi, smc or a controller of {}/controllers, got \"{}\"",
+                             data_dir(), b));
+      },
+      none);
   root.finish();
   if (Status e = architecture(c).validate(); !e.ok()) root.fail("network", e.message());
   return c;
@@ -435,6 +450,21 @@ toml::table section_table(const S& s, const Key<S> (&keys)[K]) {
 }
 
 }  // namespace
+
+bool models_parasitics(const RunConfig& c) {
+  for (const auto& [name, range, member] : sim::kParasitics)
+    if (c.plant.*member != 0.0 || (c.randomize.*range).has_value()) return true;
+  return false;
+}
+
+bool models_platform(const RunConfig& c) {
+  const sim::PlatformRanges& r = c.randomize.platform;
+  if (!c.platform.ideal() || r.delay_periods) return true;
+  for (const auto& [channel, ranges] : sim::kAdcRanges)
+    for (const auto& [range, member] : sim::kAdcErrorMembers)
+      if ((r.*ranges.*range).has_value()) return true;
+  return false;
+}
 
 std::string to_toml(const RunConfig& c) {
   toml::table t;

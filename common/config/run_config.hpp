@@ -49,6 +49,8 @@ struct TrainConfig {
   std::uint64_t validate_every_updates = 10'000;
   std::vector<std::string> validation_scenarios{"val-mixed-a", "val-mixed-b", "val-startup-c",
                                                 "val-step-d",  "val-step-e",  "val-step-f"};
+  /// The baseline validation counts losses against (a controller name, -c NAME).
+  std::string strongest_baseline = "pi-tuned";
 };
 
 struct RunConfig {
@@ -85,6 +87,12 @@ std::uint64_t mdp_fingerprint(const RunConfig& c);
 /// [actions]; [reward]; [network]; [dqn]; [replay]; [train]. Throws ConfigError naming the
 /// file, key and reason for any unknown key or bad value.
 RunConfig parse_run_config(const toml::table& doc, const std::string& file);
+
+/// Whether `c` models the power stage's parasitics: a nonzero nominal one or a [randomize]
+/// range for one. Validation, the run folder's evaluations and robustness then run them.
+bool models_parasitics(const RunConfig& c);
+/// Whether `c` models a digital platform: a non-ideal [platform] or a [randomize.platform] range.
+bool models_platform(const RunConfig& c);
 RunConfig load_run_config(const std::string& path);
 /// `path` (the default config if empty) with SECTION.KEY=VALUE overrides applied in order
 /// (config::apply_override) before validation. Throws ConfigError naming the file or override.

@@ -47,9 +47,9 @@ constexpr EnumMember<S> enum_member() {
 
 template <class S>
 struct Key {
-  using Member =
-      std::variant<double S::*, int S::*, std::uint64_t S::*, bool S::*, std::vector<double> S::*,
-                   std::vector<int> S::*, std::vector<std::string> S::*, EnumMember<S>>;
+  using Member = std::variant<double S::*, int S::*, std::uint64_t S::*, bool S::*,
+                              std::vector<double> S::*, std::vector<int> S::*,
+                              std::vector<std::string> S::*, std::string S::*, EnumMember<S>>;
   enum class Write {
     kAlways,
     kIfSet,  ///< Only when nonzero (numbers) or true: older files keep their fingerprint.
@@ -153,6 +153,8 @@ void read_keys(TableReader& t, S& s, std::span<const Key<S>> keys, std::string_v
             }
           } else if constexpr (std::is_same_v<M, std::vector<std::string> S::*>) {
             s.*m = t.string_list(name, s.*m);
+          } else if constexpr (std::is_same_v<M, std::string S::*>) {
+            s.*m = t.string(name, s.*m);
           } else {
             const std::string text = t.string(name, std::string(m.get(s)));
             if (!m.set(s, text))
@@ -179,7 +181,9 @@ void write_keys(toml::table& out, const S& s, std::span<const Key<S>> keys,
           } else {
             const auto& v = s.*m;
             using V = std::decay_t<decltype(v)>;
-            if constexpr (std::is_arithmetic_v<V>) {
+            if constexpr (std::is_same_v<V, std::string>) {
+              out.insert(name, v);
+            } else if constexpr (std::is_arithmetic_v<V>) {
               if (k.write == Key<S>::Write::kIfSet && v == V{}) return;
               if constexpr (std::is_same_v<V, bool> || std::is_same_v<V, double>)
                 out.insert(name, v);
@@ -208,7 +212,7 @@ std::string describe_keys(std::string_view section, std::span<const Key<S>> keys
     else if (std::holds_alternative<bool S::*>(k.member))
       range = "true or false";
     else if (!std::holds_alternative<std::vector<std::string> S::*>(k.member) &&
-             detail::interval(k).bounded())
+             !std::holds_alternative<std::string S::*>(k.member) && detail::interval(k).bounded())
       range = detail::interval(k).text();
     text += fmt::format("{:<36} {:<8} {:<22} {}\n", fmt::format("{}.{}{}", section, prefix, k.name),
                         k.unit, range, k.doc);

@@ -47,8 +47,10 @@ Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
     if (a.kind == "startup")
       add("rise_s", or_never(a.rise_time_s), or_never(b.rise_time_s), tol.time_s);
     add("settle_1pct_s", or_never(a.settling_1pct_s), or_never(b.settling_1pct_s), tol.time_s);
-    add("settle_0p2pct_s", or_never(a.settling_0p2pct_s), or_never(b.settling_0p2pct_s),
-        tol.time_s);
+    const double fine_a = or_never(a.settling_0p2pct_s), fine_b = or_never(b.settling_0p2pct_s);
+    record(
+        "settle_0p2pct_s", fine_a, fine_b,
+        a.fine_band_unresolved || b.fine_band_unresolved ? 0 : outcome(fine_a, fine_b, tol.time_s));
     if (a.window_complete && b.window_complete) {
       // Within the sensor's error floor and below the noise's ripple floor every controller is
       // as good as its sensor lets it be: those parts tie (both floors are 0 when ideal).

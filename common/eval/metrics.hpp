@@ -59,6 +59,10 @@ struct EventMetrics {
   /// The ripple the vo ADC's noise (dithering its quantization) brings to the true output
   /// through a loop (V p-p): kNoiseRippleFactor x their rms. 0 without noise.
   double noise_ripple_floor_v = 0.0;
+  /// The +-0.2 % band is narrower than the sensor's error floor plus half the noise ripple
+  /// floor: whether and when the output settles into it is the sensor's doing, not the
+  /// controller's, so comparisons tie on it. False on the ideal platform.
+  bool fine_band_unresolved = false;
   /// Steady ripple above kLimitCycleRatio x (the PWM floor + the noise floor).
   bool limit_cycle = false;
   bool offset = false;  ///< |steady mean error| above kOffsetV + the sensor's error floor.

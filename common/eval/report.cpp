@@ -144,6 +144,7 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
                     {"ripple_floor_v", e.ripple_floor_v},
                     {"sensor_error_floor_v", e.sensor_error_floor_v},
                     {"noise_ripple_floor_v", e.noise_ripple_floor_v},
+                    {"fine_band_unresolved", e.fine_band_unresolved},
                     {"limit_cycle", e.limit_cycle},
                     {"offset", e.offset}});
     }

@@ -46,6 +46,12 @@ sim::StepSchedule read_steps(TableReader& root, const char* key, const char* val
 
 }  // namespace
 
+Scenario with_parasitics(const Scenario& s, const sim::PlantParams& p) {
+  Scenario out = s;
+  for (const auto& [name, range, member] : sim::kParasitics) out.plant.*member = p.*member;
+  return out;
+}
+
 Scenario with_plant(const Scenario& s, const sim::PlantParams& p) {
   Scenario out = s;
   out.plant.vin_v = p.vin_v;

@@ -39,6 +39,10 @@ struct Scenario {
 /// over a randomized plant space; the caller keeps Vin above Vref.
 Scenario with_plant(const Scenario& s, const sim::PlantParams& p);
 
+/// `s` with the power stage's parasitics of `p` (sim::kParasitics: DCR, Ron, dead time, body
+/// diode, ESR), everything else from `s`.
+Scenario with_parasitics(const Scenario& s, const sim::PlantParams& p);
+
 /// `KEY=VALUE` overrides of [plant] keys, applied before validation.
 using Overrides = std::vector<std::pair<std::string, double>>;
 

@@ -95,6 +95,45 @@ TEST(ConverterEnv, ADelayedPlatformAppliesTheCommittedDutyFirst) {
   EXPECT_GT(late.last().obs(0, 0), 0.0f);  // now 0.5 applies
 }
 
+// [randomize] draws each episode's platform and parasitics: a lane's delay and ESR change from
+// episode to episode within their ranges, and its noise stream is new each episode.
+TEST(ConverterEnv, EachEpisodeDrawsItsPlatformAndParasitics) {
+  EnvConfig e;
+  e.num_envs = 2;
+  e.episode_s = 5e-4;  // 10 steps per episode: many episodes
+  ActionSpace actions(ActionConfig::authors_duties());
+  sim::PlantRanges r;
+  r.p_cpl_w = {300.0, 300.0};
+  r.capacitor_esr_ohm = sim::Range{0.02, 0.2};
+  r.platform.delay_periods = sim::Range{0.0, 1.0};
+  sim::PlatformConfig noisy;
+  noisy.vo.noise_rms = 0.1;
+  ConverterEnv env(e, {}, {}, actions, {}, r, 100.0, 3, noisy);
+  env.reset_all();
+  std::vector<double> delays, esrs;
+  std::vector<std::uint64_t> seeds;
+  for (int k = 0; k < 60; ++k) {
+    std::vector<EpisodeEnd> ended;
+    env.step({6, 6}, &ended);
+    if (ended.empty()) continue;
+    delays.push_back(env.plant(0).platform.delay_periods);
+    esrs.push_back(env.plant(0).plant.capacitor_esr_ohm);
+    seeds.push_back(env.plant(0).platform.seed);
+  }
+  ASSERT_GE(delays.size(), 4u);
+  for (std::size_t k = 0; k < delays.size(); ++k) {
+    EXPECT_GE(delays[k], 0.0);
+    EXPECT_LE(delays[k], 1.0);
+    EXPECT_GE(esrs[k], 0.02);
+    EXPECT_LE(esrs[k], 0.2);
+    EXPECT_EQ(env.plant(0).platform.vo.noise_rms, 0.1);  // not randomized: the nominal's
+    if (k > 0) {
+      EXPECT_NE(delays[k], delays[k - 1]);
+      EXPECT_EQ(seeds[k], seeds[k - 1] + 2);  // seed + N x episode, N = 2 lanes
+    }
+  }
+}
+
 TEST(ConverterEnv, TheObservationIsWhatTheAdcRead) {
   EnvConfig e;
   e.num_envs = 2;

@@ -125,7 +125,8 @@ const std::vector<PaperEval>& RunFolder::evaluate_paper(const rl::Critic& critic
                                                         std::uint64_t updates,
                                                         std::uint64_t version) {
   if (paper_.empty()) {  // the PI's runs do not change: made once, at the first evaluation
-    for (const auto& name : paper_scenarios()) paper_.push_back(eval::load_scenario(name));
+    for (const auto& name : paper_scenarios())
+      paper_.push_back(with_run_effects(eval::load_scenario(name), c_));
     for (const auto& s : paper_)
       paper_evals_.push_back({&s, {{}, eval::evaluate_pi(s, validation_options())}, {}});
     evals_ = open_csv(fs::path(dir_) / "evals.csv",

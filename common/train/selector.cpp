@@ -17,6 +17,12 @@ namespace buckrl::train {
 
 namespace fs = std::filesystem;
 
+eval::Scenario with_run_effects(eval::Scenario s, const config::RunConfig& c) {
+  if (config::models_parasitics(c)) s = eval::with_parasitics(s, c.plant);
+  if (config::models_platform(c)) s.platform = c.platform;
+  return s;
+}
+
 sim::SimulatorOptions validation_options() {
   sim::SimulatorOptions opt;
   opt.integrator = sim::IntegratorKind::kRk4;  // fast; agrees with CVODE to ~1e-3 V
@@ -50,10 +56,10 @@ CheckpointSelector::CheckpointSelector(const config::RunConfig& c, std::string r
       last_(start_updates),
       best_score_(std::numeric_limits<double>::infinity()) {
   for (const auto& name : c.train.validation_scenarios) {
-    scenarios_.push_back(eval::load_scenario(name));
+    scenarios_.push_back(with_run_effects(eval::load_scenario(name), c));
     pi_metrics_.push_back(eval::evaluate_pi(scenarios_.back(), validation_options()).metrics);
     strongest_metrics_.push_back(
-        eval::evaluate_baseline(eval::kStrongestBaseline, scenarios_.back(), validation_options())
+        eval::evaluate_baseline(c.train.strongest_baseline, scenarios_.back(), validation_options())
             .metrics);
   }
   if (!enabled()) return;

@@ -6,7 +6,7 @@
 ///
 /// Score (lower is better), lexicographic: 10^4 per metric the policy loses to the Table II
 /// PI on the validation scenarios (eval::compare_metrics), 100 per metric it loses to the
-/// strongest baseline (eval::kStrongestBaseline), plus the total IAE (V s, validation_total_iae).
+/// strongest baseline (train.strongest_baseline), plus the total IAE (V s, validation_total_iae).
 /// The metric counts come first because IAE alone rewards a fast start-up whatever its
 /// overshoot, and ripple or offset hardly move it.
 
@@ -27,6 +27,10 @@ namespace buckrl::train {
 
 /// The fast evaluation used for validation (RK4 switched model, one trace point per segment).
 sim::SimulatorOptions validation_options();
+
+/// `s` on the run's nominal parasitics and platform where `c` models them (mcu.toml: paper-900w
+/// becomes mcu-900w), else `s` itself. Validation and the run folder's evaluations use it.
+eval::Scenario with_run_effects(eval::Scenario s, const config::RunConfig& c);
 
 /// The IAE part of the selection score for one evaluated run of `s`: the sum of IAE over every
 /// event (V s), plus 100 V for the remaining time of a run that collapses. Lower is better.

@@ -6,7 +6,10 @@
 // peak inductor current, the wall time) and the ratio of the median wall time to the 5-minute
 // target.
 //
-//   buckrl-bench-train [--runs N] [--steps TRANSITIONS] [--keep DIR]
+//   buckrl-bench-train [--runs N] [--steps TRANSITIONS] [--keep DIR] [--config FILE]
+// --config FILE trains on that run config and scores on the paper scenarios as it models them
+// (mcu.toml: on its parasitics and platform, so mcu-startup, mcu-500w, mcu-900w) against its
+// train.strongest_baseline.
 // --keep DIR leaves each run's folder (DIR/0, DIR/1, ...: best.ckpt, curves.csv, learner.log)
 // for further study; by default they go to a temporary folder that is removed.
 #include <fmt/format.h>
@@ -19,10 +22,13 @@
 #include <string>
 #include <vector>
 
+#include "config/paths.hpp"
+#include "config/run_config.hpp"
 #include "eval/baselines.hpp"
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
 #include "train/policy_io.hpp"
+#include "train/selector.hpp"
 #include "train/trainer.hpp"
 
 using namespace buckrl;
@@ -38,14 +44,16 @@ struct RunResult {
   eval::Comparison versus;   // the Table II PI, paper-900w
   int strongest_beaten = 0;  // paper scenarios where it beats the strongest baseline
   int strongest_losses = 0, strongest_wins = 0;  // over the 3 paper scenarios together
+  int load_steps_won = 0;  // load-step scenarios with a win and no loss against it
   std::string strongest_lost;
   double startup_peak_il_a = 0.0;
 };
 
-RunResult one_run(const fs::path& dir, long steps) {
-  const std::string cmd =
-      fmt::format("{} train -q --run-dir {} --set train.total_env_steps={} > {}/train.log 2>&1",
-                  BUCKRL_BIN, dir.string(), steps, dir.string());
+RunResult one_run(const fs::path& dir, long steps, const std::string& config_path,
+                  const config::RunConfig& c) {
+  const std::string cmd = fmt::format(
+      "{} train -q --run-dir {}{} --set train.total_env_steps={} > {}/train.log 2>&1", BUCKRL_BIN,
+      dir.string(), config_path.empty() ? "" : " --config " + config_path, steps, dir.string());
   RunResult r;
   const auto t0 = std::chrono::steady_clock::now();
   r.ok = std::system(cmd.c_str()) == 0;
@@ -53,87 +61,118 @@ RunResult one_run(const fs::path& dir, long steps) {
   if (!r.ok) return r;
   auto policy = train::load_policy((dir / "best.ckpt").string());
   for (const std::string& name : train::paper_scenarios()) {
-    const eval::Scenario p = eval::load_scenario(name);
+    const eval::Scenario p = train::with_run_effects(eval::load_scenario(name), c);
     const eval::Metrics m = eval::evaluate(p, *policy, {}).metrics;
     if (name == "paper-900w") {
       r.versus = eval::compare_metrics(m, eval::evaluate_pi(p, {}).metrics);
       r.startup_peak_il_a = m.events.front().peak_il_a;
     }
-    const eval::Comparison c =
-        eval::compare_metrics(m, eval::evaluate_baseline(eval::kStrongestBaseline, p, {}).metrics);
-    r.strongest_losses += c.complete ? c.losses : static_cast<int>(c.metrics.size()) + 1;
-    r.strongest_wins += c.wins;
-    if (c.beats_on_every_metric())
+    const eval::Comparison v = eval::compare_metrics(
+        m, eval::evaluate_baseline(c.train.strongest_baseline, p, {}).metrics);
+    r.strongest_losses += v.complete ? v.losses : static_cast<int>(v.metrics.size()) + 1;
+    r.strongest_wins += v.wins;
+    if (name != "paper-startup" && v.complete && v.losses == 0 && v.wins > 0) ++r.load_steps_won;
+    if (v.beats_on_every_metric())
       ++r.strongest_beaten;
     else
       r.strongest_lost +=
-          fmt::format("{}{} loses {}", r.strongest_lost.empty() ? "" : "; ", name, c.losses);
+          fmt::format("{}{} loses {}", r.strongest_lost.empty() ? "" : "; ", name, v.losses);
   }
   return r;
+}
+
+struct Args {
+  int runs = 3;
+  long steps = 3'000'000;
+  std::string keep, config_path;
+};
+
+// False (with a message on stderr) on a bad command line.
+bool parse(int argc, char** argv, Args& a) {
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string o = argv[i];
+    if (o == "--runs")
+      a.runs = std::atoi(argv[i + 1]);
+    else if (o == "--steps")
+      a.steps = std::atol(argv[i + 1]);
+    else if (o == "--keep")
+      a.keep = argv[i + 1];
+    else if (o == "--config")
+      a.config_path = argv[i + 1];
+    else {
+      fmt::print(stderr,
+                 "buckrl-bench-train: unknown option {} (--runs N, --steps T, --keep DIR, "
+                 "--config FILE)\n",
+                 o);
+      return false;
+    }
+  }
+  if (argc % 2 == 0 || a.runs < 1 || a.steps < 1) {
+    fmt::print(stderr,
+               "usage: buckrl-bench-train [--runs N >= 1] [--steps TRANSITIONS >= 1] [--keep "
+               "DIR] [--config FILE]\n");
+    return false;
+  }
+  return true;
+}
+
+struct Totals {
+  int beats = 0, beats_strongest = 0, beats_strongest_overall = 0, meets_item5 = 0;
+};
+
+void report_run(int k, const RunResult& r, const std::string& baseline, Totals& t) {
+  t.beats += r.versus.beats_on_every_metric() ? 1 : 0;
+  t.beats_strongest += r.strongest_beaten == 3 ? 1 : 0;
+  const bool overall = r.strongest_losses == 0 && r.strongest_wins > 0;
+  t.beats_strongest_overall += overall ? 1 : 0;
+  // No metric lost on the three and both load-step scenarios won (issue 20, item 5).
+  const bool item5 = r.strongest_losses == 0 && r.load_steps_won == 2;
+  t.meets_item5 += item5 ? 1 : 0;
+  fmt::print("  run {}: {:.1f} s wall, start-up peak iL {:.1f} A, paper-900w: {}\n", k, r.wall_s,
+             r.startup_peak_il_a, r.versus.summary("PI"));
+  fmt::print(
+      "         against {}: beats it on every metric of {} of 3 scenarios{}{}; over the three, {} "
+      "better and {} worse: {}; both load steps won with no loss: {}\n",
+      baseline, r.strongest_beaten, r.strongest_lost.empty() ? "" : ": ", r.strongest_lost,
+      r.strongest_wins, r.strongest_losses,
+      overall ? "beats it (no metric worse)" : "does not beat it", item5 ? "yes" : "no");
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  int runs = 3;
-  long steps = 3'000'000;
-  std::string keep;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--runs")
-      runs = std::atoi(argv[i + 1]);
-    else if (a == "--steps")
-      steps = std::atol(argv[i + 1]);
-    else if (a == "--keep")
-      keep = argv[i + 1];
-    else {
-      fmt::print(stderr,
-                 "buckrl-bench-train: unknown option {} (--runs N, --steps T, --keep DIR)\n", a);
-      return 2;
-    }
-  }
-  if (argc % 2 == 0 || runs < 1 || steps < 1) {
-    fmt::print(stderr,
-               "usage: buckrl-bench-train [--runs N >= 1] [--steps TRANSITIONS >= 1] [--keep "
-               "DIR]\n");
-    return 2;
-  }
+  Args a;
+  if (!parse(argc, argv, a)) return 2;
+  const config::RunConfig c = config::load_run_config(
+      a.config_path.empty() ? config::default_config_path() : a.config_path);
+  const std::string& baseline = c.train.strongest_baseline;
   const fs::path root =
-      keep.empty() ? fs::temp_directory_path() / fmt::format("buckrl-bench-train-{}", ::getpid())
-                   : fs::path(keep);
+      a.keep.empty() ? fs::temp_directory_path() / fmt::format("buckrl-bench-train-{}", ::getpid())
+                     : fs::path(a.keep);
   std::vector<double> walls;
-  int beats = 0, beats_strongest = 0, beats_strongest_overall = 0;
-  fmt::print("buckrl train, default config, {} transitions, learner + 2 actors:\n", steps);
-  for (int k = 0; k < runs; ++k) {
+  Totals t;
+  fmt::print("buckrl train, {}, {} transitions, learner + 2 actors:\n",
+             a.config_path.empty() ? "default config" : a.config_path, a.steps);
+  for (int k = 0; k < a.runs; ++k) {
     const fs::path dir = root / std::to_string(k);
     fs::create_directories(dir);
-    const RunResult r = one_run(dir, steps);
+    const RunResult r = one_run(dir, a.steps, a.config_path, c);
     if (!r.ok) {
       fmt::print("  run {}: buckrl train failed, see {}/train.log\n", k, dir.string());
       return 1;
     }
     walls.push_back(r.wall_s);
-    beats += r.versus.beats_on_every_metric() ? 1 : 0;
-    beats_strongest += r.strongest_beaten == 3 ? 1 : 0;
-    const bool overall = r.strongest_losses == 0 && r.strongest_wins > 0;
-    beats_strongest_overall += overall ? 1 : 0;
-    fmt::print("  run {}: {:.1f} s wall, start-up peak iL {:.1f} A, paper-900w: {}\n", k, r.wall_s,
-               r.startup_peak_il_a, r.versus.summary("PI"));
-    fmt::print(
-        "         against {}: beats it on every metric of {} of 3 paper scenarios{}{}; over the "
-        "three, {} better and {} worse: {}\n",
-        eval::kStrongestBaseline, r.strongest_beaten, r.strongest_lost.empty() ? "" : ": ",
-        r.strongest_lost, r.strongest_wins, r.strongest_losses,
-        overall ? "beats it (no metric worse)" : "does not beat it");
+    report_run(k, r, baseline, t);
   }
   std::sort(walls.begin(), walls.end());
   const double median = walls[walls.size() / 2];
   fmt::print(
       "beats the PI on every metric of paper-900w in {} of {} runs; beats {} on every metric of "
-      "each of the 3 paper scenarios in {} of {}, over the three together (no metric worse, one "
-      "better) in {} of {}; median wall time {:.1f} s = {:.1f} x under the {:.0f} s target\n",
-      beats, runs, eval::kStrongestBaseline, beats_strongest, runs, beats_strongest_overall, runs,
-      median, kTargetS / median, kTargetS);
-  if (keep.empty()) fs::remove_all(root);
+      "each of the 3 scenarios in {} of {}, over the three together (no metric worse, one "
+      "better) in {} of {}, and on both load steps with no metric worse anywhere in {} of {}; "
+      "median wall time {:.1f} s = {:.1f} x under the {:.0f} s target\n",
+      t.beats, a.runs, baseline, t.beats_strongest, a.runs, t.beats_strongest_overall, a.runs,
+      t.meets_item5, a.runs, median, kTargetS / median, kTargetS);
+  if (a.keep.empty()) fs::remove_all(root);
   return 0;
 }

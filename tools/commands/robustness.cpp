@@ -110,23 +110,13 @@ std::string score(const eval::Metrics& m, const std::vector<eval::Metrics>& mb,
 }
 
 // One plant: the baselines, then every controller against them; the JSON row.
-// The scenario on a drawn plant. A space that models no digital control (an ideal [platform],
-// no parasitics, none randomized) keeps the scenario's own: mcu-900w stays on its MCU.
+// The scenario on a drawn plant. A space that models no parasitics or no digital platform
+// keeps the scenario's own: mcu-900w stays on its MCU.
 eval::Scenario on_draw(const eval::Scenario& base, const sim::PlantDraw& d,
                        const config::RunConfig& space) {
-  sim::PlantParams plant = d.plant;
-  bool parasitics = false;
-  for (const auto& [name, range, member] : sim::kParasitics)
-    parasitics = parasitics || space.plant.*member != 0.0 || (space.randomize.*range).has_value();
-  if (!parasitics)
-    for (const auto& [name, range, member] : sim::kParasitics) plant.*member = base.plant.*member;
-  eval::Scenario s = eval::with_plant(base, plant);
-  const sim::PlatformRanges& pr = space.randomize.platform;
-  bool platform = !space.platform.ideal() || pr.delay_periods.has_value();
-  for (const auto& [channel, ranges] : sim::kAdcRanges)
-    for (const auto& [range, member] : sim::kAdcErrorMembers)
-      platform = platform || (pr.*ranges.*range).has_value();
-  if (platform) s.platform = d.platform;
+  eval::Scenario s = eval::with_plant(base, d.plant);
+  if (config::models_parasitics(space)) s = eval::with_parasitics(s, d.plant);
+  if (config::models_platform(space)) s.platform = d.platform;
   return s;
 }
 
