@@ -7,10 +7,19 @@
 #   ./buckrl.sh deps GROUP...    only install the packages of groups build, tools, test
 #   ./buckrl.sh packages GROUP   print a group's package names
 #   ./buckrl.sh <cmd> [ARGS...]  build, then `buckrl <cmd> ARGS...` (eval, monitor, ...)
+# BUCKRL_NATIVE=1 builds for this machine's CPU (-march=native) in build-native/: faster
+# local runs; the default build, CI and the docker image stay portable (generic x86-64).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-build_dir="${BUCKRL_BUILD_DIR:-$root/build}"
+native="${BUCKRL_NATIVE:-0}"
+case "$native" in
+  0 | 1) ;;
+  *) echo "buckrl.sh: BUCKRL_NATIVE must be 0 or 1 (got $native)" >&2; exit 2 ;;
+esac
+default_dir="$root/build"
+[ "$native" = 1 ] && default_dir="$root/build-native"
+build_dir="${BUCKRL_BUILD_DIR:-$default_dir}"
 
 # Debian 12 package names, the only list: deploy/docker/Dockerfile installs its build stage's
 # through `./buckrl.sh deps build tools`. Keep in step with the find_package calls in
@@ -71,7 +80,8 @@ build() {
   install_missing build tools
   if [ ! -f "$build_dir/CMakeCache.txt" ]; then
     mkdir -p "$build_dir"
-    cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >"$build_dir/configure.log" 2>&1 ||
+    cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release \
+      -DBUCKRL_NATIVE="$([ "$native" = 1 ] && echo ON || echo OFF)" >"$build_dir/configure.log" 2>&1 ||
       { cat "$build_dir/configure.log" >&2; log "cmake configure failed"; exit 1; }
   fi
   # Quiet when nothing changed; the full log only when the build fails.

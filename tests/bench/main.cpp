@@ -41,6 +41,11 @@ int main(int argc, char** argv) {
         "  batched switched, 4096 envs: {:.2f} M env-periods/s = {:.2f} x the 10 M/s target, "
         "{:.1f} x scalar RK4\n",
         big / 1e6, big / 10e6, rk4 > 0 ? big / rk4 : 0.0);
+  if (const double hand = c.r("BM_HandSoaRk4"); hand > 0 && big > 0)
+    fmt::print(
+        "  batched switched, 4096 envs, against a hand-written SoA RK4 of the same model built "
+        "the same way: {:.2f} x (target >= 1.5 x)\n",
+        big / hand);
   for (int f : {0, 1}) {
     const double off = c.r(fmt::format("BM_Batched/envs:4096/fidelity:{}", f));
     const double on = c.r(fmt::format("BM_BatchedParasitics/fidelity:{}", f));

@@ -5,6 +5,8 @@
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
+#include <vector>
+
 #include "control/pi.hpp"
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
@@ -82,6 +84,61 @@ void BM_BatchedParasitics(benchmark::State& state) {
   run_batched(state, 4096, static_cast<sim::Fidelity>(state.range(0)), true);
 }
 BENCHMARK(BM_BatchedParasitics)->ArgNames({"fidelity"})->Arg(0)->Arg(1);
+
+// The comparison kernel: the same switched model (R load, CPL with its Vmin resistor, DCR) as
+// a plain structure-of-arrays RK4 written by hand, one loop over the lanes per stage, left to
+// the compiler to vectorize. BatchedBuck should stay well ahead of it built the same way.
+struct HandLanes {
+  std::vector<double> il, vc, vin, p, inv_l, inv_c, inv_r, r_l, vmin, d;
+};
+
+inline void hand_rhs(const HandLanes& x, std::size_t i, double il, double vc, double drive,
+                     double& dil, double& dvc) {
+  const double icpl = vc >= x.vmin[i] ? x.p[i] / vc : (vc > 0.0 ? vc : 0.0) * x.p[i] /
+                                                          (x.vmin[i] * x.vmin[i]);
+  dil = (drive - vc - x.r_l[i] * il) * x.inv_l[i];
+  dvc = (il - vc * x.inv_r[i] - icpl) * x.inv_c[i];
+}
+
+void hand_interval(HandLanes& x, bool on, double period_s, int substeps) {
+  const std::size_t n = x.il.size();
+  for (int s = 0; s < substeps; ++s)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double h = (on ? x.d[i] : 1.0 - x.d[i]) * period_s / substeps;
+      const double drive = on ? x.vin[i] : 0.0;
+      double k1i, k1v, k2i, k2v, k3i, k3v, k4i, k4v;
+      hand_rhs(x, i, x.il[i], x.vc[i], drive, k1i, k1v);
+      hand_rhs(x, i, x.il[i] + 0.5 * h * k1i, x.vc[i] + 0.5 * h * k1v, drive, k2i, k2v);
+      hand_rhs(x, i, x.il[i] + 0.5 * h * k2i, x.vc[i] + 0.5 * h * k2v, drive, k3i, k3v);
+      hand_rhs(x, i, x.il[i] + h * k3i, x.vc[i] + h * k3v, drive, k4i, k4v);
+      x.il[i] += h / 6.0 * (k1i + 2.0 * k2i + 2.0 * k3i + k4i);
+      x.vc[i] += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    }
+}
+
+void BM_HandSoaRk4(benchmark::State& state) {
+  const std::size_t n = 4096;
+  const sim::PlantParams p = bench_plant();
+  HandLanes x{std::vector<double>(n, 8.0), std::vector<double>(n, 100.0),
+              std::vector<double>(n, p.vin_v), std::vector<double>(n, 300.0),
+              std::vector<double>(n), std::vector<double>(n, 1.0 / p.capacitance_f),
+              std::vector<double>(n, 1.0 / p.load_resistance_ohm),
+              std::vector<double>(n, p.inductor_resistance_ohm),
+              std::vector<double>(n, p.cpl_vmin_v), std::vector<double>(n, 0.5)};
+  for (std::size_t i = 0; i < n; ++i)
+    x.inv_l[i] = 1.0 / (p.inductance_h * (1.0 + 0.2 * static_cast<double>(i % 5) / 5.0));
+  long k = 0;
+  for (auto _ : state) {
+    for (double& d : x.d) d = 0.5 + 0.01 * ((k & 7) - 3.5) / 3.5;
+    hand_interval(x, true, p.period_s(), 2);
+    hand_interval(x, false, p.period_s(), 2);
+    benchmark::ClobberMemory();
+    ++k;
+  }
+  state.SetItemsProcessed(k * static_cast<long>(n));
+  state.SetLabel("hand SoA RK4, 4096 lanes");
+}
+BENCHMARK(BM_HandSoaRk4);
 
 void BM_CvodePaper900w(benchmark::State& state) {
   const eval::Scenario s = eval::load_scenario("paper-900w");
