@@ -94,8 +94,8 @@ struct HandLanes {
 
 inline void hand_rhs(const HandLanes& x, std::size_t i, double il, double vc, double drive,
                      double& dil, double& dvc) {
-  const double icpl = vc >= x.vmin[i] ? x.p[i] / vc : (vc > 0.0 ? vc : 0.0) * x.p[i] /
-                                                          (x.vmin[i] * x.vmin[i]);
+  const double icpl =
+      vc >= x.vmin[i] ? x.p[i] / vc : (vc > 0.0 ? vc : 0.0) * x.p[i] / (x.vmin[i] * x.vmin[i]);
   dil = (drive - vc - x.r_l[i] * il) * x.inv_l[i];
   dvc = (il - vc * x.inv_r[i] - icpl) * x.inv_c[i];
 }
@@ -119,12 +119,16 @@ void hand_interval(HandLanes& x, bool on, double period_s, int substeps) {
 void BM_HandSoaRk4(benchmark::State& state) {
   const std::size_t n = 4096;
   const sim::PlantParams p = bench_plant();
-  HandLanes x{std::vector<double>(n, 8.0), std::vector<double>(n, 100.0),
-              std::vector<double>(n, p.vin_v), std::vector<double>(n, 300.0),
-              std::vector<double>(n), std::vector<double>(n, 1.0 / p.capacitance_f),
+  HandLanes x{std::vector<double>(n, 8.0),
+              std::vector<double>(n, 100.0),
+              std::vector<double>(n, p.vin_v),
+              std::vector<double>(n, 300.0),
+              std::vector<double>(n),
+              std::vector<double>(n, 1.0 / p.capacitance_f),
               std::vector<double>(n, 1.0 / p.load_resistance_ohm),
               std::vector<double>(n, p.inductor_resistance_ohm),
-              std::vector<double>(n, p.cpl_vmin_v), std::vector<double>(n, 0.5)};
+              std::vector<double>(n, p.cpl_vmin_v),
+              std::vector<double>(n, 0.5)};
   for (std::size_t i = 0; i < n; ++i)
     x.inv_l[i] = 1.0 / (p.inductance_h * (1.0 + 0.2 * static_cast<double>(i % 5) / 5.0));
   long k = 0;
