@@ -232,7 +232,7 @@ Handler add_robustness(CLI::App& rb) {
       "--config", a->config,
       "the plant space: its [plant] and [randomize] (default: deploy/configs/default.toml)");
   rb.add_option("--space", a->space,
-                "a named plant space: default or wide (deploy/configs/NAME.toml)");
+                "a named plant space: default, wide or mcu (deploy/configs/NAME.toml)");
   rb.add_option("--set", a->sets,
                 "override a config key of the plant space, e.g. --set randomize.vin_v=[150,250]");
   rb.add_option("-n,--count", a->count, "number of plants")->capture_default_str();
