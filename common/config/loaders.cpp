@@ -178,11 +178,11 @@ sim::PlantRanges read_ranges(TableReader& t, const sim::PlantParams& nominal, do
   if (t.has("platform")) {
     TableReader pf = t.table("platform");
     r.platform.delay_periods = maybe(pf, "delay_periods");
-    for (const auto& [channel, ranges] : sim::kAdcRanges) {
+    for (const auto& [channel, ranges, member] : sim::kAdcRanges) {
       if (!pf.has(channel)) continue;
       TableReader adc = pf.table(channel);
-      for (std::size_t k = 0; k < sim::kAdcErrorKeys.size(); ++k)
-        r.platform.*ranges.*sim::kAdcErrorMembers[k].first = maybe(adc, sim::kAdcErrorKeys[k]);
+      for (const auto& [key, range, error] : sim::kAdcErrors)
+        r.platform.*ranges.*range = maybe(adc, key);
       adc.finish();
     }
     pf.finish();
@@ -204,11 +204,10 @@ void write_ranges(toml::table& out, const sim::PlantRanges& r) {
     if (r.*range) out.insert(name, pair(*(r.*range)));
   toml::table platform;
   if (r.platform.delay_periods) platform.insert("delay_periods", pair(*r.platform.delay_periods));
-  for (const auto& [channel, ranges] : sim::kAdcRanges) {
+  for (const auto& [channel, ranges, member] : sim::kAdcRanges) {
     toml::table adc;
-    for (std::size_t k = 0; k < sim::kAdcErrorKeys.size(); ++k)
-      if (const auto& x = r.platform.*ranges.*sim::kAdcErrorMembers[k].first)
-        adc.insert(sim::kAdcErrorKeys[k], pair(*x));
+    for (const auto& [key, range, error] : sim::kAdcErrors)
+      if (const auto& x = r.platform.*ranges.*range) adc.insert(key, pair(*x));
     if (!adc.empty()) platform.insert(channel, std::move(adc));
   }
   if (!platform.empty()) out.insert("platform", std::move(platform));

@@ -17,6 +17,14 @@ std::string data_dir() {
 
 std::string default_config_path() { return data_dir() + "/configs/default.toml"; }
 
+std::string controller_dir() { return data_dir() + "/controllers"; }
+
+std::string named_controller_path(const std::string& name) {
+  if (name.empty() || name.find('/') != std::string::npos || name.front() == '.') return {};
+  const std::string path = controller_dir() + "/" + name + ".toml";
+  return std::filesystem::is_regular_file(path) ? path : std::string{};
+}
+
 std::vector<std::string> toml_names(const std::string& dir) {
   std::vector<std::string> names;
   std::error_code ec;

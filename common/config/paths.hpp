@@ -12,6 +12,12 @@ namespace buckrl::config {
 std::string data_dir();
 /// The default run configuration: data_dir()/configs/default.toml.
 std::string default_config_path();
+/// The shipped controller files' folder: data_dir()/controllers.
+std::string controller_dir();
+/// The path of the shipped controller file `name` (controller_dir()/NAME.toml), or "" when
+/// there is none (a name with a path separator or a leading dot is none: it cannot reach
+/// outside the folder).
+std::string named_controller_path(const std::string& name);
 /// The names (file stems) of the .toml files in `dir`, sorted; none if `dir` is unreadable.
 std::vector<std::string> toml_names(const std::string& dir);
 

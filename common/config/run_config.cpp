@@ -401,13 +401,10 @@ RunConfig parse_run_config(const toml::table& doc, const std::string& path) {
       [&](TableReader& t) {
         read_section(t, c.train, kTrainKeys);
         const std::string& b = c.train.strongest_baseline;
-        const bool known = b == "pi" || b == "smc" ||
-                           (!b.empty() && b.find('/') == std::string::npos &&
-                            std::filesystem::exists(data_dir() + "/controllers/" + b + ".toml"));
-        if (!known)
+        if (b != "pi" && b != "smc" && named_controller_path(b).empty())
           t.fail("strongest_baseline",
-                 fmt::format("expected pi, smc or a controller of {}/controllers, got \"{}\"",
-                             data_dir(), b));
+                 fmt::format("expected pi, smc or a controller of {}, got \"{}\"", controller_dir(),
+                             b));
       },
       none);
   root.finish();
@@ -452,18 +449,11 @@ toml::table section_table(const S& s, const Key<S> (&keys)[K]) {
 }  // namespace
 
 bool models_parasitics(const RunConfig& c) {
-  for (const auto& [name, range, member] : sim::kParasitics)
-    if (c.plant.*member != 0.0 || (c.randomize.*range).has_value()) return true;
-  return false;
+  return sim::has_parasitics(c.plant) || c.randomize.any_parasitic();
 }
 
 bool models_platform(const RunConfig& c) {
-  const sim::PlatformRanges& r = c.randomize.platform;
-  if (!c.platform.ideal() || r.delay_periods) return true;
-  for (const auto& [channel, ranges] : sim::kAdcRanges)
-    for (const auto& [range, member] : sim::kAdcErrorMembers)
-      if ((r.*ranges.*range).has_value()) return true;
-  return false;
+  return !c.platform.ideal() || c.randomize.platform.any();
 }
 
 std::string to_toml(const RunConfig& c) {

@@ -16,8 +16,6 @@ namespace buckrl::eval {
 
 namespace fs = std::filesystem;
 
-std::string controller_dir() { return config::data_dir() + "/controllers"; }
-
 ControllerFile load_controller_file(const std::string& path, const Scenario& s) {
   if (!fs::is_regular_file(path))
     throw config::ConfigError(fmt::format("{}: no such controller file", path));
@@ -62,23 +60,13 @@ void write_controller_file(const std::string& path, const ControllerFile& f,
     throw std::runtime_error(fmt::format("cannot rename {} to {}: {}", tmp, path, ec.message()));
 }
 
-std::vector<std::string> named_controllers() { return config::toml_names(controller_dir()); }
-
-namespace {
-
-// A shipped controller file's path, or "" when `name` is not one (no path separators, so a
-// name cannot reach outside the folder).
-std::string named_controller_path(const std::string& name) {
-  if (name.empty() || name.find('/') != std::string::npos || name.front() == '.') return {};
-  const std::string path = controller_dir() + "/" + name + ".toml";
-  return fs::is_regular_file(path) ? path : std::string{};
+std::vector<std::string> named_controllers() {
+  return config::toml_names(config::controller_dir());
 }
-
-}  // namespace
 
 bool is_baseline(const std::string& spec) {
   return spec == "pi" || spec.starts_with("pi:") || spec == "smc" ||
-         !named_controller_path(spec).empty();
+         !config::named_controller_path(spec).empty();
 }
 
 std::unique_ptr<control::Controller> make_baseline(const std::string& spec, const Scenario& s) {
@@ -90,7 +78,7 @@ std::unique_ptr<control::Controller> make_baseline(const std::string& spec, cons
     const ControllerFile f = load_controller_file(path, s);
     return std::make_unique<control::DoubleLoopPi>(f.pi, f.name);
   }
-  if (const std::string path = named_controller_path(spec); !path.empty()) {
+  if (const std::string path = config::named_controller_path(spec); !path.empty()) {
     // Named as asked, so reports and verdicts find it under the name the user gave.
     return std::make_unique<control::DoubleLoopPi>(load_controller_file(path, s).pi, spec);
   }
@@ -102,7 +90,7 @@ std::unique_ptr<control::Controller> make_baseline(const std::string& spec, cons
   throw config::ConfigError(
       fmt::format("--controller {}: unknown baseline (expected pi, smc, pi:FILE or a controller "
                   "of {}: {})",
-                  spec, controller_dir(), fmt::join(named_controllers(), ", ")));
+                  spec, config::controller_dir(), fmt::join(named_controllers(), ", ")));
 }
 
 Evaluated evaluate_baseline(const std::string& spec, const Scenario& s,

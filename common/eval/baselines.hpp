@@ -39,10 +39,7 @@ ControllerFile load_controller_file(const std::string& path, const Scenario& s);
 /// Throws std::runtime_error on I/O failure.
 void write_controller_file(const std::string& path, const ControllerFile& f,
                            const std::vector<std::string>& comment);
-/// data_dir()/controllers.
-std::string controller_dir();
-
-/// The shipped controller files' names (controller_dir()/NAME.toml), sorted: pi-tuned, ...
+/// The shipped controller files' names (config::controller_dir()/NAME.toml), sorted: pi-tuned, ...
 std::vector<std::string> named_controllers();
 /// True when `spec` names a classical baseline: pi (Table II), smc, pi:FILE, or a shipped
 /// controller by name (named_controllers()).

@@ -48,7 +48,7 @@ sim::StepSchedule read_steps(TableReader& root, const char* key, const char* val
 
 Scenario with_parasitics(const Scenario& s, const sim::PlantParams& p) {
   Scenario out = s;
-  for (const auto& [name, range, member] : sim::kParasitics) out.plant.*member = p.*member;
+  sim::copy_parasitics(p, out.plant);
   return out;
 }
 

@@ -53,12 +53,9 @@ void BatchedBuck::integrate(const Array& drive_v, const Array& r_ohm, const Arra
   }
 }
 
-void BatchedBuck::dead_share(const Array& interval) {
-  // share_ = min(td, interval T) / (interval T) where the period switches, else 0.
-  const auto switching = (d_ > 0.0) && (d_ < 1.0);
-  share_ = switching.select(td_.min(interval * period_s_) / (interval * period_s_), 0.0);
-  // The body diode by the sign of iL: the low-side one (-Vf) for iL >= 0, else the high side's.
-  drive_ = (il_ >= 0.0).select(-vf_, vin_v_ + vf_) * share_;
+void BatchedBuck::dead_length(const Array& interval) {
+  // min(td, interval T) where the period switches (0 < d < 1), else 0.
+  share_ = ((d_ > 0.0) && (d_ < 1.0)).select(td_.min(interval * period_s_), 0.0);
 }
 
 void BatchedBuck::step_averaged() {
@@ -70,22 +67,21 @@ void BatchedBuck::step_averaged() {
     integrate(drive_, r_, h_);
     return;
   }
-  // Dead time after each edge: drive_ and share_ of both edges, summed (scalar averaged_input).
-  dead_share(d_);
-  ti_ = drive_;
-  tv_ = share_;
-  dead_share(off_);
-  share_ = share_ * off_ + tv_ * d_;  // dead time as a share of the period
-  drive_ = d_ * vin_v_ - tv_ * d_ * vin_v_ + ti_ * d_ + drive_ * off_;
-  r_ = r_l_ + ron_ * (1.0 - share_);
+  // The period's average node voltage and switch conduction, as the scalar averaged_input.
+  dead_length(d_);
+  tv_ = share_;  // after the rising edge (s)
+  dead_length(off_);
+  share_ += tv_;  // after both edges (s)
+  drive_ = vin_v_ * (d_ - tv_ / period_s_) +
+           dead_time_node_voltage(il_, vin_v_, vf_) * (share_ / period_s_);
+  r_ = r_l_ + ron_ * (1.0 - share_ / period_s_);
   integrate(drive_, r_, h_);
 }
 
 void BatchedBuck::dead_step(const Array& interval) {
   // The dead time at the start of an interval `interval` periods long, of lanes that switch.
-  const auto switching = (d_ > 0.0) && (d_ < 1.0);
-  share_ = switching.select(td_.min(interval * period_s_), 0.0);  // its length (s)
-  drive_ = (il_ >= 0.0).select(-vf_, vin_v_ + vf_);
+  dead_length(interval);
+  drive_ = dead_time_node_voltage(il_, vin_v_, vf_);
   buck_rhs(il_, vc_, drive_, p_cpl_w_, inv_l_, inv_c_, inv_r_, r_l_, vmin_v_, esr_, k1i_, k1v_);
   // iL is linear in time over so short a step (td^2 / 2 |iL''| is 1e-7 A); vc integrates it.
   vc_ += share_ * (k1v_ + 0.5 * share_ * k1i_ * inv_c_);

@@ -50,9 +50,9 @@ class BatchedBuck {
 
  private:
   void integrate(const Array& drive_v, const Array& r_ohm, const Array& h_s);
-  /// share_ = the dead time's share of an interval `interval` periods long (d_ or off_), and
-  /// drive_ its body diode's node voltage times that share (lanes that do not switch: 0).
-  void dead_share(const Array& interval);
+  /// share_ = the length (s) of the dead time starting an interval `interval` periods long
+  /// (d_ or off_): 0 in lanes that do not switch.
+  void dead_length(const Array& interval);
   void step_averaged();
   /// One step over the dead time starting an interval `interval` periods long (d_ or off_) of
   /// the lanes that switch; leaves its length (s) in share_.

@@ -118,6 +118,13 @@ void buck_rhs(const T& il_a, const T& vc_v, const D& drive_v, const W& p_cpl_w, 
   dvc = dvc * inv_c;
 }
 
+/// The switch-node voltage in dead time (V): the low-side body diode (-Vf) carries iL >= 0, the
+/// high-side one (Vin + Vf) a negative current. For scalars and Eigen arrays alike.
+template <class T, class V, class F>
+auto dead_time_node_voltage(const T& il_a, const V& vin_v, const F& vf_v) {
+  return detail::select(il_a >= 0.0, -vf_v, vin_v + vf_v);
+}
+
 /// The switch-node voltage of a segment (V).
 inline double drive_voltage(const SegmentInput& u) { return u.mu * u.vin_v + u.drive_offset_v; }
 /// The series resistance of the inductor's path in a segment (ohm).

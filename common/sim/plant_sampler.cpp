@@ -46,29 +46,45 @@ Status validate(const PlantRanges& r) {
 Status validate(const PlatformRanges& r) {
   // Every draw lies between the all-low and the all-high platform: both must be valid.
   PlatformConfig lo, hi;
-  auto bounds = [&](const char* name, const MaybeRange& range, double& at_lo, double& at_hi) {
+  auto bounds = [&](const std::string& name, const MaybeRange& range, double& at_lo,
+                    double& at_hi) {
     if (!range) return Status();
     at_lo = range->lo;
     at_hi = range->hi;
-    return check_range(name, *range, false);
+    return check_range(name.c_str(), *range, false);
   };
-  Status e;
-  if (!(e = bounds("platform.delay_periods", r.delay_periods, lo.delay_periods, hi.delay_periods))
-           .ok())
-    return e;
-  for (std::size_t c = 0; c < kAdcRanges.size(); ++c) {
-    const auto& [channel, ranges] = kAdcRanges[c];
-    for (std::size_t k = 0; k < kAdcErrorMembers.size(); ++k) {
-      const auto [range, member] = kAdcErrorMembers[k];
-      const std::string name = fmt::format("platform.{}.{}", channel, kAdcErrorKeys[k]);
-      if (!(e = bounds(name.c_str(), r.*ranges.*range, lo.*kAdcChannels[c].second.*member,
-                       hi.*kAdcChannels[c].second.*member))
-               .ok())
-        return e;
-    }
-  }
+  Status e = bounds("platform.delay_periods", r.delay_periods, lo.delay_periods, hi.delay_periods);
+  for (const auto& [channel, ranges, adc] : kAdcRanges)
+    for (const auto& [key, range, member] : kAdcErrors)
+      if (e.ok())
+        e = bounds(fmt::format("platform.{}.{}", channel, key), r.*ranges.*range, lo.*adc.*member,
+                   hi.*adc.*member);
+  if (!e.ok()) return e;
   if (!(e = validate(lo)).ok() || !(e = validate(hi)).ok()) return e.prefixed("platform ranges");
   return {};
+}
+
+bool PlatformRanges::any() const {
+  bool set = delay_periods.has_value();
+  for (const auto& [channel, ranges, adc] : kAdcRanges)
+    for (const auto& [key, range, member] : kAdcErrors) set = set || (this->*ranges.*range);
+  return set;
+}
+
+bool PlantRanges::any_parasitic() const {
+  for (const auto& [name, range, member] : kParasitics)
+    if (this->*range) return true;
+  return false;
+}
+
+void copy_parasitics(const PlantParams& from, PlantParams& to) {
+  for (const auto& [name, range, member] : kParasitics) to.*member = from.*member;
+}
+
+bool has_parasitics(const PlantParams& p) {
+  for (const auto& [name, range, member] : kParasitics)
+    if (p.*member != 0.0) return true;
+  return false;
 }
 
 PlantSampler::PlantSampler(const PlantParams& nominal, const PlantRanges& ranges, double vref_v,
@@ -107,10 +123,9 @@ void PlantSampler::draw_parasitics(PlantParams& p) {
 void PlantSampler::draw_platform(PlatformConfig& c) {
   const PlatformRanges& r = ranges_.platform;
   if (r.delay_periods) c.delay_periods = uniform(*r.delay_periods);
-  for (std::size_t ch = 0; ch < kAdcRanges.size(); ++ch)
-    for (const auto& [range, member] : kAdcErrorMembers)
-      if (const MaybeRange& x = r.*kAdcRanges[ch].second.*range; x)
-        c.*kAdcChannels[ch].second.*member = uniform(*x);
+  for (const auto& [channel, ranges, adc] : kAdcRanges)
+    for (const auto& [key, range, member] : kAdcErrors)
+      if (const MaybeRange& x = r.*ranges.*range; x) c.*adc.*member = uniform(*x);
 }
 
 PlantDraw PlantSampler::sample() {

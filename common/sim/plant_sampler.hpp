@@ -31,22 +31,29 @@ struct AdcRanges {
   MaybeRange noise_rms, gain_error, offset;
 };
 
+/// Each AdcRanges member by its key name, with the AdcChannel member it draws.
+inline constexpr std::array<std::tuple<const char*, MaybeRange AdcRanges::*, double AdcChannel::*>,
+                            3>
+    kAdcErrors{{{"noise_rms", &AdcRanges::noise_rms, &AdcChannel::noise_rms},
+                {"gain_error", &AdcRanges::gain_error, &AdcChannel::gain_error},
+                {"offset", &AdcRanges::offset, &AdcChannel::offset}}};
+
 /// The randomized digital platform: computation delay (periods) and the ADCs' errors. Bits,
 /// ranges, DPWM counts and the seed stay the nominal platform's.
 struct PlatformRanges {
   MaybeRange delay_periods;
   AdcRanges vo, il, vin;
+  /// Whether any range is set (a platform is drawn at all).
+  bool any() const;
 };
 
-/// The ADC ranges by their key names, in kAdcChannels' order.
-inline constexpr std::array<std::pair<const char*, AdcRanges PlatformRanges::*>, 3> kAdcRanges{
-    {{"vo", &PlatformRanges::vo}, {"il", &PlatformRanges::il}, {"vin", &PlatformRanges::vin}}};
-/// Each AdcRanges member by its key, with the AdcChannel member it draws.
-inline constexpr std::array<std::pair<MaybeRange AdcRanges::*, double AdcChannel::*>, 3>
-    kAdcErrorMembers{{{&AdcRanges::noise_rms, &AdcChannel::noise_rms},
-                      {&AdcRanges::gain_error, &AdcChannel::gain_error},
-                      {&AdcRanges::offset, &AdcChannel::offset}}};
-inline constexpr std::array<const char*, 3> kAdcErrorKeys{"noise_rms", "gain_error", "offset"};
+/// The ADC ranges by their key names, with the PlatformConfig channel each draws (kAdcChannels'
+/// order).
+inline constexpr std::array<
+    std::tuple<const char*, AdcRanges PlatformRanges::*, AdcChannel PlatformConfig::*>, 3>
+    kAdcRanges{{{"vo", &PlatformRanges::vo, &PlatformConfig::vo},
+                {"il", &PlatformRanges::il, &PlatformConfig::il},
+                {"vin", &PlatformRanges::vin, &PlatformConfig::vin}}};
 
 /// Ranges of the randomized plant space. Resistance: a range of R (ohm), or none when
 /// `resistive_load` is false (pure CPL, as in the paper).
@@ -63,6 +70,8 @@ struct PlantRanges {
   MaybeRange inductor_resistance_ohm, switch_resistance_ohm, dead_time_s, body_diode_drop_v,
       capacitor_esr_ohm;
   PlatformRanges platform;
+  /// Whether any parasitic has a range.
+  bool any_parasitic() const;
 };
 
 /// The parasitic ranges by their key names, with the PlantParams member each draws.
@@ -76,6 +85,11 @@ inline constexpr std::array<
          {"dead_time_s", &PlantRanges::dead_time_s, &PlantParams::dead_time_s},
          {"body_diode_drop_v", &PlantRanges::body_diode_drop_v, &PlantParams::body_diode_drop_v},
          {"capacitor_esr_ohm", &PlantRanges::capacitor_esr_ohm, &PlantParams::capacitor_esr_ohm}}};
+
+/// `to` with the parasitics (kParasitics) of `from`, everything else its own.
+void copy_parasitics(const PlantParams& from, PlantParams& to);
+/// Whether `p` has any nonzero parasitic.
+bool has_parasitics(const PlantParams& p);
 
 /// Ok when `r` is usable, else an error naming the field and the reason.
 Status validate(const PlantRanges& r);

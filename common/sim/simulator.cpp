@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <tuple>
 #include <utility>
 
 namespace buckrl::sim {
@@ -36,12 +35,6 @@ double dead_time(const PlantParams& p, double duty) {
   return edges ? p.dead_time_s : 0.0;
 }
 
-/// The node voltage's body-diode share in dead time: the low-side diode (-Vf) carries iL >= 0,
-/// the high-side one (Vin + Vf) a negative current. Returned as (mu, offset).
-std::pair<double, double> dead_drive(const PlantParams& p, double il_a) {
-  return il_a >= 0.0 ? std::pair{0.0, -p.body_diode_drop_v} : std::pair{1.0, p.body_diode_drop_v};
-}
-
 }  // namespace
 
 SegmentInput Simulator::switched_input(Phase phase, double il_a, double vin_v,
@@ -52,7 +45,7 @@ SegmentInput Simulator::switched_input(Phase phase, double il_a, double vin_v,
   if (phase == Phase::kOn) {
     u.mu = 1.0;
   } else if (phase == Phase::kDead) {
-    std::tie(u.mu, u.drive_offset_v) = dead_drive(plant_, il_a);
+    u.drive_offset_v = dead_time_node_voltage(il_a, vin_v, plant_.body_diode_drop_v);
     u.switch_fraction = 0.0;
   } else {
     u.switch_fraction = plant_.topology == Topology::kDiode ? 0.0 : 1.0;
@@ -70,9 +63,9 @@ SegmentInput Simulator::averaged_input(double duty, double il_a, double vin_v,
   u.p_cpl_w = p_cpl_w;
   u.mu = duty;
   if (dead_s > 0.0) {  // the period's average node voltage and switch conduction
-    const auto [dead_mu, dead_offset] = dead_drive(plant_, il_a);
-    u.mu = duty - std::min(td, duty * period) / period + dead_mu * dead_s / period;
-    u.drive_offset_v = dead_offset * dead_s / period;
+    u.mu = duty - std::min(td, duty * period) / period;
+    u.drive_offset_v =
+        dead_time_node_voltage(il_a, vin_v, plant_.body_diode_drop_v) * dead_s / period;
     u.switch_fraction = 1.0 - dead_s / period;
   }
   if (plant_.topology == Topology::kDiode) u.switch_fraction = duty;

@@ -17,9 +17,11 @@ namespace buckrl::train {
 
 namespace fs = std::filesystem;
 
-eval::Scenario with_run_effects(eval::Scenario s, const config::RunConfig& c) {
-  if (config::models_parasitics(c)) s = eval::with_parasitics(s, c.plant);
-  if (config::models_platform(c)) s.platform = c.platform;
+eval::Scenario with_run_effects(eval::Scenario s, const config::RunConfig& c,
+                                const sim::PlantParams& plant,
+                                const sim::PlatformConfig& platform) {
+  if (config::models_parasitics(c)) s = eval::with_parasitics(s, plant);
+  if (config::models_platform(c)) s.platform = platform;
   return s;
 }
 

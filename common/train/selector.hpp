@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "config/run_config.hpp"
@@ -28,9 +29,15 @@ namespace buckrl::train {
 /// The fast evaluation used for validation (RK4 switched model, one trace point per segment).
 sim::SimulatorOptions validation_options();
 
+/// `s` on the parasitics of `plant` and on `platform` where `c` models them (a drawn plant's, in
+/// robustness), each left as `s` has it where `c` does not.
+eval::Scenario with_run_effects(eval::Scenario s, const config::RunConfig& c,
+                                const sim::PlantParams& plant, const sim::PlatformConfig& platform);
 /// `s` on the run's nominal parasitics and platform where `c` models them (mcu.toml: paper-900w
 /// becomes mcu-900w), else `s` itself. Validation and the run folder's evaluations use it.
-eval::Scenario with_run_effects(eval::Scenario s, const config::RunConfig& c);
+inline eval::Scenario with_run_effects(eval::Scenario s, const config::RunConfig& c) {
+  return with_run_effects(std::move(s), c, c.plant, c.platform);
+}
 
 /// The IAE part of the selection score for one evaluated run of `s`: the sum of IAE over every
 /// event (V s), plus 100 V for the remaining time of a run that collapses. Lower is better.

@@ -18,6 +18,7 @@
 #include "eval/runner.hpp"
 #include "sim/plant_sampler.hpp"
 #include "tools/commands.hpp"
+#include "train/selector.hpp"
 #include "util/seeds.hpp"
 
 namespace buckrl::tools {
@@ -110,16 +111,6 @@ std::string score(const eval::Metrics& m, const std::vector<eval::Metrics>& mb,
 }
 
 // One plant: the baselines, then every controller against them; the JSON row.
-// The scenario on a drawn plant. A space that models no parasitics or no digital platform
-// keeps the scenario's own: mcu-900w stays on its MCU.
-eval::Scenario on_draw(const eval::Scenario& base, const sim::PlantDraw& d,
-                       const config::RunConfig& space) {
-  eval::Scenario s = eval::with_plant(base, d.plant);
-  if (config::models_parasitics(space)) s = eval::with_parasitics(s, d.plant);
-  if (config::models_platform(space)) s.platform = d.platform;
-  return s;
-}
-
 nlohmann::json run_plant(int k, const eval::Scenario& s, const sim::PlantDraw& d,
                          const RobustnessArgs& a, const std::vector<std::string>& baselines,
                          std::vector<std::unique_ptr<control::Controller>>& ctrls,
@@ -199,7 +190,11 @@ int run_robustness(const RobustnessArgs& a) {
   nlohmann::json rows = nlohmann::json::array();
   for (int k = 0; k < a.count; ++k) {
     const sim::PlantDraw d = sampler.sample();
-    rows.push_back(run_plant(k, on_draw(base, d, c), d, a, baselines, ctrls, tallies));
+    // A space that models no parasitics or platform keeps the scenario's: mcu-900w stays on
+    // its MCU.
+    const eval::Scenario s =
+        train::with_run_effects(eval::with_plant(base, d.plant), c, d.plant, d.platform);
+    rows.push_back(run_plant(k, s, d, a, baselines, ctrls, tallies));
   }
   const nlohmann::json summary = summarize(a, baselines, tallies);
   if (a.json)

@@ -92,11 +92,11 @@ int run_tune(const TuneArgs& a) {
   if (!a.platform.empty()) {
     // The scenario's digital platform and power-stage parasitics: every case inherits them.
     const eval::Scenario on = eval::load_scenario(a.platform);
-    for (const auto& [name, range, member] : sim::kParasitics) {
-      c.plant.*member = on.plant.*member;
-      for (eval::Scenario& s : paper) s.plant.*member = on.plant.*member;
+    sim::copy_parasitics(on.plant, c.plant);
+    for (eval::Scenario& s : paper) {
+      s = eval::with_parasitics(s, on.plant);
+      s.platform = on.platform;
     }
-    for (eval::Scenario& s : paper) s.platform = on.platform;
   }
   const std::uint64_t seed = util::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   const eval::TuningCases tc =
