@@ -74,7 +74,7 @@ void BatchedBuck::step_averaged() {
   share_ += tv_;  // after both edges (s)
   drive_ = vin_v_ * (d_ - tv_ / period_s_) +
            dead_time_node_voltage(il_, vin_v_, vf_) * (share_ / period_s_);
-  r_ = r_l_ + ron_ * (1.0 - share_ / period_s_);
+  r_ = r_l_ + ron_ * diode_.select(d_, 1.0 - share_ / period_s_);  // the diode: Ron while on
   integrate(drive_, r_, h_);
 }
 

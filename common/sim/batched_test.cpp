@@ -128,6 +128,29 @@ TEST_P(BatchedFidelity, AgreesWithCvodeWithEveryParasiticOn) {
   }
 }
 
+// A lane's model does not depend on its neighbours': a diode lane with a switch resistance
+// steps the same whether or not another lane of the batch has dead time.
+TEST_P(BatchedFidelity, ALaneDoesNotDependOnItsNeighboursDeadTime) {
+  PlantParams diode;
+  diode.topology = Topology::kDiode;
+  diode.load_resistance_ohm = 20.0;
+  diode.switch_resistance_ohm = 0.5;
+  PlantParams dead;
+  dead.dead_time_s = 500e-9;
+  BatchedBuck alone(2, GetParam(), 2), mixed(2, GetParam(), 2);
+  alone.set_plant(0, diode);
+  alone.set_plant(1, PlantParams{});
+  mixed.set_plant(0, diode);
+  mixed.set_plant(1, dead);
+  Eigen::ArrayXd duty = Eigen::ArrayXd::Constant(2, 0.5);
+  for (int k = 0; k < 200; ++k) {
+    alone.step(duty);
+    mixed.step(duty);
+  }
+  EXPECT_EQ(alone.il_a()[0], mixed.il_a()[0]);
+  EXPECT_EQ(alone.vc_v()[0], mixed.vc_v()[0]);
+}
+
 TEST(BatchedBuck, ClampsDutyAndDiodeCurrent) {
   BatchedBuck b(2, Fidelity::kSwitched, 4);
   PlantParams diode;
