@@ -130,6 +130,12 @@ const Key<Adc> kAdcKeys[] = {
      .hi_open = true,
      .doc = "relative gain error"},
     {.name = "offset", .member = &Adc::offset, .unit = "V or A", .doc = "offset error"},
+    {.name = "filter_hz",
+     .member = &Adc::filter_hz,
+     .unit = "Hz",
+     .lo = 0,
+     .hi = 1e9,
+     .doc = "first-order anti-alias filter's -3 dB corner before the ADC (0 = none)"},
 };
 
 }  // namespace

@@ -509,7 +509,8 @@ std::string key_reference() {
       "randomize.* (vin_v, inductance_h, capacitance_f, load_resistance_ohm, p_cpl_w and the "
       "parasitics inductor_resistance_ohm, switch_resistance_ohm, dead_time_s, "
       "body_diode_drop_v, capacitor_esr_ohm: a number or [low, high]; max_steady_duty)\n"
-      "randomize.platform.delay_periods, randomize.platform.vo|il|vin.noise_rms|gain_error|offset"
+      "randomize.platform.delay_periods, "
+      "randomize.platform.vo|il|vin.noise_rms|gain_error|offset|filter_hz"
       " (a number or [low, high], per episode in training, per plant in robustness)\n";
   add("env", kEnvKeys);
   text += fmt::format("{:<36} {:<8} {:<22} {}\n", "observation.features", "",

@@ -196,13 +196,17 @@ TEST(RunConfig, PlatformAndParasiticsAreKeysAndRangesLikeThePlants) {
       write("mcu.toml",
             "[plant]\ncapacitor_esr_ohm = 0.1\ndead_time_s = 2e-7\nbody_diode_drop_v = 1.0\n"
             "[platform]\ndelay_periods = 1.0\ndpwm_counts = 5000\n[platform.vo]\nbits = 12\n"
-            "min = 0.0\nmax = 150.0\nnoise_rms = 0.037\n"
+            "min = 0.0\nmax = 150.0\nnoise_rms = 0.037\nfilter_hz = 1e5\n"
             "[randomize]\ncapacitor_esr_ohm = [0.02, 0.2]\ndead_time_s = [0.0, 4e-7]\n"
             "[randomize.platform]\ndelay_periods = [0.0, 1.0]\n"
-            "[randomize.platform.il]\nnoise_rms = [0.0, 0.1]\ngain_error = [-0.01, 0.01]\n"));
+            "[randomize.platform.il]\nnoise_rms = [0.0, 0.1]\ngain_error = [-0.01, 0.01]\n"
+            "filter_hz = [2e4, 2e5]\n"));
   EXPECT_EQ(c.plant.capacitor_esr_ohm, 0.1);
   EXPECT_EQ(c.platform.delay_periods, 1.0);
   EXPECT_EQ(c.platform.vo.bits, 12);
+  EXPECT_EQ(c.platform.vo.filter_hz, 1e5);
+  ASSERT_TRUE(c.randomize.platform.il.filter_hz.has_value());
+  EXPECT_EQ(c.randomize.platform.il.filter_hz->hi, 2e5);
   ASSERT_TRUE(c.randomize.capacitor_esr_ohm.has_value());
   EXPECT_EQ(c.randomize.capacitor_esr_ohm->hi, 0.2);
   EXPECT_FALSE(c.randomize.switch_resistance_ohm.has_value());  // absent: the nominal's
@@ -220,6 +224,10 @@ TEST(RunConfig, PlatformAndParasiticsAreKeysAndRangesLikeThePlants) {
   EXPECT_NE(load_error("[randomize]\ncapacitor_esr_ohm = [-0.1, 0.1]\n").find("capacitor_esr_ohm"),
             std::string::npos);
   EXPECT_NE(load_error("[randomize.platform.vo]\nbits = [8, 12]\n").find("bits"),
+            std::string::npos);
+  EXPECT_NE(load_error("[platform.il]\nfilter_hz = -5.0\n").find("platform.il.filter_hz"),
+            std::string::npos);
+  EXPECT_NE(load_error("[randomize.platform.vin]\nfilter_hz = [-1.0, 1e3]\n").find("filter_hz"),
             std::string::npos);
 }
 

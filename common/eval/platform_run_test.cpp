@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -122,6 +124,75 @@ TEST(PlatformRun, OnePeriodOfDelayMakesTheTunedPiLimitCycleButNotTheSlowTableTwo
   EXPECT_EQ(table_two.run.status, RunStatus::kOk) << table_two.run.message;
 }
 
+namespace {
+
+// A network analyser's injection at the duty: the wrapped controller's duty x plus a small
+// sine makes the commanded duty y; the loop gain broken there is L = -X / Y at the sine's
+// frequency (the delay, between y and the plant, is inside the loop).
+struct DutyInjection : control::Controller {
+  DutyInjection(std::unique_ptr<control::Controller> c, double w_rad, double period_s)
+      : inner(std::move(c)), w_rad_per_period(w_rad * period_s) {}
+  void reset() override {
+    inner->reset();
+    x.clear();
+    y.clear();
+  }
+  double update(const control::Measurement& m) override {
+    const double d = inner->update(m);
+    x.push_back(d);
+    y.push_back(d + 0.005 * std::sin(w_rad_per_period * static_cast<double>(y.size())));
+    return y.back();
+  }
+  std::string name() const override { return "injected"; }
+  std::unique_ptr<control::Controller> inner;
+  double w_rad_per_period;
+  std::vector<double> x, y;
+};
+
+// The loop gain at w from the last `periods` samples (whole cycles of the sine).
+std::complex<double> loop_gain(const DutyInjection& c, std::size_t periods) {
+  std::complex<double> xs, ys;
+  for (std::size_t k = c.y.size() - periods; k < c.y.size(); ++k) {
+    const std::complex<double> e = std::polar(1.0, -c.w_rad_per_period * static_cast<double>(k));
+    xs += c.x[k] * e;
+    ys += c.y[k] * e;
+  }
+  return -xs / ys;
+}
+
+}  // namespace
+
+// The phase margin one period of computation delay takes from the Table II loops: omega_c T.
+// Measured as a frequency response analyser would, with a sine injected at the duty at fs / 14
+// (1.43 kHz, by the current loop's crossover kcp Vin / L = 9000 rad/s: |L| near 1 there) on
+// the switched plant at 300 W: the delay leaves |L| and turns its phase by -2 pi / 14
+// (25.7 degrees); the margin left is printed.
+TEST(PlatformRun, OnePeriodOfDelayTakesOmegaCTFromTheTableTwoLoopsPhaseMargin) {
+  Scenario s = load_scenario("paper-900w");
+  s.load_w = sim::StepSchedule(300.0);
+  s.t_end_s = 0.06;
+  const double period = s.plant.period_s(), w = 2.0 * M_PI / (14.0 * period);
+  const std::size_t cycles = 14 * 40;  // the last 40 cycles, 28 ms in from 60
+  auto measure = [&](double delay_periods) {
+    s.platform.delay_periods = delay_periods;
+    DutyInjection c(make_baseline("pi", s), w, period);
+    const RunResult r = run_scenario(s, c, rk4());
+    EXPECT_EQ(r.status, RunStatus::kOk) << r.message;
+    return loop_gain(c, cycles);
+  };
+  const std::complex<double> ideal = measure(0.0), late = measure(1.0);
+  EXPECT_GT(std::abs(ideal), 0.5);
+  EXPECT_LT(std::abs(ideal), 2.0);
+  EXPECT_NEAR(std::abs(late) / std::abs(ideal), 1.0, 0.02);
+  const double turned = std::arg(late / ideal);  // rad
+  EXPECT_NEAR(turned, -w * period, 0.02);
+  std::printf(
+      "Table II loops at %.0f Hz: |L| %.3f, phase margin %.1f deg ideal, %.1f deg "
+      "with one period of delay\n",
+      w / (2.0 * M_PI), std::abs(ideal), 180.0 + std::arg(ideal) * 180.0 / M_PI,
+      180.0 + std::arg(late) * 180.0 / M_PI);
+}
+
 // Peterchev and Sanders: with integral action, a DPWM step coarser than what one ADC LSB means
 // at the output has no level that reads Vref, so the loop hunts between two; a finer DPWM
 // holds a level within the LSB.
@@ -174,6 +245,71 @@ TEST(PlatformRun, TheOutputJumpsByEsrTimesTheLoadStepAndTheSensorSeesIt) {
   ASSERT_NE(read, r.run.samples.end());
   const double di_a = (900.0 - 300.0) / before->vo_v;  // the CPL's current step at this voltage
   EXPECT_NEAR(before->vo_v - read->vo_read_v, 0.1 * di_a, 0.01 * 0.1 * di_a);
+}
+
+// An anti-alias filter on the Vin sensor: after the sag 200 -> 170 V the reading relaxes as
+// the RC's closed form, 170 + 30 exp(-(t - t_step) / tau), at every later sample.
+TEST(PlatformRun, TheInputFilterRelaxesAfterAStepAsItsRcClosedForm) {
+  Scenario s = load_scenario("vin-step");
+  s.platform.vin.filter_hz = 500.0;
+  s.t_end_s = 0.09;
+  const PlatformRunResult r = run("pi", s);
+  ASSERT_EQ(r.run.status, RunStatus::kOk) << r.run.message;
+  const double tau = s.platform.vin.filter_tau_s(), t_step = 0.08;
+  int checked = 0;
+  for (const SamplePoint& p : r.run.samples) {
+    if (p.t_s < t_step - 1e-9) {
+      ASSERT_NEAR(p.vin_read_v, 200.0, 1e-9) << p.t_s;  // settled on the steady input
+      continue;
+    }
+    ASSERT_NEAR(p.vin_read_v, 170.0 + 30.0 * std::exp(-(p.t_s - t_step) / tau), 1e-9) << p.t_s;
+    ++checked;
+  }
+  EXPECT_GT(checked, 150);
+}
+
+namespace {
+
+struct ConstantDuty : control::Controller {
+  void reset() override {}
+  double update(const control::Measurement&) override { return 0.5; }
+  std::string name() const override { return "duty 0.5"; }
+};
+
+}  // namespace
+
+// Sampled at the period's start, an unfiltered iL sensor reads the ripple's valley, half the
+// ripple below the average; a 1 kHz anti-alias filter (fs / 20) reads the average, the ripple
+// attenuated about 20-fold. Open loop at a fixed duty into a resistor, in steady state.
+TEST(PlatformRun, AnAntiAliasFilterReadsTheRipplesAverageInsteadOfItsValley) {
+  Scenario s = load_scenario("paper-900w");
+  s.load_w = sim::StepSchedule(0.0);
+  s.plant.load_resistance_ohm = 10.0;
+  s.t_end_s = 0.06;  // some ten times 2 R C: settled
+  auto last_period = [&](const sim::PlatformConfig& platform, double& mean_a, double& ripple_a) {
+    s.platform = platform;
+    ConstantDuty c;
+    const RunResult r = run_scenario(s, c, rk4());
+    EXPECT_EQ(r.status, RunStatus::kOk) << r.message;
+    const double t0 = r.samples.back().t_s - s.plant.period_s();
+    double lo = 1e9, hi = -1e9;
+    for (const TracePoint& p : r.trace)
+      if (p.t_s > t0 - 1e-12 && p.t_s <= r.samples.back().t_s + 1e-12) {
+        lo = std::min(lo, p.il_a);
+        hi = std::max(hi, p.il_a);
+      }
+    mean_a = 0.5 * (lo + hi);  // a triangle's average
+    ripple_a = hi - lo;
+    return r.samples.back().il_read_a;
+  };
+  double mean_a = 0.0, ripple_a = 0.0;
+  const double raw = last_period({}, mean_a, ripple_a);
+  EXPECT_NEAR(ripple_a, 200.0 * 0.25 * s.plant.period_s() / s.plant.inductance_h, 0.05);
+  EXPECT_NEAR(raw, mean_a - 0.5 * ripple_a, 0.05 * ripple_a);
+  sim::PlatformConfig filtered;
+  filtered.il.filter_hz = 1e3;
+  const double read = last_period(filtered, mean_a, ripple_a);
+  EXPECT_LT(std::fabs(read - mean_a), 0.1 * 0.5 * ripple_a);
 }
 
 // The shipped MCU scenarios: the paper's plant and steps on one typical digital-control setup.

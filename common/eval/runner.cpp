@@ -20,8 +20,11 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
   r.trace.reserve(static_cast<size_t>(periods) * 2 * options.observe_per_segment + 1);
   r.samples.reserve(static_cast<size_t>(periods));
   sim::Platform platform(s.platform);
+  sim::SensorFilter filter(s.platform);
 
   sim::PlantState x;
+  sim::PlantState x_seen;  // the state at the last observed point: the filters' input so far
+  double t_seen = 0.0;
   double duty = 0.0;
   bool bad = false;
   bool was_up = false;
@@ -35,6 +38,12 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
       r.status = RunStatus::kDiverged;
       r.message = fmt::format("state left the physical range at t = {:.6f} s", t);
       return;
+    }
+    if (filter.any()) {  // the segment's signals, from its start (after any jump) to t
+      filter.advance({sim::output_voltage(s.plant, x_seen, u.p_cpl_w), x_seen.il_a, u.vin_v},
+                     {vo, st.il_a, u.vin_v}, t - t_seen);
+      x_seen = st;
+      t_seen = t;
     }
     sim::SegmentInput avg = u;
     avg.mu = duty;
@@ -54,12 +63,13 @@ RunResult run_scenario(const Scenario& s, control::Controller& controller,
 
   controller.reset();
   platform.reset();
-  r.trace.push_back({0.0, sim::output_voltage(s.plant, x, s.load_w.value_at(0)), x.il_a, 0.0,
-                     s.load_w.value_at(0), s.vin_v.value_at(0), 0, 0});
+  const double vo0 = sim::output_voltage(s.plant, x, s.load_w.value_at(0));
+  filter.reset({vo0, x.il_a, s.vin_v.value_at(0)});
+  r.trace.push_back({0.0, vo0, x.il_a, 0.0, s.load_w.value_at(0), s.vin_v.value_at(0), 0, 0});
   for (long k = 0; k < periods && !bad; ++k) {
     double t = k * period;  // from the index, so load steps land exactly on period boundaries
     const double vo = sim::output_voltage(s.plant, x, simulator.load_w(t));
-    const sim::AdcReading a = platform.read_all(vo, x.il_a, simulator.vin_v(t));
+    const sim::AdcReading a = platform.read_all(filter.output({vo, x.il_a, simulator.vin_v(t)}));
     const control::Measurement m{t, a.vo_v, a.il_a, a.vin_v};
     const double commanded = controller.update(m);
     if (!std::isfinite(commanded)) {

@@ -69,8 +69,12 @@ double ConverterEnv::output_voltage_v(int i) const {
 }
 
 void ConverterEnv::sample_lane(int i) {
-  const sim::AdcReading a =
-      platforms_[i].read_all(output_voltage_v(i), sim_.il_a()[i], sim_.vin_v()[i]);
+  const sim::PlatformConfig& pf = draws_[i].platform;
+  // What reaches the ADCs: a channel's anti-alias filter output where it has one.
+  const sim::AdcReading x{pf.vo.filter_hz > 0.0 ? sim_.sensed_vo_v()[i] : output_voltage_v(i),
+                          pf.il.filter_hz > 0.0 ? sim_.sensed_il_a()[i] : sim_.il_a()[i],
+                          pf.vin.filter_hz > 0.0 ? sim_.sensed_vin_v()[i] : sim_.vin_v()[i]};
+  const sim::AdcReading a = platforms_[i].read_all(x);
   meas_[i] = {t_[i] * agent_dt_s(), a.vo_v, a.il_a, a.vin_v};
 }
 
@@ -85,6 +89,8 @@ void ConverterEnv::reset_lane(int i) {
   platforms_[i] = sim::Platform(draws_[i].platform);
   sim_.set_plant(i, draws_[i].plant);
   sim_.set_load_w(i, draws_[i].p_cpl_w);
+  const sim::PlatformConfig& pf = draws_[i].platform;
+  sim_.set_sensor_filter(i, pf.vo.filter_tau_s(), pf.il.filter_tau_s(), pf.vin.filter_tau_s());
   std::mt19937_64& rng = rngs_[i];
   const bool rest = std::uniform_real_distribution<double>(0.0, 1.0)(rng) < env_.start_rest_prob;
   const double i_load = draws_[i].p_cpl_w / vref_v_ + vref_v_ / draws_[i].plant.load_resistance_ohm;

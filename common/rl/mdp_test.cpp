@@ -106,6 +106,7 @@ TEST(ConverterEnv, EachEpisodeDrawsItsPlatformAndParasitics) {
   r.p_cpl_w = {300.0, 300.0};
   r.capacitor_esr_ohm = sim::Range{0.02, 0.2};
   r.platform.delay_periods = sim::Range{0.0, 1.0};
+  r.platform.il.filter_hz = sim::Range{1e3, 1e4};
   sim::PlatformConfig noisy;
   noisy.vo.noise_rms = 0.1;
   ConverterEnv env(e, {}, {}, actions, {}, r, 100.0, 3, noisy);
@@ -126,6 +127,8 @@ TEST(ConverterEnv, EachEpisodeDrawsItsPlatformAndParasitics) {
     EXPECT_LE(delays[k], 1.0);
     EXPECT_GE(esrs[k], 0.02);
     EXPECT_LE(esrs[k], 0.2);
+    EXPECT_GE(env.plant(0).platform.il.filter_hz, 1e3);
+    EXPECT_LE(env.plant(0).platform.il.filter_hz, 1e4);
     EXPECT_EQ(env.plant(0).platform.vo.noise_rms, 0.1);  // not randomized: the nominal's
     if (k > 0) {
       EXPECT_NE(delays[k], delays[k - 1]);
@@ -150,6 +153,29 @@ TEST(ConverterEnv, TheObservationIsWhatTheAdcRead) {
       EXPECT_NEAR(vo * 10.0f, std::round(vo * 10.0f), 1e-4f) << vo;
     }
   }
+}
+
+// A vo anti-alias filter far below the loop (10 Hz: tau 16 ms) holds the observed voltage
+// near where the episode started while the true output, driven off by a full-on duty, moves.
+TEST(ConverterEnv, TheObservationIsWhatTheAntiAliasFilterPassed) {
+  EnvConfig e;
+  e.num_envs = 1;
+  e.start_rest_prob = 0.0;
+  ActionSpace actions(ActionConfig::authors_duties());
+  sim::PlatformConfig slow;
+  slow.vo.filter_hz = 10.0;
+  ConverterEnv raw(e, {}, {}, actions, {}, {}, 100.0, 3),
+      filtered(e, {}, {}, actions, {}, {}, 100.0, 3, slow);
+  raw.reset_all();
+  filtered.reset_all();
+  const int full_on = actions.nearest(1.0);
+  for (int k = 0; k < 5; ++k) {
+    raw.step({full_on}, nullptr);
+    filtered.step({full_on}, nullptr);
+  }
+  const float moved = std::fabs(raw.last().obs(0, 0) - 1.0f);
+  EXPECT_GT(moved, 0.01f);  // the output rose by more than 1 V
+  EXPECT_LT(std::fabs(filtered.last().obs(0, 0) - 1.0f), 0.05f * moved);
 }
 
 TEST(Observation, PaperFeaturesAreScaledDelaysAndDifferences) {

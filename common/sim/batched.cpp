@@ -10,6 +10,9 @@ BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps)
         &td_,  &vf_,  &vmin_v_, &d_,       &drive_, &zero_,  &r_,     &off_, &share_, &h_,
         &k1i_, &k1v_, &k2i_,    &k2v_,     &k3i_,   &k3v_,   &k4i_,   &k4v_, &ti_,    &tv_})
     a->setZero(n);
+  for (Array* a : {&inv_tau_vo_, &inv_tau_il_, &inv_tau_vin_, &fvo_, &fil_, &fvin_, &fx_vo_,
+                   &fx_il_, &fz_, &fe_, &fx1_})
+    a->setZero(n);
   diode_.setConstant(n, false);
   const PlantParams nominal;
   for (int i = 0; i < num_envs; ++i) set_plant(i, nominal);
@@ -32,6 +35,57 @@ void BatchedBuck::set_plant(int env, const PlantParams& p) {
   any_dead_time_ = (td_ > 0.0).any();
 }
 
+void BatchedBuck::set_state(int env, double il_a, double vc_v) {
+  il_[env] = il_a;
+  vc_[env] = vc_v;
+  fil_[env] = il_a;
+  fvo_[env] =
+      vc_v + esr_[env] * capacitor_current(il_a, vc_v, p_cpl_w_[env], inv_r_[env], vmin_v_[env]);
+  fvin_[env] = vin_v_[env];
+}
+
+void BatchedBuck::set_sensor_filter(int env, double tau_vo_s, double tau_il_s, double tau_vin_s) {
+  auto inverse = [](double tau) { return tau > 0.0 ? 1.0 / tau : 0.0; };
+  inv_tau_vo_[env] = inverse(tau_vo_s);
+  inv_tau_il_[env] = inverse(tau_il_s);
+  inv_tau_vin_[env] = inverse(tau_vin_s);
+  any_filter_ =
+      (inv_tau_vo_ > 0.0).any() || (inv_tau_il_ > 0.0).any() || (inv_tau_vin_ > 0.0).any();
+  set_state(env, il_[env], vc_[env]);
+}
+
+void BatchedBuck::output_voltage(Array& out) const {
+  out = vc_ + esr_ * capacitor_current(il_, vc_, p_cpl_w_, inv_r_, vmin_v_);
+}
+
+namespace {
+
+/// first_order_hold (platform.hpp) over lanes: y from y0 after z = h / tau time constants
+/// while the input moved linearly from x0 to x1; lanes with inv_tau 0 read x1 (no filter).
+void hold(Eigen::ArrayXd& y, const Eigen::ArrayXd& x0, const Eigen::ArrayXd& x1,
+          const Eigen::ArrayXd& h_s, const Eigen::ArrayXd& inv_tau, Eigen::ArrayXd& z,
+          Eigen::ArrayXd& e) {
+  z = h_s * inv_tau;
+  e = (-z).exp();
+  y = (z > 1e-12).select(x1 + (y - x0) * e - (x1 - x0) * (1.0 - e) / z, y + (x1 - x0));
+  y = (inv_tau > 0.0).select(y, x1);
+}
+
+}  // namespace
+
+void BatchedBuck::filter_step(const Array& h_s) {
+  output_voltage(fx1_);
+  hold(fvo_, fx_vo_, fx1_, h_s, inv_tau_vo_, fz_, fe_);
+  fx_vo_ = fx1_;
+  hold(fil_, fx_il_, il_, h_s, inv_tau_il_, fz_, fe_);
+  fx_il_ = il_;
+}
+
+void BatchedBuck::filter_vin() {
+  fe_ = (-period_s_ * inv_tau_vin_).exp();
+  fvin_ = vin_v_ + (fvin_ - vin_v_) * fe_;
+}
+
 void BatchedBuck::integrate(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
   auto rhs = [&](const Array& il, const Array& vc, Array& dil, Array& dvc) {
     buck_rhs(il, vc, drive_v, p_cpl_w_, inv_l_, inv_c_, inv_r_, r_ohm, vmin_v_, esr_, dil, dvc);
@@ -50,6 +104,7 @@ void BatchedBuck::integrate(const Array& drive_v, const Array& r_ohm, const Arra
     il_ += h_s / 6.0 * (k1i_ + 2.0 * k2i_ + 2.0 * k3i_ + k4i_);
     vc_ += h_s / 6.0 * (k1v_ + 2.0 * k2v_ + 2.0 * k3v_ + k4v_);
     if (any_diode_) il_ = diode_.select(il_.max(0.0), il_);
+    if (any_filter_) filter_step(h_s);
   }
 }
 
@@ -86,11 +141,17 @@ void BatchedBuck::dead_step(const Array& interval) {
   // iL is linear in time over so short a step (td^2 / 2 |iL''| is 1e-7 A); vc integrates it.
   vc_ += share_ * (k1v_ + 0.5 * share_ * k1i_ * inv_c_);
   il_ += share_ * k1i_;
+  if (any_filter_) filter_step(share_);
 }
 
 void BatchedBuck::step(const Eigen::Ref<const Array>& duty) {
   d_ = duty.max(0.0).min(1.0);
   off_ = 1.0 - d_;
+  if (any_filter_) {  // the period's signals start here (after any load step's ESR jump)
+    output_voltage(fx_vo_);
+    fx_il_ = il_;
+    filter_vin();
+  }
   if (fidelity_ == Fidelity::kAveraged) {
     step_averaged();
     return;

@@ -32,10 +32,12 @@ class BatchedBuck {
   void set_plant(int env, const PlantParams& p);
   void set_load_w(int env, double p_cpl_w) { p_cpl_w_[env] = p_cpl_w; }
   void set_vin_v(int env, double vin_v) { vin_v_[env] = vin_v; }
-  void set_state(int env, double il_a, double vc_v) {
-    il_[env] = il_a;
-    vc_[env] = vc_v;
-  }
+  /// Sets lane `env`'s state; its sensor filters settle on it (output = input).
+  void set_state(int env, double il_a, double vc_v);
+  /// Gives lane `env` first-order anti-alias filters (time constants, s; 0 = none) on its
+  /// output voltage, inductor current and input voltage, settled on the lane's state. They
+  /// see each substep's signals (first-order hold), so the iL ripple reaches them as it is.
+  void set_sensor_filter(int env, double tau_vo_s, double tau_il_s, double tau_vin_s);
   void set_period_s(double period_s) { period_s_ = period_s; }
   double period_s() const { return period_s_; }
 
@@ -44,6 +46,11 @@ class BatchedBuck {
   const Array& vc_v() const { return vc_; }
   const Array& load_w() const { return p_cpl_w_; }
   const Array& vin_v() const { return vin_v_; }
+  /// The sensor filters' outputs (V, A, V); a lane's channel without a filter reads its true
+  /// value there (vo computed by the kernel: read sim::output_voltage for bit identity).
+  const Array& sensed_vo_v() const { return fvo_; }
+  const Array& sensed_il_a() const { return fil_; }
+  const Array& sensed_vin_v() const { return fvin_; }
 
   /// Advances every lane by one period; `duty` has size() entries, clamped to [0, 1].
   void step(const Eigen::Ref<const Array>& duty);
@@ -57,6 +64,13 @@ class BatchedBuck {
   /// One step over the dead time starting an interval `interval` periods long (d_ or off_) of
   /// the lanes that switch; leaves its length (s) in share_.
   void dead_step(const Array& interval);
+  /// The output voltage of every lane at the present state into `out`.
+  void output_voltage(Array& out) const;
+  /// Advances the vo and iL filters over the last `h_s` seconds (from fx_vo_, fx_il_ to the
+  /// present state); the next interval starts from here.
+  void filter_step(const Array& h_s);
+  /// The Vin filters over one period (Vin is constant within it).
+  void filter_vin();
 
   Fidelity fidelity_;
   int substeps_;
@@ -67,8 +81,11 @@ class BatchedBuck {
   Eigen::Array<bool, Eigen::Dynamic, 1> diode_;                       // topology per lane
   Array d_, off_, drive_, zero_, r_, share_, h_;                      // per-period scratch
   Array k1i_, k1v_, k2i_, k2v_, k3i_, k3v_, k4i_, k4v_, ti_, tv_;     // RK4 scratch
+  Array inv_tau_vo_, inv_tau_il_, inv_tau_vin_;                       // filters (1/s, 0 = none)
+  Array fvo_, fil_, fvin_, fx_vo_, fx_il_, fz_, fe_, fx1_;            // filter state, scratch
   bool any_diode_ = false;
   bool any_dead_time_ = false;
+  bool any_filter_ = false;
 };
 
 }  // namespace buckrl::sim

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "sim/integrator.hpp"
+#include "sim/platform.hpp"
 #include "sim/simulator.hpp"
 
 namespace buckrl::sim {
@@ -125,6 +126,68 @@ TEST_P(BatchedFidelity, AgreesWithCvodeWithEveryParasiticOn) {
     EXPECT_NEAR(b.vc_v()[i], x.vc_v, 1e-3) << "lane " << i;
     EXPECT_NEAR(b.il_a()[i], x.il_a, 1e-3) << "lane " << i;
     EXPECT_GT(x.vc_v, 50.0);
+  }
+}
+
+// The sensor filters (first-order anti-alias RCs on vo, iL and Vin) the kernel runs per
+// substep against a scalar SensorFilter fed every CVODE segment of the same plant, parasitics
+// and ESR on (vo jumps at each load step), corners from fs / 20 to 2 fs; the load steps.
+TEST_P(BatchedFidelity, ItsSensorFiltersAgreeWithTheScalarSimulatorsFeedingASensorFilter) {
+  const int lanes = 4, periods = 600;
+  auto plant = [](int i) {
+    PlantParams p = lane_plant(i);
+    p.switch_resistance_ohm = 0.05;
+    p.dead_time_s = 200e-9;
+    p.capacitor_esr_ohm = 0.1;
+    return p;
+  };
+  auto platform = [](int i) {
+    PlatformConfig c;
+    c.vo.filter_hz = 1e3 * (1 + 13 * i);
+    c.il.filter_hz = 40e3 / (1 + i);
+    c.vin.filter_hz = i == 3 ? 0.0 : 5e3;  // lane 3 reads its true input
+    return c;
+  };
+  auto load = [](int k) { return k < 300 ? 100.0 : 600.0; };
+  BatchedBuck b(lanes, GetParam(), 2);
+  for (int i = 0; i < lanes; ++i) {
+    b.set_plant(i, plant(i));
+    b.set_load_w(i, load(0));
+    const PlatformConfig c = platform(i);
+    b.set_sensor_filter(i, c.vo.filter_tau_s(), c.il.filter_tau_s(), c.vin.filter_tau_s());
+  }
+  Eigen::ArrayXd d(lanes);
+  for (int k = 0; k < periods; ++k) {
+    for (int i = 0; i < lanes; ++i) {
+      b.set_load_w(i, load(k));
+      d[i] = lane_duty(k, i);
+    }
+    b.step(d);
+  }
+  SimulatorOptions o;
+  o.fidelity = GetParam();
+  for (int i = 0; i < lanes; ++i) {
+    const PlantParams p = plant(i);
+    const StepSchedule loads(
+        std::vector<StepSchedule::Step>{{0.0, load(0)}, {300 * p.period_s(), load(300)}});
+    Simulator sim(p, loads, {}, o);
+    SensorFilter f(platform(i));
+    PlantState x, seen;
+    double t = 0.0, t_seen = 0.0;
+    f.reset({output_voltage(p, x, load(0)), 0.0, p.vin_v});
+    const Observer feed = [&](double t_end, const PlantState& st, const SegmentInput& u) {
+      f.advance({output_voltage(p, seen, u.p_cpl_w), seen.il_a, u.vin_v},
+                {output_voltage(p, st, u.p_cpl_w), st.il_a, u.vin_v}, t_end - t_seen);
+      seen = st;
+      t_seen = t_end;
+    };
+    for (int k = 0; k < periods; ++k)
+      ASSERT_TRUE(sim.step_period(lane_duty(k, i), t, x, &feed).ok());
+    const AdcReading y = f.output({output_voltage(p, x, load(periods - 1)), x.il_a, p.vin_v});
+    EXPECT_NEAR(b.sensed_vo_v()[i], y.vo_v, 1e-3) << "lane " << i;
+    EXPECT_NEAR(b.sensed_il_a()[i], y.il_a, 1e-3) << "lane " << i;
+    EXPECT_NEAR(b.sensed_vin_v()[i], y.vin_v, 1e-9) << "lane " << i;
+    EXPECT_GT(std::fabs(b.sensed_il_a()[i] - b.il_a()[i]), 1e-3) << "lane " << i;  // filtered
   }
 }
 

@@ -28,15 +28,16 @@ using MaybeRange = std::optional<Range>;
 
 /// The randomized errors of one ADC channel (the channel's unit; gain_error relative).
 struct AdcRanges {
-  MaybeRange noise_rms, gain_error, offset;
+  MaybeRange noise_rms, gain_error, offset, filter_hz;
 };
 
 /// Each AdcRanges member by its key name, with the AdcChannel member it draws.
 inline constexpr std::array<std::tuple<const char*, MaybeRange AdcRanges::*, double AdcChannel::*>,
-                            3>
+                            4>
     kAdcErrors{{{"noise_rms", &AdcRanges::noise_rms, &AdcChannel::noise_rms},
                 {"gain_error", &AdcRanges::gain_error, &AdcChannel::gain_error},
-                {"offset", &AdcRanges::offset, &AdcChannel::offset}}};
+                {"offset", &AdcRanges::offset, &AdcChannel::offset},
+                {"filter_hz", &AdcRanges::filter_hz, &AdcChannel::filter_hz}}};
 
 /// The randomized digital platform: computation delay (periods) and the ADCs' errors. Bits,
 /// ranges, DPWM counts and the seed stay the nominal platform's.

@@ -4,24 +4,32 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 namespace buckrl::sim {
 
 double AdcChannel::lsb() const { return bits > 0 ? (max - min) / std::ldexp(1.0, bits) : 0.0; }
 
+double AdcChannel::filter_tau_s() const {
+  return filter_hz > 0.0 ? 1.0 / (2.0 * std::numbers::pi * filter_hz) : 0.0;
+}
+
 namespace {
 
 Status check_channel(const char* name, const AdcChannel& a) {
   if (a.bits < 0 || a.bits > 24)
     return Status::error(fmt::format("{}.bits must be in [0, 24] (got {})", name, a.bits));
-  for (double v : {a.min, a.max, a.noise_rms, a.gain_error, a.offset})
+  for (double v : {a.min, a.max, a.noise_rms, a.gain_error, a.offset, a.filter_hz})
     if (!std::isfinite(v)) return Status::error(fmt::format("{}: values must be finite", name));
   if (a.bits > 0 && !(a.max > a.min))
     return Status::error(fmt::format("{}.max must exceed {}.min when {}.bits > 0 (got [{}, {}])",
                                      name, name, name, a.min, a.max));
   if (a.noise_rms < 0.0)
     return Status::error(fmt::format("{}.noise_rms must be >= 0 (got {})", name, a.noise_rms));
+  if (!(a.filter_hz >= 0.0 && a.filter_hz <= 1e9))
+    return Status::error(
+        fmt::format("{}.filter_hz must be in [0, 1e9] (got {})", name, a.filter_hz));
   if (!(std::fabs(a.gain_error) < 0.5))
     return Status::error(
         fmt::format("{}.gain_error must be in (-0.5, 0.5) (got {})", name, a.gain_error));
@@ -60,6 +68,29 @@ double Platform::read(const AdcChannel& a, double x) {
   const double top = std::ldexp(1.0, a.bits) - 1.0;
   const double code = std::clamp(std::round((v - a.min) / lsb), 0.0, top);
   return a.min + code * lsb;
+}
+
+namespace {
+
+double inverse_tau(const AdcChannel& a) { return a.filter_hz > 0.0 ? 1.0 / a.filter_tau_s() : 0.0; }
+
+}  // namespace
+
+SensorFilter::SensorFilter(const PlatformConfig& c)
+    : inv_tau_vo_(inverse_tau(c.vo)),
+      inv_tau_il_(inverse_tau(c.il)),
+      inv_tau_vin_(inverse_tau(c.vin)),
+      any_(inv_tau_vo_ > 0.0 || inv_tau_il_ > 0.0 || inv_tau_vin_ > 0.0) {}
+
+void SensorFilter::advance(const AdcReading& from, const AdcReading& to, double h_s) {
+  y_.vo_v = first_order_hold(y_.vo_v, from.vo_v, to.vo_v, h_s * inv_tau_vo_);
+  y_.il_a = first_order_hold(y_.il_a, from.il_a, to.il_a, h_s * inv_tau_il_);
+  y_.vin_v = first_order_hold(y_.vin_v, from.vin_v, to.vin_v, h_s * inv_tau_vin_);
+}
+
+AdcReading SensorFilter::output(const AdcReading& x) const {
+  return {inv_tau_vo_ > 0.0 ? y_.vo_v : x.vo_v, inv_tau_il_ > 0.0 ? y_.il_a : x.il_a,
+          inv_tau_vin_ > 0.0 ? y_.vin_v : x.vin_v};
 }
 
 double Platform::apply(double duty) {

@@ -9,6 +9,7 @@
 /// allocate; the same config and seed give the same readings.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <utility>
@@ -25,7 +26,14 @@ struct AdcChannel {
   double noise_rms = 0.0;   ///< Gaussian noise at the input (the channel's unit, rms).
   double gain_error = 0.0;  ///< Relative gain error: reads (1 + gain_error) x.
   double offset = 0.0;      ///< Offset error (the channel's unit).
-  bool ideal() const { return bits == 0 && noise_rms == 0.0 && gain_error == 0.0 && offset == 0.0; }
+  /// -3 dB corner (Hz) of a first-order RC anti-alias filter before the ADC; 0 = none. The
+  /// noise, gain and offset errors are those of what the ADC converts, after the filter.
+  double filter_hz = 0.0;
+  bool ideal() const {
+    return bits == 0 && noise_rms == 0.0 && gain_error == 0.0 && offset == 0.0 && filter_hz == 0.0;
+  }
+  /// The filter's time constant 1 / (2 pi filter_hz) (s); 0 without a filter.
+  double filter_tau_s() const;
   /// One step of the quantizer (the channel's unit); 0 when bits == 0.
   double lsb() const;
 };
@@ -48,14 +56,48 @@ struct PlatformConfig {
 inline constexpr std::array<std::pair<const char*, AdcChannel PlatformConfig::*>, 3> kAdcChannels{
     {{"vo", &PlatformConfig::vo}, {"il", &PlatformConfig::il}, {"vin", &PlatformConfig::vin}}};
 
-/// One sample of the three channels as the ADCs read them (V, A, V).
+/// One sample of the three channels (V, A, V): true values, filtered ones or ADC readings.
 struct AdcReading {
   double vo_v, il_a, vin_v;
 };
 
+/// The output, after an interval of z = h / tau time constants, of a first-order low-pass
+/// that started at `y0` while its input moved linearly from `x0` to `x1` (a first-order hold:
+/// exact for such an input; within a switching phase iL is linear to a part in L / R_series).
+inline double first_order_hold(double y0, double x0, double x1, double z) {
+  if (!(z > 1e-12)) return y0 + (x1 - x0);  // the limit as z -> 0
+  const double e = std::exp(-z);
+  return x1 + (y0 - x0) * e - (x1 - x0) * (1.0 - e) / z;
+}
+
+/// The three channels' anti-alias filters (AdcChannel::filter_hz) for a scalar simulation,
+/// fed the continuous signals interval by interval (each simulator segment: the switching
+/// phases, so the iL ripple reaches the filter as it is). Contract: not thread-safe; O(1), no
+/// allocation. A channel without a filter passes its value through unchanged.
+class SensorFilter {
+ public:
+  explicit SensorFilter(const PlatformConfig& c);
+  /// Whether any channel has a filter (else advance() need not be called).
+  bool any() const { return any_; }
+  /// Settles every filter on `x` (output = input: a converter at rest or in steady state).
+  void reset(const AdcReading& x) { y_ = x; }
+  /// Advances `h_s` seconds over which each signal moved linearly from `from` to `to` (a
+  /// jump in a signal, e.g. vo's ESR step at a load step, sits between one call's `to` and the
+  /// next call's `from`).
+  void advance(const AdcReading& from, const AdcReading& to, double h_s);
+  /// What reaches the ADCs when the true values are `x`: the filters' outputs where a channel
+  /// has a filter, else `x`'s values.
+  AdcReading output(const AdcReading& x) const;
+
+ private:
+  double inv_tau_vo_, inv_tau_il_, inv_tau_vin_;  // 1/s; 0 = no filter
+  bool any_;
+  AdcReading y_{0.0, 0.0, 0.0};
+};
+
 /// Ok when `c` is usable, else an error naming the field: delay in [0, 1], bits in [0, 24],
-/// a range with max > min where bits > 0, noise >= 0, |gain_error| < 0.5, finite values,
-/// dpwm_counts in [0, 10^7].
+/// a range with max > min where bits > 0, noise >= 0, |gain_error| < 0.5, filter_hz in
+/// [0, 10^9], finite values, dpwm_counts in [0, 10^7].
 Status validate(const PlatformConfig& c);
 
 class Platform {
@@ -73,6 +115,7 @@ class Platform {
   AdcReading read_all(double vo_v, double il_a, double vin_v) {
     return {read(c_.vo, vo_v), read(c_.il, il_a), read(c_.vin, vin_v)};
   }
+  AdcReading read_all(const AdcReading& x) { return read_all(x.vo_v, x.il_a, x.vin_v); }
 
   /// The duty the converter sees this period when the controller computed `duty` (in [0, 1])
   /// from this period's samples: quantized to the timer's counts, then delayed. With trailing-

@@ -91,6 +91,35 @@ TEST(Platform, AMidPeriodUpdateCutsOrStretchesTheCurrentPulse) {
   EXPECT_EQ(p.apply(0.2), 0.5);  // the new value is already passed: it opens at once, at 0.5
 }
 
+// The anti-alias filter against the RC circuit's closed forms: a step charges it as
+// 1 - exp(-t / tau) however the time is cut; a ramp of slope s comes out s tau late.
+TEST(SensorFilter, AStepChargesItAsAnRcAndARampLagsByTau) {
+  PlatformConfig c;
+  c.vo.filter_hz = 1e3;
+  const double tau = c.vo.filter_tau_s();
+  EXPECT_NEAR(tau, 1.0 / (2.0 * M_PI * 1e3), 1e-15);
+  SensorFilter f(c);
+  ASSERT_TRUE(f.any());
+  f.reset({0.0, 2.0, 3.0});
+  for (double h : {0.1 * tau, 0.4 * tau, tau})  // 1.5 tau in all
+    f.advance({1.0, 2.0, 3.0}, {1.0, 2.0, 3.0}, h);
+  const AdcReading step = f.output({1.0, 7.0, 8.0});
+  EXPECT_NEAR(step.vo_v, 1.0 - std::exp(-1.5), 1e-12);
+  EXPECT_EQ(step.il_a, 7.0);  // no filter on iL or Vin: the true values pass through
+  EXPECT_EQ(step.vin_v, 8.0);
+
+  SensorFilter ramp(c);
+  ramp.reset({0.0, 0.0, 0.0});
+  const double slope = 100.0, h = 0.25 * tau;  // V/s
+  for (int k = 0; k < 80; ++k)                 // 20 tau
+    ramp.advance({slope * k * h, 0, 0}, {slope * (k + 1) * h, 0, 0}, h);
+  const double x_end = slope * 80 * h;
+  EXPECT_NEAR(ramp.output({x_end, 0, 0}).vo_v, x_end - slope * tau * (1.0 - std::exp(-20.0)),
+              1e-12);
+  ramp.advance({x_end, 0, 0}, {x_end, 0, 0}, 0.0);  // a zero-length interval changes nothing
+  EXPECT_NEAR(ramp.output({0, 0, 0}).vo_v, x_end - slope * tau, 1e-9);
+}
+
 TEST(Platform, BadSettingsAreRefusedNamingTheField) {
   auto why = [](auto&& spoil) {
     PlatformConfig c;
@@ -111,6 +140,10 @@ TEST(Platform, BadSettingsAreRefusedNamingTheField) {
   EXPECT_NE(why([](PlatformConfig& c) { c.vin.noise_rms = -1.0; }).find("vin.noise_rms"),
             std::string::npos);
   EXPECT_NE(why([](PlatformConfig& c) { c.vo.gain_error = 0.7; }).find("vo.gain_error"),
+            std::string::npos);
+  EXPECT_NE(why([](PlatformConfig& c) { c.il.filter_hz = -1.0; }).find("il.filter_hz"),
+            std::string::npos);
+  EXPECT_NE(why([](PlatformConfig& c) { c.vin.filter_hz = INFINITY; }).find("vin"),
             std::string::npos);
   PlatformConfig bad;
   bad.delay_periods = 2.0;
