@@ -49,7 +49,11 @@ std::vector<RunSpec> report_runs() {
            "the paper's MDP, alpha=1e-3, beta=1e-4",
            "paper.toml",
            {"reward.alpha=1e-3", "reward.beta=1e-4"},
-           true}};
+           true},
+          {"mcu",
+           "buckrl's MDP trained with the MCU effects randomized per episode (mcu.toml)",
+           "mcu.toml",
+           {}}};
 }
 
 namespace {
@@ -278,6 +282,12 @@ td.ok{background:#d9f2d9}td.no{background:#f8d7d7}img{max-width:100%;border:1px 
 )";
 }
 
+std::string run_names(const std::vector<RunSpec>& specs) {
+  std::string names;
+  for (const auto& s : specs) names += (names.empty() ? "" : ", ") + s.name;
+  return names;
+}
+
 // Refuses bad options and --runs entries before anything trains or any folder is made.
 void check_options(const ReportOptions& o, const std::vector<RunSpec>& specs) {
   if (o.out_dir.empty()) throw config::ConfigError("report: --out DIR is required");
@@ -285,8 +295,8 @@ void check_options(const ReportOptions& o, const std::vector<RunSpec>& specs) {
   if (o.steps < 20'000) throw config::ConfigError("report: --steps must be at least 20000");
   for (const auto& [name, dir] : o.runs) {
     if (std::none_of(specs.begin(), specs.end(), [&](const auto& s) { return s.name == name; }))
-      throw config::ConfigError(fmt::format(
-          "report --runs {}={}: unknown run (default, m8-n16, m16-n32, a1e-3-b1e-4)", name, dir));
+      throw config::ConfigError(
+          fmt::format("report --runs {}={}: unknown run (one of {})", name, dir, run_names(specs)));
     if (!fs::is_regular_file(fs::path(dir) / "best.ckpt") ||
         !fs::is_regular_file(fs::path(dir) / "curves.csv"))
       throw config::ConfigError(
@@ -505,12 +515,68 @@ std::pair<HeatMap, HeatMap> robustness_maps(const Run& main_run, const fs::path&
   return {lc, vp};
 }
 
+const Run& run_named(const std::vector<Run>& runs, const std::string& name) {
+  for (const auto& r : runs)
+    if (r.spec.name == name) return r;
+  throw std::logic_error("report: no run " + name);
+}
+
+// 7. Sim to real: the policy trained on the ideal plant and pi-tuned beside the policy
+// trained with the MCU effects, pi-tuned-mcu and smc, on the three MCU scenarios.
+StepRuns sim_to_real(const Run& ideal_run, const Run& mcu_run, const fs::path& out,
+                     const Progress& progress) {
+  StepRuns steps;
+  for (const char* name : {"mcu-startup", "mcu-500w", "mcu-900w"}) {
+    progress.say(fmt::format("evaluating {}: the policies on the MCU setup", name));
+    const eval::Scenario s = eval::load_scenario(name);
+    steps.push_back(
+        {name,
+         {evaluate_policy(ideal_run, s, "dqn"), eval::evaluate_baseline("pi-tuned", s, {}),
+          evaluate_policy(mcu_run, s, "dqn-mcu"), eval::evaluate_baseline("pi-tuned-mcu", s, {}),
+          eval::evaluate_baseline("smc", s, {})}});
+  }
+  const eval::Scenario s = eval::load_scenario("mcu-900w");
+  eval::plot_runs((out / "mcu-900w.png").string(), s, steps.back().second,
+                  {"mcu-900w: trained on the ideal plant (dqn, pi-tuned) and on the MCU setup "
+                   "(dqn-mcu, pi-tuned-mcu), smc",
+                   0.01});
+  return steps;
+}
+
+// One row per controller of `steps`: its metrics won, tied and lost against pi-tuned-mcu over
+// every MCU scenario, and its faults.
+std::string sim_to_real_table(const StepRuns& steps) {
+  static const char* kTrainedOn[] = {"ideal plant", "ideal plant", "MCU setup, randomized",
+                                     "MCU setup", "(model-based)"};
+  std::string h =
+      "<table><tr><th>controller</th><th>trained or tuned on</th><th>against pi-tuned-mcu: "
+      "better / tied / worse metrics</th><th>faults (LC limit cycle, OFF offset, I current)"
+      "</th></tr>\n";
+  const std::size_t reference = 3;  // pi-tuned-mcu
+  for (std::size_t c = 0; c < steps.front().second.size(); ++c) {
+    int wins = 0, ties = 0, losses = 0;
+    std::string fault;
+    for (const auto& [name, rs] : steps) {
+      const eval::Comparison k = eval::compare_metrics(rs[c].metrics, rs[reference].metrics);
+      wins += k.wins;
+      ties += k.ties;
+      losses += k.losses;
+      fault += fmt::format("{}{}: {}", fault.empty() ? "" : ", ", name, faults(rs[c].metrics));
+    }
+    h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                     esc(steps.front().second[c].run.controller), kTrainedOn[c],
+                     c == reference ? "-" : fmt::format("{} / {} / {}", wins, ties, losses),
+                     esc(fault));
+  }
+  return h + "</table>\n";
+}
+
 // What the page shows, gathered by the steps above.
 struct Page {
   std::vector<Run> runs;
   std::vector<Claim> claims;
   std::vector<eval::Evaluated> neurons, rewards;
-  StepRuns steps;
+  StepRuns steps, mcu;
   std::string curves;
   HeatMap lc, vp;
 };
@@ -572,6 +638,14 @@ void write_figures(std::ostringstream& body, const Page& p) {
       "<h3>L and C (Vin 200 V)</h3><img src='{}'><p class='note'>{}</p>\n"
       "<h3>Vin and the CPL step (300 W -> P -> 300 W)</h3><img src='{}'><p class='note'>{}</p>\n",
       eval::kStrongestBaseline, p.lc.png, esc(p.lc.caption), p.vp.png, esc(p.vp.caption));
+  body << "<h2>Sim to real: on a typical MCU setup</h2>\n<p>Every figure above is on the "
+          "ideal sampled controller. The MCU scenarios (deploy/scenarios/mcu-*.toml, each figure "
+          "sourced in the file) add one period of computation delay, 12-bit ADCs with noise and "
+          "gain error, a 5000-count DPWM, dead time, Ron, ESR and DCR. The policy and PI of the "
+          "ideal plant (dqn, pi-tuned) beside the policy trained with the effects randomized "
+          "(dqn-mcu, deploy/configs/mcu.toml) and the PI retuned on them (pi-tuned-mcu).</p>\n"
+       << sim_to_real_table(p.mcu) << "<img src='mcu-900w.png'>\n";
+  for (const auto& [name, rs] : p.mcu) body << "<h3>" << name << "</h3>\n" << metrics_table(rs);
 }
 
 // 7. The page: report.html beside its PNG files.
@@ -588,7 +662,7 @@ ReportSummary write_page(const Page& p, const fs::path& out, const Progress& pro
   std::ofstream(summary.html) << body.str();
   if (!fs::exists(summary.html)) throw std::runtime_error("report: cannot write " + summary.html);
   summary.images = {"fig4-neurons.png", "fig5-rewards.png", "paper-500w.png", "paper-900w.png",
-                    p.curves,           p.lc.png,           p.vp.png};
+                    p.curves,           p.lc.png,           p.vp.png,         "mcu-900w.png"};
   return summary;
 }
 
@@ -612,6 +686,7 @@ ReportSummary write_report(const ReportOptions& o) {
   progress.say("plotting the training curves");
   p.curves = curves_plot(p.runs, out);
   std::tie(p.lc, p.vp) = robustness_maps(p.runs[0], out, o.grid, progress);
+  p.mcu = sim_to_real(p.runs[0], run_named(p.runs, "mcu"), out, progress);
   const ReportSummary summary = write_page(p, out, progress);
   progress.say(fmt::format("wrote {} ({} of {} claims reproduced)", summary.html,
                            summary.claims_held, summary.claims));

@@ -3,7 +3,9 @@
 /// evaluation figure by figure, each beside what buckrl measures and the time-optimal bound:
 /// the neuron-count study (Fig. 4), the reward-parameter study (Fig. 5), the 500 W and 900 W
 /// responses beside the Table II PI and the strongest baseline (Figs. 6-9), training curves,
-/// and robustness heat maps over (L, C) and (Vin, CPL power). Every number is computed.
+/// robustness heat maps over (L, C) and (Vin, CPL power), and the sim-to-real table: the
+/// policies and PIs of the ideal plant and of the MCU setup on the MCU scenarios. Every number
+/// is computed.
 
 #include <cstdint>
 #include <functional>
@@ -25,7 +27,8 @@ struct RunSpec {
 };
 /// default (buckrl's MDP, trained as `buckrl train` does), paper (the paper's MDP as printed:
 /// M=4, N=P=8, alpha=1e-2, beta=1e-3), paper-m8-n16, paper-m16-n32, paper-a1e-3-b1e-4 (local):
-/// the studies of Figs. 4-5 vary the paper's own MDP, as the paper did.
+/// the studies of Figs. 4-5 vary the paper's own MDP, as the paper did; mcu (mcu.toml, the
+/// effects randomized) for the sim-to-real table.
 std::vector<RunSpec> report_runs();
 
 /// Trains `spec` with train.total_env_steps = `steps` into `dir` (which must then hold
