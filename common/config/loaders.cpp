@@ -96,6 +96,68 @@ const Key<Pi> kPiKeys[] = {
      .doc = "current reference clamp, lower"},
 };
 
+using Toc = control::TocConfig;
+const Key<Toc> kTocKeys[] = {
+    {.name = "inductance_h",
+     .member = &Toc::inductance_h,
+     .unit = "H",
+     .lo = 0,
+     .hi = 10,
+     .lo_open = true,
+     .doc = "the model's L"},
+    {.name = "capacitance_f",
+     .member = &Toc::capacitance_f,
+     .unit = "F",
+     .lo = 0,
+     .hi = 10,
+     .lo_open = true,
+     .doc = "the model's C"},
+    {.name = "current_max_a",
+     .member = &Toc::current_max_a,
+     .unit = "A",
+     .doc = "peak inductor current allowed"},
+    {.name = "current_min_a",
+     .member = &Toc::current_min_a,
+     .unit = "A",
+     .doc = "lowest valley current allowed"},
+    {.name = "delay_periods",
+     .member = &Toc::delay_periods,
+     .unit = "periods",
+     .lo = 0,
+     .hi = 1,
+     .doc = "computation delay compensated: 0 or 1"},
+    {.name = "load_gain",
+     .member = &Toc::load_gain,
+     .lo = 0,
+     .hi = 1,
+     .lo_open = true,
+     .doc = "share of each period's load estimate taken in"},
+    {.name = "handover_v",
+     .member = &Toc::handover_v,
+     .unit = "V",
+     .lo = 0,
+     .lo_open = true,
+     .doc = "hand over to the PI inside this |vo - Vref|"},
+    {.name = "handover_a",
+     .member = &Toc::handover_a,
+     .unit = "A",
+     .lo = 0,
+     .lo_open = true,
+     .doc = "... with the valley iL this close to the steady valley"},
+    {.name = "takeover_v",
+     .member = &Toc::takeover_v,
+     .unit = "V",
+     .lo = 0,
+     .lo_open = true,
+     .doc = "take back beyond this |vo - Vref|"},
+    {.name = "takeover_a",
+     .member = &Toc::takeover_a,
+     .unit = "A",
+     .lo = 0,
+     .lo_open = true,
+     .doc = "... or when the load estimate moves this far"},
+};
+
 using Pf = sim::PlatformConfig;
 const Key<Pf> kPlatformKeys[] = {
     {.name = "delay_periods",
@@ -245,6 +307,15 @@ sim::PlatformConfig read_platform(TableReader& t) {
     adc.finish();
   }
   t.refuse(sim::validate(c));
+  t.finish();
+  return c;
+}
+
+std::span<const Key<control::TocConfig>> toc_keys() { return kTocKeys; }
+
+control::TocConfig read_toc(TableReader& t, control::TocConfig c) {
+  read_keys(t, c, toc_keys());
+  t.refuse(control::validate(c));
   t.finish();
   return c;
 }

@@ -7,6 +7,7 @@
 #include "config/schema.hpp"
 #include "config/toml_reader.hpp"
 #include "control/pi.hpp"
+#include "control/toc.hpp"
 #include "sim/plant.hpp"
 #include "sim/plant_sampler.hpp"
 #include "sim/platform.hpp"
@@ -44,5 +45,9 @@ std::string platform_key_reference();
 
 /// Keys: pi_keys() (Table II defaults). Throws ConfigError naming the key.
 control::PiConfig read_pi(TableReader& t, control::PiConfig defaults);
+/// The [toc] keys of a `kind = "toc"` controller file (control/toc.hpp).
+std::span<const Key<control::TocConfig>> toc_keys();
+/// Keys: toc_keys() over `defaults` (whose pi is kept). Throws ConfigError naming the key.
+control::TocConfig read_toc(TableReader& t, control::TocConfig defaults);
 
 }  // namespace buckrl::config

@@ -85,6 +85,14 @@ double DoubleLoopPi::update_pinned(const Measurement& m, double iref_a) {
   return std::clamp(c_.kcp * ei + current_integral_, 0.0, 1.0);
 }
 
+void DoubleLoopPi::preset(const Measurement& m, double iref_a, double duty) {
+  iref_a_ = std::clamp(iref_a, c_.current_min_a, c_.current_max_a);
+  voltage_integral_a_ = iref_a_ - c_.kvp * (c_.vref_v - m.vo_v);
+  current_integral_ = std::clamp(duty, 0.0, 1.0) - c_.kcp * (iref_a_ - m.il_a);
+  track_on_update_ = false;
+  resume_a_ = std::numeric_limits<double>::quiet_NaN();
+}
+
 ConstantDuty::ConstantDuty(double duty) : duty_(duty) {
   if (!(duty >= 0.0 && duty <= 1.0))
     throw std::invalid_argument(fmt::format("duty must be in [0, 1] (got {})", duty));

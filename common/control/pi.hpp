@@ -43,6 +43,10 @@ class DoubleLoopPi final : public Controller {
   /// clamped to the limits) instead of the sampled iL, e.g. at an estimate of the load current,
   /// so that the law neither keeps the current an override built up nor starts from zero. O(1).
   void resume_at(double current_a) { resume_a_ = current_a; }
+  /// Sets both integrals so that at sample `m` the law's current reference is `iref_a` and its
+  /// duty `duty` (each clamped to its limits): a controller that had the converter hands it
+  /// over without a bump; the next update moves on from there by one step. O(1).
+  void preset(const Measurement& m, double iref_a, double duty);
 
  private:
   PiConfig c_;

@@ -11,10 +11,26 @@
 #include "config/paths.hpp"
 #include "config/toml_reader.hpp"
 #include "control/smc.hpp"
+#include "control/toc.hpp"
 
 namespace buckrl::eval {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+control::TocConfig toc_defaults(const Scenario& s, const control::PiConfig& pi) {
+  control::TocConfig t;
+  t.vref_v = s.vref_v;
+  t.inductance_h = s.nominal.inductance_h;
+  t.capacitance_f = s.nominal.capacitance_f;
+  t.sample_period_s = s.plant.period_s();
+  t.current_max_a = s.current_max_a;
+  t.pi = pi;
+  return t;
+}
+
+}  // namespace
 
 ControllerFile load_controller_file(const std::string& path, const Scenario& s) {
   if (!fs::is_regular_file(path))
@@ -23,16 +39,30 @@ ControllerFile load_controller_file(const std::string& path, const Scenario& s) 
   config::TableReader root(doc, path, "");
   ControllerFile f;
   f.file = path;
-  const std::string kind = root.string("kind", "pi");
-  if (kind != "pi") root.fail("kind", fmt::format("unknown kind \"{}\" (expected pi)", kind));
+  f.kind = root.string("kind", "pi");
+  if (f.kind != "pi" && f.kind != "toc")
+    root.fail("kind", fmt::format("unknown kind \"{}\" (expected pi or toc)", f.kind));
   f.name = root.string("name", fs::path(path).stem().string());
   if (f.name.empty()) root.fail("name", "must not be empty");
   f.description = root.string("description", "");
-  if (!root.has("pi")) root.fail("pi", "missing: the [pi] table with kvp, kvi, kcp, kci");
-  config::TableReader pi = root.table("pi");
   control::PiConfig defaults = s.pi;
   defaults.current_max_a = s.current_max_a;
-  f.pi = config::read_pi(pi, defaults);
+  if (f.kind == "pi") {
+    if (!root.has("pi")) root.fail("pi", "missing: the [pi] table with kvp, kvi, kcp, kci");
+    config::TableReader pi = root.table("pi");
+    f.pi = config::read_pi(pi, defaults);
+  } else {
+    const std::string handover = root.string("handover", "");
+    const std::string handover_path = config::named_controller_path(handover);
+    if (handover_path.empty() || handover_path == path)
+      root.fail("handover", fmt::format("\"{}\" is not a shipped PI controller", handover));
+    const ControllerFile law = load_controller_file(handover_path, s);
+    if (law.kind != "pi") root.fail("handover", fmt::format("\"{}\" is not a PI", handover));
+    f.pi = law.pi;
+    if (!root.has("toc")) root.fail("toc", "missing: the [toc] table (its model)");
+    config::TableReader toc = root.table("toc");
+    f.toc = config::read_toc(toc, toc_defaults(s, f.pi));
+  }
   root.finish();
   return f;
 }
@@ -76,11 +106,14 @@ std::unique_ptr<control::Controller> make_baseline(const std::string& spec, cons
     if (path.empty())
       throw config::ConfigError(fmt::format("--controller {}: expected pi:FILE", spec));
     const ControllerFile f = load_controller_file(path, s);
+    if (f.kind == "toc") return std::make_unique<control::TimeOptimalController>(f.toc, f.name);
     return std::make_unique<control::DoubleLoopPi>(f.pi, f.name);
   }
   if (const std::string path = config::named_controller_path(spec); !path.empty()) {
     // Named as asked, so reports and verdicts find it under the name the user gave.
-    return std::make_unique<control::DoubleLoopPi>(load_controller_file(path, s).pi, spec);
+    const ControllerFile f = load_controller_file(path, s);
+    if (f.kind == "toc") return std::make_unique<control::TimeOptimalController>(f.toc, spec);
+    return std::make_unique<control::DoubleLoopPi>(f.pi, spec);
   }
   if (spec == "smc") {
     control::SmcConfig c = control::SmcConfig::for_plant(s.nominal, s.vref_v);

@@ -5,6 +5,8 @@
 ///   pi-tuned   deploy/controllers/pi-tuned.toml: `buckrl tune` on the default plant space
 ///   pi:FILE    a controller file (below)
 ///   smc        sliding-mode control with a saturated surface (control/smc.hpp)
+///   toc        deploy/controllers/toc.toml: near-time-optimal boundary control (control/toc.hpp)
+///              handing over to pi-tuned; toc-mcu the same for the MCU setup's delay
 ///
 /// Every learned policy is scored against "pi" (the paper's baseline) and against
 /// kStrongestBaseline, the strongest classical controller the project has (README "Results").
@@ -15,21 +17,27 @@
 
 #include "control/controller.hpp"
 #include "control/pi.hpp"
+#include "control/toc.hpp"
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
 
 namespace buckrl::eval {
 
 /// A controller file:
-///   kind = "pi"                  # the only kind so far
+///   kind = "pi"                  # or "toc"
 ///   name = "pi-tuned"            # label in tables (default: the file's stem)
 ///   description = "..."
-///   [pi]                         # kvp, kvi, kcp, kci, current_max_a, current_min_a
+///   [pi]                         # kind pi: kvp, kvi, kcp, kci, current_max_a, current_min_a
+///   handover = "pi-tuned"        # kind toc: the shipped PI it hands over to
+///   [toc]                        # kind toc: its model and hand-over (config::toc_keys())
+/// What a file does not set comes from the scenario: Vref, the period, the current rating.
 struct ControllerFile {
   std::string file;
+  std::string kind = "pi";
   std::string name;
   std::string description;
-  control::PiConfig pi;
+  control::PiConfig pi;    ///< kind pi: the law; kind toc: the hand-over PI's.
+  control::TocConfig toc;  ///< kind toc.
 };
 
 /// Reads `path` strictly; `s` supplies Vref, the sample period and the current rating that the

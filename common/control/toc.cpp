@@ -1,0 +1,152 @@
+#include "control/toc.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace buckrl::control {
+
+Status validate(const TocConfig& c) {
+  for (auto [n, v] : {std::pair{"vref_v", c.vref_v},
+                      {"inductance_h", c.inductance_h},
+                      {"capacitance_f", c.capacitance_f},
+                      {"sample_period_s", c.sample_period_s},
+                      {"handover_v", c.handover_v},
+                      {"handover_a", c.handover_a},
+                      {"takeover_v", c.takeover_v},
+                      {"takeover_a", c.takeover_a}})
+    if (!(v > 0.0) || !std::isfinite(v))
+      return Status::error(fmt::format("{} must be > 0 (got {})", n, v));
+  if (c.delay_periods != 0 && c.delay_periods != 1)
+    return Status::error(fmt::format("delay_periods must be 0 or 1 (got {})", c.delay_periods));
+  if (!(c.load_gain > 0.0 && c.load_gain <= 1.0))
+    return Status::error(fmt::format("load_gain must be in (0, 1] (got {})", c.load_gain));
+  if (!(c.takeover_v > c.handover_v))
+    return Status::error(
+        fmt::format("takeover_v ({}) must exceed handover_v ({})", c.takeover_v, c.handover_v));
+  if (Status e = validate_current_limits(c.current_min_a, c.current_max_a); !e.ok()) return e;
+  if (Status e = validate(c.pi); !e.ok()) return e.prefixed("pi");
+  return {};
+}
+
+StatePoint natural_trajectory(const TocConfig& c, StatePoint x, bool on, double h_s, double io_a,
+                              double vin_v) {
+  // A rotation about (io, node voltage) at w = 1 / sqrt(LC) with impedance Z = sqrt(L / C).
+  const double w = 1.0 / std::sqrt(c.inductance_h * c.capacitance_f);
+  const double z = std::sqrt(c.inductance_h / c.capacitance_f);
+  const double node = on ? vin_v : 0.0;
+  const double dx = x.il_a - io_a, dy = x.vo_v - node;
+  const double cs = std::cos(w * h_s), sn = std::sin(w * h_s);
+  return {io_a + dx * cs - dy / z * sn, node + dy * cs + z * dx * sn};
+}
+
+StatePoint period_map(const TocConfig& c, StatePoint x, double duty, double io_a, double vin_v) {
+  const double t = c.sample_period_s;
+  const StatePoint edge = natural_trajectory(c, x, true, duty * t, io_a, vin_v);
+  return natural_trajectory(c, edge, false, (1.0 - duty) * t, io_a, vin_v);
+}
+
+double switching_surface_v(const TocConfig& c, StatePoint x, double it_a, double vin_v) {
+  const double k = c.inductance_h / c.capacitance_f, di = x.il_a - it_a;
+  if (di >= 0.0) return std::sqrt(x.vo_v * x.vo_v + k * di * di) - c.vref_v;
+  const double dv = vin_v - x.vo_v;
+  return vin_v - std::sqrt(dv * dv + k * di * di) - c.vref_v;
+}
+
+TimeOptimalController::TimeOptimalController(const TocConfig& c, std::string name)
+    : c_(c), name_(std::move(name)), pi_(c.pi, name_ + "-pi") {
+  if (Status e = validate(c); !e.ok()) throw std::invalid_argument("toc: " + e.message());
+}
+
+void TimeOptimalController::reset() {
+  pi_.reset();
+  first_ = true;
+  pi_active_ = false;
+  out_prev_ = out_prev2_ = 0.0;
+  power_w_ = target_a_ = target_at_handover_a_ = 0.0;
+}
+
+double TimeOptimalController::load_current_at(double vo_v) const {
+  // A CPL's current at vo; below a few volts (start-up) no load is assumed to draw.
+  return vo_v > 1.0 ? power_w_ / vo_v : 0.0;
+}
+
+void TimeOptimalController::estimate_load(const Measurement& m) {
+  if (first_) return;
+  // The duty the plant applied over the last period: the one returned then, or the one before
+  // under a one-period delay. Its PWM triangle's mean iL, less C dvo / T, fed the load.
+  const double t = c_.sample_period_s, duty = c_.delay_periods ? out_prev2_ : out_prev_;
+  const double vo = 0.5 * (prev_.vo_v + m.vo_v);
+  const double rise = (prev_.vin_v - vo) / c_.inductance_h, fall = vo / c_.inductance_h;
+  const double on = duty * t, off = t - on;
+  const double area = prev_.il_a * t + rise * on * on / 2 + rise * on * off - fall * off * off / 2;
+  const double io = area / t - c_.capacitance_f * (m.vo_v - prev_.vo_v) / t;
+  power_w_ += c_.load_gain * (std::max(io, 0.0) * vo - power_w_);
+  target_a_ = power_w_ / c_.vref_v;
+}
+
+double TimeOptimalController::surface_duty(StatePoint x, double vin_v) const {
+  const double io = load_current_at(x.vo_v), t = c_.sample_period_s;
+  auto bisect = [](double lo, double hi, auto&& below) {  // the d where below(d) turns false
+    for (int k = 0; k < 40; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      (below(mid) ? lo : hi) = mid;
+    }
+    return lo;
+  };
+  // The peak current is at the end of the on-time (iL rises while on, vo < Vin).
+  auto peak = [&](double d) { return natural_trajectory(c_, x, true, d * t, io, vin_v).il_a; };
+  double hi = 1.0;
+  if (peak(1.0) > c_.current_max_a)
+    hi = peak(0.0) >= c_.current_max_a
+             ? 0.0
+             : bisect(0.0, 1.0, [&](double d) { return peak(d) <= c_.current_max_a; });
+  auto valley = [&](double d) { return period_map(c_, x, d, io, vin_v).il_a; };
+  double lo = 0.0;
+  if (valley(0.0) < c_.current_min_a)
+    lo = valley(hi) <= c_.current_min_a
+             ? hi
+             : bisect(0.0, hi, [&](double d) { return valley(d) < c_.current_min_a; });
+  auto g = [&](double d) {
+    return switching_surface_v(c_, period_map(c_, x, d, io, vin_v), target_a_, vin_v);
+  };
+  if (g(hi) <= 0.0) return hi;
+  if (g(lo) >= 0.0) return lo;
+  return bisect(lo, hi, [&](double d) { return g(d) < 0.0; });
+}
+
+double TimeOptimalController::update(const Measurement& m) {
+  estimate_load(m);
+  // The state at the start of the period this duty applies to.
+  StatePoint x{m.il_a, m.vo_v};
+  if (c_.delay_periods) x = period_map(c_, x, out_prev_, load_current_at(m.vo_v), m.vin_v);
+  const double t = c_.sample_period_s;
+  const double ripple_a =
+      (m.vin_v - c_.vref_v) * (c_.vref_v / m.vin_v) * t / c_.inductance_h;  // steady dI
+  const double valley_a = target_a_ - 0.5 * ripple_a;
+  if (pi_active_ && (std::fabs(x.vo_v - c_.vref_v) > c_.takeover_v ||
+                     std::fabs(target_a_ - target_at_handover_a_) > c_.takeover_a))
+    pi_active_ = false;
+  double duty;
+  if (pi_active_) {
+    duty = pi_.update(m);
+  } else {
+    duty = surface_duty(x, m.vin_v);
+    if (std::fabs(x.vo_v - c_.vref_v) < c_.handover_v &&
+        std::fabs(x.il_a - valley_a) < c_.handover_a) {
+      pi_active_ = true;
+      target_at_handover_a_ = target_a_;
+      pi_.preset(m, m.il_a, duty);
+      duty = pi_.update(m);
+    }
+  }
+  first_ = false;
+  prev_ = m;
+  out_prev2_ = out_prev_;
+  out_prev_ = duty;
+  return duty;
+}
+
+}  // namespace buckrl::control
