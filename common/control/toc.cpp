@@ -19,6 +19,9 @@ Status validate(const TocConfig& c) {
                       {"takeover_a", c.takeover_a}})
     if (!(v > 0.0) || !std::isfinite(v))
       return Status::error(fmt::format("{} must be > 0 (got {})", n, v));
+  if (!(c.series_resistance_ohm >= 0.0) || !(c.node_drop_v >= 0.0) ||
+      !std::isfinite(c.series_resistance_ohm) || !std::isfinite(c.node_drop_v))
+    return Status::error("series_resistance_ohm and node_drop_v must be >= 0 and finite");
   if (c.delay_periods != 0 && c.delay_periods != 1)
     return Status::error(fmt::format("delay_periods must be 0 or 1 (got {})", c.delay_periods));
   if (!(c.load_gain > 0.0 && c.load_gain <= 1.0))
@@ -36,7 +39,7 @@ StatePoint natural_trajectory(const TocConfig& c, StatePoint x, bool on, double 
   // A rotation about (io, node voltage) at w = 1 / sqrt(LC) with impedance Z = sqrt(L / C).
   const double w = 1.0 / std::sqrt(c.inductance_h * c.capacitance_f);
   const double z = std::sqrt(c.inductance_h / c.capacitance_f);
-  const double node = on ? vin_v : 0.0;
+  const double node = (on ? vin_v : 0.0) - c.series_resistance_ohm * x.il_a - c.node_drop_v;
   const double dx = x.il_a - io_a, dy = x.vo_v - node;
   const double cs = std::cos(w * h_s), sn = std::sin(w * h_s);
   return {io_a + dx * cs - dy / z * sn, node + dy * cs + z * dx * sn};
@@ -49,10 +52,16 @@ StatePoint period_map(const TocConfig& c, StatePoint x, double duty, double io_a
 }
 
 double switching_surface_v(const TocConfig& c, StatePoint x, double it_a, double vin_v) {
+  // The ellipses through the target are centred on the node voltages at it: both sit
+  // R it + node_drop below the ideal ones.
   const double k = c.inductance_h / c.capacitance_f, di = x.il_a - it_a;
-  if (di >= 0.0) return std::sqrt(x.vo_v * x.vo_v + k * di * di) - c.vref_v;
-  const double dv = vin_v - x.vo_v;
-  return vin_v - std::sqrt(dv * dv + k * di * di) - c.vref_v;
+  const double drop = c.series_resistance_ohm * it_a + c.node_drop_v;
+  if (di >= 0.0) {
+    const double v = x.vo_v + drop;
+    return std::sqrt(v * v + k * di * di) - (c.vref_v + drop);
+  }
+  const double node = vin_v - drop, dv = node - x.vo_v;
+  return node - std::sqrt(dv * dv + k * di * di) - c.vref_v;
 }
 
 TimeOptimalController::TimeOptimalController(const TocConfig& c, std::string name)
@@ -79,7 +88,9 @@ void TimeOptimalController::estimate_load(const Measurement& m) {
   // under a one-period delay. Its PWM triangle's mean iL, less C dvo / T, fed the load.
   const double t = c_.sample_period_s, duty = c_.delay_periods ? out_prev2_ : out_prev_;
   const double vo = 0.5 * (prev_.vo_v + m.vo_v);
-  const double rise = (prev_.vin_v - vo) / c_.inductance_h, fall = vo / c_.inductance_h;
+  const double loss = c_.series_resistance_ohm * prev_.il_a + c_.node_drop_v;
+  const double rise = (prev_.vin_v - vo - loss) / c_.inductance_h;
+  const double fall = (vo + loss) / c_.inductance_h;
   const double on = duty * t, off = t - on;
   const double area = prev_.il_a * t + rise * on * on / 2 + rise * on * off - fall * off * off / 2;
   const double io = area / t - c_.capacitance_f * (m.vo_v - prev_.vo_v) / t;
@@ -123,8 +134,9 @@ double TimeOptimalController::update(const Measurement& m) {
   StatePoint x{m.il_a, m.vo_v};
   if (c_.delay_periods) x = period_map(c_, x, out_prev_, load_current_at(m.vo_v), m.vin_v);
   const double t = c_.sample_period_s;
-  const double ripple_a =
-      (m.vin_v - c_.vref_v) * (c_.vref_v / m.vin_v) * t / c_.inductance_h;  // steady dI
+  const double drop = c_.series_resistance_ohm * target_a_ + c_.node_drop_v;
+  const double ripple_a = (m.vin_v - drop - c_.vref_v) * ((c_.vref_v + drop) / m.vin_v) * t /
+                          c_.inductance_h;  // the steady dI
   const double valley_a = target_a_ - 0.5 * ripple_a;
   if (pi_active_ && (std::fabs(x.vo_v - c_.vref_v) > c_.takeover_v ||
                      std::fabs(target_a_ - target_at_handover_a_) > c_.takeover_a))
@@ -138,8 +150,9 @@ double TimeOptimalController::update(const Measurement& m) {
         std::fabs(x.il_a - valley_a) < c_.handover_a) {
       pi_active_ = true;
       target_at_handover_a_ = target_a_;
-      pi_.preset(m, m.il_a, duty);
-      duty = pi_.update(m);
+      // Preset on the state this duty starts from (under a delay, the one predicted a period
+      // on: the sample would be stale), so the PI's next update moves on from this duty.
+      pi_.preset({m.time_s, x.vo_v, x.il_a, m.vin_v}, valley_a, duty);
     }
   }
   first_ = false;

@@ -46,8 +46,13 @@ struct TocConfig {
   double inductance_h = 2e-3;      ///< Model inductance (H).
   double capacitance_f = 150e-6;   ///< Model capacitance (F).
   double sample_period_s = 50e-6;  ///< Control and switching period T (s).
-  double current_max_a = 20.0;     ///< Peak inductor current allowed (A).
-  double current_min_a = 0.0;      ///< Lowest valley current allowed (A).
+  /// The series resistance the model knows, the inductor's DCR plus the conducting switch's
+  /// Ron (ohm), and the switch node's average loss (V), e.g. dead time's (Vin + 2 Vf) td f:
+  /// the node sits R iL + node_drop_v below the ideal one (iL at the interval's start).
+  double series_resistance_ohm = 0.0;
+  double node_drop_v = 0.0;
+  double current_max_a = 20.0;  ///< Peak inductor current allowed (A).
+  double current_min_a = 0.0;   ///< Lowest valley current allowed (A).
   /// The computation delay compensated, in periods: 0 (the duty applies to its own period) or
   /// 1 (to the next one).
   int delay_periods = 0;
@@ -65,8 +70,8 @@ struct TocConfig {
 Status validate(const TocConfig& c);
 
 /// The state (iL A, vo V) after `h_s` seconds of switch position `on` from (il_a, vo_v) with
-/// the load current `io_a` held and input `vin_v`, on the lossless nominal model: the exact
-/// ellipse. O(1), thread-safe.
+/// the load current `io_a` held and input `vin_v`, on the nominal model with its losses held
+/// at their value at the start: the exact ellipse. O(1), thread-safe.
 struct StatePoint {
   double il_a, vo_v;
 };

@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include "config/paths.hpp"
 #include "config/toml_reader.hpp"
+#include "eval/runner.hpp"
 
 namespace buckrl::eval {
 namespace {
@@ -34,6 +36,108 @@ INSTANTIATE_TEST_SUITE_P(Paper, SmcOnPaper, ::testing::Values("paper-500w", "pap
                              if (c == '-') c = '_';
                            return n;
                          });
+
+// What any controller that sees the 300 -> 900 W step one period late can do at best: the
+// steady law until the first sample after the step, then full on until the dip's bottom.
+double one_period_late_floor_v(Scenario s, double t_step_s) {
+  struct LateFullOn : control::Controller {
+    std::unique_ptr<control::Controller> law;
+    double from_s = 0.0;
+    void reset() override { law->reset(); }
+    double update(const control::Measurement& m) override {
+      return m.time_s > from_s ? 1.0 : law->update(m);
+    }
+    std::string name() const override { return "late full on"; }
+  } c;
+  c.law = make_baseline("pi-tuned", s);
+  c.from_s = t_step_s + 0.5 * s.plant.period_s();
+  s.t_end_s = t_step_s + 2e-3;
+  const RunResult r = run_scenario(s, c, {});
+  double lowest = s.vref_v;
+  for (const TracePoint& p : r.trace)
+    if (p.t_s >= t_step_s) lowest = std::min(lowest, p.vo_v);
+  return s.vref_v - lowest;
+}
+
+// toc on the nominal plant (switched model, CVODE): the dip at the one-period-late floor,
+// both paper-900w steps inside +-0.2 % within 0.6 ms, a current-limited start-up without
+// overshoot beyond 0.2 V, and no limit cycle, offset or current violation anywhere.
+TEST(Toc, OnTheNominalPlantItMeetsTheTimeOptimalFloors) {
+  const Scenario s = load_scenario("paper-900w");
+  const Evaluated e = evaluate_baseline("toc", s, {});
+  ASSERT_EQ(e.run.status, RunStatus::kOk) << e.run.message;
+  ASSERT_EQ(e.metrics.events.size(), 3u);
+  for (const EventMetrics& m : e.metrics.events) {
+    EXPECT_FALSE(m.limit_cycle) << event_label(m);
+    EXPECT_FALSE(m.offset) << event_label(m);
+    EXPECT_FALSE(m.current_violation) << event_label(m);
+  }
+  const EventMetrics &start = e.metrics.events[0], &up = e.metrics.events[1],
+                     &down = e.metrics.events[2];
+  EXPECT_LE(start.peak_deviation_v, 0.2);
+  EXPECT_LE(start.peak_il_a, s.current_max_a + 0.01);  // its model is lossless: 0.1 mA over
+  for (const EventMetrics* m : {&up, &down}) {
+    ASSERT_TRUE(m->settling_0p2pct_s.has_value()) << event_label(*m);
+    EXPECT_LE(*m->settling_0p2pct_s, 0.6e-3) << event_label(*m);
+  }
+  const double floor_v = one_period_late_floor_v(s, up.t_s);
+  EXPECT_GT(floor_v, 4.0);
+  EXPECT_NEAR(up.peak_deviation_v, floor_v, 0.02 * floor_v);
+}
+
+// toc-mcu on the MCU setup (one period of delay, ADC noise and errors, DPWM, dead time, Ron,
+// ESR): it predicts across the delay and holds every event without a limit cycle, an offset
+// or a current violation.
+class TocOnMcu : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(TocOnMcu, HoldsEveryEventWithoutALimitCycleOrOffset) {
+  const Scenario s = load_scenario(GetParam());
+  ASSERT_EQ(s.platform.delay_periods, 1.0);
+  const Evaluated e = evaluate_baseline("toc-mcu", s, {});
+  ASSERT_EQ(e.run.status, RunStatus::kOk) << e.run.message;
+  for (const EventMetrics& m : e.metrics.events) {
+    EXPECT_FALSE(m.limit_cycle) << event_label(m) << " ripple " << m.ss_ripple_pp_v;
+    EXPECT_FALSE(m.offset) << event_label(m) << " error " << m.ss_mean_error_v;
+    EXPECT_FALSE(m.current_violation) << event_label(m) << " peak " << m.peak_il_a;
+  }
+  // Without the delay's prediction the same controller limit-cycles there.
+  const std::vector<EventMetrics> blind = evaluate_baseline("toc", s, {}).metrics.events;
+  EXPECT_TRUE(
+      std::any_of(blind.begin(), blind.end(), [](const EventMetrics& m) { return m.limit_cycle; }));
+}
+
+INSTANTIATE_TEST_SUITE_P(Mcu, TocOnMcu, ::testing::Values("mcu-startup", "mcu-500w", "mcu-900w"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
+
+// A toc file's model is its own: a scenario's --set moves the plant, not what toc believes;
+// its hand-over PI is a shipped one.
+TEST(Toc, ItsFileKeepsItsModelAndNamesAShippedPi) {
+  Scenario s = load_scenario("paper-900w", {{"inductance_h", 2.5e-3}});
+  const ControllerFile f = load_controller_file(config::named_controller_path("toc"), s);
+  EXPECT_EQ(f.kind, "toc");
+  EXPECT_EQ(f.toc.inductance_h, 2e-3);
+  EXPECT_EQ(f.toc.pi.kvp,
+            load_controller_file(config::named_controller_path("pi-tuned"), s).pi.kvp);
+  const std::string path = ::testing::TempDir() + "/toc-bad.toml";
+  auto refused = [&](const std::string& text, const std::string& needle) {
+    std::ofstream(path, std::ios::trunc) << text;
+    try {
+      load_controller_file(path, s);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  refused("kind = \"toc\"\nhandover = \"nope\"\n[toc]\n", "handover");
+  refused("kind = \"toc\"\nhandover = \"pi-tuned\"\n", "toc");
+  refused("kind = \"toc\"\nhandover = \"pi-tuned\"\n[toc]\ndelay_periods = 3\n", "delay_periods");
+  refused("kind = \"toc\"\nhandover = \"pi-tuned\"\n[toc]\nload_gain = 0.0\n", "load_gain");
+}
 
 TEST(ControllerFile, RoundTripsAndLoadsAsABaseline) {
   const Scenario s = load_scenario("paper-900w");

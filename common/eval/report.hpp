@@ -34,11 +34,12 @@ nlohmann::json to_json(const Comparison& c);
 /// The baseline every learned policy must beat besides the paper's PI: the strongest classical
 /// controller the project has (eval/baselines.hpp, README "Baselines").
 inline constexpr const char* kStrongestBaseline = "pi-tuned";
-/// The baselines verdicts are given against, in this order: the paper's PI, the strongest on
-/// the ideal platform, and the two strongest on an MCU (docs/results.md): the PI retuned there
-/// and sliding mode.
-inline constexpr std::array<const char*, 4> kVerdictBaselines{"pi", kStrongestBaseline,
-                                                              "pi-tuned-mcu", "smc"};
+/// The baselines verdicts are given against, in this order: the paper's PI, the tuned PI, the
+/// two strongest on an MCU (docs/results.md): the PI retuned there and sliding mode, and the
+/// near-time-optimal controllers (toc, toc-mcu: control/toc.hpp), the strongest on the ideal
+/// plant.
+inline constexpr std::array<const char*, 6> kVerdictBaselines{
+    "pi", kStrongestBaseline, "pi-tuned-mcu", "smc", "toc", "toc-mcu"};
 /// How a verdict names baseline `name`: "PI" for the paper's, else the name.
 std::string baseline_label(const std::string& name);
 
