@@ -13,6 +13,27 @@
 namespace buckrl::eval {
 namespace {
 
+// A scenario name as a test name (gtest allows no '-').
+std::string scenario_param_name(const ::testing::TestParamInfo<const char*>& info) {
+  std::string n = info.param;
+  std::replace(n.begin(), n.end(), '-', '_');
+  return n;
+}
+
+// The path the refusal tests write to.
+std::string bad_file_path() { return ::testing::TempDir() + "/ctrl-bad.toml"; }
+
+// Loading `text` as a controller file for `s` is refused with an error that names `needle`.
+void expect_refused(const Scenario& s, const std::string& text, const std::string& needle) {
+  std::ofstream(bad_file_path(), std::ios::trunc) << text;
+  try {
+    load_controller_file(bad_file_path(), s);
+    ADD_FAILURE() << "accepted: " << text;
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
 class SmcOnPaper : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(SmcOnPaper, StableAtTheFloorAndWithinTheCurrentLimit) {
@@ -30,12 +51,7 @@ TEST_P(SmcOnPaper, StableAtTheFloorAndWithinTheCurrentLimit) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Paper, SmcOnPaper, ::testing::Values("paper-500w", "paper-900w"),
-                         [](const auto& info) {
-                           std::string n = info.param;
-                           for (char& c : n)
-                             if (c == '-') c = '_';
-                           return n;
-                         });
+                         scenario_param_name);
 
 // What any controller that sees the 300 -> 900 W step one period late can do at best: the
 // steady law until the first sample after the step, then full on until the dip's bottom.
@@ -107,12 +123,7 @@ TEST_P(TocOnMcu, HoldsEveryEventWithoutALimitCycleOrOffset) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Mcu, TocOnMcu, ::testing::Values("mcu-startup", "mcu-500w", "mcu-900w"),
-                         [](const auto& info) {
-                           std::string n = info.param;
-                           for (char& c : n)
-                             if (c == '-') c = '_';
-                           return n;
-                         });
+                         scenario_param_name);
 
 // A toc file's model is its own: a scenario's --set moves the plant, not what toc believes;
 // its hand-over PI is a shipped one.
@@ -123,15 +134,8 @@ TEST(Toc, ItsFileKeepsItsModelAndNamesAShippedPi) {
   EXPECT_EQ(f.toc.inductance_h, 2e-3);
   EXPECT_EQ(f.toc.pi.kvp,
             load_controller_file(config::named_controller_path("pi-tuned"), s).pi.kvp);
-  const std::string path = ::testing::TempDir() + "/toc-bad.toml";
   auto refused = [&](const std::string& text, const std::string& needle) {
-    std::ofstream(path, std::ios::trunc) << text;
-    try {
-      load_controller_file(path, s);
-      ADD_FAILURE() << "accepted: " << text;
-    } catch (const config::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
+    expect_refused(s, text, needle);
   };
   refused("kind = \"toc\"\nhandover = \"nope\"\n[toc]\n", "handover");
   refused("kind = \"toc\"\nhandover = \"pi-tuned\"\n", "toc");
@@ -179,15 +183,9 @@ TEST(ControllerFile, ShippedControllersLoadByName) {
 
 TEST(ControllerFile, MalformedFilesAndUnknownNamesAreRefusedNamingTheProblem) {
   const Scenario s = load_scenario("paper-900w");
-  const std::string path = ::testing::TempDir() + "/ctrl-bad.toml";
+  const std::string path = bad_file_path();
   auto refused = [&](const std::string& text, const std::string& needle) {
-    std::ofstream(path, std::ios::trunc) << text;
-    try {
-      load_controller_file(path, s);
-      ADD_FAILURE() << "accepted: " << text;
-    } catch (const config::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
+    expect_refused(s, text, needle);
   };
   refused("kind = \"pi\"\n", "pi");                      // no [pi] table
   refused("[pi]\nkvp = -1.0\n", "kvp");                  // negative gain
