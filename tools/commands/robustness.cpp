@@ -235,7 +235,8 @@ Handler add_robustness(CLI::App& rb) {
       ->capture_default_str();
   rb.add_option("--baseline", a->baseline,
                 "the strongest baseline for this plant space, scored beside the Table II PI: "
-                "a shipped controller (pi-tuned, pi-tuned-wide), pi:FILE or smc")
+                "a shipped controller (pi-tuned, pi-tuned-wide, pi-tuned-mcu, toc, toc-mcu), "
+                "pi:FILE or smc")
       ->capture_default_str();
   rb.add_flag("--json", a->json, "JSON on stdout");
   return [a] { return run_robustness(*a); };
