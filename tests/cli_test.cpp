@@ -141,7 +141,7 @@ TEST(Cli, TrainLocalThenEvalPolicyBesideThePi) {
 
 TEST(Cli, TuneWritesAControllerFileThatEvalLoadsAndThatBeatsTableTwo) {
   const std::string file = ::testing::TempDir() + "/" + std::to_string(::getpid()) + "_tuned.toml";
-  const std::string args = "tune -q -o " + file + " --grid 1 --budget 12 --plants 0";
+  const std::string args = "tune -q -o " + file + " --search grid --grid 1 --budget 12 --plants 0";
   const Result t = run(args);
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_NE(t.out.find("tuned: kvp"), std::string::npos) << t.out;
@@ -155,6 +155,42 @@ TEST(Cli, TuneWritesAControllerFileThatEvalLoadsAndThatBeatsTableTwo) {
   const auto j = nlohmann::json::parse(e.out);
   EXPECT_EQ(j["results"][1]["controller"], "pi-tuned");  // the file's name
   EXPECT_GT(j["results"][1]["versus"]["pi"]["better"].get<int>(), 0);
+}
+
+// `buckrl tune` as shipped (the global search, its default budget and cases) from Table II
+// finds a PI as fast as one tuned by hand: on paper-900w (switched model, CVODE) both steps
+// inside +-0.2 % within 1.5 ms with IAE at most 4 mV s, the start-up within the current
+// rating; no limit cycle, offset or current violation there nor on 32 plants of the default
+// space.
+TEST(Cli, TuneFromTableTwoFindsAPiAsFastAsOneTunedByHand) {
+  const std::string file = ::testing::TempDir() + "/" + std::to_string(::getpid()) + "_global.toml";
+  const Result t = run("tune -q --name pi-global -o " + file);
+  ASSERT_EQ(t.code, 0) << t.err;
+  const Result e = run("eval -c pi:" + file + " -s paper-900w --json");
+  ASSERT_EQ(e.code, 0) << e.err;
+  const auto events = nlohmann::json::parse(e.out)["results"][0]["events"];
+  ASSERT_EQ(events.size(), 3u);
+  for (const auto& ev : events) {
+    EXPECT_FALSE(ev["limit_cycle"].get<bool>()) << ev;
+    EXPECT_FALSE(ev["offset"].get<bool>()) << ev;
+    EXPECT_FALSE(ev["current_violation"].get<bool>()) << ev;
+  }
+  for (int k : {1, 2}) {
+    ASSERT_TRUE(events[k]["settling_0p2pct_s"].is_number()) << events[k];
+    EXPECT_LE(events[k]["settling_0p2pct_s"].get<double>(), 1.5e-3) << events[k];
+    EXPECT_LE(events[k]["iae_v_s"].get<double>(), 4e-3) << events[k];
+  }
+  const Result r = run("robustness -c pi:" + file + " -n 32 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto plants = nlohmann::json::parse(r.out)["plants"];
+  ASSERT_EQ(plants.size(), 32u);
+  for (const auto& p : plants)
+    for (const auto& res : p["results"])
+      if (res["controller"] == "pi-global")
+        for (const auto& ev : res["events"]) {
+          EXPECT_FALSE(ev["limit_cycle"].get<bool>()) << ev;
+          EXPECT_FALSE(ev["offset"].get<bool>()) << ev;
+        }
 }
 
 struct Bad {
@@ -209,6 +245,8 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"controller_file_malformed", "eval -c pi:" + write("c.toml", "[pi]\nkvp = -1.0\n"),
             "kvp"},
         Bad{"tune_budget_zero", "tune -o /nonexistent/x.toml --budget 0", "budget"},
+        Bad{"tune_budget_global", "tune -o /nonexistent/x.toml --budget 50", "global search"},
+        Bad{"tune_search", "tune -o /nonexistent/x.toml --search random", "--search random"},
         Bad{"config_show_bad_set", "config show --set dqn.lr=2", "dqn.lr: must be in (0, 1]"},
         Bad{"train_huge_step", "train --local --set env.periods_per_step=1000000000",
             "env.periods_per_step: must be in [1, 1000], got 1000000000"},

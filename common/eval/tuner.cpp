@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <nlopt.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -87,8 +88,17 @@ TuningCases tuning_cases(std::vector<Scenario> paper, const sim::PlantParams& no
 Status validate(const TuneOptions& o) {
   if (o.grid < 1 || o.grid > 9)
     return Status::error(fmt::format("grid must be in [1, 9] (got {})", o.grid));
-  const int grid_points = o.grid * o.grid * o.grid * o.grid;
   if (o.budget < 1) return Status::error(fmt::format("budget must be >= 1 (got {})", o.budget));
+  if (o.search == TuneSearch::kGlobal) {
+    if (!(o.global_share > 0.0 && o.global_share < 1.0))
+      return Status::error(fmt::format("global_share must be in (0, 1) (got {})", o.global_share));
+    if (o.budget < 100)
+      return Status::error(fmt::format(
+          "budget {} is too small for the global search (at least 100; or --search grid)",
+          o.budget));
+    return {};
+  }
+  const int grid_points = o.grid * o.grid * o.grid * o.grid;
   if (o.budget < grid_points)
     return Status::error(
         fmt::format("budget {} is below the grid's {} points (grid^4)", o.budget, grid_points));
@@ -149,6 +159,64 @@ double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
 
 }  // namespace
 
+namespace {
+
+using Point = std::array<double, kDims>;
+
+// The coarse grid around x0: offsets -1 .. 1 of log(spread) per gain. Returns the best point.
+Point grid_phase(Search& s, const Point& x0, double best) {
+  const double span = std::log(s.options->spread);
+  const int g = s.options->grid;
+  int total = 1;
+  for (int d = 0; d < kDims; ++d) total *= g;
+  Point best_x = x0;
+  for (int idx = 0; idx < total; ++idx) {
+    Point x = x0;
+    int rest = idx;
+    for (int d = 0; d < kDims; ++d) {
+      const int i = rest % g;
+      rest /= g;
+      x[d] += g == 1 ? 0.0 : span * (2.0 * i / (g - 1) - 1.0);
+    }
+    if (x == x0) continue;  // evaluated already
+    const double c = s.evaluate(x.data());
+    if (c < best) {
+      best = c;
+      best_x = x;
+    }
+  }
+  return best_x;
+}
+
+// One NLopt run of `algorithm` from x within [lo, hi], at most `evaluations`; x ends at its
+// best point. Throws on an NLopt failure.
+void nlopt_phase(Search& s, nlopt_algorithm algorithm, Point& x, const Point& lo, const Point& hi,
+                 const Point& step, int evaluations) {
+  nlopt_opt opt = nlopt_create(algorithm, kDims);
+  if (!opt) throw std::runtime_error("tune: nlopt_create failed");
+  nlopt_set_lower_bounds(opt, lo.data());
+  nlopt_set_upper_bounds(opt, hi.data());
+  nlopt_set_initial_step(opt, step.data());
+  nlopt_set_min_objective(opt, nlopt_objective, &s);
+  nlopt_set_maxeval(opt, evaluations);
+  nlopt_set_xtol_rel(opt, 1e-4);
+  double f = 0.0;
+  const nlopt_result rc = nlopt_optimize(opt, x.data(), &f);
+  nlopt_destroy(opt);
+  if (rc < 0 && rc != NLOPT_ROUNDOFF_LIMITED)
+    throw std::runtime_error(
+        fmt::format("tune: {} failed (nlopt code {})", s.phase, static_cast<int>(rc)));
+}
+
+// The best feasible point seen so far, in log gains (else the best of any).
+Point best_point(const Search& s) {
+  if (!s.result.found_feasible) return s.best_any_x;
+  const control::PiConfig& b = s.result.best;
+  return {std::log(b.kvp), std::log(b.kvi), std::log(b.kcp), std::log(b.kci)};
+}
+
+}  // namespace
+
 TuneResult tune_pi(const control::PiConfig& start, const std::vector<Scenario>& cases,
                    const TuneOptions& options) {
   if (Status e = validate(options); !e.ok()) throw std::invalid_argument("tune: " + e.message());
@@ -157,60 +225,41 @@ TuneResult tune_pi(const control::PiConfig& start, const std::vector<Scenario>& 
   if (cases.empty()) throw std::invalid_argument("tune: no cases to tune on");
   for (double g : {start.kvp, start.kvi, start.kcp, start.kci})
     if (!(g > 0.0)) throw std::invalid_argument("tune: start gains must be > 0 (log search)");
-  Search s{&cases, &options, start, {}, "grid"};
-  const std::array<double, kDims> x0{std::log(start.kvp), std::log(start.kvi), std::log(start.kcp),
-                                     std::log(start.kci)};
-  // The start point is the first evaluation, and the grid's centre when the grid is odd.
-  s.result.start_cost = s.evaluate_cost(x0.data());
-  double best = s.result.start_cost.cost;
-  std::array<double, kDims> best_x = x0;
-
-  // Coarse grid: offsets -1 .. 1 of log(spread) per gain.
-  const double span = std::log(options.spread);
-  const int g = options.grid;
-  int total = 1;
-  for (int d = 0; d < kDims; ++d) total *= g;
-  for (int idx = 0; idx < total; ++idx) {
-    std::array<double, kDims> x = x0;
-    int rest = idx;
+  const bool global = options.search == TuneSearch::kGlobal;
+  Search s{&cases, &options, start, {}, global ? "global" : "grid"};
+  const Point x0{std::log(start.kvp), std::log(start.kvi), std::log(start.kcp),
+                 std::log(start.kci)};
+  s.result.start_cost = s.evaluate_cost(x0.data());  // the first evaluation
+  Point lo, hi, step;
+  if (global) {
     for (int d = 0; d < kDims; ++d) {
-      const int i = rest % g;
-      rest /= g;
-      x[d] += g == 1 ? 0.0 : span * (2.0 * i / (g - 1) - 1.0);
+      lo[d] = std::log(kGainRanges[d][0]);
+      hi[d] = std::log(kGainRanges[d][1]);
+      step[d] = 0.25 * (hi[d] - lo[d]);
     }
-    if (x == x0) continue;  // evaluated above
-    const double c = s.evaluate(x.data());
-    if (c < best) {
-      best = c;
-      best_x = x;
-    }
-  }
-
-  // Nelder-Mead from the best grid point, within a factor spread^2 of the start.
-  const int left = options.budget - s.result.evaluations;
-  if (left > kDims + 1) {
-    s.phase = "nelder-mead";
-    nlopt_opt opt = nlopt_create(NLOPT_LN_NELDERMEAD, kDims);
-    if (!opt) throw std::runtime_error("tune: nlopt_create failed");
-    std::array<double, kDims> lo, hi, step;
+    Point x = x0;
+    for (int d = 0; d < kDims; ++d) x[d] = std::clamp(x[d], lo[d], hi[d]);
+    nlopt_srand(options.seed);
+    nlopt_phase(s, NLOPT_GN_CRS2_LM, x, lo, hi, step,
+                static_cast<int>(options.global_share * options.budget) - 1);
+  } else {
+    const double span = std::log(options.spread);
+    grid_phase(s, x0, s.result.start_cost.cost);
     for (int d = 0; d < kDims; ++d) {
       lo[d] = x0[d] - 2.0 * span;
       hi[d] = x0[d] + 2.0 * span;
-      step[d] = 0.5 * span;
     }
-    nlopt_set_lower_bounds(opt, lo.data());
-    nlopt_set_upper_bounds(opt, hi.data());
-    nlopt_set_initial_step(opt, step.data());
-    nlopt_set_min_objective(opt, nlopt_objective, &s);
-    nlopt_set_maxeval(opt, left);
-    nlopt_set_xtol_rel(opt, 1e-4);
-    double f = 0.0;
-    std::array<double, kDims> x = best_x;
-    const nlopt_result rc = nlopt_optimize(opt, x.data(), &f);
-    nlopt_destroy(opt);
-    if (rc < 0 && rc != NLOPT_ROUNDOFF_LIMITED)
-      throw std::runtime_error(
-          fmt::format("tune: Nelder-Mead failed (nlopt code {})", static_cast<int>(rc)));
+  }
+  // Nelder-Mead from the best point so far, within the same box.
+  const int left = options.budget - s.result.evaluations;
+  if (left > kDims + 1) {
+    s.phase = "nelder-mead";
+    Point x = best_point(s);
+    for (int d = 0; d < kDims; ++d) {
+      x[d] = std::clamp(x[d], lo[d], hi[d]);
+      step[d] = global ? 0.2 : 0.5 * std::log(options.spread);
+    }
+    nlopt_phase(s, NLOPT_LN_NELDERMEAD, x, lo, hi, step, left);
   }
   return s.result;
 }

@@ -10,11 +10,14 @@
 /// collapses or diverges. Gains with any such event are infeasible; the tuner returns the best
 /// feasible point it saw, or says that it saw none.
 ///
-/// Optimizer: a coarse grid (`grid` log-spaced values per gain around the start point, the
-/// start point itself included), then Nelder-Mead (NLopt LN_NELDERMEAD) in log-gain space from
-/// the best grid point, `budget` evaluations in all. Both are deterministic: the same cases
-/// and options give the same gains.
+/// Optimizer: a global phase (TuneSearch::kGlobal: controlled random search over wide log
+/// ranges of every gain; kGrid: a coarse grid of `grid` log-spaced values per gain around the
+/// start point), then Nelder-Mead (NLopt LN_NELDERMEAD) in log-gain space from the best point
+/// so far, `budget` evaluations in all. Deterministic: the same cases and options (the seed
+/// included) give the same gains.
 
+#include <array>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -47,10 +50,24 @@ struct TuneProgress {
   control::PiConfig best;
 };
 
+/// How the tuner explores before its local Nelder-Mead: kGlobal, controlled random search
+/// with local mutation (NLopt GN_CRS2_LM, seeded: reproducible) over the wide log ranges of
+/// kGainRanges, or kGrid, the coarse grid around the start point.
+enum class TuneSearch { kGlobal, kGrid };
+
+/// The global search's box per gain (kvp A/V, kvi A/(V s), kcp 1/A, kci 1/(A s)): from 30 x
+/// below Table II to well past what the plant's bandwidth allows (a current loop at fs/2).
+inline constexpr std::array<std::array<double, 2>, 4> kGainRanges{
+    {{0.01, 10.0}, {1.0, 1e4}, {0.003, 1.0}, {1.0, 1e4}}};
+
 struct TuneOptions {
-  int grid = 3;       ///< Values per gain in the coarse grid (1 = start point only).
-  int budget = 200;   ///< Objective evaluations in all (grid included); >= grid^4.
-  double spread = 4;  ///< The grid spans start / spread .. start * spread per gain.
+  TuneSearch search = TuneSearch::kGlobal;
+  /// kGlobal: the share of the budget the global phase takes; Nelder-Mead polishes after it.
+  double global_share = 0.7;
+  std::uint64_t seed = 1;  ///< kGlobal: the random search's stream.
+  int grid = 3;            ///< kGrid: values per gain in the coarse grid (1 = start point only).
+  int budget = 200;        ///< Objective evaluations in all (grid included); >= grid^4.
+  double spread = 4;       ///< The grid spans start / spread .. start * spread per gain.
   sim::SimulatorOptions sim;
   std::function<void(const TuneProgress&)> progress;  ///< Called after every evaluation.
 };

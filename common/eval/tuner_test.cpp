@@ -17,6 +17,7 @@ sim::SimulatorOptions fast() {
 
 TuneOptions small_budget() {
   TuneOptions o;
+  o.search = TuneSearch::kGrid;
   o.grid = 1;  // the start point only
   o.budget = 12;
   o.sim = fast();
@@ -28,6 +29,7 @@ std::vector<Scenario> one_case() { return {load_scenario("paper-900w")}; }
 TEST(Tuner, ImprovesOnTableTwoOnASmallBudgetDeterministically) {
   const std::vector<Scenario> cases{load_scenario("paper-900w")};
   TuneOptions o;
+  o.search = TuneSearch::kGrid;
   o.grid = 1;  // the start point, then Nelder-Mead
   o.budget = 30;
   o.sim = fast();

@@ -30,6 +30,7 @@ struct TuneArgs {
   std::string platform;  // a scenario whose [platform] every case runs on (empty = ideal)
   int plants = 6;
   int env_id = 200000;  // apart from the training environments and from `robustness`
+  std::string search = "global";
   int grid = 3;
   int budget = 600;
   bool quiet = false;
@@ -40,6 +41,9 @@ eval::TuneOptions tune_options(const TuneArgs& a) {
   if (a.env_id < 0) throw config::ConfigError("--env-id: must be >= 0");
   if (a.out.empty()) throw config::ConfigError("--out: name the controller file to write");
   eval::TuneOptions o;
+  if (a.search != "global" && a.search != "grid")
+    throw config::ConfigError(fmt::format("--search {}: expected global or grid", a.search));
+  o.search = a.search == "global" ? eval::TuneSearch::kGlobal : eval::TuneSearch::kGrid;
   o.grid = a.grid;
   o.budget = a.budget;
   o.sim.integrator = sim::IntegratorKind::kRk4;  // held against CVODE by the integrator tests
@@ -75,8 +79,9 @@ void write_result(const TuneArgs& a, const eval::TuneResult& r, const std::strin
     f.description += fmt::format(", on the platform and power stage of {}", a.platform);
   eval::write_controller_file(
       a.out, f,
-      {fmt::format("buckrl tune --config {} --plants {} --env-id {} --grid {} --budget {}{}",
-                   config_shown, a.plants, a.env_id, a.grid, a.budget,
+      {fmt::format("buckrl tune --config {} --plants {} --env-id {} --search {}{} --budget {}{}",
+                   config_shown, a.plants, a.env_id, a.search,
+                   a.search == "grid" ? fmt::format(" --grid {}", a.grid) : "", a.budget,
                    a.platform.empty() ? "" : " --platform " + a.platform),
        fmt::format("objective {:.2f} (start {:.2f}{}), {} evaluations", r.cost.cost,
                    r.start_cost.cost, r.start_cost.feasible() ? "" : ", infeasible",
@@ -104,8 +109,10 @@ int run_tune(const TuneArgs& a) {
   const control::PiConfig start = start_point(a.start, tc.cases[0]);
   fmt::print(stderr,
              "buckrl tune: {} cases (3 paper scenarios, {} corners and {} random plants of {}, "
-             "seed {}), grid {}^4, budget {}\n",
-             tc.cases.size(), tc.corners, a.plants, config_path, seed, a.grid, a.budget);
+             "seed {}), {} search, budget {}\n",
+             tc.cases.size(), tc.corners, a.plants, config_path, seed,
+             a.search == "grid" ? fmt::format("grid {}^4", a.grid) : std::string("global"),
+             a.budget);
   const eval::TuneResult r = eval::tune_pi(start, tc.cases, o);
   if (!r.found_feasible) {
     fmt::print(stderr,
@@ -148,7 +155,11 @@ Handler add_tune(CLI::App& tu) {
       ->capture_default_str();
   tu.add_option("--env-id", a->env_id, "plant stream: seed = run.seed + env id")
       ->capture_default_str();
-  tu.add_option("--grid", a->grid, "coarse grid values per gain")->capture_default_str();
+  tu.add_option("--search", a->search,
+                "global (a seeded random search over wide log ranges of every gain) or grid "
+                "(a coarse grid around --start), then Nelder-Mead")
+      ->capture_default_str();
+  tu.add_option("--grid", a->grid, "--search grid: values per gain")->capture_default_str();
   tu.add_option("--budget", a->budget, "objective evaluations in all (grid included)")
       ->capture_default_str();
   tu.add_flag("-q,--quiet", a->quiet, "no progress lines");
