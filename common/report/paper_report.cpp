@@ -423,14 +423,15 @@ StepRuns load_steps(const Run& main_run, const Run& paper_run, const fs::path& o
   for (const char* name : {"paper-500w", "paper-900w"}) {
     progress.say(fmt::format("evaluating {} beside pi and {}", name, eval::kStrongestBaseline));
     const eval::Scenario s = eval::load_scenario(name);
-    std::vector<eval::Evaluated> rs{evaluate_policy(main_run, s, "dqn"),
-                                    eval::evaluate_baseline("pi", s, {}),
-                                    eval::evaluate_baseline(eval::kStrongestBaseline, s, {}),
-                                    evaluate_policy(paper_run, s, "dqn-paper-mdp")};
-    eval::plot_runs((out / fmt::format("{}.png", name)).string(), s, rs,
-                    {fmt::format("{}: the buckrl policy (dqn), the Table II PI, {}, the paper MDP",
-                                 s.description, eval::kStrongestBaseline),
-                     0.01});
+    std::vector<eval::Evaluated> rs{
+        evaluate_policy(main_run, s, "dqn"), eval::evaluate_baseline("pi", s, {}),
+        eval::evaluate_baseline(eval::kStrongestBaseline, s, {}),
+        evaluate_policy(paper_run, s, "dqn-paper-mdp"), eval::evaluate_baseline("toc", s, {})};
+    eval::plot_runs(
+        (out / fmt::format("{}.png", name)).string(), s, rs,
+        {fmt::format("{}: the buckrl policy (dqn), the Table II PI, {}, the paper MDP, toc",
+                     s.description, eval::kStrongestBaseline),
+         0.01});
     steps.push_back({name, rs});
   }
   return steps;

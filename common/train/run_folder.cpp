@@ -185,7 +185,8 @@ std::string evaluate_against_pi(const std::string& policy_ckpt,
     const eval::Scenario s = eval::load_scenario(name);
     const std::vector<eval::Evaluated> results{
         eval::evaluate(s, *policy, {}), eval::evaluate_pi(s, {}),
-        eval::evaluate_baseline(eval::kStrongestBaseline, s, {})};
+        eval::evaluate_baseline(eval::kStrongestBaseline, s, {}),
+        eval::evaluate_baseline("toc", s, {})};
     const fs::path base = fs::path(out_dir) / name;
     eval::plot_runs(base.string() + ".png", s, results, {});
     write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");

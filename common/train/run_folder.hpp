@@ -118,7 +118,8 @@ class RunFolder {
 /// warns on stderr if gnuplot fails.
 void plot_curves(const std::string& csv_path, const std::string& png_path);
 
-/// Scores `policy_ckpt`, the Table II PI and the strongest baseline on each scenario (CVODE);
+/// Scores `policy_ckpt`, the Table II PI, the tuned PI of training (eval::kStrongestBaseline)
+/// and toc, the strongest classical controller, on each scenario (CVODE);
 /// writes SCENARIO.png, SCENARIO.json and summary.txt into `out_dir` and returns the table.
 std::string evaluate_against_pi(const std::string& policy_ckpt,
                                 const std::vector<std::string>& scenarios,

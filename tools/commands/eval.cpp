@@ -53,12 +53,16 @@ sim::SimulatorOptions simulator_options(const EvalArgs& a) {
   return opt;
 }
 
-// A policy is scored beside the PI (and the strongest baseline) unless controllers are named.
+// A policy is scored beside the PI, the tuned PI it was trained against and toc, the strongest
+// classical controller, unless controllers are named.
 std::vector<std::string> controller_specs(const EvalArgs& a) {
   std::vector<std::string> specs = a.controllers;
   if (!a.policy.empty()) specs.insert(specs.begin(), "dqn:" + a.policy);
   if (a.controllers.empty()) specs.push_back("pi");
-  if (a.controllers.empty() && !a.policy.empty()) specs.push_back(eval::kStrongestBaseline);
+  if (a.controllers.empty() && !a.policy.empty()) {
+    specs.push_back(eval::kStrongestBaseline);
+    specs.push_back("toc");
+  }
   return specs;
 }
 
