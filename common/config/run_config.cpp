@@ -339,6 +339,11 @@ RunConfig load_run_config(const std::string& path_in, const std::vector<std::str
   const std::string path = path_in.empty() ? default_config_path() : path_in;
   if (!std::filesystem::exists(path)) throw ConfigError(path + ": no such file");
   toml::table doc = parse_file(path);
+  // An empty file would train the built-in defaults, not deploy/configs/default.toml's MDP.
+  if (doc.empty())
+    throw ConfigError(
+        fmt::format("{}: empty config (no keys); start from {} (every key: buckrl config keys)",
+                    path, default_config_path()));
   for (const auto& kv : sets) apply_override(doc, kv);
   return parse_run_config(doc, path);
 }

@@ -23,6 +23,8 @@ std::vector<std::string> list_scenarios() { return config::toml_names(scenario_d
 
 namespace {
 
+constexpr double kMaxVoltageV = 1e5;  // as plant.vin_v's range
+
 sim::StepSchedule read_steps(TableReader& root, const char* key, const char* value_key,
                              double t_end_s, std::optional<double> initial) {
   std::vector<sim::StepSchedule::Step> steps;
@@ -101,7 +103,8 @@ Scenario load_scenario(const std::string& name_or_path, const Overrides& overrid
   s.current_max_a = root.number("current_max_a", s.current_max_a);
   if (!(s.current_max_a > 0.0) || !std::isfinite(s.current_max_a))
     root.fail("current_max_a", "must be > 0 (A)");
-  if (!(s.vref_v > 0.0) || !std::isfinite(s.vref_v)) root.fail("vref_v", "must be > 0");
+  if (!(s.vref_v > 0.0 && s.vref_v < kMaxVoltageV))
+    root.fail("vref_v", fmt::format("must be in (0, {}) V", kMaxVoltageV));
 
   TableReader plant = root.table("plant");
   s.plant = config::read_plant(plant, sim::PlantParams{});
@@ -119,10 +122,25 @@ Scenario load_scenario(const std::string& name_or_path, const Overrides& overrid
       root.fail("load", fmt::format("power {} W at {} s is negative", st.value, st.t_s));
   if (s.load_w.steps().front().t_s != 0.0) root.fail("load", "the first step must be at t_s = 0");
   s.vin_v = read_steps(root, "vin", "vin_v", s.t_end_s, s.plant.vin_v);
-  for (const auto& st : s.vin_v.steps())
+  double vin_max_v = 0.0;
+  for (const auto& st : s.vin_v.steps()) {
     if (st.value <= s.vref_v)
       root.fail("vin",
                 fmt::format("Vin = {} V at {} s must exceed vref_v for a buck", st.value, st.t_s));
+    if (st.value > kMaxVoltageV)
+      root.fail("vin",
+                fmt::format("Vin = {} V at {} s is above {} V", st.value, st.t_s, kMaxVoltageV));
+    vin_max_v = std::max(vin_max_v, st.value);
+  }
+  // Ten times what the converter can deliver (its highest Vin at its current rating): beyond
+  // that a load is a typo, not a collapse study.
+  const double p_max_w = 10.0 * vin_max_v * s.current_max_a;
+  for (const auto& st : s.load_w.steps())
+    if (st.value > p_max_w)
+      root.fail("load", fmt::format("power {} W at {} s is above 10 x Vin x current_max_a = {} W",
+                                    st.value, st.t_s, p_max_w));
+  if (s.nominal_p_cpl_w && !(*s.nominal_p_cpl_w >= 0.0 && *s.nominal_p_cpl_w <= p_max_w))
+    root.fail("nominal.p_cpl_w", fmt::format("must be in [0, {}] W", p_max_w));
 
   TableReader pi = root.table("pi");
   control::PiConfig pi_defaults;

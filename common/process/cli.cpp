@@ -24,11 +24,23 @@ void add_network_options(CLI::App& app, ServiceOptions& o, const std::string& se
       ->delimiter(',')
       ->check(peer_validator());
   app.add_option("--interface", o.net.interface,
-                 "network interface for DDS (default: loopback when no peers)");
+                 "network interface for DDS (default: loopback when no peers)")
+      ->check(
+          CLI::Validator([](std::string& i) { return transport::validate_interface(i).message(); },
+                         "NAME|ADDRESS"));
   app.add_flag("--multicast", o.net.multicast,
                "discover and send over multicast on the network (a docker bridge, a LAN): one "
                "weights packet reaches every actor of a host; default interface: Cyclone's choice");
   app.add_option("--security", o.net.security_dir, security_doc);
+  // The keystores' governance covers domains 0-230: Cyclone would refuse a higher one deep in
+  // participant creation.
+  app.callback([&o] {
+    if (!o.net.security_dir.empty() && o.domain > transport::kSecuredDomainMax)
+      throw CLI::ValidationError(
+          "--domain", fmt::format("{} is outside the secured domains 0-{} (--security governs "
+                                  "only those)",
+                                  o.domain, transport::kSecuredDomainMax));
+  });
 }
 
 void add_service_options(CLI::App& app, ServiceOptions& o) {

@@ -1,7 +1,10 @@
 #include "transport/dds.hpp"
 
 #include <fmt/format.h>
+#include <ifaddrs.h>
+#include <net/if.h>
 #include <netdb.h>
+#include <netinet/in.h>
 #include <sys/socket.h>
 
 #include <algorithm>
@@ -99,6 +102,29 @@ std::vector<std::pair<std::string, std::string>> security_properties(const std::
 Qos& Qos::userdata(const std::string& text) {
   dds_qset_userdata(qos_, text.data(), text.size());
   return *this;
+}
+
+Status validate_interface(const std::string& interface) {
+  if (interface.empty()) return {};
+  if (if_nametoindex(interface.c_str()) != 0) return {};
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) == 0) {
+    bool found = false;
+    char host[NI_MAXHOST];
+    for (const ifaddrs* a = list; a && !found; a = a->ifa_next) {
+      if (!a->ifa_addr || (a->ifa_addr->sa_family != AF_INET && a->ifa_addr->sa_family != AF_INET6))
+        continue;
+      const socklen_t size =
+          a->ifa_addr->sa_family == AF_INET ? sizeof(sockaddr_in) : sizeof(sockaddr_in6);
+      if (getnameinfo(a->ifa_addr, size, host, sizeof host, nullptr, 0, NI_NUMERICHOST) == 0)
+        found = interface == host;
+    }
+    freeifaddrs(list);
+    if (found) return {};
+  }
+  return Status::error(fmt::format(
+      "no network interface or local address \"{}\" on this host (`ip -br addr` lists them)",
+      interface));
 }
 
 Status validate_peer(const std::string& peer) {

@@ -100,6 +100,15 @@ std::vector<std::pair<std::string, std::string>> security_properties(const std::
 /// digits, '.', '-' and ':'. Cyclone itself would warn and go on discovering nobody.
 Status validate_peer(const std::string& peer);
 
+/// Ok, or why `interface` cannot carry DDS here: a name this host has (if_nametoindex) or an
+/// address one of its interfaces holds (getifaddrs). Cyclone would fail later inside
+/// dds_create_domain, in every process.
+Status validate_interface(const std::string& interface);
+
+/// The highest domain id the keystores of `buckrl security init` govern (its governance's
+/// id_range is 0 to this).
+inline constexpr int kSecuredDomainMax = 230;
+
 /// The Cyclone XML config that `net` implies (empty when CYCLONEDDS_URI decides).
 std::string cyclone_config_xml(const NetworkConfig& net);
 
