@@ -234,7 +234,9 @@ class Learner {
     if (!st.ok()) throw std::runtime_error("buckrl-learner: " + st.message());
   }
 
-  // The stats topic's automatic liveliness tells when an actor's process is gone.
+  // The stats topic's automatic liveliness tells when an actor's process is gone. Every
+  // sample says so, valid or not: an actor's last stats may arrive with its instance already
+  // not alive, and no invalid sample follows (two actors stopped at once went unseen).
   void liveliness() {
     r_astats_->take(16, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
       if (m.valid) {
@@ -242,11 +244,10 @@ class Learner {
         if (a &&
             actors_.on_stats(*a, s.incarnation, s.host, s.pid, s.episodes, s.mean_return, s.epsilon,
                              m.writer) &&
-            !o_.quiet)
+            !o_.quiet && m.instance_alive)
           fmt::print(stderr, "buckrl-learner: actor {} on {} (pid {}) joined\n", s.actor_id, s.host,
                      s.pid);
         assigner_.announced(s.actor_id, s.incarnation);
-        return;
       }
       if (m.instance_alive) return;
       for (std::int32_t id : actors_.on_writer_gone(m.writer)) {

@@ -318,6 +318,41 @@ TEST(Service, AKilledActorIsReportedAndTrainingContinues) {
   EXPECT_TRUE(fs::exists(dir / "policy.ckpt"));  // clean stop on SIGTERM: final checkpoint
 }
 
+// Two of three actors stopped with SIGTERM at the same moment, ten times in a row: both are
+// reported gone each time (an actor's last stats could arrive with its instance already not
+// alive, and the learner kept counting it), and the learner says so in its log.
+TEST(Service, TwoActorsStoppedAtOnceAreBothReportedGoneEveryTime) {
+  const std::string run = unique("twostop");
+  const fs::path dir = temp("twostop");
+  Child learner(learner_args(run, dir, "100000000"), dir / "learner.log");
+  std::vector<std::unique_ptr<Child>> actors;
+  for (int i = 0; i < 3; ++i)
+    actors.push_back(
+        std::make_unique<Child>(actor_args(run, i, 3), dir / fmt::format("a{}.log", i)));
+  Observer obs(run);
+  std::vector<int> stopped_pids;
+  for (int trial = 0; trial < 10; ++trial) {
+    ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 3; }, 60s))
+        << "trial " << trial << "\n"
+        << learner.log();
+    for (int i : {1, 2}) {
+      stopped_pids.push_back(actors[i]->pid());
+      actors[i]->signal(SIGTERM);
+    }
+    for (int i : {1, 2}) EXPECT_EQ(actors[i]->wait(20s), 0) << "trial " << trial;
+    EXPECT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 1; }, 15s))
+        << "trial " << trial << ": alive " << obs.last.actors_alive;
+    for (int i : {1, 2})
+      actors[i] =
+          std::make_unique<Child>(actor_args(run, i, 3), dir / fmt::format("a{}-{}.log", i, trial));
+  }
+  learner.signal(SIGTERM);
+  EXPECT_EQ(learner.wait(30s), 0);
+  const std::string log = learner.log();
+  for (int pid : stopped_pids)
+    EXPECT_NE(log.find(fmt::format("(pid {}) is gone", pid)), std::string::npos) << pid;
+}
+
 // Actors started with --actor-index auto (identical docker-compose containers) are given
 // distinct indices and Ape-X epsilons by the learner, and a restarted one takes the index of
 // the actor that died.

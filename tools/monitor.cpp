@@ -123,13 +123,13 @@ int stats(const MonitorOptions& o, transport::Participant& pp) {
       if (m.valid) l = s, have_l = true;
     });
     ra->take(64, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
+      // Every sample carries its instance's state: the last valid one may already be gone.
       if (m.valid) {
         actors[s.actor_id] = s;
         alive[s.actor_id] = true;
         writer_of[m.writer] = s.actor_id;
-      } else if (!m.instance_alive && writer_of.count(m.writer)) {
-        alive[writer_of[m.writer]] = false;
       }
+      if (!m.instance_alive && writer_of.count(m.writer)) alive[writer_of[m.writer]] = false;
     });
     if (Clock::now() - last < 1s) continue;
     last = Clock::now();
