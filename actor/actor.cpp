@@ -172,6 +172,12 @@ class Actor {
   void poll_learner() {
     r_lstats_->take(4, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
       if (!m.valid || run_id_ != s.run_id) return;
+      if (Status why = wire::believable_epoch(s.learner_epoch); !why.ok()) {
+        if (rejected_stats_++ == 0)
+          fmt::print(stderr, "buckrl-actor {}: refusing learner stats: {}\n", o_.actor_index,
+                     why.message());
+        return;
+      }
       heard_learner_ = Clock::now();
       hear(s.learner_epoch, s.weights_version);
       if (s.finished && !run_over_) {
@@ -189,7 +195,8 @@ class Actor {
     r_weights_->take(4, [&](const buckrl_msg_Weights& w, const transport::SampleMeta& m) {
       if (!m.valid) return;
       // A refused sample changes nothing: the actor keeps acting on the last good weights.
-      const Status why = wire::validate_weights(w, run_id_, *online_, mdp_);
+      Status why = wire::validate_weights(w, run_id_, *online_, mdp_);
+      if (why.ok()) why = wire::believable_epoch(w.learner_epoch);
       if (!why.ok()) {
         if (rejected_weights_++ == 0)
           fmt::print(stderr, "buckrl-actor {}: refusing weights: {}\n", o_.actor_index,
@@ -288,7 +295,7 @@ class Actor {
   Clock::time_point heard_learner_ = Clock::now();
   const std::uint64_t incarnation_ = wire::process_start_ns();
   std::uint64_t seq_ = 0, epoch_ = 0, version_ = 0, heard_epoch_ = 0, heard_version_ = 0;
-  std::uint64_t sent_ = 0, failures_ = 0, rejected_weights_ = 0;
+  std::uint64_t sent_ = 0, failures_ = 0, rejected_weights_ = 0, rejected_stats_ = 0;
   process::WriteFailures stats_failures_{"buckrl-actor", "actor stats"};
   bool run_over_ = false;  // the learner said the run reached its budget
   std::vector<float> priority_;

@@ -244,6 +244,23 @@ std::uint64_t process_start_ns() {
   return start;
 }
 
+Status believable_epoch(std::uint64_t epoch_ns, std::uint64_t now_ns) {
+  if (epoch_ns == 0) return Status::error("learner epoch 0");
+  const double ahead_s = (static_cast<double>(epoch_ns) - static_cast<double>(now_ns)) * 1e-9;
+  if (ahead_s > kMaxEpochAheadS)
+    return Status::error(fmt::format(
+        "learner epoch {} is {:.0f} s ahead of this host's clock (at most {:.0f} s is believed)",
+        epoch_ns, ahead_s, kMaxEpochAheadS));
+  return {};
+}
+
+Status believable_epoch(std::uint64_t epoch_ns) {
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  return believable_epoch(epoch_ns,
+                          static_cast<std::uint64_t>(
+                              std::chrono::duration_cast<std::chrono::nanoseconds>(now).count()));
+}
+
 void load_weights(const buckrl_msg_Weights& m, rl::Critic& online, rl::Critic* target) {
   if (m.online._length != online.num_params())
     throw std::runtime_error(fmt::format("weights hold {} parameters, the critic {}",

@@ -143,6 +143,17 @@ inline std::uint64_t staleness(std::uint64_t epoch, std::uint64_t version,
 /// Larger for a process started later on any host whose clock is synchronized.
 std::uint64_t process_start_ns();
 
+/// How far a learner's epoch may lie ahead of this host's clock (s): hosts whose clocks are
+/// unsynchronized by minutes still work together; an epoch further ahead is forged, and
+/// taking it would make every later real learner look older (its weights ignored for good).
+inline constexpr double kMaxEpochAheadS = 600.0;
+
+/// Ok, or why a learner epoch `epoch_ns` cannot be believed at this host's time `now_ns`
+/// (both ns since 1970): 0, or more than kMaxEpochAheadS ahead. O(1).
+Status believable_epoch(std::uint64_t epoch_ns, std::uint64_t now_ns);
+/// The same at this host's present time.
+Status believable_epoch(std::uint64_t epoch_ns);
+
 /// An actor index the learner gives an actor that asked for one (the Assignment message).
 struct IndexGrant {
   std::int32_t index = 0;

@@ -153,6 +153,19 @@ TEST(Wire, NewerWeightsComeFromALaterLearnerOrALaterVersion) {
   EXPECT_FALSE(newer_weights(4, 1000, 5, 1));  // an older learner, however high its version
 }
 
+// A learner epoch far ahead of this host's clock is forged: taken, it would make every later
+// real learner look older for good.
+TEST(Wire, AnEpochFarAheadOfTheClockIsNotBelieved) {
+  const std::uint64_t now = 1'800'000'000'000'000'000ULL;  // ns since 1970 (2027)
+  EXPECT_TRUE(believable_epoch(now - 3'600'000'000'000ULL, now).ok());  // an hour ago
+  EXPECT_TRUE(believable_epoch(now + 60'000'000'000ULL, now).ok());     // a clock a minute fast
+  EXPECT_NE(believable_epoch(~0ULL, now).message().find("ahead of this host's clock"),
+            std::string::npos);
+  EXPECT_FALSE(believable_epoch(now + 3'600'000'000'000ULL, now).ok());  // an hour ahead
+  EXPECT_FALSE(believable_epoch(0, now).ok());
+  EXPECT_TRUE(believable_epoch(process_start_ns()).ok());  // this process's own
+}
+
 // Staleness counts the versions the actor has not acted on, across a learner restart too.
 TEST(Wire, StalenessCountsUnactedVersionsAcrossALearnerRestart) {
   EXPECT_EQ(staleness(5, 7, 5, 7), 0u);    // acting on the newest
