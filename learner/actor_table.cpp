@@ -12,8 +12,16 @@ ActorInfo* ActorTable::find_or_add(std::int32_t id) {
 }
 
 SequenceVerdict ActorTable::on_batch(ActorInfo& a, std::uint64_t incarnation, std::uint64_t seq,
-                                     std::uint64_t weights_version) {
+                                     std::uint64_t weights_version, std::uint64_t participant) {
   SequenceVerdict v;
+  if (a.participant != 0 && participant != a.participant) {
+    v.why = fmt::format("written by participant {:x}, not {:x} that announced the actor",
+                        participant, a.participant);
+    ++a.foreign;
+    ++foreign_;
+    on_refused(a);
+    return v;
+  }
   if (incarnation != a.incarnation) {
     v.restarted = a.incarnation != 0;
     a.incarnation = incarnation;
@@ -42,9 +50,16 @@ void ActorTable::on_refused(ActorInfo& a) {
 
 bool ActorTable::on_stats(ActorInfo& a, std::uint64_t incarnation, const std::string& host,
                           std::int32_t pid, std::uint64_t episodes, double mean_return,
-                          double epsilon, std::uint64_t writer) {
+                          double epsilon, std::uint64_t writer, std::uint64_t participant) {
+  // While the participant that announced `a` is alive, nobody else speaks for it.
+  if (a.alive && a.participant != 0 && participant != a.participant) {
+    ++a.foreign;
+    ++foreign_;
+    return false;
+  }
   const bool joined = !a.alive || a.announced != incarnation;
   a.announced = incarnation;
+  a.participant = participant;
   a.alive = true;
   a.host = host;
   a.pid = pid;

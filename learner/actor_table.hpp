@@ -28,6 +28,10 @@ struct ActorInfo {
   double mean_return = 0.0, epsilon = 0.0;
   std::uint64_t stats_writer = 0;  ///< transport::SampleMeta::writer of its stats
   std::uint64_t announced = 0;     ///< the incarnation its stats announced (0 = none yet)
+  /// The DDS participant (transport::SampleMeta::participant) whose stats announced it: only
+  /// its batches move this actor's sequence (0 = unknown: not checked).
+  std::uint64_t participant = 0;
+  std::uint64_t foreign = 0;  ///< batches and stats under its id from another participant
 };
 
 /// What became of one batch's sequence number.
@@ -49,18 +53,26 @@ class ActorTable {
   /// negative id or a full table.
   ActorInfo* find_or_add(std::int32_t id);
 
-  /// A batch of actor `a` from process `incarnation` with sequence number `seq`. A new
-  /// incarnation (the actor restarted, or this learner is new to it) starts counting at its
-  /// first batch; a repeat, a step back or a jump beyond kMaxGap is refused.
+  /// A batch of actor `a` from process `incarnation` with sequence number `seq`, written by
+  /// DDS participant `participant`. A batch from another participant than the one whose stats
+  /// announced `a` is refused and counted (`foreign`) without touching `a`'s sequence: a
+  /// stranger who copies an incarnation cannot move it. A new incarnation (the actor
+  /// restarted, or this learner is new to it) starts counting at its first batch; a repeat, a
+  /// step back or a jump beyond kMaxGap is refused.
   SequenceVerdict on_batch(ActorInfo& a, std::uint64_t incarnation, std::uint64_t seq,
-                           std::uint64_t weights_version);
+                           std::uint64_t weights_version, std::uint64_t participant = 0);
   /// A batch of `a` refused by validation.
   void on_refused(ActorInfo& a);
 
   /// A stats sample of `a`'s process `incarnation` from DDS writer `writer`; returns true when
   /// `a` (re)joined.
+  /// `participant`: the writer's DDS participant, to which `a`'s batches are bound. While that
+  /// participant's stats are alive, stats of `a` from another are ignored (counted foreign):
+  /// a stranger cannot take over a live actor's id; after its liveliness is lost (a restart)
+  /// the next announcement binds anew.
   bool on_stats(ActorInfo& a, std::uint64_t incarnation, const std::string& host, std::int32_t pid,
-                std::uint64_t episodes, double mean_return, double epsilon, std::uint64_t writer);
+                std::uint64_t episodes, double mean_return, double epsilon, std::uint64_t writer,
+                std::uint64_t participant = 0);
   /// Whether batches of actor `a`'s process `incarnation` may be taken: its stats announced it.
   static bool announced(const ActorInfo& a, std::uint64_t incarnation) {
     return incarnation != 0 && a.announced == incarnation;
@@ -79,6 +91,8 @@ class ActorTable {
   double mean_epsilon() const { return mean_of(&ActorInfo::epsilon); }
   std::uint64_t dropped() const { return dropped_; }
   std::uint64_t refused() const { return refused_; }
+  /// Batches and stats refused for coming from another participant than their actor's.
+  std::uint64_t foreign() const { return foreign_; }
   const std::map<std::int32_t, ActorInfo>& actors() const { return actors_; }
 
  private:
@@ -86,7 +100,7 @@ class ActorTable {
 
   std::size_t max_actors_;
   std::map<std::int32_t, ActorInfo> actors_;
-  std::uint64_t dropped_ = 0, refused_ = 0;
+  std::uint64_t dropped_ = 0, refused_ = 0, foreign_ = 0;
 };
 
 }  // namespace buckrl::learner

@@ -46,6 +46,37 @@ TEST(ActorTable, RefusesRepeatsStepsBackAndForgedJumps) {
   EXPECT_TRUE(t.on_batch(a, 9, 11 + ActorTable::kMaxGap, 1).accepted);  // the largest gap
 }
 
+// A stranger's participant that copied an actor's incarnation (readable on the assignment
+// and stats topics) and sends sequence 500000: refused and counted, the actor's sequence
+// untouched, its own next batch taken with no drop; the stranger cannot take over the id with
+// stats while the actor lives, and a restart after its liveliness is lost binds anew.
+TEST(ActorTable, BatchesAndStatsFromAnotherParticipantCannotMoveAnActor) {
+  ActorTable t;
+  ActorInfo& a = *t.find_or_add(3);
+  const std::uint64_t real = 0x11, stranger = 0x22, inc = 777;
+  ASSERT_TRUE(t.on_stats(a, inc, "h", 1, 0, 0.0, 0.1, /*writer=*/5, real));
+  ASSERT_TRUE(t.on_batch(a, inc, 0, 1, real).accepted);
+  const SequenceVerdict forged = t.on_batch(a, inc, 500000, 1, stranger);
+  EXPECT_FALSE(forged.accepted);
+  EXPECT_NE(forged.why.find("not 11 that announced"), std::string::npos) << forged.why;
+  EXPECT_EQ(a.next_seq, 1u);
+  const SequenceVerdict next = t.on_batch(a, inc, 1, 1, real);
+  EXPECT_TRUE(next.accepted);
+  EXPECT_EQ(next.dropped, 0u);
+  EXPECT_EQ(t.dropped(), 0u);
+  EXPECT_FALSE(t.on_stats(a, inc + 1, "evil", 9, 0, 0.0, 0.1, 6, stranger));  // ignored
+  EXPECT_EQ(a.announced, inc);
+  EXPECT_EQ(a.participant, real);
+  EXPECT_EQ(t.foreign(), 2u);
+  EXPECT_EQ(a.foreign, 2u);
+  // The actor's process ends (liveliness lost) and a new one announces: bound anew.
+  t.on_writer_gone(5);
+  const std::uint64_t restarted = 0x33;
+  EXPECT_TRUE(t.on_stats(a, inc + 5, "h", 2, 0, 0.0, 0.1, 7, restarted));
+  EXPECT_TRUE(t.on_batch(a, inc + 5, 0, 1, restarted).accepted);
+  EXPECT_FALSE(t.on_batch(a, inc + 5, 1, 1, real).accepted);  // the dead process's
+}
+
 TEST(ActorTable, IsBoundedAndRefusesNegativeIds) {
   ActorTable t(2);
   EXPECT_NE(t.find_or_add(0), nullptr);

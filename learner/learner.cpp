@@ -135,20 +135,21 @@ class Learner {
       if (!a) return;
       // Behind held batches of the same actor, in order, or the sequence would step back.
       if (learner::ActorTable::announced(*a, b.incarnation) && !held_of_.contains(b.actor_id))
-        take_batch(*a, b);
+        take_batch(*a, b, m.participant);
       else
-        hold(b);
+        hold(b, m.participant);
     });
     retry_held();
   }
 
-  void take_batch(learner::ActorInfo& a, const buckrl_msg_TransitionBatch& b) {
+  void take_batch(learner::ActorInfo& a, const buckrl_msg_TransitionBatch& b,
+                  std::uint64_t sender) {
     // The reason of a refusal, validation's or the actor table's; empty when taken.
     std::string why =
         wire::validate_batch(b, run_id_, mdp_, arch_.obs_dim, arch_.num_actions, bounds_).message();
     if (why.empty()) {
       const learner::SequenceVerdict v =
-          actors_.on_batch(a, b.incarnation, b.seq, b.weights_version);
+          actors_.on_batch(a, b.incarnation, b.seq, b.weights_version, sender);
       if (v.restarted && !o_.quiet)
         fmt::print(stderr, "buckrl-learner: actor {} restarted (incarnation {})\n", b.actor_id,
                    b.incarnation);
@@ -161,16 +162,32 @@ class Learner {
     } else {
       actors_.on_refused(a);
     }
-    if (a.rejected == 1)
-      fmt::print(stderr, "buckrl-learner: rejected a batch from actor {}: {}\n", b.actor_id, why);
+    report_refusal(b.actor_id, why, sender);
+  }
+
+  // Refusals per actor, said at its first and then at most every kRefusalReportS as a count
+  // since the last line, with the last reason and sender (a flood of forged batches is seen).
+  void report_refusal(std::int32_t id, const std::string& why, std::uint64_t sender) {
+    RefusalLog& r = refusals_[id];
+    ++r.count;
+    r.why = why;
+    r.sender = sender;
+    const double now = elapsed();
+    if (r.said_s >= 0.0 && now - r.said_s < kRefusalReportS) return;
+    fmt::print(stderr, "buckrl-learner: refused {} batch{} of actor {}{}: last {} (from {:x})\n",
+               r.count, r.count == 1 ? "" : "es", id,
+               r.said_s < 0.0 ? "" : fmt::format(" in {:.0f} s", now - r.said_s), r.why, r.sender);
+    r.count = 0;
+    r.said_s = now;
   }
 
   // A batch from an actor process whose stats have not announced it yet waits (its
   // announcement may be on its way: the two topics are not ordered), for kHoldS at most.
-  void hold(const buckrl_msg_TransitionBatch& b) {
+  void hold(const buckrl_msg_TransitionBatch& b, std::uint64_t sender) {
     if (held_.size() >= kMaxHeld) refuse_held("the queue of unannounced batches is full");
     held_.push_back(wire::copy_batch(b));
     held_.back().received_s = elapsed();
+    held_.back().sender = sender;
     ++held_of_[b.actor_id];
   }
 
@@ -193,24 +210,22 @@ class Learner {
         continue;
       }
       if (ready)
-        take_batch(*a, b);
+        take_batch(*a, b, it->sender);
       else
-        refuse(b, "its actor never announced itself");
+        refuse(b, "its actor never announced itself", it->sender);
       it = erase_held(it);
     }
   }
 
-  void refuse(const buckrl_msg_TransitionBatch& b, const char* why) {
+  void refuse(const buckrl_msg_TransitionBatch& b, const char* why, std::uint64_t sender) {
     if (learner::ActorInfo* a = actor(b.actor_id)) {
       actors_.on_refused(*a);
-      if (a->rejected == 1)
-        fmt::print(stderr, "buckrl-learner: rejected a batch from actor {} (incarnation {}): {}\n",
-                   b.actor_id, b.incarnation, why);
+      report_refusal(b.actor_id, fmt::format("incarnation {}: {}", b.incarnation, why), sender);
     }
   }
 
   void refuse_held(const char* why) {
-    refuse(held_.front().msg, why);
+    refuse(held_.front().msg, why, held_.front().sender);
     erase_held(held_.begin());
   }
 
@@ -243,7 +258,7 @@ class Learner {
         learner::ActorInfo* a = actor(s.actor_id);
         if (a &&
             actors_.on_stats(*a, s.incarnation, s.host, s.pid, s.episodes, s.mean_return, s.epsilon,
-                             m.writer) &&
+                             m.writer, m.participant) &&
             !o_.quiet && m.instance_alive)
           fmt::print(stderr, "buckrl-learner: actor {} on {} (pid {}) joined\n", s.actor_id, s.host,
                      s.pid);
@@ -484,6 +499,13 @@ class Learner {
   static constexpr double kHoldS = 5.0;
   std::deque<wire::OwnedBatch> held_;
   std::map<std::int32_t, int> held_of_;  // held batches per actor id
+  struct RefusalLog {
+    std::uint64_t count = 0, sender = 0;
+    std::string why;
+    double said_s = -1.0;  // when last said (-1: never)
+  };
+  static constexpr double kRefusalReportS = 5.0;
+  std::map<std::int32_t, RefusalLog> refusals_;  // bounded: ids come from the bounded table
   std::uint64_t inserted_ = 0, unknown_ids_ = 0, refused_joins_ = 0;
   learner::ActorTable actors_;
   std::vector<char> json_buf_;

@@ -37,6 +37,30 @@ void attempt(transport::Participant& pp, transport::Topic<T>& topic, const std::
   }
 }
 
+// Copies of a real actor's batches (read off the transitions topic: an unsecured domain lets
+// anyone) under its id and incarnation, sequence + 500000 (the insider's attack on the
+// learner's bookkeeping), written from this participant for `seconds`.
+void replay_transitions(transport::Participant& pp, transport::Topics& t, const std::string& run,
+                        double seconds) {
+  auto r = transport::make_reader(pp, t.batches, run);
+  auto w = transport::make_writer(pp, t.batches, run);
+  int n = 0;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    r->wait(50ms);
+    std::vector<wire::OwnedBatch> copies;
+    r->take(16, [&](const buckrl_msg_TransitionBatch& b, const transport::SampleMeta& m) {
+      // Not its own copies (which it reads back too): those carry the jumped sequence.
+      if (m.valid && b.seq < 500'000) copies.push_back(wire::copy_batch(b));
+    });
+    for (wire::OwnedBatch& c : copies) {
+      c.msg.seq += 500'000;
+      n += w.write(c.msg).ok() ? 1 : 0;
+    }
+  }
+  fmt::print("{}: replayed {} batches\n", t.batches.name(), n);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -49,7 +73,8 @@ int main(int argc, char** argv) {
   app.add_option("--role", net.security_role, "credentials of this role");
   app.add_option("--run-id", run);
   app.add_option("--seconds", seconds);
-  app.add_option("topics", topics, "weights, learner_stats, transitions")->required();
+  app.add_option("topics", topics, "weights, learner_stats, transitions, replay_transitions")
+      ->required();
   CLI11_PARSE(app, argc, argv);
   transport::Participant pp(0, net, "buckrl-forge");
   transport::Topics t(pp);
@@ -66,6 +91,8 @@ int main(int argc, char** argv) {
         m.updates_per_s = 1.0;  // would throttle every actor to a crawl
         m.owed_updates = m.max_owed_updates = 1.0;
       });
+    else if (name == "replay_transitions")
+      replay_transitions(pp, t, run, seconds);
     else if (name == "transitions")
       attempt(pp, t.batches, run, seconds, [&](buckrl_msg_TransitionBatch& m) {
         wire::copy_string(m.run_id, sizeof m.run_id, run);

@@ -318,6 +318,38 @@ TEST(Service, AKilledActorIsReportedAndTrainingContinues) {
   EXPECT_TRUE(fs::exists(dir / "policy.ckpt"));  // clean stop on SIGTERM: final checkpoint
 }
 
+// An insider replays a real actor's batches under its id and incarnation with sequence +500000
+// from a participant of its own: the learner refuses every copy (another participant than the
+// one that announced the actor), counts no drop, keeps taking the real actor's batches, and
+// says so in a summary line.
+TEST(Service, BatchesReplayedUnderAnActorsIncarnationFromAnotherParticipantAreRefused) {
+  const std::string run = unique("replay");
+  const fs::path dir = temp("replay");
+  Child learner(learner_args(run, dir, "100000000"), dir / "learner.log");
+  Child a0(actor_args(run, 0, 1), dir / "a0.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.actors_alive == 1 && s.updates > 0; }, 60s))
+      << learner.log();
+  Child forge({BUCKRL_FORGE, "--run-id", run, "--seconds", "4", "replay_transitions"},
+              dir / "forge.log");
+  EXPECT_EQ(forge.wait(60s), 0) << forge.log();
+  EXPECT_NE(forge.log().find("replayed"), std::string::npos) << forge.log();
+  EXPECT_EQ(forge.log().find("replayed 0 batches"), std::string::npos) << forge.log();
+  // The real actor's batches are still taken after the forgery.
+  const std::uint64_t inserted = obs.last.inserted;
+  ASSERT_TRUE(obs.until([&](const auto& s) { return s.inserted > inserted + 20000; }, 30s))
+      << learner.log();
+  EXPECT_GT(obs.last.rejected, 0u);
+  learner.signal(SIGTERM);
+  EXPECT_EQ(learner.wait(30s), 0);
+  a0.signal(SIGTERM);
+  EXPECT_EQ(a0.wait(10s), 0);
+  const std::string log = learner.log();
+  EXPECT_NE(log.find("of actor 0"), std::string::npos) << log;
+  EXPECT_NE(log.find("that announced the actor"), std::string::npos) << log;
+  EXPECT_EQ(learner_totals(log).dropped, 0) << log;
+}
+
 // Two of three actors stopped with SIGTERM at the same moment, ten times in a row: both are
 // reported gone each time (an actor's last stats could arrive with its instance already not
 // alive, and the learner kept counting it), and the learner says so in its log.
@@ -718,11 +750,12 @@ TEST(Security, OnlyCredentialedRolesTakePartAndOnlyInTheirRoles) {
   EXPECT_EQ(actor.wait(10s), 0);
   // What an actor's credentials may write is still checked: batches of an actor process that
   // never announced itself on the stats topic are held (5 s, 1024 at most), then refused.
-  EXPECT_NE(learner.log().find("rejected a batch from actor 900 (incarnation 0)"),
+  EXPECT_NE(learner.log().find("batch of actor 900: last incarnation 0: its actor never "
+                               "announced itself"),
             std::string::npos)
       << learner.log();
-  EXPECT_EQ(learner.log().find("rejected a batch from actor 0"), std::string::npos)
-      << learner.log();
+  for (const char* real : {"batch of actor 0", "batches of actor 0"})
+    EXPECT_EQ(learner.log().find(real), std::string::npos) << learner.log();
 }
 
 // A missing keystore file and a document signed by another CA stop a process at start, exit 2,
@@ -858,7 +891,7 @@ TEST(Service, AnActorOfAnotherMdpIsRefusedBothWays) {
   EXPECT_EQ(learner.wait(30s), 0);
   actor.signal(SIGTERM);
   EXPECT_EQ(actor.wait(10s), 0);
-  EXPECT_NE(learner.log().find("rejected a batch from actor 0: MDP fingerprint"), std::string::npos)
+  EXPECT_NE(learner.log().find("batch of actor 0: last MDP fingerprint"), std::string::npos)
       << learner.log();
   EXPECT_NE(actor.log().find("refusing weights: MDP fingerprint"), std::string::npos)
       << actor.log();

@@ -333,12 +333,24 @@ int ReaderBase::take_raw(int max, const std::function<void(const void*, const Sa
     m.valid = infos_[i].valid_data;
     m.source_timestamp_ns = infos_[i].source_timestamp;
     m.writer = infos_[i].publication_handle;
+    m.participant = participant_of(m.writer);
     m.instance_alive = infos_[i].instance_state == DDS_IST_ALIVE;
     if (m.valid) ++valid;
     fn(buffers_[i], m);
   }
   if (n > 0) check(dds_return_loan(reader_, buffers_.data(), n), "dds_return_loan");
   return valid;
+}
+
+std::uint64_t ReaderBase::participant_of(std::uint64_t writer) {
+  if (writer == 0) return 0;
+  if (auto it = participants_.find(writer); it != participants_.end()) return it->second;
+  dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader_, writer);
+  if (!e) return 0;  // no longer matched: not cached, the next sample asks again
+  const std::uint64_t p = e->participant_instance_handle;
+  dds_builtintopic_free_endpoint(e);
+  participants_.emplace(writer, p);
+  return p;
 }
 
 ReaderStatus ReaderBase::status() {

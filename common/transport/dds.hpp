@@ -18,6 +18,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -143,7 +144,10 @@ class TopicBase {
 struct SampleMeta {
   bool valid = false;  ///< carries data (else only a state change)
   std::int64_t source_timestamp_ns = 0;
-  std::uint64_t writer = 0;    ///< the writing DataWriter's handle, 0 if unknown
+  std::uint64_t writer = 0;  ///< the writing DataWriter's handle, 0 if unknown
+  /// The writer's DomainParticipant (its instance handle), 0 if unknown: the writers of one
+  /// process share it, a stranger's process has its own.
+  std::uint64_t participant = 0;
   bool instance_alive = true;  ///< false once the instance's writers are all gone
 };
 
@@ -204,9 +208,13 @@ class ReaderBase {
   ReaderStatus status();
 
  private:
+  /// The participant of matched writer `writer` (cached: it never changes), 0 if unknown.
+  std::uint64_t participant_of(std::uint64_t writer);
+
   dds_entity_t sub_, reader_, waitset_, readcond_;
   std::vector<void*> buffers_;
   std::vector<dds_sample_info_t> infos_;
+  std::unordered_map<std::uint64_t, std::uint64_t> participants_;  // writer -> participant
 };
 
 template <class T>

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <map>
 #include <thread>
 
 #include "transport/topics.hpp"
@@ -91,6 +92,38 @@ TEST(Dds, WriterToReaderAcrossTwoParticipantsAndPartitionsSeparate) {
   }
   EXPECT_EQ(seen_by_other, 0);
   EXPECT_GE(r->status().matched_writers, 1u);
+}
+
+// Every sample names its writer's participant: the same for two writers of one participant
+// (an actor's stats and batches), another for a second participant (a stranger).
+TEST(Dds, SamplesNameTheirWritersParticipant) {
+  const std::string run = "unit-pp-" + std::to_string(::getpid());
+  Participant a(0, {}, "unit-a"), stranger(0, {}, "unit-s"), b(0, {}, "unit-b");
+  Topic<buckrl_msg_LearnerStats> ta(a), ts(stranger), tb(b);
+  auto w1 = make_writer(a, ta, run), w2 = make_writer(a, ta, run),
+       w3 = make_writer(stranger, ts, run);
+  auto r = make_reader(b, tb, run);
+  for (int i = 0; i < 300 && r->status().matched_writers < 3; ++i)
+    std::this_thread::sleep_for(50ms);
+  ASSERT_EQ(r->status().matched_writers, 3u);
+  buckrl_msg_LearnerStats s{};
+  std::snprintf(s.run_id, sizeof s.run_id, "%s", run.c_str());
+  std::map<std::uint64_t, std::uint64_t> participant_of_update;  // updates -> participant
+  // One at a time: the topic keeps the last sample of its one instance.
+  for (auto [w, n] : {std::pair{&w1, 1}, {&w2, 2}, {&w3, 3}}) {
+    s.updates = n;
+    ASSERT_TRUE(w->write(s).ok());
+    for (int i = 0; i < 50 && !participant_of_update.contains(n); ++i) {
+      r->wait(100ms);
+      r->take(8, [&](const buckrl_msg_LearnerStats& x, const SampleMeta& m) {
+        if (m.valid) participant_of_update[x.updates] = m.participant;
+      });
+    }
+  }
+  ASSERT_EQ(participant_of_update.size(), 3u);
+  EXPECT_NE(participant_of_update[1], 0u);
+  EXPECT_EQ(participant_of_update[1], participant_of_update[2]);
+  EXPECT_NE(participant_of_update[1], participant_of_update[3]);
 }
 
 TEST(Dds, ErrorsCarryTheRetcodeText) {

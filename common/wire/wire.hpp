@@ -77,7 +77,8 @@ struct OwnedBatch {
   std::vector<std::uint8_t> flags;
   std::vector<std::uint16_t> plant_index;
   std::vector<buckrl_msg_PlantDraw> plants;
-  double received_s = 0.0;  ///< on the holder's clock
+  double received_s = 0.0;   ///< on the holder's clock
+  std::uint64_t sender = 0;  ///< who wrote it (transport::SampleMeta::participant)
   OwnedBatch() = default;
   OwnedBatch(OwnedBatch&&) = default;
   OwnedBatch& operator=(OwnedBatch&&) = default;
