@@ -153,8 +153,16 @@ TEST(RunConfig, MdpFingerprintSeesTheMdpAndNotThePlantRanges) {
   EXPECT_EQ(mdp_fingerprint(c), mdp_fingerprint(def));
 }
 
-TEST(RunConfig, EmptyFileGivesNominalWithoutRandomization) {
-  const RunConfig c = load_run_config(write("empty.toml", ""));
+// An empty file is refused (it trained the built-in defaults, not default.toml's MDP); a file
+// that sets one key gives the nominal plant without randomization.
+TEST(RunConfig, EmptyFileIsRefusedAndAMinimalOneGivesNominalWithoutRandomization) {
+  try {
+    load_run_config(write("empty.toml", ""));
+    ADD_FAILURE() << "an empty config loaded";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("empty config"), std::string::npos) << e.what();
+  }
+  const RunConfig c = load_run_config(write("minimal.toml", "[run]\nseed = 3\n"));
   EXPECT_TRUE(c.randomize.inductance_h.fixed());
   EXPECT_EQ(c.randomize.p_cpl_w.lo, 300.0);
 }

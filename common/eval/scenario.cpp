@@ -46,6 +46,36 @@ sim::StepSchedule read_steps(TableReader& root, const char* key, const char* val
   return sim::StepSchedule(std::move(steps));
 }
 
+// The [[load]] and [[vin]] steps of `s` (its plant, Vref and rating already read), each
+// range-checked against the converter.
+void read_events(TableReader& root, Scenario& s) {
+  s.load_w = read_steps(root, "load", "p_w", s.t_end_s, std::nullopt);
+  for (const auto& st : s.load_w.steps())
+    if (st.value < 0.0)
+      root.fail("load", fmt::format("power {} W at {} s is negative", st.value, st.t_s));
+  if (s.load_w.steps().front().t_s != 0.0) root.fail("load", "the first step must be at t_s = 0");
+  s.vin_v = read_steps(root, "vin", "vin_v", s.t_end_s, s.plant.vin_v);
+  double vin_max_v = 0.0;
+  for (const auto& st : s.vin_v.steps()) {
+    if (st.value <= s.vref_v)
+      root.fail("vin",
+                fmt::format("Vin = {} V at {} s must exceed vref_v for a buck", st.value, st.t_s));
+    if (st.value > kMaxVoltageV)
+      root.fail("vin",
+                fmt::format("Vin = {} V at {} s is above {} V", st.value, st.t_s, kMaxVoltageV));
+    vin_max_v = std::max(vin_max_v, st.value);
+  }
+  // Ten times what the converter can deliver (its highest Vin at its current rating): beyond
+  // that a load is a typo, not a collapse study.
+  const double p_max_w = 10.0 * vin_max_v * s.current_max_a;
+  for (const auto& st : s.load_w.steps())
+    if (st.value > p_max_w)
+      root.fail("load", fmt::format("power {} W at {} s is above 10 x Vin x current_max_a = {} W",
+                                    st.value, st.t_s, p_max_w));
+  if (s.nominal_p_cpl_w && !(*s.nominal_p_cpl_w >= 0.0 && *s.nominal_p_cpl_w <= p_max_w))
+    root.fail("nominal.p_cpl_w", fmt::format("must be in [0, {}] W", p_max_w));
+}
+
 }  // namespace
 
 Scenario with_parasitics(const Scenario& s, const sim::PlantParams& p) {
@@ -116,31 +146,7 @@ Scenario load_scenario(const std::string& name_or_path, const Overrides& overrid
   if (nominal.has("p_cpl_w")) s.nominal_p_cpl_w = nominal.number("p_cpl_w", 0.0);
   s.nominal = config::read_plant(nominal, sim::PlantParams{});
 
-  s.load_w = read_steps(root, "load", "p_w", s.t_end_s, std::nullopt);
-  for (const auto& st : s.load_w.steps())
-    if (st.value < 0.0)
-      root.fail("load", fmt::format("power {} W at {} s is negative", st.value, st.t_s));
-  if (s.load_w.steps().front().t_s != 0.0) root.fail("load", "the first step must be at t_s = 0");
-  s.vin_v = read_steps(root, "vin", "vin_v", s.t_end_s, s.plant.vin_v);
-  double vin_max_v = 0.0;
-  for (const auto& st : s.vin_v.steps()) {
-    if (st.value <= s.vref_v)
-      root.fail("vin",
-                fmt::format("Vin = {} V at {} s must exceed vref_v for a buck", st.value, st.t_s));
-    if (st.value > kMaxVoltageV)
-      root.fail("vin",
-                fmt::format("Vin = {} V at {} s is above {} V", st.value, st.t_s, kMaxVoltageV));
-    vin_max_v = std::max(vin_max_v, st.value);
-  }
-  // Ten times what the converter can deliver (its highest Vin at its current rating): beyond
-  // that a load is a typo, not a collapse study.
-  const double p_max_w = 10.0 * vin_max_v * s.current_max_a;
-  for (const auto& st : s.load_w.steps())
-    if (st.value > p_max_w)
-      root.fail("load", fmt::format("power {} W at {} s is above 10 x Vin x current_max_a = {} W",
-                                    st.value, st.t_s, p_max_w));
-  if (s.nominal_p_cpl_w && !(*s.nominal_p_cpl_w >= 0.0 && *s.nominal_p_cpl_w <= p_max_w))
-    root.fail("nominal.p_cpl_w", fmt::format("must be in [0, {}] W", p_max_w));
+  read_events(root, s);
 
   TableReader pi = root.table("pi");
   control::PiConfig pi_defaults;

@@ -156,7 +156,7 @@ TEST(Wire, NewerWeightsComeFromALaterLearnerOrALaterVersion) {
 // A learner epoch far ahead of this host's clock is forged: taken, it would make every later
 // real learner look older for good.
 TEST(Wire, AnEpochFarAheadOfTheClockIsNotBelieved) {
-  const std::uint64_t now = 1'800'000'000'000'000'000ULL;  // ns since 1970 (2027)
+  const std::uint64_t now = 1'800'000'000'000'000'000ULL;               // ns since 1970 (2027)
   EXPECT_TRUE(believable_epoch(now - 3'600'000'000'000ULL, now).ok());  // an hour ago
   EXPECT_TRUE(believable_epoch(now + 60'000'000'000ULL, now).ok());     // a clock a minute fast
   EXPECT_NE(believable_epoch(~0ULL, now).message().find("ahead of this host's clock"),
