@@ -84,7 +84,8 @@ class Learner {
                  max_inserted_, ::getpid());
     last_stats_ = last_eval_ = Clock::now();
     while (!process::stop_flag().load()) {
-      completed_ = inserted_ >= max_inserted_ || (time_limit_s_ > 0 && elapsed() > time_limit_s_);
+      // The budget counts the run's total, a resumed run's steps included (as train --local).
+      completed_ = env_steps() >= max_inserted_ || (time_limit_s_ > 0 && elapsed() > time_limit_s_);
       if (completed_) break;
       if (!core_.limiter().can_update(core_.replay().size())) r_batch_->wait(20ms);
       ingest();
@@ -375,7 +376,7 @@ class Learner {
     s.owed_updates = core_.limiter().owed();
     s.max_owed_updates = core_.limiter().max_owed();
     stats_failures_.record(w_lstats_.write(s));
-    folder_.append_curves({inserted_, dqn.updates(), actors_.episodes(), core_.replay().size(),
+    folder_.append_curves({env_steps(), dqn.updates(), actors_.episodes(), core_.replay().size(),
                            elapsed(), s.inserts_per_s, s.updates_per_s, means,
                            actors_.mean_return(), actors_.mean_epsilon()});
     upd_at_stats_ = dqn.updates();

@@ -13,7 +13,8 @@ int main(int argc, char** argv) {
   process::add_service_options(app, o.service);
   app.add_option("--run-dir", o.run_dir, "checkpoints, config and logs")->capture_default_str();
   app.add_option("--max-transitions", o.max_inserted,
-                 "stop after this many transitions (default: train.total_env_steps)");
+                 "stop when the run holds this many transitions, a resumed checkpoint's "
+                 "included (default: train.total_env_steps)");
   app.add_option("--time-limit", o.time_limit_s,
                  "stop after this many seconds (default: train.time_limit_s)")
       ->check(process::finite_in(0, 1e7));

@@ -516,12 +516,42 @@ TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
   EXPECT_NE(second.log().find("resumed"), std::string::npos) << second.log();
   EXPECT_NE(second.log().find("replay of"), std::string::npos) << second.log();
   EXPECT_EQ(second.log().find("replay of 0 transitions"), std::string::npos) << second.log();
-  // Its curves continue the first learner's: one header, rows from both.
+  // Its curves continue the first learner's: one header, rows from both; wall_s never goes
+  // back, and env_steps (the run's total) goes back once at most, to no less than the resumed
+  // checkpoint's count (what the killed learner did after it is lost), not to 0.
+  const std::string resumed = second.log();
+  const auto at = resumed.find(" updates, ", resumed.find("resumed"));
+  ASSERT_NE(at, std::string::npos) << resumed;
+  const double checkpoint_steps = std::stod(resumed.substr(at + 10));
+  EXPECT_GT(checkpoint_steps, 0.0);
   std::ifstream curves(dir / "a" / "curves.csv");
-  int headers = 0, rows = 0;
-  for (std::string l; std::getline(curves, l);) (l.starts_with("env_steps,") ? headers : rows)++;
+  int headers = 0, rows = 0, restarts = 0;
+  double steps_before = -1.0, wall_before = -1.0;
+  for (std::string l; std::getline(curves, l);) {
+    if (l.starts_with("env_steps,")) {
+      ++headers;
+      continue;
+    }
+    ++rows;
+    double steps = 0.0, updates = 0.0, wall = 0.0;
+    ASSERT_EQ(std::sscanf(l.c_str(), "%lf,%lf,%lf", &steps, &updates, &wall), 3) << l;
+    if (steps < steps_before) {
+      ++restarts;
+      EXPECT_GE(steps, checkpoint_steps) << l;
+    }
+    EXPECT_GE(wall, wall_before) << l;
+    steps_before = steps;
+    wall_before = wall;
+  }
   EXPECT_EQ(headers, 1);
   EXPECT_GT(rows, 1);
+  EXPECT_LE(restarts, 1);
+  // The budget counts the run's total: a learner resumed past it stops at once, with no actor.
+  std::vector<std::string> third_args = learner_args(run, dir / "a", "1000");
+  third_args.insert(third_args.end(), {"--resume", (dir / "a" / "policy.ckpt").string()});
+  Child third(third_args, dir / "lc.log");
+  EXPECT_EQ(third.wait(30s), 0) << third.log();
+  EXPECT_NE(third.log().find("stopped: 0 transitions in"), std::string::npos) << third.log();
 }
 
 /// `buckrl train` with `actors` actors on run `run`, its folder under `dir`, training for good.

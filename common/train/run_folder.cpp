@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -57,6 +58,38 @@ std::string format_curves_row(const CurvesRow& r) {
                      r.replay_size, r.means.grad_norm);
 }
 
+namespace {
+
+std::vector<std::string> split_csv(const std::string& row) {
+  std::vector<std::string> fields;
+  std::size_t at = 0;
+  for (std::size_t comma; (comma = row.find(',', at)) != std::string::npos; at = comma + 1)
+    fields.push_back(row.substr(at, comma - at));
+  fields.push_back(row.substr(at));
+  return fields;
+}
+
+// The wall_s of curves.csv's last row (by the file's own header), 0 if there is none or it
+// is torn (a crash mid-write): the clock then starts again rather than the run failing.
+double last_wall_s(const fs::path& curves_csv) {
+  std::ifstream in(curves_csv);
+  std::string header, line, last;
+  std::getline(in, header);
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  const std::vector<std::string> names = split_csv(header), values = split_csv(last);
+  const auto it = std::find(names.begin(), names.end(), "wall_s");
+  const auto k = static_cast<std::size_t>(it - names.begin());
+  if (it == names.end() || k >= values.size()) return 0.0;
+  try {
+    return std::stod(values[k]);
+  } catch (const std::exception&) {
+    return 0.0;
+  }
+}
+
+}  // namespace
+
 RunFolder::RunFolder(const config::RunConfig& c, const std::string& dir,
                      std::uint64_t start_updates)
     : c_(c),
@@ -69,10 +102,12 @@ RunFolder::RunFolder(const config::RunConfig& c, const std::string& dir,
   remove_stale_tmp(dir);
   write_text(fs::path(dir) / "config.toml", resolved_);
   const fs::path curves = fs::path(dir) / "curves.csv";
-  if (start_updates > 0 && fs::exists(curves))  // a resumed run continues its curves
+  if (start_updates > 0 && fs::exists(curves)) {  // a resumed run continues its curves
+    wall_offset_s_ = last_wall_s(curves);
     curves_.open(curves, std::ios::app);
-  else
+  } else {
     curves_ = open_csv(curves, kCurvesHeader);
+  }
 }
 
 rl::CheckpointMeta RunFolder::meta(std::uint64_t env_steps) const {
@@ -117,7 +152,9 @@ void RunFolder::save_checkpoint(const rl::LearnerCore& core, std::uint64_t env_s
 }
 
 void RunFolder::append_curves(const CurvesRow& row) {
-  curves_ << format_curves_row(row);
+  CurvesRow r = row;
+  r.wall_s += wall_offset_s_;  // a resumed run's clock goes on from the last row's
+  curves_ << format_curves_row(r);
   flush_or_throw(curves_, "curves.csv");
 }
 

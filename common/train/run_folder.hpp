@@ -108,6 +108,7 @@ class RunFolder {
   static constexpr std::uint64_t kTreeCheckEvery = 20'000;
   std::uint64_t last_ckpt_, last_check_;
   std::ofstream curves_, evals_;
+  double wall_offset_s_ = 0.0;  // a resumed run's last curves row's wall_s
   std::vector<eval::Scenario> paper_;
   std::vector<PaperEval> paper_evals_;
   rl::CheckpointWriter writer_;

@@ -153,6 +153,12 @@ TEST(RunFolder, AResumedRunAppendsItsLogsAndKeepsItsBest) {
   RunFolder again(c, dir, core.core.dqn().updates());
   EXPECT_EQ(again.best_score(), best);
   again.append_curves({200, core.core.dqn().updates(), 0, 100, 2.0, 1.0, 1.0, {}, 0.0, 0.1});
+  // Its clock goes on from the last row's (1.0 s) rather than starting again.
+  const auto curves = lines(fs::path(dir) / "curves.csv");
+  ASSERT_GE(curves.size(), 3u);
+  const std::string last = curves.back().empty() ? curves[curves.size() - 2] : curves.back();
+  EXPECT_EQ(last.rfind("200,", 0), 0u) << last;
+  EXPECT_NE(last.find(",3.0"), std::string::npos) << last;  // wall_s = 1.0 + 2.0
   for (const char* f : {"curves.csv", "validation.csv"}) {
     const auto rows = lines(fs::path(dir) / f);
     EXPECT_EQ(std::count_if(rows.begin(), rows.end(),
