@@ -14,6 +14,8 @@
 #include <map>
 #include <mutex>
 
+#include "transport/log_limiter.hpp"
+
 namespace buckrl::transport {
 
 DdsError::DdsError(const std::string& what, dds_return_t rc)
@@ -222,6 +224,7 @@ void release_domain(std::uint32_t id) {
 Participant::Participant(std::uint32_t domain_id, const NetworkConfig& net,
                          const std::string& process_name)
     : domain_(domain_id) {
+  install_cyclone_log_limiter();  // a cut link is a line a window, not a flood
   acquire_domain(domain_id, cyclone_config_xml(net));
   Qos q;
   q.userdata(process_name);
