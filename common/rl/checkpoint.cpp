@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -258,12 +259,19 @@ std::vector<std::uint8_t> serialize_checkpoint(const Dqn& dqn, const CheckpointM
 void write_checkpoint_file(const std::string& path, const std::vector<std::uint8_t>& bytes) {
   const std::string tmp = path + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw std::runtime_error(fmt::format("{}: cannot write checkpoint", tmp));
+  if (!f)
+    throw std::runtime_error(
+        fmt::format("{}: cannot write checkpoint: {}", tmp, std::strerror(errno)));
+  errno = 0;
   const bool ok =
       std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0;
-  if (std::fclose(f) != 0 || !ok) {
+  int cause = errno;
+  if (std::fclose(f) != 0 && cause == 0) cause = errno;
+  if (!ok || cause != 0) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(fmt::format("{}: error writing checkpoint", tmp));
+    // The cause names what to fix: "No space left on device" for a full disk.
+    throw std::runtime_error(fmt::format("{}: error writing checkpoint: {}", tmp,
+                                         cause ? std::strerror(cause) : "short write"));
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);

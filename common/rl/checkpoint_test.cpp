@@ -148,6 +148,26 @@ TEST(Checkpoint, FailedSaveLeavesThePreviousFileIntact) {
   EXPECT_EQ(slurp(path), before);
 }
 
+// A full disk is named as such, with the file: the temporary name is linked to /dev/full,
+// whose every write fails with ENOSPC.
+TEST(Checkpoint, AFullDiskIsNamedWithTheFile) {
+  Fixture a(1);
+  const std::string dir = temp("full_disk");
+  fs::create_directories(dir);
+  const std::string path = dir + "/p.ckpt";
+  fs::create_symlink("/dev/full", path + ".tmp");
+  try {
+    save_checkpoint(path, *a.dqn, {}, nullptr);
+    ADD_FAILURE() << "wrote to /dev/full";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("p.ckpt.tmp: error writing checkpoint: No space left on "
+                                         "device"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(path));
+}
+
 }  // namespace
 }  // namespace buckrl::rl
 

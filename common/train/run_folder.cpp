@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 
@@ -20,16 +22,26 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// "cannot write NAME: CAUSE", the cause from errno when the stream set one (a full disk says
+// "No space left on device").
+std::runtime_error write_error(const std::string& name) {
+  return std::runtime_error(errno ? fmt::format("cannot write {}: {}", name, std::strerror(errno))
+                                  : fmt::format("cannot write {}", name));
+}
+
 void write_text(const fs::path& p, const std::string& text) {
+  errno = 0;
   std::ofstream f(p);
   f << text;
-  if (!f) throw std::runtime_error(fmt::format("cannot write {}", p.string()));
+  f.flush();
+  if (!f) throw write_error(p.string());
 }
 
 std::ofstream open_csv(const fs::path& p, const char* header) {
+  errno = 0;
   std::ofstream f(p);
   f << header << std::endl;
-  if (!f) throw std::runtime_error(fmt::format("cannot write {}", p.string()));
+  if (!f) throw write_error(p.string());
   return f;
 }
 
@@ -45,8 +57,9 @@ void remove_stale_tmp(const fs::path& dir) {
 }
 
 void flush_or_throw(std::ofstream& f, const char* name) {
+  errno = 0;
   f.flush();
-  if (!f) throw std::runtime_error(fmt::format("cannot write {}", name));
+  if (!f) throw write_error(name);
 }
 
 }  // namespace

@@ -181,6 +181,20 @@ TEST(RunFolder, RemovesTheTmpFilesACrashLeftAndNothingElse) {
   EXPECT_TRUE(fs::exists(dir + "/notes.txt"));
 }
 
+// A full disk (curves.csv linked to /dev/full) is named as such, with the file.
+TEST(RunFolder, AFullDiskIsNamedWithTheFile) {
+  const std::string dir = temp_dir("full_disk");
+  fs::create_directories(dir);
+  fs::create_symlink("/dev/full", fs::path(dir) / "curves.csv");
+  try {
+    RunFolder f(small(), dir, 0);
+    ADD_FAILURE() << "wrote to /dev/full";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("curves.csv: No space left on device"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(RunFolder, RefusesAFolderItCannotWrite) {
   const std::string file = temp_dir("not_a_dir");
   std::ofstream(file) << "x";
