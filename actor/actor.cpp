@@ -126,7 +126,7 @@ class Actor {
                  "buckrl-actor {}: stopped after {} env steps, {} batches sent, {} dropped at "
                  "send\n",
                  o_.actor_index, collector_.env_steps(), sent_, failures_);
-    return 0;
+    return learner_failed_ ? 1 : 0;
   }
 
  private:
@@ -180,6 +180,11 @@ class Actor {
       }
       heard_learner_ = Clock::now();
       hear(s.learner_epoch, s.weights_version);
+      if (s.failed && !run_over_) {
+        run_over_ = learner_failed_ = true;
+        fmt::print(stderr, "buckrl-actor {}: the learner stopped on a fatal error: stopping\n",
+                   o_.actor_index);
+      }
       if (s.finished && !run_over_) {
         run_over_ = true;
         if (!o_.quiet)
@@ -297,7 +302,8 @@ class Actor {
   std::uint64_t seq_ = 0, epoch_ = 0, version_ = 0, heard_epoch_ = 0, heard_version_ = 0;
   std::uint64_t sent_ = 0, failures_ = 0, rejected_weights_ = 0, rejected_stats_ = 0;
   process::WriteFailures stats_failures_{"buckrl-actor", "actor stats"};
-  bool run_over_ = false;  // the learner said the run reached its budget
+  bool run_over_ = false;        // the learner said the run reached its budget (or failed)
+  bool learner_failed_ = false;  // it said it stopped on a fatal error
   std::vector<float> priority_;
   std::vector<std::uint16_t> lane_plant_;
 };

@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <thread>
 #include <vector>
 
 #include "config/run_config.hpp"
@@ -83,6 +84,22 @@ class Learner {
                  run_id_, o_.service.domain, o_.run_dir, arch_.describe(), c_.replay.capacity,
                  max_inserted_, ::getpid());
     last_stats_ = last_eval_ = Clock::now();
+    try {
+      train_until_stopped();
+    } catch (...) {
+      // Its actors stop now instead of waiting out --learner-timeout for a learner that is gone.
+      publish_stats(
+          std::max(1e-3, std::chrono::duration<double>(Clock::now() - last_stats_).count()), false,
+          true);
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));  // time to deliver it
+      throw;
+    }
+    finish();
+    return 0;
+  }
+
+ private:
+  void train_until_stopped() {
     while (!process::stop_flag().load()) {
       // The budget counts the run's total, a resumed run's steps included (as train --local).
       completed_ = env_steps() >= max_inserted_ || (time_limit_s_ > 0 && elapsed() > time_limit_s_);
@@ -95,11 +112,8 @@ class Learner {
       retry_held();
       periodic(Clock::now());
     }
-    finish();
-    return 0;
   }
 
- private:
   static rl::LearnerCoreConfig core_config(const config::RunConfig& c, const LearnerOptions& o) {
     rl::LearnerCoreConfig l = train::learner_core_config(c);
     l.max_owed_updates = o.max_owed_updates;
@@ -351,10 +365,11 @@ class Learner {
     fmt::print(stderr, "buckrl-learner: final report in {}/report.txt\n{}", o_.run_dir, table);
   }
 
-  void publish_stats(double dt, bool finished = false) {
+  void publish_stats(double dt, bool finished = false, bool failed = false) {
     const rl::Dqn& dqn = core_.dqn();
     buckrl_msg_LearnerStats s{};
     s.finished = finished;
+    s.failed = failed;
     wire::copy_string(s.run_id, sizeof s.run_id, run_id_);
     wire::copy_string(s.host, sizeof s.host, host_);
     s.pid = static_cast<int32_t>(::getpid());

@@ -350,6 +350,26 @@ TEST(Service, BatchesReplayedUnderAnActorsIncarnationFromAnotherParticipantAreRe
   EXPECT_EQ(learner_totals(log).dropped, 0) << log;
 }
 
+// A learner that stops on a fatal error (its checkpoint cannot be written: the disk is full)
+// tells its actors, which stop with exit 1 at once instead of waiting out their timeout.
+TEST(Service, ALearnerThatFailsTellsItsActorsWhichStop) {
+  const std::string run = unique("fatal");
+  const fs::path dir = temp("fatal");
+  fs::create_directories(dir);
+  fs::create_symlink("/dev/full", dir / "policy.ckpt.tmp");
+  std::vector<std::string> l = learner_args(run, dir, "100000000");
+  l.insert(l.end(), {"--set", "train.checkpoint_every_updates=200"});
+  Child learner(l, dir / "learner.log");
+  std::vector<std::string> a = actor_args(run, 0, 1);
+  a.insert(a.end(), {"--learner-timeout", "120"});
+  Child actor(a, dir / "a0.log");
+  EXPECT_NE(learner.wait(60s), 0) << learner.log();
+  EXPECT_NE(learner.log().find("No space left on device"), std::string::npos) << learner.log();
+  EXPECT_EQ(actor.wait(20s), 1) << actor.log();
+  EXPECT_NE(actor.log().find("the learner stopped on a fatal error"), std::string::npos)
+      << actor.log();
+}
+
 // Two of three actors stopped with SIGTERM at the same moment, ten times in a row: both are
 // reported gone each time (an actor's last stats could arrive with its instance already not
 // alive, and the learner kept counting it), and the learner says so in its log.
