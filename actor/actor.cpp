@@ -120,7 +120,7 @@ class Actor {
       }
     }
     flush();
-    publish_stats(0.0);
+    publish_stats(0.0, true);  // its last word: the learner and monitors see it leave at once
     if (!o_.quiet)
       fmt::print(stderr,
                  "buckrl-actor {}: stopped after {} env steps, {} batches sent, {} dropped at "
@@ -255,8 +255,9 @@ class Actor {
     new_batch_plants();
   }
 
-  void publish_stats(double sps) {
+  void publish_stats(double sps, bool leaving = false) {
     buckrl_msg_ActorStats s{};
+    s.leaving = leaving;
     s.actor_id = o_.actor_index;
     wire::copy_string(s.run_id, sizeof s.run_id, run_id_);
     wire::copy_string(s.host, sizeof s.host, host_);

@@ -279,14 +279,15 @@ class Learner {
                      s.pid);
         assigner_.announced(s.actor_id, s.incarnation);
       }
-      if (m.instance_alive) return;
+      // An actor's last sample says it is leaving: it is gone now, not a lease later.
+      const bool leaving = m.valid && s.leaving;
+      if (m.instance_alive && !leaving) return;
       for (std::int32_t id : actors_.on_writer_gone(m.writer)) {
         const learner::ActorInfo& a = actors_.actors().at(id);
         if (auto inc = assigner_.release_index(id)) withdraw(*inc);
         fmt::print(stderr,
-                   "buckrl-learner: actor {} on {} (pid {}) is gone (liveliness lost); training "
-                   "continues\n",
-                   id, a.host, a.pid);
+                   "buckrl-learner: actor {} on {} (pid {}) is gone ({}); training continues\n", id,
+                   a.host, a.pid, leaving ? "it said it is leaving" : "liveliness lost");
       }
     });
   }

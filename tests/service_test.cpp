@@ -403,6 +403,8 @@ TEST(Service, TwoActorsStoppedAtOnceAreBothReportedGoneEveryTime) {
   const std::string log = learner.log();
   for (int pid : stopped_pids)
     EXPECT_NE(log.find(fmt::format("(pid {}) is gone", pid)), std::string::npos) << pid;
+  // A clean stop's last stats say it is leaving: gone at once, not a liveliness lease later.
+  EXPECT_NE(log.find("is gone (it said it is leaving)"), std::string::npos) << log;
 }
 
 // Actors started with --actor-index auto (identical docker-compose containers) are given

@@ -126,7 +126,7 @@ int stats(const MonitorOptions& o, transport::Participant& pp) {
       // Every sample carries its instance's state: the last valid one may already be gone.
       if (m.valid) {
         actors[s.actor_id] = s;
-        alive[s.actor_id] = true;
+        alive[s.actor_id] = !s.leaving;  // its last sample says it is stopping
         writer_of[m.writer] = s.actor_id;
       }
       if (!m.instance_alive && writer_of.count(m.writer)) alive[writer_of[m.writer]] = false;
@@ -143,14 +143,15 @@ int stats(const MonitorOptions& o, transport::Participant& pp) {
           l.loss, l.mean_q, l.weights_version, l.rejected, l.dropped, l.actors_alive);
     else
       fmt::print("learner: not heard yet\n");
+    // An actor that stopped is shown as such ("left" when it said so, "DEAD" when its
+    // liveliness was lost), its rate marked as its last.
     for (const auto& [id, a] : actors)
       fmt::print(
-          "actor {} {} pid {}: {}  {:.0f} steps/s, {} episodes, return {:.2f}, eps {:.3f}, weights "
-          "v{} "
-          "(stale {}), sent {}, failed {}\n",
-          id, a.host, a.pid, alive[id] ? "alive" : "DEAD ", a.env_steps_per_s, a.episodes,
-          a.mean_return, a.epsilon, a.weights_version, a.staleness, a.batches_sent,
-          a.send_failures);
+          "actor {} {} pid {}: {}  {}{:.0f} steps/s, {} episodes, return {:.2f}, eps {:.3f}, "
+          "weights v{} (stale {}), sent {}, failed {}\n",
+          id, a.host, a.pid, alive[id] ? "alive" : (a.leaving ? "left " : "DEAD "),
+          alive[id] ? "" : "last ", a.env_steps_per_s, a.episodes, a.mean_return, a.epsilon,
+          a.weights_version, a.staleness, a.batches_sent, a.send_failures);
     std::fflush(stdout);
   }
   return 0;
