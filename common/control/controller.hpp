@@ -23,6 +23,15 @@ struct Measurement {
 /// Ok when they are usable, else an error naming both fields.
 Status validate_current_limits(double current_min_a, double current_max_a);
 
+/// The load current (A) over the period from sample `before` to the next one, whose output
+/// voltage is `vo_after_v`, from the capacitor's charge balance: the period-mean iL of the PWM
+/// triangle `duty` made (rising for duty T from before's iL, falling for the rest, with the
+/// switch node `loss_v` below its ideal voltage), less C dvo / T, on the model of
+/// `inductance_h` (H), `capacitance_f` (F) and period `period_s` (s). O(1), thread-safe.
+double charge_balance_load_a(const Measurement& before, double vo_after_v, double duty,
+                             double inductance_h, double capacitance_f, double period_s,
+                             double loss_v = 0.0);
+
 class Controller {
  public:
   virtual ~Controller() = default;

@@ -49,14 +49,9 @@ void SlidingModeController::reset() {
 double SlidingModeController::update(const Measurement& m) {
   const double t = c_.sample_period_s, l = c_.inductance_h, cap = c_.capacitance_f;
   if (!first_) {
-    // Period-mean iL of the last period's PWM triangle (rise for dT, fall for the rest),
-    // then the charge the load took: io = mean iL - C dvo / T.
-    const double vo = 0.5 * (vo_prev_v_ + m.vo_v);
-    const double rise = (vin_prev_v_ - vo) / l, fall = vo / l;
-    const double on = duty_prev_ * t, off = t - on;
-    const double area =
-        il_prev_a_ * t + rise * on * on / 2 + rise * on * off - fall * off * off / 2;
-    const double io_meas = area / t - cap * (m.vo_v - vo_prev_v_) / t;
+    // The charge the load took over the last period: io = mean iL - C dvo / T.
+    const double io_meas = charge_balance_load_a({0.0, vo_prev_v_, il_prev_a_, vin_prev_v_}, m.vo_v,
+                                                 duty_prev_, l, cap, t);
     io_hat_a_ += c_.observer_gain * (io_meas - io_hat_a_);
   }
   first_ = false;

@@ -86,15 +86,11 @@ void TimeOptimalController::estimate_load(const Measurement& m) {
   if (first_) return;
   // The duty the plant applied over the last period: the one returned then, or the one before
   // under a one-period delay. Its PWM triangle's mean iL, less C dvo / T, fed the load.
-  const double t = c_.sample_period_s, duty = c_.delay_periods ? out_prev2_ : out_prev_;
-  const double vo = 0.5 * (prev_.vo_v + m.vo_v);
-  const double loss = c_.series_resistance_ohm * prev_.il_a + c_.node_drop_v;
-  const double rise = (prev_.vin_v - vo - loss) / c_.inductance_h;
-  const double fall = (vo + loss) / c_.inductance_h;
-  const double on = duty * t, off = t - on;
-  const double area = prev_.il_a * t + rise * on * on / 2 + rise * on * off - fall * off * off / 2;
-  const double io = area / t - c_.capacitance_f * (m.vo_v - prev_.vo_v) / t;
-  power_w_ += c_.load_gain * (std::max(io, 0.0) * vo - power_w_);
+  const double duty = c_.delay_periods ? out_prev2_ : out_prev_;
+  const double io = charge_balance_load_a(prev_, m.vo_v, duty, c_.inductance_h, c_.capacitance_f,
+                                          c_.sample_period_s,
+                                          c_.series_resistance_ohm * prev_.il_a + c_.node_drop_v);
+  power_w_ += c_.load_gain * (std::max(io, 0.0) * 0.5 * (prev_.vo_v + m.vo_v) - power_w_);
   target_a_ = power_w_ / c_.vref_v;
 }
 

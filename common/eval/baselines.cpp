@@ -99,6 +99,16 @@ bool is_baseline(const std::string& spec) {
          !config::named_controller_path(spec).empty();
 }
 
+namespace {
+
+// The controller a file describes (its kind's), under `name`.
+std::unique_ptr<control::Controller> from_file(const ControllerFile& f, const std::string& name) {
+  if (f.kind == "toc") return std::make_unique<control::TimeOptimalController>(f.toc, name);
+  return std::make_unique<control::DoubleLoopPi>(f.pi, name);
+}
+
+}  // namespace
+
 std::unique_ptr<control::Controller> make_baseline(const std::string& spec, const Scenario& s) {
   if (spec == "pi") return std::make_unique<control::DoubleLoopPi>(s.pi);
   if (spec.starts_with("pi:")) {
@@ -106,14 +116,11 @@ std::unique_ptr<control::Controller> make_baseline(const std::string& spec, cons
     if (path.empty())
       throw config::ConfigError(fmt::format("--controller {}: expected pi:FILE", spec));
     const ControllerFile f = load_controller_file(path, s);
-    if (f.kind == "toc") return std::make_unique<control::TimeOptimalController>(f.toc, f.name);
-    return std::make_unique<control::DoubleLoopPi>(f.pi, f.name);
+    return from_file(f, f.name);
   }
   if (const std::string path = config::named_controller_path(spec); !path.empty()) {
     // Named as asked, so reports and verdicts find it under the name the user gave.
-    const ControllerFile f = load_controller_file(path, s);
-    if (f.kind == "toc") return std::make_unique<control::TimeOptimalController>(f.toc, spec);
-    return std::make_unique<control::DoubleLoopPi>(f.pi, spec);
+    return from_file(load_controller_file(path, s), spec);
   }
   if (spec == "smc") {
     control::SmcConfig c = control::SmcConfig::for_plant(s.nominal, s.vref_v);

@@ -163,13 +163,13 @@ namespace {
 
 using Point = std::array<double, kDims>;
 
-// The coarse grid around x0: offsets -1 .. 1 of log(spread) per gain. Returns the best point.
-Point grid_phase(Search& s, const Point& x0, double best) {
+// The coarse grid around x0 (evaluated already): offsets -1 .. 1 of log(spread) per gain; the
+// Search keeps the best point.
+void grid_phase(Search& s, const Point& x0) {
   const double span = std::log(s.options->spread);
   const int g = s.options->grid;
   int total = 1;
   for (int d = 0; d < kDims; ++d) total *= g;
-  Point best_x = x0;
   for (int idx = 0; idx < total; ++idx) {
     Point x = x0;
     int rest = idx;
@@ -178,14 +178,8 @@ Point grid_phase(Search& s, const Point& x0, double best) {
       rest /= g;
       x[d] += g == 1 ? 0.0 : span * (2.0 * i / (g - 1) - 1.0);
     }
-    if (x == x0) continue;  // evaluated already
-    const double c = s.evaluate(x.data());
-    if (c < best) {
-      best = c;
-      best_x = x;
-    }
+    if (x != x0) s.evaluate(x.data());
   }
-  return best_x;
 }
 
 // One NLopt run of `algorithm` from x within [lo, hi], at most `evaluations`; x ends at its
@@ -244,7 +238,7 @@ TuneResult tune_pi(const control::PiConfig& start, const std::vector<Scenario>& 
                 static_cast<int>(options.global_share * options.budget) - 1);
   } else {
     const double span = std::log(options.spread);
-    grid_phase(s, x0, s.result.start_cost.cost);
+    grid_phase(s, x0);
     for (int d = 0; d < kDims; ++d) {
       lo[d] = x0[d] - 2.0 * span;
       hi[d] = x0[d] + 2.0 * span;
