@@ -3,12 +3,11 @@
 #include <dlfcn.h>
 #include <fmt/format.h>
 
-#include <array>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 
+#include "codegen/firmware.hpp"
 #include "config/toml_reader.hpp"
 
 namespace buckrl::codegen {
@@ -17,14 +16,10 @@ namespace fs = std::filesystem;
 
 std::string compile_shared(const std::string& source, const std::string& so_path) {
   const char* cc = std::getenv("CC");
-  const std::string cmd = fmt::format("{} {} -O2 -fPIC -shared -o '{}' '{}' 2>&1",
-                                      cc && *cc ? cc : "cc", kCFlags, so_path, source);
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return "cannot run the C compiler: " + cmd;
+  const std::string cmd = fmt::format("{} {} -O2 -fPIC -shared -o '{}' '{}'", cc && *cc ? cc : "cc",
+                                      kCFlags, so_path, source);
   std::string out;
-  std::array<char, 512> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int rc = ::pclose(p);
+  const int rc = run_captured(cmd, out);
   if (rc == 0) return {};
   return fmt::format("{} failed ({}):\n{}", cmd, rc, out.empty() ? "no output" : out);
 }
@@ -85,17 +80,25 @@ double CController::update(const control::Measurement& m) {
 
 int CController::last_action() const { return action_(state_.data()); }
 
+ExportSpec split_export_spec(const std::string& spec) {
+  const auto prefix = spec.find(':');
+  ExportSpec out{spec.substr(prefix + 1), "f32"};
+  // PREFIX:DIR:VARIANT, where the variant is the last ':' part when it names no path.
+  if (const auto colon = out.dir.rfind(':');
+      colon != std::string::npos && out.dir.find('/', colon) == std::string::npos) {
+    out.variant = out.dir.substr(colon + 1);
+    out.dir.resize(colon);
+  }
+  if (out.dir.empty())
+    throw config::ConfigError(
+        fmt::format("--controller {}DIR[:f32|:q15]: DIR is empty", spec.substr(0, prefix + 1)));
+  return out;
+}
+
 std::unique_ptr<CController> make_c_controller(const std::string& spec) {
   if (!spec.starts_with("c:")) return nullptr;
-  std::string dir = spec.substr(2), variant = "f32";
-  // c:DIR:VARIANT, where the variant is the last ':' part when it names no path.
-  if (const auto colon = dir.rfind(':');
-      colon != std::string::npos && dir.find('/', colon) == std::string::npos) {
-    variant = dir.substr(colon + 1);
-    dir.resize(colon);
-  }
-  if (dir.empty()) throw config::ConfigError("--controller c:DIR[:f32|:q15]: DIR is empty");
-  return std::make_unique<CController>(dir, variant);
+  const ExportSpec e = split_export_spec(spec);
+  return std::make_unique<CController>(e.dir, e.variant);
 }
 
 }  // namespace buckrl::codegen

@@ -19,10 +19,18 @@ inline constexpr const char* kCFlags = "-std=c99 -Wall -Wextra -Werror -pedantic
 /// the compiler's output on failure, empty on success. Blocks for the compile (about 0.1 s).
 std::string compile_shared(const std::string& source, const std::string& so_path);
 
+/// An exported controller wherever it runs (compiled for this host, or on an emulated MCU):
+/// a Controller that also tells the action of its last agent step.
+class ExportedController : public control::Controller {
+ public:
+  /// The action of the last agent step (buckrl_action), -1 before the first.
+  virtual int last_action() const = 0;
+};
+
 /// Contract: `update` once per switching period after `reset`, as every Controller; not
 /// thread-safe; no allocation after construction. Throws std::runtime_error naming the file
 /// when the source is missing, does not compile, or lacks the exported functions.
-class CController final : public control::Controller {
+class CController final : public ExportedController {
  public:
   /// `dir` as export wrote it, `variant` "f32" or "q15".
   CController(const std::string& dir, const std::string& variant);
@@ -32,8 +40,7 @@ class CController final : public control::Controller {
   void reset() override;
   double update(const control::Measurement& m) override;
   std::string name() const override { return "c:" + variant_; }
-  /// The action of the last agent step (buckrl_action), -1 before the first.
-  int last_action() const;
+  int last_action() const override;
 
  private:
   std::string variant_, tmp_dir_;
@@ -43,6 +50,13 @@ class CController final : public control::Controller {
   std::int32_t (*action_)(const void*) = nullptr;
   std::vector<std::uint64_t> state_;  // buckrl_state, 8-byte aligned
 };
+
+/// An export folder and variant from a controller spec PREFIX:DIR[:f32|:q15] (c:, pil:).
+struct ExportSpec {
+  std::string dir, variant;
+};
+/// Throws config::ConfigError when DIR is empty.
+ExportSpec split_export_spec(const std::string& spec);
 
 /// `c:DIR` or `c:DIR:q15` (controller specs of buckrl eval) as a controller; nullptr if `spec`
 /// is not a c: spec.

@@ -16,18 +16,25 @@ namespace buckrl::codegen {
 
 namespace {
 
-// Drives the plant with the C controller; the C++ policy sees the same samples.
+// Drives the plant with the C controller; the C++ policy (and the host build of a pil-
+// variant) sees the same samples.
 class Lockstep final : public control::Controller {
  public:
-  Lockstep(CController& c, rl::DqnPolicy& p, VariantCheck& check, control::Controller* driver)
-      : c_(c), p_(p), check_(check), driver_(driver) {}
+  Lockstep(ExportedController& c, rl::DqnPolicy& p, VariantCheck& check,
+           control::Controller* driver, control::Controller* host_twin)
+      : c_(c), p_(p), check_(check), driver_(driver), twin_(host_twin) {}
   void reset() override {
     c_.reset();
     p_.reset();
     if (driver_) driver_->reset();
+    if (twin_) twin_->reset();
   }
   double update(const control::Measurement& m) override {
     const double d = c_.update(m);
+    if (twin_) {
+      ++check_.periods;
+      check_.same_duty_as_host += static_cast<float>(twin_->update(m)) == static_cast<float>(d);
+    }
     const std::uint64_t before = p_.agent_steps();
     const double diff = std::abs(d - p_.update(m));
     check_.max_duty_diff = std::max(check_.max_duty_diff, diff);
@@ -41,10 +48,11 @@ class Lockstep final : public control::Controller {
   std::string name() const override { return c_.name(); }
 
  private:
-  CController& c_;
+  ExportedController& c_;
   rl::DqnPolicy& p_;
   VariantCheck& check_;
   control::Controller* driver_;
+  control::Controller* twin_;
 };
 
 }  // namespace
@@ -63,14 +71,20 @@ std::vector<VariantCheck> verify_export(const std::string& ckpt, const std::stri
         driver.empty() ? nullptr : eval::make_baseline(driver, s);
     const eval::Evaluated reference = drives ? eval::Evaluated{} : eval::evaluate(s, *policy, opt);
     for (const auto& v : variants) {
-      CController c(dir, v);
+      const auto c = make_exported(dir, v);
       VariantCheck check;
       check.variant = v;
       check.scenario = name;
       check.driver = driver;
-      Lockstep both(c, *shadow, check, drives.get());
+      // A pil- variant runs beside the same C built for this host.
+      const auto twin = v.starts_with("pil-") ? make_exported(dir, v.substr(4, 3)) : nullptr;
+      Lockstep both(*c, *shadow, check, drives.get(), twin.get());
       const eval::Evaluated run = eval::evaluate(s, both, opt);
       if (!drives) check.metrics = eval::compare_metrics(run.metrics, reference.metrics);
+      if (auto* pil = dynamic_cast<PilController*>(c.get())) {
+        check.instructions = instruction_stats(pil->step_instructions());
+        check.stack = pil->stack_use();
+      }
       out.push_back(std::move(check));
     }
   }
@@ -86,6 +100,12 @@ std::string format_checks(const std::vector<VariantCheck>& checks) {
         c.variant, c.scenario, c.same, c.steps, 100.0 * c.agreement(), c.max_duty_diff,
         c.first_diff_s >= 0 ? fmt::format(" (first off by > 1e-4 at {:.6f} s)", c.first_diff_s)
                             : std::string());
+    if (c.instructions.steps > 0)
+      s += fmt::format(
+          "the host C build's duty bit for bit in {} of {} periods; {}-{}-{} instructions per "
+          "step (min-median-max), {} B of stack; ",
+          c.same_duty_as_host, c.periods, c.instructions.min, c.instructions.median,
+          c.instructions.max, c.stack.step_bytes);
     if (!c.driver.empty()) {
       s += fmt::format("the plant driven by {}\n", c.driver);
       continue;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "codegen/pil_controller.hpp"
 #include "eval/compare.hpp"
 
 namespace buckrl::codegen {
@@ -20,6 +21,12 @@ struct VariantCheck {
   double first_diff_s = -1.0;  ///< When the duties first differed by more than 1e-4 (-1: never).
   eval::Comparison metrics;    ///< The C controller's run against the C++ policy's.
   std::string driver;          ///< Who drove the plant when not the C controller ("" = it did).
+  /// pil- variants: periods run, and those whose duty equals the same C compiled for this host
+  /// bit for bit (the same source on two instruction sets).
+  std::uint64_t periods = 0, same_duty_as_host = 0;
+  /// pil- variants: what the emulated Cortex-M4F measured over the run.
+  InstructionStats instructions;
+  StackUse stack;
   double agreement() const { return steps ? static_cast<double>(same) / steps : 0.0; }
   /// Every metric tied within the verdict's tolerances and both runs complete.
   bool metrics_equal() const {
@@ -27,12 +34,12 @@ struct VariantCheck {
   }
 };
 
-/// Checks `variants` of the export in `dir` of checkpoint `ckpt` on `scenarios` (switched
-/// model, CVODE). With `driver` a baseline spec (eval::make_baseline, e.g. "pi") that
-/// controller drives the plant instead and both policies only choose on its samples: the
-/// pipelines compared on a regulated trajectory whatever the policy does (then no metrics).
-/// Throws what CController, the policy loader and make_baseline throw. Blocks for the runs
-/// (about a second per scenario and variant).
+/// Checks `variants` (make_exported's names: f32, q15, pil-f32, pil-q15) of the export in `dir` of
+/// checkpoint `ckpt` on `scenarios` (switched model, CVODE). With `driver` a baseline spec
+/// (eval::make_baseline, e.g. "pi") that controller drives the plant instead and both policies only
+/// choose on its samples: the pipelines compared on a regulated trajectory whatever the policy does
+/// (then no metrics). Throws what CController, the policy loader and make_baseline throw. Blocks
+/// for the runs (about a second per scenario and variant).
 std::vector<VariantCheck> verify_export(const std::string& ckpt, const std::string& dir,
                                         const std::vector<std::string>& scenarios,
                                         const std::vector<std::string>& variants = {"f32", "q15"},

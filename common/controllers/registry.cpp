@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include "codegen/c_controller.hpp"
+#include "codegen/pil_controller.hpp"
 #include "config/toml_reader.hpp"
 #include "eval/baselines.hpp"
 #include "train/policy_io.hpp"
@@ -61,6 +62,9 @@ const std::vector<Kind>& kinds() {
       {"dqn:CHECKPOINT", "a trained policy, greedy"},
       {"hold:A:CHECKPOINT", "the checkpoint's MDP with action A always taken: its law alone"},
       {"c:DIR[:q15]", "a `buckrl export` folder compiled as C (float32, or the Q15 critic)"},
+      {"pil:DIR[:q15]",
+       "the same C cross-compiled for a Cortex-M4F and run in QEMU, one "
+       "exchange per period"},
   };
   return k;
 }
@@ -72,6 +76,7 @@ std::unique_ptr<control::Controller> make_controller(const std::string& spec,
   if (spec.starts_with("dqn:"))
     return train::load_policy(spec.substr(4), label.empty() ? "dqn" : label);
   if (auto c = codegen::make_c_controller(spec)) return c;
+  if (auto c = codegen::make_pil_controller(spec)) return c;
   if (spec.starts_with("hold:")) return make_hold(spec);
   if (spec.starts_with("duty:")) return make_duty(spec);
   throw config::ConfigError(

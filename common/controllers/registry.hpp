@@ -6,6 +6,7 @@
 ///   dqn:CHECKPOINT                              a trained policy, greedy
 ///   hold:A:CHECKPOINT                           the checkpoint's MDP with action A held (its law)
 ///   c:DIR, c:DIR:q15                            a `buckrl export` folder, compiled C (dlopen)
+///   pil:DIR, pil:DIR:q15                        the same, on a Cortex-M4F emulated by QEMU
 ///   duty:D                                      open loop, D in [0, 1]
 ///
 /// To add a kind: a row in kinds() and a branch in make_controller (registry.cpp).

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "codegen/pil_controller.hpp"
 #include "config/overrides.hpp"
 #include "config/toml_reader.hpp"
 #include "controllers/registry.hpp"
@@ -88,6 +89,35 @@ void write_json_file(const std::string& path, const nlohmann::json& j) {
   std::fclose(f);
 }
 
+// What each processor-in-the-loop controller measured on the emulated MCU: a line per
+// controller, and "mcu" in its JSON result (results are in the controllers' order).
+std::string pil_figures(const std::vector<std::unique_ptr<control::Controller>>& controllers,
+                        nlohmann::json& j) {
+  std::string lines;
+  for (std::size_t i = 0; i < controllers.size(); ++i) {
+    auto* p = dynamic_cast<codegen::PilController*>(controllers[i].get());
+    if (!p) continue;
+    const codegen::InstructionStats n = codegen::instruction_stats(p->step_instructions());
+    const codegen::StackUse st = p->stack_use();
+    const auto& im = p->image();
+    j["results"][i]["mcu"] = {
+        {"target", "cortex-m4f"},
+        {"board", codegen::CrossTarget{}.board},
+        {"image_opt", im.opt},
+        {"flash_bytes", im.image.flash()},
+        {"ram_bytes", im.image.data + im.image.bss},
+        {"stack_step_bytes", st.step_bytes},
+        {"instructions_per_step",
+         {{"min", n.min}, {"median", n.median}, {"max", n.max}, {"steps", n.steps}}}};
+    lines += fmt::format(
+        "{} on an emulated Cortex-M4F (QEMU mps2-an386, -{}): {} / {} / {} instructions per step "
+        "(min / median / max of {}), {} B of stack, {} B flash, {} B RAM\n",
+        p->name(), im.opt, n.min, n.median, n.max, n.steps, st.step_bytes, im.image.flash(),
+        im.image.data + im.image.bss);
+  }
+  return lines;
+}
+
 int run_eval(const EvalArgs& a) {
   const eval::Scenario s = eval::load_scenario(a.scenario, plant_overrides(a.sets));
   const sim::SimulatorOptions opt = simulator_options(a);
@@ -98,12 +128,13 @@ int run_eval(const EvalArgs& a) {
   for (auto& c : controllers) results.push_back(eval::evaluate(s, *c, opt));
   if (!a.csv.empty()) write_csvs(a.csv, results);
   if (!a.plot.empty()) eval::plot_runs(a.plot, s, results, {});
-  const nlohmann::json j = eval::to_json(s, results);
+  nlohmann::json j = eval::to_json(s, results);
+  const std::string pil = pil_figures(controllers, j);
   if (!a.json_file.empty()) write_json_file(a.json_file, j);
   if (a.json)
     fmt::print("{}\n", j.dump(2));
   else
-    fmt::print("{}{}", eval::format_table(s, results), eval::format_verdicts(results));
+    fmt::print("{}{}{}", eval::format_table(s, results), eval::format_verdicts(results), pil);
   for (const auto& r : results)
     if (r.run.status != eval::RunStatus::kOk) return kExitRunFailed;
   return 0;

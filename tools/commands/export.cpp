@@ -13,10 +13,12 @@
 
 #include "codegen/c_controller.hpp"
 #include "codegen/c_export.hpp"
+#include "codegen/firmware.hpp"
 #include "codegen/verify.hpp"
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
 #include "tools/commands.hpp"
+#include "train/policy_io.hpp"
 #include "train/trainer.hpp"
 
 namespace buckrl::tools {
@@ -30,8 +32,74 @@ constexpr double kM4ClockHz = 168e6;  // an STM32F4-class Cortex-M4F
 struct ExportArgs {
   std::string policy;
   std::string out;
-  bool verify = true;  // compile and run both variants on the paper scenarios
+  bool verify = true;                     // compile and run both variants on the paper scenarios
+  std::string target;                     // "cortex-m4f": also images for it, checked in QEMU
+  double flash_kib = 0.0, ram_kib = 0.0;  // the target's budget when set
 };
+
+constexpr std::array<const char*, 4> kImages{"f32 O2", "q15 O2", "f32 Os", "q15 Os"};
+
+// The PIL variant (codegen::make_exported) of an image "f32 O2".
+std::string pil_variant(const std::string& image) {
+  const std::string v = image.substr(0, 3), o = image.substr(4);
+  return o == "O2" ? "pil-" + v : "pil-" + v + "-" + o;
+}
+
+codegen::CrossTarget cross_target(const ExportArgs& a) {
+  codegen::CrossTarget t;
+  if (a.flash_kib > 0) t.flash_bytes = static_cast<std::uint64_t>(a.flash_kib * 1024.0);
+  if (a.ram_kib > 0) t.ram_bytes = static_cast<std::uint64_t>(a.ram_kib * 1024.0);
+  return t;
+}
+
+// Builds the four images into DIR/cortex-m4f (refused when one does not fit the target).
+std::vector<codegen::Image> build_images(const ExportArgs& a) {
+  std::vector<codegen::Image> images;
+  const std::string out = (fs::path(a.out) / a.target).string();
+  for (const std::string image : kImages) {
+    images.push_back(
+        codegen::build_image(a.out, image.substr(0, 3), image.substr(4), out, cross_target(a)));
+    fmt::print("wrote {}\n", images.back().elf);
+  }
+  return images;
+}
+
+// The measured section of EXPORT.md: sizes from the ELFs, instructions and stack from QEMU.
+std::string target_section(const ExportArgs& a, const std::vector<codegen::Image>& images,
+                           const std::vector<codegen::VariantCheck>& checks, double period_s) {
+  const codegen::CrossTarget t = cross_target(a);
+  const double budget = period_s * t.clock_hz;
+  std::string md = fmt::format(
+      "## On a Cortex-M4F (measured)\n\nEach variant cross-compiled (`{}`) into a bare-metal "
+      "image for QEMU's {} and run processor-in-the-loop: the simulator on the host, every duty "
+      "computed by the emulated MCU (`buckrl eval -c pil:DIR`). Sizes from the linked ELF (the "
+      "controller's own object in brackets; the image adds start-up, the exchange loop and a "
+      "2000-byte calibration block); instructions per step counted by QEMU (`-icount shift=10`, "
+      "the SysTick read before and after buckrl_step, calibrated on 1000 NOPs); stack by "
+      "painting. Cycles and time are estimates: instructions x {:.1f}-{:.1f} cycles per "
+      "instruction, at {:.0f} MHz; the period holds {:.0f} cycles.\n\n"
+      "| image | flash B | RAM B (+ {} B stack reserved) | step stack B | scenario | "
+      "instructions per step min / median / max | cycles of the longest step (estimate) | its "
+      "share of the period |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- |\n",
+      codegen::kCortexM4fFlags, t.board, t.cpi_low, t.cpi_high, t.clock_hz / 1e6, budget,
+      images.empty() ? 0 : images.front().image.stack);
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const auto& im = images[i];
+    for (const auto& c : checks) {
+      if (c.variant != pil_variant(kImages[i])) continue;
+      const auto& n = c.instructions;
+      md += fmt::format(
+          "| {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {:.0f}-{:.0f} | {:.0f}-{:.0f} % "
+          "|\n",
+          kImages[i], im.image.flash(), im.controller.flash(), im.image.data + im.image.bss,
+          im.controller.data + im.controller.bss, c.stack.step_bytes, c.scenario, n.min, n.median,
+          n.max, n.max * t.cpi_low, n.max * t.cpi_high, 100.0 * n.max * t.cpi_low / budget,
+          100.0 * n.max * t.cpi_high / budget);
+    }
+  }
+  return md + "\n";
+}
 
 // The .text bytes of `source` compiled for this host with -Os, or -1 without a compiler: an
 // indication of code size (Thumb-2 code is usually smaller than x86-64's).
@@ -64,6 +132,27 @@ std::string figures_row(const codegen::Figures& f, long text) {
       f.stack_bytes, f.macs, f.divisions, f.other_ops, f.cycles_m4, us);
 }
 
+double period_s(const std::string& ckpt) { return train::checkpoint_config(ckpt).plant.period_s(); }
+
+// 3 when a float32 build (for this host or the emulated MCU) misses the 99.9 % agreement or a
+// metric, or a step on the MCU needs more cycles than the period at the high CPI; else 0.
+int export_exit_code(const std::vector<codegen::VariantCheck>& checks,
+                     const codegen::CrossTarget& t, double period_s) {
+  int rc = 0;
+  for (const auto& c : checks) {
+    const bool f32 = c.variant == "f32" || c.variant.starts_with("pil-f32");
+    if (f32 && (c.agreement() < 0.999 || !c.metrics_equal())) rc = 3;
+    if (c.instructions.max * t.cpi_high > period_s * t.clock_hz) {
+      fmt::print(
+          "{} on {}: {} instructions in a step, more than a {:.0f}-cycle period at {} "
+          "cycles per instruction\n",
+          c.variant, c.scenario, c.instructions.max, period_s * t.clock_hz, t.cpi_high);
+      rc = 3;
+    }
+  }
+  return rc;
+}
+
 // Exit 0, or 3 when the float32 build misses the 99.9 % agreement or a metric.
 int run_export(const ExportArgs& a) {
   if (a.policy.empty()) throw config::ConfigError("export: --policy CHECKPOINT is required");
@@ -73,13 +162,18 @@ int run_export(const ExportArgs& a) {
   for (const auto& f : r.files) fmt::print("wrote {}\n", f);
   for (const auto& n : r.notes) fmt::print("note: {}\n", n);
 
+  std::vector<codegen::Image> images;
+  std::vector<std::string> variants{"f32", "q15"};
+  if (!a.target.empty()) {
+    images = build_images(a);
+    for (const char* im : kImages) variants.push_back(pil_variant(im));
+  }
   std::vector<codegen::VariantCheck> checks;
-  if (a.verify) checks = codegen::verify_export(a.policy, a.out, train::paper_scenarios());
+  if (a.verify)
+    checks = codegen::verify_export(a.policy, a.out, train::paper_scenarios(), variants);
   const std::string verdict = codegen::format_checks(checks);
   fmt::print("{}", verdict);
-  int rc = 0;
-  for (const auto& c : checks)
-    if (c.variant == "f32" && (c.agreement() < 0.999 || !c.metrics_equal())) rc = 3;
+  const int rc = export_exit_code(checks, cross_target(a), period_s(a.policy));
 
   const fs::path dir(a.out);
   std::ostringstream md;
@@ -109,6 +203,7 @@ int run_export(const ExportArgs& a) {
         "weight exponent is the largest for which no int32 accumulator can overflow for any "
         "int16 input.\n\n```\n"
      << r.formats << "```\n\n";
+  if (!images.empty()) md << target_section(a, images, checks, period_s(a.policy));
   if (a.verify)
     md << "## Checked in closed loop (the C build drives the simulated converter; the C++ policy "
           "sees the same samples)\n\n```\n"
@@ -127,6 +222,14 @@ Handler add_export(CLI::App& xp) {
   xp.add_option("-o,--out", a->out, "output folder")->required();
   xp.add_flag("!--no-verify", a->verify,
               "skip compiling both variants and checking them on the paper scenarios");
+  xp.add_option("--target", a->target,
+                "also build bare-metal images for this MCU and check them processor-in-the-loop "
+                "in QEMU (needs gcc-arm-none-eabi, qemu-system-arm)")
+      ->check(CLI::IsMember({"cortex-m4f"}));
+  xp.add_option("--flash-kib", a->flash_kib, "the target's flash budget in KiB (default 1024)")
+      ->check(CLI::Range(1.0, 1e6));
+  xp.add_option("--ram-kib", a->ram_kib, "the target's RAM budget in KiB (default 128)")
+      ->check(CLI::Range(1.0, 1e6));
   return [a] { return run_export(*a); };
 }
 
