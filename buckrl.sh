@@ -4,7 +4,7 @@
 #   ./buckrl.sh test             build, then the whole CTest suite
 #   ./buckrl.sh train [ARGS...]  build, then `buckrl train ARGS...`
 #   ./buckrl.sh bench            build, then the benchmarks
-#   ./buckrl.sh deps GROUP...    only install the packages of groups build, tools, test
+#   ./buckrl.sh deps GROUP...    only install the packages of groups build, tools, mcu, test
 #   ./buckrl.sh packages GROUP   print a group's package names
 #   ./buckrl.sh <cmd> [ARGS...]  build, then `buckrl <cmd> ARGS...` (eval, monitor, ...)
 # BUCKRL_NATIVE=1 builds for this machine's CPU (-march=native) in build-native/: faster
@@ -34,6 +34,9 @@ build_packages=(
 )
 # Programs buckrl runs: plots and DDS Security keystores.
 tool_packages=(gnuplot-nox openssl)
+# The exported controller on a Cortex-M4F: a bare-metal cross toolchain with newlib, and QEMU
+# to run the image processor-in-the-loop (buckrl export --target, buckrl eval -c pil:DIR).
+mcu_packages=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
 # What the tests need beyond that: a private Docker engine, a debian:12 base image made
 # without a registry, network namespaces for the multi-host tests and benchmark, and the
 # lint tests' python3 and clang-format.
@@ -49,8 +52,9 @@ install_missing() {
     case "$group" in
       build) wanted+=("${build_packages[@]}") ;;
       tools) wanted+=("${tool_packages[@]}") ;;
+      mcu) wanted+=("${mcu_packages[@]}") ;;
       test) wanted+=("${test_packages[@]}") ;;
-      *) log "unknown package group: $group (build, tools or test)"; exit 2 ;;
+      *) log "unknown package group: $group (build, tools, mcu or test)"; exit 2 ;;
     esac
   done
   local missing=()
@@ -77,7 +81,7 @@ install_missing() {
 }
 
 build() {
-  install_missing build tools
+  install_missing build tools mcu
   if [ ! -f "$build_dir/CMakeCache.txt" ]; then
     mkdir -p "$build_dir"
     cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release \
@@ -119,8 +123,9 @@ case "$cmd" in
       case "$group" in
         build) printf '%s\n' "${build_packages[@]}" ;;
         tools) printf '%s\n' "${tool_packages[@]}" ;;
+        mcu) printf '%s\n' "${mcu_packages[@]}" ;;
         test) printf '%s\n' "${test_packages[@]}" ;;
-        *) log "unknown package group: $group (build, tools or test)"; exit 2 ;;
+        *) log "unknown package group: $group (build, tools, mcu or test)"; exit 2 ;;
       esac
     done
     ;;

@@ -16,3 +16,5 @@ target_include_directories(buckrl_codegen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(buckrl_codegen PUBLIC buckrl_train buckrl_eval fmt::fmt PRIVATE ${CMAKE_DL_LIBS})
 
 buckrl_test(codegen_test SOURCES c_export_test.cpp LIBS buckrl_codegen LABELS integration)
+buckrl_test(pil_test SOURCES pil_controller_test.cpp firmware_test.cpp LIBS buckrl_codegen
+            LABELS pil TIMEOUT 300)

@@ -8,6 +8,7 @@
 #include <regex>
 
 #include "codegen/c_controller.hpp"
+#include "codegen/test_checkpoint.hpp"
 #include "codegen/verify.hpp"
 #include "config/run_config.hpp"
 #include "rl/checkpoint.hpp"
@@ -21,26 +22,6 @@ namespace {
 namespace fs = std::filesystem;
 using util::slurp;
 using util::temp_dir;
-
-/// A checkpoint of `c` with freshly initialized (untrained) weights from `seed`.
-std::string random_checkpoint(const config::RunConfig& c, const std::string& dir,
-                              std::uint64_t seed) {
-  const rl::ActionSpace actions(c.actions);
-  rl::Dqn dqn(c.dqn, rl::make_critic(config::architecture(c), actions.features(), seed));
-  rl::CheckpointMeta m;
-  m.config_toml = config::to_toml(c);
-  const std::string path = (fs::path(dir) / "random.ckpt").string();
-  rl::save_checkpoint(path, dqn, m, nullptr);
-  return path;
-}
-
-config::RunConfig default_config(const std::vector<std::string>& sets = {},
-                                 const std::string& file = "") {
-  return config::load_run_config(
-      file.empty() ? config::default_config_path()
-                   : (fs::path(config::default_config_path()).parent_path() / file).string(),
-      sets);
-}
 
 // Every MDP the config can describe exports to C that compiles under -std=c99 -pedantic
 // -Werror and, in float32, picks the C++ policy's action on the same samples.
@@ -150,17 +131,7 @@ TEST(CController, ACompilerErrorIsReportedWithItsOutput) {
 // metric; the Q15 build's differences, if any, are all named in the report.
 TEST(Export, ATrainedPolicyKeepsItsActionsAndMetricsInC) {
   const std::string dir = temp_dir("trained");
-  config::RunConfig c = default_config();
-  c.train.total_env_steps = 400'000;
-  c.train.epsilon_decay_steps = 200'000;
-  c.train.validate_every_updates = 5000;
-  c.train.checkpoint_every_updates = 0;
-  train::TrainOptions o;
-  o.run_dir = dir + "/run";
-  o.quiet = true;
-  o.evaluate = false;
-  const train::TrainSummary t = train::train_local(c, o);
-  const std::string ckpt = t.best_checkpoint;
+  const std::string ckpt = trained_checkpoint(dir);
   export_controller(ckpt, dir + "/c", default_calibration());
   const auto checks =
       verify_export(ckpt, dir + "/c", {"paper-500w", "paper-900w", "paper-startup"});

@@ -207,8 +207,12 @@ void PilController::fail(const std::string& why) {
   const pid_t pid = pid_;
   std::string status = "still ran";
   if (pid_ > 0) {
-    ::kill(pid_, SIGKILL);
-    const int st = wait_for(pid_, std::chrono::seconds(5));
+    // An image that faulted ends by itself with code 3; anything else is killed.
+    int st = wait_for(pid_, std::chrono::milliseconds(500));
+    if (st < 0) {
+      ::kill(pid_, SIGKILL);
+      st = wait_for(pid_, std::chrono::seconds(5));
+    }
     status = st < 0 ? "did not end after SIGKILL" : describe_status(st);
     pid_ = -1;
   }
