@@ -134,6 +134,23 @@ TEST(Cli, TrainLocalThenEvalPolicyBesideThePi) {
   ASSERT_EQ(cj["results"].size(), 2u);
   EXPECT_EQ(cj["results"][0]["controller"], "c:f32");
   EXPECT_EQ(cj["results"][1]["controller"], "c:q15");
+  // And run on the emulated Cortex-M4F, with what the MCU measured; an image too big for the
+  // target's flash is refused naming the sizes.
+  if (std::system("command -v qemu-system-arm arm-none-eabi-gcc >/dev/null") == 0) {
+    const Result pe = run("eval -c pil:" + (dir / "c").string() + " -s paper-startup --json");
+    ASSERT_TRUE(pe.code == 0 || pe.code == 3) << pe.err;
+    const auto pj = nlohmann::json::parse(pe.out);
+    EXPECT_EQ(pj["results"][0]["controller"], "pil:f32");
+    const auto& mcu = pj["results"][0]["mcu"];
+    EXPECT_EQ(mcu["board"], "mps2-an386");
+    EXPECT_GT(mcu["instructions_per_step"]["median"].get<int>(), 100);
+    EXPECT_GT(mcu["flash_bytes"].get<int>(), 2000);
+    const Result big = run("export --no-verify --target cortex-m4f --flash-kib 2 --policy " +
+                           (dir / "policy.ckpt").string() + " --out " + (dir / "m4").string());
+    EXPECT_EQ(big.code, 1);
+    EXPECT_NE(big.err.find("does not fit a cortex-m4f: flash"), std::string::npos) << big.err;
+    EXPECT_NE(big.err.find("of 2048 B"), std::string::npos) << big.err;
+  }
   // The resolved config is a valid config: training from it is accepted.
   const Result again =
       run("train --local -q --no-eval --config " + (dir / "config.toml").string() + " --run-dir " +

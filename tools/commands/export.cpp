@@ -86,6 +86,10 @@ std::string target_section(const ExportArgs& a, const std::vector<codegen::Image
       images.empty() ? 0 : images.front().image.stack);
   for (std::size_t i = 0; i < images.size(); ++i) {
     const auto& im = images[i];
+    if (checks.empty())  // --no-verify: the sizes only
+      md += fmt::format("| {} | {} ({}) | {} ({}) | not run | | | | |\n", kImages[i],
+                        im.image.flash(), im.controller.flash(), im.image.data + im.image.bss,
+                        im.controller.data + im.controller.bss);
     for (const auto& c : checks) {
       if (c.variant != pil_variant(kImages[i])) continue;
       const auto& n = c.instructions;
