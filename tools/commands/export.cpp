@@ -193,13 +193,14 @@ int run_export(const ExportArgs& a) {
       a.policy, r.updates);
   md << "## Resources per agent step\n\n"
         "| variant | flash: tables | code (x86-64 -Os, an indication) | RAM | critic MACs | "
-        "divisions | other ops | Cortex-M4F cycles (estimate) |\n| --- | --- | --- | --- | --- | "
+        "divisions | other ops | Cortex-M4F cycles (a model) |\n| --- | --- | --- | --- | --- | "
         "--- | --- | --- |\n";
   md << figures_row(r.f32, host_text_bytes((dir / "buckrl_controller_f32.c").string()));
   md << figures_row(r.q15, host_text_bytes((dir / "buckrl_controller_q15.c").string()));
   md << "\nThe cycle figures are a model, not a measurement: 4 cycles per float32 MAC (two loads "
         "and a VMLA), 3 per Q15 MAC (two LDRSH and an SMLABB), 14 per VDIV.F32, 2 per other "
-        "operation, 80 of call and loop overhead.\n\n";
+        "operation, 80 of call and loop overhead. `buckrl export --target cortex-m4f` counts the "
+        "instructions on an emulated Cortex-M4F instead (the model has been below the count).\n\n";
   md << "## Q15 formats\n\nPower-of-two scales (value = integer / 2^exp), chosen from "
      << r.ranges.samples
      << " observations the C++ policy met in closed loop on the paper and validation scenarios: "
