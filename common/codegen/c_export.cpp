@@ -120,6 +120,31 @@ QLayer quantize_layer(const DenseLayer& l, const std::vector<int>& in_exp, const
   throw std::runtime_error(fmt::format("export: no Q15 format bounds the {} accumulators", what));
 }
 
+// The paper critic's output layer as int32 weights on int32 z (exponent `z_exp`), summed in
+// 64 bits; its bias, common to every action, is left out of the argmax. Where every z > 0,
+// Q(a) - Q(b) = W2 (ha_a - ha_b) is the same in every state, and a trained policy can have it
+// at 6e-5 of Q: int16 weights flipped its sign (the argmax agreed on 11 % of the steps). The
+// exponent is the largest with |w_q| <= 2^30 and sum |w_q| <= 2^31, so with |z| < 2^31 the
+// sum stays below 2^62.
+QLayer quantize_wide_output(const DenseLayer& l, int z_exp) {
+  for (int e = 62; e > -64; --e) {
+    QLayer q;
+    q.in = l.in;
+    q.out = l.out;
+    q.acc_exp = z_exp + e;
+    double sum = 0.0, most = 0.0;
+    for (float w : l.w) {
+      const double v = std::nearbyint(std::ldexp(static_cast<double>(w), e));
+      sum += std::fabs(v);
+      most = std::max(most, std::fabs(v));
+      q.w32.push_back(static_cast<std::int32_t>(std::clamp(v, -kAccLimit, kAccLimit)));
+    }
+    q.b.assign(static_cast<std::size_t>(l.out), 0);
+    if (most <= std::ldexp(1.0, 30) && sum <= std::ldexp(1.0, 31)) return q;
+  }
+  throw std::runtime_error("export: no format bounds the Q15 output accumulator");
+}
+
 // A C float literal that reads back as the same float: 9 significant digits, and a decimal
 // point or exponent so that "1" becomes "1.0f", not the invalid "1f".
 std::string f(double v) {
@@ -151,11 +176,13 @@ std::string rows(const DenseLayer& l) {
 }
 std::string qrows(const QLayer& l) {
   std::string s;
+  const auto row = [&](const auto& w, int i) {
+    using T = typename std::decay_t<decltype(w)>::value_type;
+    return ints(std::vector<T>(w.begin() + static_cast<long>(i) * l.in,
+                               w.begin() + static_cast<long>(i + 1) * l.in));
+  };
   for (int i = 0; i < l.out; ++i)
-    s +=
-        fmt::format("    {{{}}},\n",
-                    ints(std::vector<std::int16_t>(l.w.begin() + static_cast<long>(i) * l.in,
-                                                   l.w.begin() + static_cast<long>(i + 1) * l.in)));
+    s += fmt::format("    {{{}}},\n", l.w32.empty() ? row(l.w, i) : row(l.w32, i));
   return s;
 }
 
@@ -254,9 +281,9 @@ std::string critic_q15(const CriticNet& net, const Q15Net& q) {
     for (const auto& h : q.action_path) s += fmt::format("    {{{}}},\n", ints(h));
     s += "};\n";
     s += fmt::format(
-        "/* output layer: int16 weights on int32 z, 64-bit accumulator at 2^{} (the bias, common "
+        "/* output layer: int32 weights on int32 z, 64-bit accumulator at 2^{} (the bias, common "
         "to\n * every action, is left out of the argmax) */\n"
-        "static const int16_t kW2[1][{}] = {{\n{}}};\n",
+        "static const int32_t kW2[1][{}] = {{\n{}}};\n",
         q.layers[2].acc_exp, n, qrows(q.layers[2]));
     s += fmt::format(
         "\nstatic int32_t critic_argmax(const float *obs) {{\n"
@@ -417,9 +444,7 @@ Q15Net quantize(const CriticNet& net, const Ranges& r) {
     // an int16 step of z (1/500 of its range in trained runs), and int16 z lost the argmax.
     // The output bias is common to every action, so the argmax leaves it out.
     q.act_exp[1] = s;
-    DenseLayer out = net.layers[2];
-    std::fill(out.b.begin(), out.b.end(), 0.0f);
-    q.layers.push_back(quantize_layer(out, std::vector<int>(out.in, s), "output"));
+    q.layers.push_back(quantize_wide_output(net.layers[2], s));
     return q;
   }
   for (std::size_t k = 0; k < net.layers.size(); ++k) {
@@ -567,8 +592,10 @@ void count_resources(const config::RunConfig& c, const CriticNet& net, std::uint
              divisions,
              ops + relus + num_actions,
              0.0};
+  // The paper critic's output weights are int32 (quantize_wide_output).
+  const std::uint64_t wide = net.kind == rl::CriticKind::kPaper ? net.layers.back().in : 0;
   out.q15 = {"q15",
-             2 * weights + 4 * (biases + path) + 4 * (tables + num_features),
+             2 * weights + 2 * wide + 4 * (biases + path) + 4 * (tables + num_features),
              state_bytes,
              4 * num_features + 2 * (num_features + widest) + 4 * 2 * widest,
              macs,
@@ -591,8 +618,10 @@ std::string describe_formats(const rl::ObservationConfig& oc, const CriticNet& n
                      qn.input_exp[j], out.ranges.obs_max[j]);
   s += "\n";
   for (std::size_t k = 0; k < qn.layers.size(); ++k)
-    s += fmt::format("layer {} ({} -> {}): int16 weights, int32 accumulator at 2^{}\n", k,
-                     qn.layers[k].in, qn.layers[k].out, qn.layers[k].acc_exp);
+    s += fmt::format("layer {} ({} -> {}): {} at 2^{}\n", k, qn.layers[k].in, qn.layers[k].out,
+                     qn.layers[k].w32.empty() ? "int16 weights, int32 accumulator"
+                                              : "int32 weights, 64-bit accumulator",
+                     qn.layers[k].acc_exp);
   for (std::size_t k = 0; k < qn.act_exp.size(); ++k)
     s += fmt::format("activation {}: {} at 2^{} (recorded max {:.3g})\n", k,
                      net.kind == rl::CriticKind::kPaper && k == 1

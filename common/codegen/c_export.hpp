@@ -43,14 +43,16 @@ Ranges record_ranges(const CriticNet& net, const std::vector<std::vector<float>>
 /// One Q15 layer: y_acc = sum_j w[i][j] x[j] + b[i] in int32, with value = acc / 2^acc_exp.
 struct QLayer {
   int in = 0, out = 0;
-  std::vector<std::int16_t> w;
+  std::vector<std::int16_t> w;    ///< Empty when the layer has int32 weights (w32).
+  std::vector<std::int32_t> w32;  ///< The paper critic's output layer only.
   std::vector<std::int32_t> b;
   int acc_exp = 0;
 };
 /// The Q15 critic: value = integer / 2^exponent, one exponent per tensor (per feature for the
 /// input). Every int32 accumulator is bounded below 2^31 for any int16 input (checked at
-/// export). Paper critic: z = relu(hs + ha) stays int32 and the output layer accumulates in
-/// 64 bits, since trained Q values can differ by less than an int16 step of z.
+/// export). Paper critic: z = relu(hs + ha) stays int32 and the output layer has int32
+/// weights and a 64-bit accumulator, since trained Q values of two actions can differ by 1e-4
+/// of Q, below what int16 z or int16 weights resolve.
 struct Q15Net {
   std::vector<int> input_exp;  ///< Per observation feature.
   std::vector<QLayer> layers;  ///< As CriticNet::layers.

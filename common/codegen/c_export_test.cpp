@@ -92,12 +92,21 @@ TEST(Export, Q15FormatsHoldTheRecordedRangesAndBoundTheAccumulators) {
   ASSERT_EQ(q.act_exp.size(), 2u);
   EXPECT_LE(std::ldexp(r.ranges.act_max[0], q.act_exp[0]), 32767.0);
   EXPECT_LE(std::ldexp(r.ranges.act_max[1], q.act_exp[1]), 1073741824.0);
+  ASSERT_EQ(q.layers.size(), 3u);
   for (const QLayer& l : q.layers)
     for (int i = 0; i < l.out; ++i) {
       double bound = std::fabs(static_cast<double>(l.b[i]));
-      for (int j = 0; j < l.in; ++j) bound += 32768.0 * std::abs(l.w[i * l.in + j]);
-      EXPECT_LT(bound, 2147483647.0);
+      if (l.w32.empty()) {
+        for (int j = 0; j < l.in; ++j) bound += 32768.0 * std::abs(l.w[i * l.in + j]);
+        EXPECT_LT(bound, 2147483647.0);
+        continue;
+      }
+      // The int32 output weights on int32 z: the 64-bit sum is bounded below 2^63.
+      EXPECT_TRUE(l.w.empty());
+      for (int j = 0; j < l.in; ++j) bound += 2147483648.0 * std::fabs(double(l.w32[i * l.in + j]));
+      EXPECT_LT(bound, 9.2e18);
     }
+  EXPECT_FALSE(q.layers.back().w32.empty());
   EXPECT_GT(r.f32.const_bytes, r.q15.const_bytes - 1);  // int16 weights are not larger
   EXPECT_GT(r.f32.macs, 0u);
   EXPECT_GT(r.f32.cycles_m4, 0.0);
