@@ -10,10 +10,13 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# The libraries also link into the Python module (a shared object); without interposition
+# calls between them stay direct, as in the executables.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(BUCKRL_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
 # A dropped Status (or any [[nodiscard]] result) is an error, not a warning.
-add_compile_options(-Wall -Wextra -Wpedantic -Werror=unused-result)
+add_compile_options(-Wall -Wextra -Wpedantic -Werror=unused-result -fno-semantic-interposition)
 if(BUCKRL_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -4,7 +4,8 @@
 #   ./buckrl.sh test             build, then the whole CTest suite
 #   ./buckrl.sh train [ARGS...]  build, then `buckrl train ARGS...`
 #   ./buckrl.sh bench            build, then the benchmarks
-#   ./buckrl.sh deps GROUP...    only install the packages of groups build, tools, mcu, test
+#   ./buckrl.sh python SCRIPT    build, then Debian's python3 SCRIPT with `import buckrl` ready
+#   ./buckrl.sh deps GROUP...    only install the packages of groups build, tools, mcu, python, test
 #   ./buckrl.sh packages GROUP   print a group's package names
 #   ./buckrl.sh <cmd> [ARGS...]  build, then `buckrl <cmd> ARGS...` (eval, monitor, ...)
 # BUCKRL_NATIVE=1 builds for this machine's CPU (-march=native) in build-native/: faster
@@ -37,6 +38,8 @@ tool_packages=(gnuplot-nox openssl)
 # The exported controller on a Cortex-M4F: a bare-metal cross toolchain with newlib, and QEMU
 # to run the image processor-in-the-loop (buckrl export --target, buckrl eval -c pil:DIR).
 mcu_packages=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
+# `import buckrl`: the pybind11 module, for Debian's python3 with its numpy.
+python_packages=(pybind11-dev python3-dev python3-numpy)
 # What the tests need beyond that: a private Docker engine, a debian:12 base image made
 # without a registry, network namespaces for the multi-host tests and benchmark, and the
 # lint tests' python3 and clang-format.
@@ -53,8 +56,9 @@ install_missing() {
       build) wanted+=("${build_packages[@]}") ;;
       tools) wanted+=("${tool_packages[@]}") ;;
       mcu) wanted+=("${mcu_packages[@]}") ;;
+      python) wanted+=("${python_packages[@]}") ;;
       test) wanted+=("${test_packages[@]}") ;;
-      *) log "unknown package group: $group (build, tools, mcu or test)"; exit 2 ;;
+      *) log "unknown package group: $group (build, tools, mcu, python or test)"; exit 2 ;;
     esac
   done
   local missing=()
@@ -81,7 +85,7 @@ install_missing() {
 }
 
 build() {
-  install_missing build tools mcu
+  install_missing build tools mcu python
   if [ ! -f "$build_dir/CMakeCache.txt" ]; then
     mkdir -p "$build_dir"
     cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release \
@@ -113,6 +117,11 @@ case "$cmd" in
     build
     exec "$build_dir/bin/buckrl-bench" --benchmark_color=false "$@"
     ;;
+  python)
+    # The module is built for Debian's interpreter, the one python3-numpy installs into.
+    build
+    PYTHONPATH="$build_dir/python${PYTHONPATH:+:$PYTHONPATH}" exec /usr/bin/python3 "$@"
+    ;;
   deps)
     # deps GROUP...: only the packages (the Dockerfile's build stage uses this).
     install_missing "${@:-build}"
@@ -124,13 +133,14 @@ case "$cmd" in
         build) printf '%s\n' "${build_packages[@]}" ;;
         tools) printf '%s\n' "${tool_packages[@]}" ;;
         mcu) printf '%s\n' "${mcu_packages[@]}" ;;
+        python) printf '%s\n' "${python_packages[@]}" ;;
         test) printf '%s\n' "${test_packages[@]}" ;;
-        *) log "unknown package group: $group (build, tools, mcu or test)"; exit 2 ;;
+        *) log "unknown package group: $group (build, tools, mcu, python or test)"; exit 2 ;;
       esac
     done
     ;;
   help | -h | --help)
-    sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'
     ;;
   *)
     build

@@ -66,3 +66,19 @@ if(Python3_Interpreter_FOUND AND BUCKRL_CLANG_FORMAT)
 else()
   message(STATUS "python3 or clang-format missing: no lint tests (./buckrl.sh test installs them)")
 endif()
+
+# `import buckrl` against the C++ environment (driven by buckrl-env-reference with the same
+# actions) and the CLI; the example that learns with numpy alone. Debian's interpreter, the
+# one the module is built for.
+add_executable(buckrl-env-reference python/env_reference.cpp)
+target_link_libraries(buckrl-env-reference PRIVATE buckrl_rl buckrl_config)
+if(TARGET buckrl_python)
+  set(python_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "BUCKRL_BIN=$<TARGET_FILE:buckrl>"
+      "BUCKRL_ENV_REFERENCE=$<TARGET_FILE:buckrl-env-reference>")
+  add_test(NAME Python.Module COMMAND /usr/bin/python3 -m unittest -v test_buckrl
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  add_test(NAME Python.ExampleLearnsAndBeatsItsStart
+           COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/examples/random_search_duty.py --quick)
+  set_tests_properties(Python.Module Python.ExampleLearnsAndBeatsItsStart PROPERTIES
+                       LABELS python ENVIRONMENT "${python_env}" TIMEOUT 600)
+endif()

@@ -10,3 +10,5 @@ target_link_libraries(buckrl PRIVATE buckrl_wire buckrl_process buckrl_security 
   buckrl_controllers buckrl_report CLI11::CLI11 fmt::fmt)
 # `buckrl train` starts these two from its own directory.
 add_dependencies(buckrl buckrl-learner buckrl-actor)
+
+add_subdirectory(python)

@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "config/loaders.hpp"
+#include "config/overrides.hpp"
 #include "config/paths.hpp"
 #include "config/toml_reader.hpp"
 
@@ -157,6 +158,17 @@ Scenario load_scenario(const std::string& name_or_path, const Overrides& overrid
   s.platform = config::read_platform(platform);
   root.finish();
   return s;
+}
+
+Overrides parse_overrides(const std::vector<std::string>& sets) {
+  Overrides overrides;
+  for (const auto& kv : sets) {
+    std::pair<std::string, double> o;
+    if (auto e = config::parse_number_override(kv, o); !e.empty())
+      throw config::ConfigError(fmt::format("--set {}: {}", kv, e));
+    overrides.push_back(o);
+  }
+  return overrides;
 }
 
 }  // namespace buckrl::eval

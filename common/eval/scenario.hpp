@@ -45,6 +45,8 @@ Scenario with_parasitics(const Scenario& s, const sim::PlantParams& p);
 
 /// `KEY=VALUE` overrides of [plant] keys, applied before validation.
 using Overrides = std::vector<std::pair<std::string, double>>;
+/// Overrides from `--set KEY=VALUE` texts; throws config::ConfigError naming the bad one.
+Overrides parse_overrides(const std::vector<std::string>& sets);
 
 /// The scenario directory: $BUCKRL_DATA_DIR/scenarios if set, else the source tree's.
 std::string scenario_dir();

@@ -131,6 +131,18 @@ void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<Ep
     duty_[i] = platforms_[i].apply(commanded);
     duty_rest_[i] = platforms_[i].committed();
   }
+  advance(ended);
+}
+
+void ConverterEnv::step_duty(const double* duty, std::vector<EpisodeEnd>* ended) {
+  for (int i = 0; i < env_.num_envs; ++i) {
+    duty_[i] = platforms_[i].apply(std::clamp(duty[i], 0.0, 1.0));
+    duty_rest_[i] = platforms_[i].committed();
+  }
+  advance(ended);
+}
+
+void ConverterEnv::advance(std::vector<EpisodeEnd>* ended) {
   for (int k = 0; k < env_.periods_per_step; ++k) sim_.step(k == 0 ? duty_ : duty_rest_);
   for (int i = 0; i < env_.num_envs; ++i) {
     // The duty the lane's PWM now holds (commanded, quantized): under a delay the one the next

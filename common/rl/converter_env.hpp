@@ -72,10 +72,23 @@ class ConverterEnv {
   void reset_all();
   /// Applies action `actions[i]` to lane i. Fills last(); appends finished episodes to `ended`.
   void step(const std::vector<std::int32_t>& actions, std::vector<EpisodeEnd>* ended);
+  /// The same with the duty of each lane given directly (`duty[i]`, clamped to [0, 1]; the
+  /// platform's delay and DPWM still apply), bypassing the action space and its law.
+  void step_duty(const double* duty, std::vector<EpisodeEnd>* ended);
+  /// What lane i's ADC read at the current agent step (the observation's source).
+  const control::Measurement& measurement(int i) const { return meas_[i]; }
+  /// Lane i's state: inductor current (A), capacitor voltage (V), CPL power (W), input (V).
+  double il_a(int i) const { return sim_.il_a()[i]; }
+  double vc_v(int i) const { return sim_.vc_v()[i]; }
+  double load_w(int i) const { return sim_.load_w()[i]; }
+  double vin_v(int i) const { return sim_.vin_v()[i]; }
+  /// The duty lane i's PWM now holds.
+  double committed_duty(int i) const { return prev_duty_[i]; }
   /// The plant of lane `i`'s current episode and its initial CPL power.
   const sim::PlantDraw& plant(int i) const { return draws_[i]; }
 
  private:
+  void advance(std::vector<EpisodeEnd>* ended);  // the periods of a step, rewards, resets
   void reset_lane(int i);
   void observe_lane(int i, float* out);
   double output_voltage_v(int i) const;  // lane i across C and ESR (V), what a sensor reads

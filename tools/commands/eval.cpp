@@ -31,17 +31,6 @@ struct EvalArgs {
   int rk4_substeps = 2;
 };
 
-eval::Overrides plant_overrides(const std::vector<std::string>& sets) {
-  eval::Overrides overrides;
-  for (const auto& kv : sets) {
-    std::pair<std::string, double> o;
-    if (auto e = config::parse_number_override(kv, o); !e.empty())
-      throw config::ConfigError(fmt::format("--set {}: {}", kv, e));
-    overrides.push_back(o);
-  }
-  return overrides;
-}
-
 sim::SimulatorOptions simulator_options(const EvalArgs& a) {
   sim::SimulatorOptions opt;
   if (!sim::parse_fidelity(a.model, opt.fidelity))
@@ -119,7 +108,7 @@ std::string pil_figures(const std::vector<std::unique_ptr<control::Controller>>&
 }
 
 int run_eval(const EvalArgs& a) {
-  const eval::Scenario s = eval::load_scenario(a.scenario, plant_overrides(a.sets));
+  const eval::Scenario s = eval::load_scenario(a.scenario, eval::parse_overrides(a.sets));
   const sim::SimulatorOptions opt = simulator_options(a);
   std::vector<std::unique_ptr<control::Controller>> controllers;
   for (const auto& c : controller_specs(a))
