@@ -358,7 +358,8 @@ class Learner {
   void report() {
     const std::string best = folder_.best_checkpoint();
     const std::string table = train::evaluate_against_pi(best, train::paper_scenarios(),
-                                                         (fs::path(o_.run_dir) / "eval").string());
+                                                         (fs::path(o_.run_dir) / "eval").string())
+                                  .tables;
     std::ofstream(fs::path(o_.run_dir) / "report.txt")
         << "run " << run_id_ << ": " << inserted_ << " transitions, " << core_.dqn().updates()
         << " updates; best checkpoint " << best << "\n"

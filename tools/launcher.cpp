@@ -14,6 +14,7 @@
 #include "config/run_config.hpp"
 #include "config/toml_reader.hpp"
 #include "security/security.hpp"
+#include "tools/progress.hpp"
 #include "train/trainer.hpp"
 #include "transport/topics.hpp"
 
@@ -113,10 +114,9 @@ class Launch {
     transport::Topic<buckrl_msg_ActorStats> t_a(pp);
     auto r_l = transport::make_reader(pp, t_l, o_.service.run_id);
     auto r_a = transport::make_reader(pp, t_a, o_.service.run_id);
-    auto last_print = std::chrono::steady_clock::now();
     for (;;) {
       if ((process::stop_flag().load() || no_actor_left_) && !stopping_) {
-        fmt::print(stderr, "buckrl train: stopping (final checkpoint follows)\n");
+        display_.note("buckrl train: stopping (final checkpoint follows)");
         kill(learner_, SIGTERM);
         stopping_ = true;
       }
@@ -128,14 +128,11 @@ class Launch {
       });
       r_a->take(64, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
         if (!m.valid) return;
-        actor_sps_[s.actor_id] = s.env_steps_per_s;
         actor_return_[s.actor_id] = s.mean_return;
       });
-      if (!o_.quiet && std::chrono::steady_clock::now() - last_print > 2s) {
-        print_progress();
-        last_print = std::chrono::steady_clock::now();
-      }
+      if (!o_.quiet) display_.update(progress());
     }
+    display_.finish();
   }
 
   void check_actors() {
@@ -151,15 +148,14 @@ class Launch {
           ++a.restarts;
           const pid_t old = a.pid;
           a.pid = start_actor(i, true);
-          fmt::print(stderr,
-                     "buckrl train: actor {} (pid {}) ended with {}; restarted as pid {} ({} of {} "
-                     "restarts)\n",
-                     i, old, exit_text(st), a.pid, a.restarts, kMaxRestarts);
+          display_.note(fmt::format(
+              "buckrl train: actor {} (pid {}) ended with {}; restarted as pid {} ({} of {} "
+              "restarts)",
+              i, old, exit_text(st), a.pid, a.restarts, kMaxRestarts));
         } else {
-          fmt::print(stderr,
-                     "buckrl train: actor {} (pid {}) ended with {} after {} restarts; not "
-                     "restarting it\n",
-                     i, a.pid, exit_text(st), kMaxRestarts);
+          display_.note(fmt::format(
+              "buckrl train: actor {} (pid {}) ended with {} after {} restarts; not restarting it",
+              i, a.pid, exit_text(st), kMaxRestarts));
           a.pid = -1;
         }
       }
@@ -167,23 +163,28 @@ class Launch {
     }
     if (left == 0 && !no_actor_left_) {
       no_actor_left_ = true;
-      fmt::print(stderr,
-                 "buckrl train: every actor is gone and none can be restarted (see the "
-                 "actor-*.log files); ending the run\n");
+      display_.note(
+          "buckrl train: every actor is gone and none can be restarted (see the actor-*.log "
+          "files); ending the run");
     }
   }
 
-  void print_progress() {
-    double sps = 0, ret = 0;
-    for (auto& [id, v] : actor_sps_) sps += v;
-    for (auto& [id, v] : actor_return_) ret += v / actor_return_.size();
-    fmt::print(stderr,
-               "transitions {:>9} / {}  {:>7.0f}/s in  updates {:>7} ({:>5.0f}/s)  loss {:8.3g}  "
-               "Q {:7.3f}  return {:8.2f}  actors {}/{} ({:.0f} steps/s)  dropped {}  rejected "
-               "{}\n",
-               last_.inserted, c_.train.total_env_steps, last_.inserts_per_s, last_.updates,
-               last_.updates_per_s, last_.loss, last_.mean_q, ret, last_.actors_alive,
-               o_.num_actors, sps, last_.dropped, last_.rejected);
+  Progress progress() const {
+    Progress p;
+    p.done = last_.inserted;
+    p.total = c_.train.total_env_steps;
+    p.in_per_s = last_.inserts_per_s;
+    p.updates = last_.updates;
+    p.updates_per_s = last_.updates_per_s;
+    p.loss = last_.loss;
+    p.mean_q = last_.mean_q;
+    for (auto& [id, v] : actor_return_) p.mean_return += v / actor_return_.size();
+    p.actors_alive = static_cast<int>(last_.actors_alive);
+    p.actors = o_.num_actors;
+    p.dropped = last_.dropped;
+    p.rejected = last_.rejected;
+    p.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    return p;
   }
 
   int finish() {
@@ -195,9 +196,11 @@ class Launch {
     const std::string best = (fs::path(o_.run_dir) / "best.ckpt").string();
     fmt::print("trained: {} transitions, {} updates; best checkpoint {}\n", last_.inserted,
                last_.updates, best);
-    if (o_.evaluate)
-      fmt::print("{}", train::evaluate_against_pi(best, train::paper_scenarios(),
-                                                  (fs::path(o_.run_dir) / "eval").string()));
+    if (o_.evaluate) {
+      const std::string dir = (fs::path(o_.run_dir) / "eval").string();
+      fmt::print("{}",
+                 train::evaluate_against_pi(best, train::paper_scenarios(), dir).short_text(dir));
+    }
     return no_actor_left_ ? 1 : 0;
   }
 
@@ -209,7 +212,9 @@ class Launch {
   int learner_status_ = 0;
   bool stopping_ = false, no_actor_left_ = false;
   buckrl_msg_LearnerStats last_{};
-  std::map<int, double> actor_sps_, actor_return_;
+  const std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+  ProgressDisplay display_{stderr};
+  std::map<int, double> actor_return_;
 };
 
 }  // namespace

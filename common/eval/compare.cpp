@@ -90,6 +90,8 @@ std::string Comparison::summary(const std::string& baseline_name) const {
   if (beats_on_every_metric())
     return fmt::format("beats the {} on every metric ({} better, {} tied within tolerance)",
                        baseline_name, wins, ties);
+  if (losses == 0 && wins == 0)
+    return fmt::format("ties the {} on all {} metrics within tolerance", baseline_name, ties);
   auto value = [](double v) {
     return std::isinf(v) ? std::string("never") : fmt::format("{:.4g}", v);
   };

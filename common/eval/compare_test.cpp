@@ -42,6 +42,14 @@ TEST(CompareMetrics, BetterEverywhereBeatsAndFloorDifferencesTie) {
   EXPECT_NE(r.summary("DQN").find("300->900W @0.08s peak_v (19.6 vs 5)"), std::string::npos);
 }
 
+// All tied reads as a tie, not as "loses ... on 0 of N metrics".
+TEST(CompareMetrics, AllTiedIsSaidAsATie) {
+  Metrics a;
+  a.events = {load_step(5.0, 0.5e-3, 0.0521)};
+  EXPECT_EQ(compare_metrics(a, a).summary("pi-tuned"),
+            "ties the pi-tuned on all 7 metrics within tolerance");
+}
+
 TEST(CompareMetrics, OneLossOrANeverSettledBandIsNotABeat) {
   Metrics a, b;
   a.events = {load_step(5.0, 0.5e-3, 0.12)};  // ripple 67 mV above the baseline

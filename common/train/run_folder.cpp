@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <sstream>
 #include <stdexcept>
 
 #include "eval/baselines.hpp"
@@ -225,11 +226,16 @@ void plot_curves(const std::string& csv_path, const std::string& png_path) {
   }
 }
 
-std::string evaluate_against_pi(const std::string& policy_ckpt,
+std::string FinalReport::short_text(const std::string& out_dir) const {
+  return verdicts + fmt::format("tables and plots: {}/summary.txt, {}/SCENARIO.png and .json\n",
+                                out_dir, out_dir);
+}
+
+FinalReport evaluate_against_pi(const std::string& policy_ckpt,
                                 const std::vector<std::string>& scenarios,
                                 const std::string& out_dir) {
   fs::create_directories(out_dir);
-  std::string table;
+  FinalReport report;
   auto policy = load_policy(policy_ckpt);  // reset by every run
   for (const auto& name : scenarios) {
     const eval::Scenario s = eval::load_scenario(name);
@@ -240,10 +246,19 @@ std::string evaluate_against_pi(const std::string& policy_ckpt,
     const fs::path base = fs::path(out_dir) / name;
     eval::plot_runs(base.string() + ".png", s, results, {});
     write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");
-    table += eval::format_table(s, results) + eval::format_verdicts(results);
+    const std::string verdicts = eval::format_verdicts(results);
+    report.tables += eval::format_table(s, results) + verdicts;
+    std::istringstream lines(verdicts);
+    for (std::string line; std::getline(lines, line);)
+      if (line.starts_with(results[0].run.controller + ":")) {
+        // The count only; which metrics are lost is in summary.txt.
+        if (const auto detail = line.find("): "); detail != std::string::npos)
+          line.resize(detail + 1);
+        report.verdicts += fmt::format("{}: {}\n", name, line);
+      }
   }
-  write_text(fs::path(out_dir) / "summary.txt", table);
-  return table;
+  write_text(fs::path(out_dir) / "summary.txt", report.tables);
+  return report;
 }
 
 }  // namespace buckrl::train

@@ -121,8 +121,14 @@ void plot_curves(const std::string& csv_path, const std::string& png_path);
 
 /// Scores `policy_ckpt`, the Table II PI, the tuned PI of training (eval::kStrongestBaseline)
 /// and toc, the strongest classical controller, on each scenario (CVODE);
-/// writes SCENARIO.png, SCENARIO.json and summary.txt into `out_dir` and returns the table.
-std::string evaluate_against_pi(const std::string& policy_ckpt,
+/// writes SCENARIO.png, SCENARIO.json and summary.txt (the tables) into `out_dir`.
+struct FinalReport {
+  std::string tables;    ///< Per scenario the table and every verdict (summary.txt).
+  std::string verdicts;  ///< The policy's verdicts only, one line each, named by scenario.
+  /// The verdicts and where the tables and plots are: what a terminal shows at the end.
+  std::string short_text(const std::string& out_dir) const;
+};
+FinalReport evaluate_against_pi(const std::string& policy_ckpt,
                                 const std::vector<std::string>& scenarios,
                                 const std::string& out_dir);
 

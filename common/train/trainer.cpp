@@ -158,10 +158,9 @@ class LocalTrainer {
 TrainSummary train_local(const config::RunConfig& c, const TrainOptions& o) {
   TrainSummary sum = LocalTrainer(c, o).run();
   if (o.evaluate && !o.eval_scenarios.empty()) {
-    const std::string table =
-        evaluate_against_pi(sum.best_checkpoint, o.eval_scenarios,
-                            (std::filesystem::path(o.run_dir) / "eval").string());
-    if (!o.quiet) fmt::print("{}", table);
+    const std::string dir = (std::filesystem::path(o.run_dir) / "eval").string();
+    const FinalReport report = evaluate_against_pi(sum.best_checkpoint, o.eval_scenarios, dir);
+    if (!o.quiet) fmt::print("{}", report.short_text(dir));
   }
   return sum;
 }
