@@ -54,7 +54,7 @@ TEST(Registry, EveryKindIsListedOnce) {
   }
   std::sort(forms.begin(), forms.end());
   EXPECT_EQ(std::adjacent_find(forms.begin(), forms.end()), forms.end());
-  EXPECT_EQ(kinds().size(), 8u);
+  EXPECT_EQ(kinds().size(), 9u);
 }
 
 }  // namespace
