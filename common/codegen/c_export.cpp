@@ -120,6 +120,49 @@ QLayer quantize_layer(const DenseLayer& l, const std::vector<int>& in_exp, const
   throw std::runtime_error(fmt::format("export: no Q15 format bounds the {} accumulators", what));
 }
 
+// The paper critic's first layer on int32 inputs, summed in 64 bits: each input column j
+// has its weights' own exponent we_j (the most int16 allows), the inputs then take
+// e_j = G - we_j with G the largest accumulator exponent that keeps every input within
+// 2^30 at 1.25 x its recorded maximum. Sets `in_exp` to the e_j. With int16 inputs and one
+// exponent per layer, a column's weights kept 8 bits where another's input needed range, and
+// the argmax of close Q values followed the rounding.
+QLayer quantize_wide_input(const DenseLayer& l, const std::vector<double>& obs_max,
+                           std::vector<int>& in_exp) {
+  std::vector<int> we(l.in);
+  int g = INT_MAX;
+  for (int j = 0; j < l.in; ++j) {
+    double m = 0.0;
+    for (int i = 0; i < l.out; ++i) m = std::max(m, std::fabs(static_cast<double>(l.at(i, j))));
+    we[j] =
+        m > 0.0 ? std::clamp(static_cast<int>(std::floor(std::log2(kInt16Max / m))), -16, 30) : 14;
+    const double x = kHeadroom * obs_max[j];
+    const int cap =
+        x > 0.0
+            ? std::clamp(static_cast<int>(std::floor(std::log2(std::ldexp(1.0, 30) / x))), -16, 30)
+            : 30;
+    g = std::min(g, we[j] + cap);
+  }
+  QLayer q;
+  q.in = l.in;
+  q.out = l.out;
+  q.acc_exp = g;
+  in_exp.resize(l.in);
+  for (int j = 0; j < l.in; ++j) in_exp[j] = g - we[j];
+  for (int i = 0; i < l.out; ++i) {
+    double bound = 0.0;
+    for (int j = 0; j < l.in; ++j) {
+      const double v = std::nearbyint(std::ldexp(l.at(i, j), we[j]));
+      q.w.push_back(static_cast<std::int16_t>(std::clamp(v, -kInt16Max, kInt16Max)));
+      bound += std::fabs(v) * std::ldexp(1.0, 31);
+    }
+    const double b = std::nearbyint(std::ldexp(static_cast<double>(l.b[i]), g));
+    if (bound + std::fabs(b) >= std::ldexp(1.0, 62))
+      throw std::runtime_error("export: no format bounds the Q15 first-layer accumulator");
+    q.b64.push_back(static_cast<std::int64_t>(b));
+  }
+  return q;
+}
+
 // The paper critic's output layer as int32 weights on int32 z (exponent `z_exp`), summed in
 // 64 bits; its bias, common to every action, is left out of the argmax. Where every z > 0,
 // Q(a) - Q(b) = W2 (ha_a - ha_b) is the same in every state, and a trained policy can have it
@@ -243,67 +286,96 @@ std::string critic_f32(const CriticNet& net) {
   return s;
 }
 
-std::string critic_q15(const CriticNet& net, const Q15Net& q) {
-  std::string s;
+// The C helpers of the Q15 critics: int16 inputs and layers (kQ15Int16), and the paper
+// critic's first layer on int32 inputs into 64-bit sums (kQ15Wide).
+constexpr const char* kQ15Int16 =
+    "static int16_t quantize(float x, float scale) {\n  float v = x * scale;\n"
+    "  if (v > 32767.0f) v = 32767.0f;\n  if (v < -32768.0f) v = -32768.0f;\n"
+    "  return (int16_t)(v >= 0.0f ? v + 0.5f : v - 0.5f);\n}\n\n"
+    "/* relu, then from the accumulator's exponent down by `shift` bits (rounded) to int16. */\n"
+    "static int16_t requantize(int32_t acc, int32_t shift) {\n  if (acc <= 0) return 0;\n"
+    "  if (shift > 0) acc = (acc >> shift) + ((acc >> (shift - 1)) & 1);\n"
+    "  else if (shift < 0) acc = acc > (32767 >> -shift) ? 32767 : acc * (1 << -shift);\n"
+    "  return (int16_t)(acc > 32767 ? 32767 : acc);\n}\n\n";
+constexpr const char* kQ15Dense =
+    "static void dense(const int16_t *w, const int32_t *b, int32_t in, int32_t out, const "
+    "int16_t *x,\n                  int32_t *acc) {\n  int32_t i, j;\n"
+    "  for (i = 0; i < out; ++i) {\n    int32_t sum = b[i];\n"
+    "    for (j = 0; j < in; ++j) sum += (int32_t)w[i * in + j] * (int32_t)x[j];\n"
+    "    acc[i] = sum;\n  }\n}\n\n";
+constexpr const char* kQ15Wide =
+    "static int32_t quantize_wide(float x, float scale) {\n  float v = x * scale;\n"
+    "  if (v > 1073741824.0f) v = 1073741824.0f;\n  if (v < -1073741824.0f) v = "
+    "-1073741824.0f;\n  return (int32_t)(v >= 0.0f ? v + 0.5f : v - 0.5f);\n}\n\n"
+    "/* relu, then down by `shift` > 0 bits (rounded) to int16. */\n"
+    "static int16_t requantize_wide(int64_t acc, int32_t shift) {\n  if (acc <= 0) return 0;\n"
+    "  acc = (acc >> shift) + ((acc >> (shift - 1)) & 1);\n"
+    "  return (int16_t)(acc > 32767 ? 32767 : acc);\n}\n\n"
+    "static void dense_wide(const int16_t *w, const int64_t *b, int32_t in, int32_t out,\n"
+    "                       const int32_t *x, int64_t *acc) {\n  int32_t i, j;\n"
+    "  for (i = 0; i < out; ++i) {\n    int64_t sum = b[i];\n"
+    "    for (j = 0; j < in; ++j) sum += (int64_t)w[i * in + j] * x[j];\n"
+    "    acc[i] = sum;\n  }\n}\n\n";
+
+std::string q15_layer(const QLayer& l, int k) {
+  std::string s = fmt::format("/* layer {}: accumulator exponent {} */\n", k, l.acc_exp);
+  s += fmt::format("static const int16_t kW{}[{}][{}] = {{\n{}}};\n", k, l.out, l.in, qrows(l));
+  if (l.b64.empty())
+    s += fmt::format("static const int32_t kB{}[{}] = {{{}}};\n", k, l.out, ints(l.b));
+  else
+    s += fmt::format("static const int64_t kB{}[{}] = {{{}}};\n", k, l.out, ints(l.b64));
+  return s;
+}
+
+std::string q15_input_scales(const Q15Net& q, const char* what) {
   std::vector<float> scales;
   for (int e : q.input_exp) scales.push_back(static_cast<float>(std::ldexp(1.0, e)));
+  return fmt::format(
+      "/* Q15: value = integer / 2^exponent per tensor. Inputs are scaled by 2^exp per feature\n"
+      " * and saturated, {}. */\nstatic const float kInScale[NUM_OBS] = {{{}}};\n\n",
+      what, floats(scales));
+}
+
+// The paper critic: int32 inputs into a 64-bit first layer (quantize_wide_input), int16 h1
+// and hidden weights, int32 z and output weights into a 64-bit sum.
+std::string critic_q15_paper(const CriticNet& net, const Q15Net& q) {
+  const int m = net.layers[0].out, n = net.layers[1].out;
+  std::string s = q15_input_scales(q, "as int32") + kQ15Wide + kQ15Dense;
+  s += q15_layer(q.layers[0], 0) + q15_layer(q.layers[1], 1);
   s += fmt::format(
-      "/* Q15: value = integer / 2^exponent per tensor, int32 accumulators bounded below 2^31\n"
-      " * for any int16 input. Inputs are scaled by 2^exp per feature and saturated. */\n"
-      "static const float kInScale[NUM_OBS] = {{{}}};\n\n",
-      floats(scales));
-  s += "static int16_t quantize(float x, float scale) {\n  float v = x * scale;\n"
-       "  if (v > 32767.0f) v = 32767.0f;\n  if (v < -32768.0f) v = -32768.0f;\n"
-       "  return (int16_t)(v >= 0.0f ? v + 0.5f : v - 0.5f);\n}\n\n"
-       "/* relu, then from the accumulator's exponent down by `shift` bits (rounded) to int16. */\n"
-       "static int16_t requantize(int32_t acc, int32_t shift) {\n  if (acc <= 0) return 0;\n"
-       "  if (shift > 0) acc = (acc >> shift) + ((acc >> (shift - 1)) & 1);\n"
-       "  else if (shift < 0) acc = acc > (32767 >> -shift) ? 32767 : acc * (1 << -shift);\n"
-       "  return (int16_t)(acc > 32767 ? 32767 : acc);\n}\n\n"
-       "static void dense(const int16_t *w, const int32_t *b, int32_t in, int32_t out, const "
-       "int16_t *x,\n                  int32_t *acc) {\n  int32_t i, j;\n"
-       "  for (i = 0; i < out; ++i) {\n    int32_t sum = b[i];\n"
-       "    for (j = 0; j < in; ++j) sum += (int32_t)w[i * in + j] * (int32_t)x[j];\n"
-       "    acc[i] = sum;\n  }\n}\n\n";
-  auto layer = [&](const QLayer& l, int k) {
-    s += fmt::format("/* layer {}: accumulator exponent {} */\n", k, l.acc_exp);
-    s += fmt::format("static const int16_t kW{}[{}][{}] = {{\n{}}};\n", k, l.out, l.in, qrows(l));
-    s += fmt::format("static const int32_t kB{}[{}] = {{{}}};\n", k, l.out, ints(l.b));
-  };
-  if (net.kind == rl::CriticKind::kPaper) {
-    const int m = net.layers[0].out, n = net.layers[1].out;
-    layer(q.layers[0], 0);
-    layer(q.layers[1], 1);
-    s += fmt::format(
-        "/* The action path Wa a + ba per action, at layer 1's exponent. */\n"
-        "static const int32_t kHa[NUM_ACTIONS][{}] = {{\n",
-        n);
-    for (const auto& h : q.action_path) s += fmt::format("    {{{}}},\n", ints(h));
-    s += "};\n";
-    s += fmt::format(
-        "/* output layer: int32 weights on int32 z, 64-bit accumulator at 2^{} (the bias, common "
-        "to\n * every action, is left out of the argmax) */\n"
-        "static const int32_t kW2[1][{}] = {{\n{}}};\n",
-        q.layers[2].acc_exp, n, qrows(q.layers[2]));
-    s += fmt::format(
-        "\nstatic int32_t critic_argmax(const float *obs) {{\n"
-        "  int16_t x[NUM_OBS], h1[{0}];\n  int32_t acc1[{0}], hs[{1}], z;\n"
-        "  int64_t qa, best_q = 0;\n  int32_t a, i, best = 0;\n"
-        "  for (i = 0; i < NUM_OBS; ++i) x[i] = quantize(obs[i], kInScale[i]);\n"
-        "  dense(&kW0[0][0], kB0, NUM_OBS, {0}, x, acc1);\n"
-        "  for (i = 0; i < {0}; ++i) h1[i] = requantize(acc1[i], {2});\n"
-        "  dense(&kW1[0][0], kB1, {0}, {1}, h1, hs);\n"
-        "  for (a = 0; a < NUM_ACTIONS; ++a) {{\n"
-        "    for (qa = 0, i = 0; i < {1}; ++i) {{\n      z = hs[i] + kHa[a][i];\n"
-        "      if (z > 0) qa += (int64_t)kW2[0][i] * z;\n    }}\n"
-        "    if (a == 0 || qa > best_q) {{\n      best = a;\n      best_q = qa;\n    }}\n  }}\n"
-        "  return best;\n}}\n",
-        m, n, q.layers[0].acc_exp - q.act_exp[0]);
-    return s;
-  }
+      "/* The action path Wa a + ba per action, at layer 1's exponent. */\n"
+      "static const int32_t kHa[NUM_ACTIONS][{}] = {{\n",
+      n);
+  for (const auto& h : q.action_path) s += fmt::format("    {{{}}},\n", ints(h));
+  s += "};\n";
+  s += fmt::format(
+      "/* output layer: int32 weights on int32 z, 64-bit accumulator at 2^{} (the bias, common "
+      "to\n * every action, is left out of the argmax) */\n"
+      "static const int32_t kW2[1][{}] = {{\n{}}};\n",
+      q.layers[2].acc_exp, n, qrows(q.layers[2]));
+  s += fmt::format(
+      "\nstatic int32_t critic_argmax(const float *obs) {{\n"
+      "  int32_t x[NUM_OBS], hs[{1}], z;\n  int16_t h1[{0}];\n"
+      "  int64_t acc1[{0}], qa, best_q = 0;\n  int32_t a, i, best = 0;\n"
+      "  for (i = 0; i < NUM_OBS; ++i) x[i] = quantize_wide(obs[i], kInScale[i]);\n"
+      "  dense_wide(&kW0[0][0], kB0, NUM_OBS, {0}, x, acc1);\n"
+      "  for (i = 0; i < {0}; ++i) h1[i] = requantize_wide(acc1[i], {2});\n"
+      "  dense(&kW1[0][0], kB1, {0}, {1}, h1, hs);\n"
+      "  for (a = 0; a < NUM_ACTIONS; ++a) {{\n"
+      "    for (qa = 0, i = 0; i < {1}; ++i) {{\n      z = hs[i] + kHa[a][i];\n"
+      "      if (z > 0) qa += (int64_t)kW2[0][i] * z;\n    }}\n"
+      "    if (a == 0 || qa > best_q) {{\n      best = a;\n      best_q = qa;\n    }}\n  }}\n"
+      "  return best;\n}}\n",
+      m, n, q.layers[0].acc_exp - q.act_exp[0]);
+  return s;
+}
+
+std::string critic_q15(const CriticNet& net, const Q15Net& q) {
+  if (net.kind == rl::CriticKind::kPaper) return critic_q15_paper(net, q);
+  std::string s = q15_input_scales(q, "as int16") + kQ15Int16 + kQ15Dense;
   int widest = static_cast<int>(net.layers[0].in);
   for (std::size_t k = 0; k < q.layers.size(); ++k) {
-    layer(q.layers[k], static_cast<int>(k));
+    s += q15_layer(q.layers[k], static_cast<int>(k));
     widest = std::max(widest, q.layers[k].out);
   }
   s += fmt::format(
@@ -424,8 +496,8 @@ Q15Net quantize(const CriticNet& net, const Ranges& r) {
   for (double m : r.act_max) q.act_exp.push_back(exponent_for(m));
   std::vector<int> in = q.input_exp;
   if (net.kind == rl::CriticKind::kPaper) {
-    q.layers.push_back(quantize_layer(net.layers[0], in, "state FC(M)"));
-    q.act_exp[0] = std::min(q.act_exp[0], q.layers[0].acc_exp);
+    q.layers.push_back(quantize_wide_input(net.layers[0], r.obs_max, q.input_exp));
+    q.act_exp[0] = std::min(q.act_exp[0], q.layers[0].acc_exp - 1);  // a shift of >= 1
     q.layers.push_back(quantize_layer(
         net.layers[1], std::vector<int>(net.layers[1].in, q.act_exp[0]), "state FC(N)"));
     const int s = q.layers[1].acc_exp;
@@ -592,12 +664,16 @@ void count_resources(const config::RunConfig& c, const CriticNet& net, std::uint
              divisions,
              ops + relus + num_actions,
              0.0};
-  // The paper critic's output weights are int32 (quantize_wide_output).
-  const std::uint64_t wide = net.kind == rl::CriticKind::kPaper ? net.layers.back().in : 0;
+  // The paper critic's output weights are int32 (quantize_wide_output), its first layer's
+  // bias int64, its inputs int32 and first sums int64 (quantize_wide_input).
+  const bool paper = net.kind == rl::CriticKind::kPaper;
+  const std::uint64_t wide = paper ? net.layers.back().in : 0;
+  const std::uint64_t first = paper ? net.layers.front().out : 0;
   out.q15 = {"q15",
-             2 * weights + 2 * wide + 4 * (biases + path) + 4 * (tables + num_features),
+             2 * weights + 2 * wide + 4 * first + 4 * (biases + path) + 4 * (tables + num_features),
              state_bytes,
-             4 * num_features + 2 * (num_features + widest) + 4 * 2 * widest,
+             4 * num_features + 2 * (num_features + widest) + 4 * 2 * widest +
+                 (paper ? 2 * num_features + 4 * first : 0),
              macs,
              divisions,
              ops + relus + num_actions + 2 * num_features,
@@ -612,15 +688,18 @@ void count_resources(const config::RunConfig& c, const CriticNet& net, std::uint
 std::string describe_formats(const rl::ObservationConfig& oc, const CriticNet& net,
                              const ExportResult& out) {
   const auto& qn = out.q15_net;
-  std::string s = "input (per feature, value = integer / 2^exp): ";
+  std::string s = fmt::format("input ({} per feature, value = integer / 2^exp): ",
+                              net.kind == rl::CriticKind::kPaper ? "int32" : "int16");
   for (std::size_t j = 0; j < oc.features.size(); ++j)
     s += fmt::format("{}{} 2^{} (max |x| {:.3g})", j ? ", " : "", rl::to_string(oc.features[j]),
                      qn.input_exp[j], out.ranges.obs_max[j]);
   s += "\n";
   for (std::size_t k = 0; k < qn.layers.size(); ++k)
     s += fmt::format("layer {} ({} -> {}): {} at 2^{}\n", k, qn.layers[k].in, qn.layers[k].out,
-                     qn.layers[k].w32.empty() ? "int16 weights, int32 accumulator"
-                                              : "int32 weights, 64-bit accumulator",
+                     !qn.layers[k].b64.empty()
+                         ? "int16 weights (one exponent per input), 64-bit accumulator"
+                     : qn.layers[k].w32.empty() ? "int16 weights, int32 accumulator"
+                                                : "int32 weights, 64-bit accumulator",
                      qn.layers[k].acc_exp);
   for (std::size_t k = 0; k < qn.act_exp.size(); ++k)
     s += fmt::format("activation {}: {} at 2^{} (recorded max {:.3g})\n", k,

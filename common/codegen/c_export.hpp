@@ -45,16 +45,18 @@ struct QLayer {
   int in = 0, out = 0;
   std::vector<std::int16_t> w;    ///< Empty when the layer has int32 weights (w32).
   std::vector<std::int32_t> w32;  ///< The paper critic's output layer only.
+  std::vector<std::int64_t> b64;  ///< The paper critic's first layer: 64-bit bias (b empty).
   std::vector<std::int32_t> b;
   int acc_exp = 0;
 };
 /// The Q15 critic: value = integer / 2^exponent, one exponent per tensor (per feature for the
 /// input). Every int32 accumulator is bounded below 2^31 for any int16 input (checked at
-/// export). Paper critic: z = relu(hs + ha) stays int32 and the output layer has int32
-/// weights and a 64-bit accumulator, since trained Q values of two actions can differ by 1e-4
-/// of Q, below what int16 z or int16 weights resolve.
+/// export). Paper critic: the inputs are int32 into a first layer summed in 64 bits (int16
+/// weights with one exponent per input column), z = relu(hs + ha) stays int32 and the output
+/// layer has int32 weights and a 64-bit accumulator, since trained Q values of two actions can
+/// differ by 1e-4 of Q, below what int16 inputs, z or weights resolve.
 struct Q15Net {
-  std::vector<int> input_exp;  ///< Per observation feature.
+  std::vector<int> input_exp;  ///< Per observation feature (paper critic: int32 inputs).
   std::vector<QLayer> layers;  ///< As CriticNet::layers.
   std::vector<int> act_exp;    ///< The int16 activations after each requantization.
   std::vector<std::vector<std::int32_t>> action_path;  ///< Paper: at layers[1].acc_exp.

@@ -86,8 +86,10 @@ TEST(Export, Q15FormatsHoldTheRecordedRangesAndBoundTheAccumulators) {
   const Q15Net& q = r.q15_net;
   ASSERT_EQ(q.input_exp.size(), r.ranges.obs_max.size());
   EXPECT_GT(r.ranges.samples, 1000u);
+  // The paper critic's inputs are int32, kept within 2^30 with the headroom.
   for (std::size_t j = 0; j < q.input_exp.size(); ++j)
-    EXPECT_LE(std::ldexp(r.ranges.obs_max[j], q.input_exp[j]), 32767.0) << "feature " << j;
+    EXPECT_LE(1.25 * std::ldexp(r.ranges.obs_max[j], q.input_exp[j]), 1073741824.0)
+        << "feature " << j;
   // The paper critic's z (activation 1) is int32, the others int16.
   ASSERT_EQ(q.act_exp.size(), 2u);
   EXPECT_LE(std::ldexp(r.ranges.act_max[0], q.act_exp[0]), 32767.0);
@@ -95,6 +97,12 @@ TEST(Export, Q15FormatsHoldTheRecordedRangesAndBoundTheAccumulators) {
   ASSERT_EQ(q.layers.size(), 3u);
   for (const QLayer& l : q.layers)
     for (int i = 0; i < l.out; ++i) {
+      if (!l.b64.empty()) {  // int16 weights on int32 inputs, a 64-bit sum
+        double bound = std::fabs(static_cast<double>(l.b64[i]));
+        for (int j = 0; j < l.in; ++j) bound += 2147483648.0 * std::abs(l.w[i * l.in + j]);
+        EXPECT_LT(bound, 4.7e18);
+        continue;
+      }
       double bound = std::fabs(static_cast<double>(l.b[i]));
       if (l.w32.empty()) {
         for (int j = 0; j < l.in; ++j) bound += 32768.0 * std::abs(l.w[i * l.in + j]);
@@ -106,6 +114,7 @@ TEST(Export, Q15FormatsHoldTheRecordedRangesAndBoundTheAccumulators) {
       for (int j = 0; j < l.in; ++j) bound += 2147483648.0 * std::fabs(double(l.w32[i * l.in + j]));
       EXPECT_LT(bound, 9.2e18);
     }
+  EXPECT_FALSE(q.layers.front().b64.empty());
   EXPECT_FALSE(q.layers.back().w32.empty());
   EXPECT_GT(r.f32.const_bytes, r.q15.const_bytes - 1);  // int16 weights are not larger
   EXPECT_GT(r.f32.macs, 0u);

@@ -206,7 +206,9 @@ int run_export(const ExportArgs& a) {
      << " observations the C++ policy met in closed loop on the paper and validation scenarios: "
         "the largest exponent whose int16 range holds 1.25 x the recorded maximum; a layer's "
         "weight exponent is the largest for which no int32 accumulator can overflow for any "
-        "int16 input; the paper critic's output layer has int32 weights on int32 z, summed in 64 "
+        "int16 input. The paper critic's inputs are int32 (within 2^30 at 1.25 x the recorded "
+        "maximum) into a first layer summed in 64 bits, its int16 weights with one exponent per "
+        "input column, and its output layer has int32 weights on int32 z, summed in 64 "
         "bits.\n\n```\n"
      << r.formats << "```\n\n";
   if (!images.empty()) md << target_section(a, images, checks, period_s(a.policy));
