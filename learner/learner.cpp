@@ -130,12 +130,9 @@ class Learner {
 
   std::uint64_t resume() {
     if (o_.resume.empty()) return 0;
-    const rl::CheckpointMeta m = rl::load_checkpoint(o_.resume, core_.dqn(), &core_.replay());
-    fmt::print(stderr,
-               "buckrl-learner: resumed {}: weights, Adam state and {} updates, {} env steps, {}\n",
-               o_.resume, m.updates, m.env_steps,
-               m.has_replay ? fmt::format("replay of {} transitions", core_.replay().size())
-                            : std::string("no replay (the run had train.checkpoint_replay off)"));
+    std::string note;
+    const rl::CheckpointMeta m = train::resume_from(o_.resume, core_, note);
+    fmt::print(stderr, "buckrl-learner: resumed {}\n", note);
     return m.env_steps;
   }
   std::uint64_t env_steps() const { return resumed_steps_ + inserted_; }

@@ -23,6 +23,7 @@
 #include "eval/report.hpp"
 #include "eval/scenario.hpp"
 #include "process/process.hpp"
+#include "rl/checkpoint.hpp"
 #include "rl/policy.hpp"
 #include "train/policy_io.hpp"
 #include "train/trainer.hpp"
@@ -460,6 +461,46 @@ TEST(Service, ActorsAskingForAnIndexGetDistinctOnesAndARestartTakesTheDeadOnes) 
   EXPECT_NE(learner.log().find("gave index 0 of 2"), std::string::npos) << learner.log();
   learner.signal(SIGTERM);
   EXPECT_EQ(learner.wait(30s), 0);
+}
+
+// A learner killed with -9 keeps its weights of at most train.weights_every_s ago in
+// weights.ckpt, though its full checkpoints are rare, and a resume from that file goes on from
+// them (issue 22: 79,840 updates, 8-11 s of training, were lost before).
+TEST(Service, AKilledLearnerLosesAtMostTheWeightsPeriod) {
+  const std::string run = unique("kill9");
+  const fs::path dir = temp("kill9");
+  std::vector<std::string> args = learner_args(run, dir / "a", "100000000");
+  args.insert(args.end(),
+              {"--set", "train.checkpoint_every_updates=0", "--set", "train.weights_every_s=1"});
+  auto learner = std::make_unique<Child>(args, dir / "la.log");
+  Child actor(actor_args(run, 0, 1), dir / "actor.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([&](const auto& s) { return s.updates > 3000; }, 60s)) << learner->log();
+  std::this_thread::sleep_for(2500ms);
+  obs.until([](const auto&) { return false; }, 1s);  // the latest stats
+  const std::uint64_t seen = obs.last.updates;
+  const double rate = obs.last.updates_per_s;
+  learner->signal(SIGKILL);
+  EXPECT_EQ(learner->wait(5s), 128 + SIGKILL);
+  learner.reset();
+  EXPECT_FALSE(fs::exists(dir / "a" / "policy.ckpt"));  // no full checkpoint before the end
+  const rl::CheckpointMeta w = rl::read_checkpoint_meta((dir / "a" / "weights.ckpt").string());
+  std::printf("killed at >= %llu updates (%.0f/s); weights.ckpt holds %llu\n",
+              static_cast<unsigned long long>(seen), rate,
+              static_cast<unsigned long long>(w.updates));
+  EXPECT_GT(w.updates, 0u);
+  // Lost: at most a period of 1 s and a stats interval at the rate seen, with slack.
+  EXPECT_GE(static_cast<double>(w.updates), static_cast<double>(seen) - 3.0 * rate - 2000.0);
+  std::vector<std::string> again = learner_args(run, dir / "a", "100000000");
+  again.insert(again.end(), {"--resume", (dir / "a" / "weights.ckpt").string()});
+  Child second(again, dir / "lb.log");
+  ASSERT_TRUE(obs.until([&](const auto& s) { return s.updates > w.updates; }, 60s)) << second.log();
+  EXPECT_NE(second.log().find(fmt::format("{} updates", w.updates)), std::string::npos)
+      << second.log();
+  second.signal(SIGTERM);
+  EXPECT_EQ(second.wait(30s), 0);
+  actor.signal(SIGTERM);
+  actor.wait(10s);
 }
 
 // A learner killed and replaced by a new one: the actor takes the new learner's weights at

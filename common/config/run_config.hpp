@@ -44,6 +44,10 @@ struct TrainConfig {
   /// Keep the replay in policy.ckpt, so a resume restores it (about 70 MB per million
   /// transitions; periodic checkpoints are written in a background thread).
   bool checkpoint_replay = true;
+  /// weights.ckpt (weights, Adam state and counters; no replay) every this many seconds of
+  /// training, so a learner killed with -9 loses at most that much; a resume takes it when it
+  /// is newer than the checkpoint named. 0 = off.
+  double weights_every_s = 5.0;
   /// Checkpoint selection: every this many updates the greedy policy runs the validation
   /// scenarios (switched model, RK4) and the best so far is kept as best.ckpt. 0 = off.
   std::uint64_t validate_every_updates = 10'000;

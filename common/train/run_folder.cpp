@@ -110,6 +110,7 @@ RunFolder::RunFolder(const config::RunConfig& c, const std::string& dir,
       dir_(dir),
       resolved_((fs::create_directories(dir), config::to_toml(c))),
       ckpt_((fs::path(dir) / "policy.ckpt").string()),
+      weights_((fs::path(dir) / "weights.ckpt").string()),
       selector_(c, resolved_, dir, start_updates),
       last_ckpt_(start_updates),
       last_check_(start_updates) {
@@ -144,6 +145,13 @@ void RunFolder::after_update(rl::LearnerCore& core, std::uint64_t env_steps) {
   if (every > 0 && updates - last_check_ >= std::min<std::uint64_t>(every, kTreeCheckEvery)) {
     core.replay().check_and_rebuild();
     last_check_ = updates;
+  }
+  const double weights_every = c_.train.weights_every_s;
+  if (weights_every > 0 &&
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - last_weights_).count() >=
+          weights_every) {
+    rl::save_checkpoint(weights_, core.dqn(), meta(env_steps), nullptr);  // small: a few ms
+    last_weights_ = std::chrono::steady_clock::now();
   }
   if (every > 0 && updates - last_ckpt_ >= every) {
     const rl::CheckpointMeta m = meta(env_steps);
@@ -259,6 +267,21 @@ FinalReport evaluate_against_pi(const std::string& policy_ckpt,
   }
   write_text(fs::path(out_dir) / "summary.txt", report.tables);
   return report;
+}
+
+rl::CheckpointMeta resume_from(const std::string& path, rl::LearnerCore& core, std::string& note) {
+  rl::CheckpointMeta m = rl::load_checkpoint(path, core.dqn(), &core.replay());
+  note = fmt::format("{}: {} updates, {} env steps, {}", path, m.updates, m.env_steps,
+                     m.has_replay ? fmt::format("replay of {} transitions", core.replay().size())
+                                  : std::string("no replay"));
+  const fs::path weights = fs::path(path).parent_path() / "weights.ckpt";
+  if (fs::absolute(weights) == fs::absolute(path) || !fs::exists(weights)) return m;
+  const rl::CheckpointMeta w = rl::read_checkpoint_meta(weights.string());
+  if (w.updates <= m.updates) return m;
+  const rl::CheckpointMeta loaded = rl::load_checkpoint(weights.string(), core.dqn(), nullptr);
+  note += fmt::format("; then the newer {}: weights at {} updates, {} env steps", weights.string(),
+                      loaded.updates, loaded.env_steps);
+  return loaded;
 }
 
 }  // namespace buckrl::train

@@ -6,6 +6,7 @@
 /// | config.toml              | at construction: the resolved config, every default filled in |
 /// | curves.csv, curves.png   | a row per log interval (append_curves); drawn by finish()      |
 /// | policy.ckpt              | every train.checkpoint_every_updates, and by finish()          |
+/// | weights.ckpt             | every train.weights_every_s: no replay, for a kill -9          |
 /// | validation.csv, best.ckpt| checkpoint selection (train::CheckpointSelector)               |
 /// | evals.csv                | each evaluate_paper(): verdicts against the Table II PI        |
 /// | eval/                    | evaluate_against_pi() of best.ckpt, after the run              |
@@ -13,6 +14,7 @@
 /// Contract: not thread-safe (one per run, used by the thread that trains). Every method that
 /// writes throws std::runtime_error naming the file it could not write.
 
+#include <chrono>
 #include <cstdint>
 #include <fstream>
 #include <string>
@@ -65,6 +67,7 @@ class RunFolder {
   /// config.toml's text, also embedded in every checkpoint.
   const std::string& resolved_toml() const { return resolved_; }
   const std::string& checkpoint_path() const { return ckpt_; }
+  const std::string& weights_path() const { return weights_; }
   /// best.ckpt once finish() ran or a validation improved, else policy.ckpt.
   std::string best_checkpoint() const;
   double best_score() const { return selector_.best_score(); }
@@ -103,7 +106,8 @@ class RunFolder {
   rl::CheckpointMeta meta(std::uint64_t env_steps) const;
 
   const config::RunConfig& c_;
-  std::string dir_, resolved_, ckpt_;
+  std::string dir_, resolved_, ckpt_, weights_;
+  std::chrono::steady_clock::time_point last_weights_ = std::chrono::steady_clock::now();
   CheckpointSelector selector_;
   static constexpr std::uint64_t kTreeCheckEvery = 20'000;
   std::uint64_t last_ckpt_, last_check_;
@@ -114,6 +118,13 @@ class RunFolder {
   rl::CheckpointWriter writer_;
   Stalls stalls_;
 };
+
+/// Resumes `core` from `path` (weights, Adam state, counters, and the replay if saved), then
+/// takes the weights of the weights.ckpt beside it when that one has more updates (a learner
+/// killed with -9 keeps its last weights, and the last full checkpoint's replay). Returns the
+/// metadata the weights came from; `note` says what was loaded. Throws what
+/// rl::load_checkpoint throws, naming the file.
+rl::CheckpointMeta resume_from(const std::string& path, rl::LearnerCore& core, std::string& note);
 
 /// Draws a curves.csv as a PNG with gnuplot (return, loss, mean Q, epsilon and replay size);
 /// warns on stderr if gnuplot fails.

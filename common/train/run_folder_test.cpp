@@ -110,6 +110,40 @@ TEST(RunFolder, SavesPolicyCkptEveryPeriodAndBestCkptAtTheEnd) {
   EXPECT_EQ(curves[1].substr(0, 12), "10,20,0.500,");
 }
 
+// weights.ckpt comes every train.weights_every_s, without the replay; a resume from the last
+// full checkpoint then takes its newer weights (what a kill -9 after it keeps).
+TEST(RunFolder, WeightsCkptComesOftenAndAResumeTakesItWhenNewer) {
+  config::RunConfig c = small();
+  c.train.checkpoint_every_updates = 50;
+  c.train.weights_every_s = 1e-9;  // at every update
+  const std::string dir = temp_dir("weights");
+  RunFolder folder(c, dir, 0);
+  Core core(c);
+  core.fill_and_train(80, folder);  // warm after 64: 80 updates paid; policy.ckpt at 50
+  folder.wait_for_checkpoint();
+  const std::uint64_t updates = core.core.dqn().updates();
+  ASSERT_EQ(updates, 80u);
+  const rl::CheckpointMeta w = rl::read_checkpoint_meta(folder.weights_path());
+  EXPECT_EQ(w.updates, updates);
+  EXPECT_FALSE(w.has_replay);
+  EXPECT_EQ(rl::read_checkpoint_meta(folder.checkpoint_path()).updates, 50u);
+  Core resumed(c);
+  std::string note;
+  const rl::CheckpointMeta m = resume_from(folder.checkpoint_path(), resumed.core, note);
+  EXPECT_EQ(m.updates, updates);
+  EXPECT_EQ(resumed.core.dqn().updates(), updates);
+  EXPECT_EQ(resumed.core.replay().size(), core.core.replay().size());  // from policy.ckpt
+  EXPECT_NE(note.find("then the newer"), std::string::npos) << note;
+  EXPECT_EQ(resumed.core.dqn().online().params(), core.core.dqn().online().params());
+  // Off, no weights.ckpt is written.
+  c.train.weights_every_s = 0.0;
+  const std::string off = temp_dir("weights_off");
+  RunFolder quiet(c, off, 0);
+  Core other(c);
+  other.fill_and_train(80, quiet);
+  EXPECT_FALSE(fs::exists(quiet.weights_path()));
+}
+
 TEST(RunFolder, EvaluatesThePaperScenariosBesideThePiIntoEvalsCsv) {
   const config::RunConfig c = small();
   const std::string dir = temp_dir("evals");

@@ -69,10 +69,9 @@ class LocalTrainer {
 
   std::uint64_t resume() {
     if (o_.resume.empty()) return 0;
-    const rl::CheckpointMeta m = rl::load_checkpoint(o_.resume, core_.dqn(), &core_.replay());
-    if (!o_.quiet)
-      fmt::print(stderr, "resumed {}: {} updates, {} env steps, replay {}\n", o_.resume, m.updates,
-                 m.env_steps, core_.replay().size());
+    std::string note;
+    const rl::CheckpointMeta m = resume_from(o_.resume, core_, note);
+    if (!o_.quiet) fmt::print(stderr, "resumed {}\n", note);
     return m.env_steps;
   }
 
