@@ -760,7 +760,7 @@ TEST(Launcher, ResumeIsPassedToTheLearner) {
   EXPECT_EQ(second.wait(30s), 0) << second.log();
   std::ifstream log(dir / "run" / "learner.log");
   const std::string learner_log(std::istreambuf_iterator<char>(log), {});
-  EXPECT_NE(learner_log.find(fmt::format("Adam state and {} updates", stopped.updates)),
+  EXPECT_NE(learner_log.find(fmt::format("policy.ckpt: {} updates", stopped.updates)),
             std::string::npos)
       << learner_log;
 }

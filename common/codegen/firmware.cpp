@@ -61,14 +61,14 @@ void require_toolchain() {
   if (find_program("arm-none-eabi-gcc").empty())
     throw std::runtime_error(
         fmt::format("arm-none-eabi-gcc not found: the Cortex-M4F image needs Debian's {} "
-                    "(./buckrl.sh deps build installs them)",
+                    "(./buckrl.sh deps mcu installs them)",
                     kPackages));
   std::string out;
   run_captured("arm-none-eabi-gcc -print-file-name=nano.specs", out);
   if (out.find('/') == std::string::npos)
     throw std::runtime_error(
         fmt::format("arm-none-eabi-gcc finds no newlib (nano.specs): install Debian's {} "
-                    "(./buckrl.sh deps build installs them)",
+                    "(./buckrl.sh deps mcu installs them)",
                     kPackages));
 }
 

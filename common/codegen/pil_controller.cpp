@@ -112,7 +112,7 @@ PilController::PilController(const std::string& dir, const std::string& variant,
   if (find_program(kQemu).empty())
     throw std::runtime_error(fmt::format(
         "pil:{}: {} not found: processor-in-the-loop runs need Debian's qemu-system-arm "
-        "(./buckrl.sh deps build installs it)",
+        "(./buckrl.sh deps mcu installs it)",
         dir, kQemu));
   std::string tmpl = (fs::temp_directory_path() / "buckrl-pil-XXXXXX").string();
   if (!::mkdtemp(tmpl.data())) throw std::runtime_error("pil: cannot make a temporary folder");

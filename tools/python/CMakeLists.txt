@@ -7,7 +7,7 @@ endif()
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 CONFIG QUIET)
 if(NOT pybind11_FOUND)
-  message(STATUS "pybind11 not found: the Python module is not built (./buckrl.sh build installs it)")
+  message(STATUS "pybind11 not found: the Python module is not built (./buckrl.sh deps python installs it)")
   return()
 endif()
 pybind11_add_module(buckrl_python module.cpp vector_env.cpp)
@@ -15,4 +15,3 @@ set_target_properties(buckrl_python PROPERTIES OUTPUT_NAME buckrl
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(buckrl_python PRIVATE buckrl_controllers buckrl_eval buckrl_rl
                       nlohmann_json::nlohmann_json fmt::fmt)
-set(BUCKRL_PYTHON_DIR ${CMAKE_BINARY_DIR}/python PARENT_SCOPE)
