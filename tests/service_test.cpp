@@ -914,6 +914,27 @@ TEST(Security, ABadKeystoreIsRefusedAtStartNamingTheFile) {
   EXPECT_EQ(expired.wait(30s), 2);
   EXPECT_NE(expired.log().find("monitor_cert.pem: the certificate has expired"), std::string::npos)
       << expired.log();
+  // One not valid yet (issued from 2030 on, as by a CA whose clock runs ahead): said so, not
+  // "not signed by the identity CA".
+  std::ofstream(fs::path(b_dir) / "ca.cnf")
+      << "[ca]\ndefault_ca = c\n[c]\ndatabase = index.txt\nnew_certs_dir = .\nserial = "
+         "serial\ndefault_md = sha256\npolicy = p\n[p]\ncommonName = supplied\n"
+         "organizationName = optional\n";
+  ASSERT_EQ(std::system(fmt::format("cd '{0}' && : > index.txt && echo 1000 > serial && "
+                                    "openssl ca -batch -config ca.cnf -cert identity_ca.pem "
+                                    "-keyfile identity_ca_key.pem -in m.csr -out monitor_cert.pem "
+                                    "-startdate 300101000000Z -enddate 310101000000Z 2>/dev/null",
+                                    b_dir)
+                            .c_str()),
+            0);
+  Child early(
+      {BUCKRL_BIN, "monitor", "stats", "--run-id", "x", "--security", b_dir, "--duration", "1"},
+      dir / "early.log");
+  EXPECT_EQ(early.wait(30s), 2);
+  EXPECT_NE(early.log().find("monitor_cert.pem: the certificate is not valid yet (notBefore=Jan  "
+                             "1 00:00:00 2030 GMT)"),
+            std::string::npos)
+      << early.log();
 }
 
 TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -188,6 +189,41 @@ bool init_keystore(const std::string& dir_in, int valid_days, bool if_missing) {
   return true;
 }
 
+namespace {
+
+// What `cmd` printed (stdout and stderr), and whether it succeeded.
+bool run_reading(const std::string& cmd, const fs::path& log, std::string& output) {
+  fs::remove(log);
+  const bool r = run(cmd, log);
+  std::ifstream in(log);
+  output.assign(std::istreambuf_iterator<char>(in), {});
+  fs::remove(log);
+  return r;
+}
+
+// Why the identity certificate `cert` is refused, or empty: expired, not valid yet (this
+// host's clock behind the issuer's), or not signed by the identity CA `ca`.
+std::string certificate_problem(const std::string& ca, const std::string& cert,
+                                const fs::path& log) {
+  std::string out;
+  // Expiry first: `openssl verify` fails an expired certificate too, for another reason.
+  if (!run_reading(fmt::format("openssl x509 -checkend 0 -noout -in '{}'", cert), log, out))
+    return fmt::format("{}: the certificate has expired", cert);
+  if (run_reading(fmt::format("openssl verify -CAfile '{}' '{}'", ca, cert), log, out)) return {};
+  if (out.find("not yet valid") != std::string::npos) {
+    std::string start;
+    run_reading(fmt::format("openssl x509 -noout -startdate -in '{}'", cert), log, start);
+    while (!start.empty() && std::isspace(static_cast<unsigned char>(start.back())))
+      start.pop_back();
+    return fmt::format(
+        "{}: the certificate is not valid yet ({}): is this host's clock behind the issuer's?",
+        cert, start);
+  }
+  return fmt::format("{}: not signed by the identity CA {}", cert, ca);
+}
+
+}  // namespace
+
 std::string check_keystore(const std::string& dir, const std::string& role) {
   if (std::find(security_roles().begin(), security_roles().end(), role) == security_roles().end())
     return fmt::format("unknown security role \"{}\"", role);
@@ -205,11 +241,7 @@ std::string check_keystore(const std::string& dir, const std::string& role) {
     fs::remove(log);
     return r;
   };
-  // Expiry first: `openssl verify` fails an expired certificate too, for another reason.
-  if (!ok(fmt::format("openssl x509 -checkend 0 -noout -in '{}'", f[1])))
-    return fmt::format("{}: the certificate has expired", f[1]);
-  if (!ok(fmt::format("openssl verify -CAfile '{}' '{}'", f[0], f[1])))
-    return fmt::format("{}: not signed by the identity CA {}", f[1], f[0]);
+  if (std::string why = certificate_problem(f[0], f[1], log); !why.empty()) return why;
   for (const std::string& doc : {f[4], f[5]})
     if (!ok(fmt::format("openssl smime -verify -in '{}' -CAfile '{}' -out /dev/null", doc, f[3])))
       return fmt::format("{}: not signed by the permissions CA {}", doc, f[3]);
