@@ -937,6 +937,34 @@ TEST(Security, ABadKeystoreIsRefusedAtStartNamingTheFile) {
       << early.log();
 }
 
+// `monitor stats` tells the present: a stopped (SIGSTOP) actor is DEAD with its last rate, one
+// that left at the run's end says so, and the learner that reached its budget is finished.
+TEST(Service, MonitorStatsShowsDeadLeftAndFinishedAsSuch) {
+  const std::string run = unique("montruth");
+  const fs::path dir = temp("montruth");
+  Child learner(learner_args(run, dir / "run", "60000"), dir / "learner.log");
+  Child a0(actor_args(run, 0, 2), dir / "a0.log");
+  Child a1(actor_args(run, 1, 2), dir / "a1.log");
+  Child mon({BUCKRL_BIN, "monitor", "stats", "--run-id", run, "--duration", "40"}, dir / "mon.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until([](const auto& s) { return s.inserted > 5000; }, 60s)) << learner.log();
+  a1.signal(SIGSTOP);
+  EXPECT_EQ(learner.wait(60s), 0) << learner.log();  // the budget, with a0 alone
+  EXPECT_EQ(a0.wait(30s), 0) << a0.log();
+  std::this_thread::sleep_for(2500ms);  // two more screens
+  mon.signal(SIGTERM);
+  EXPECT_EQ(mon.wait(10s), 0);
+  a1.signal(SIGKILL);
+  a1.wait(5s);
+  const std::string out = mon.log();
+  const std::string screen = out.substr(out.rfind("--- run "));
+  EXPECT_NE(screen.find("actor 1 "), std::string::npos) << screen;
+  EXPECT_NE(screen.find("DEAD   last "), std::string::npos) << screen;
+  EXPECT_NE(screen.find("left   last "), std::string::npos) << screen;
+  EXPECT_NE(screen.find(": finished "), std::string::npos) << screen;
+  EXPECT_EQ(screen.find("alive  "), std::string::npos) << screen;
+}
+
 TEST(Service, MonitorListsTheRunsTopicsAndEchoesStats) {
   const std::string run = unique("mon");
   const fs::path dir = temp("mon");

@@ -102,56 +102,93 @@ int stream(const MonitorOptions& o, transport::Participant& pp, bool hz) {
   return 0;
 }
 
+namespace {
+
+constexpr double kStaleS = 3.0;  // stats are published every second: older ones are marked
+
+double age_s(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// " [stats 12 s old]" when the last sample is older than kStaleS.
+std::string staleness(Clock::time_point heard) {
+  const double a = age_s(heard);
+  return a > kStaleS ? fmt::format(" [stats {:.0f} s old]", a) : std::string();
+}
+
+// The learner's line: finished (its last stats said so), gone (its liveliness was lost), or
+// running; rates are marked as the last ones when it no longer runs.
+std::string learner_line(const buckrl_msg_LearnerStats& l, bool alive, Clock::time_point heard) {
+  const std::string state = l.finished ? fmt::format("finished {:.0f} s ago; last", age_s(heard))
+                            : !alive
+                                ? fmt::format("GONE (last heard {:.0f} s ago); last", age_s(heard))
+                                : std::string("running;");
+  return fmt::format(
+      "learner {} pid {}: {} updates {} ({:.0f}/s), inserted {} ({:.0f}/s), replay {}, loss "
+      "{:.3g}, Q {:.3f}, weights v{}, rejected {}, dropped {}, actors alive {}{}\n",
+      l.host, l.pid, state, l.updates, l.updates_per_s, l.inserted, l.inserts_per_s, l.replay_size,
+      l.loss, l.mean_q, l.weights_version, l.rejected, l.dropped, l.actors_alive,
+      alive && !l.finished ? staleness(heard) : std::string());
+}
+
+struct ActorSeen {
+  buckrl_msg_ActorStats s{};
+  bool alive = true;
+  Clock::time_point heard;
+};
+
+// An actor that stopped is shown as such ("left" when it said so, "DEAD" when its liveliness
+// was lost), its rate marked as its last; a live one's stats older than kStaleS carry their age.
+std::string actor_line(int id, const ActorSeen& a) {
+  return fmt::format(
+      "actor {} {} pid {}: {}  {}{:.0f} steps/s, {} episodes, return {:.2f}, eps {:.3f}, "
+      "weights v{} (stale {}), sent {}, failed {}{}\n",
+      id, a.s.host, a.s.pid, a.alive ? "alive" : (a.s.leaving ? "left " : "DEAD "),
+      a.alive ? "" : "last ", a.s.env_steps_per_s, a.s.episodes, a.s.mean_return, a.s.epsilon,
+      a.s.weights_version, a.s.staleness, a.s.batches_sent, a.s.send_failures,
+      a.alive ? staleness(a.heard) : std::string());
+}
+
+}  // namespace
+
 int stats(const MonitorOptions& o, transport::Participant& pp) {
   transport::Topic<buckrl_msg_LearnerStats> tl(pp);
   transport::Topic<buckrl_msg_ActorStats> ta(pp);
   auto rl = transport::make_reader(pp, tl, o.service.run_id);
   auto ra = transport::make_reader(pp, ta, o.service.run_id);
   buckrl_msg_LearnerStats l{};
-  bool have_l = false;
-  std::map<int, buckrl_msg_ActorStats> actors;
-  std::map<int, bool> alive;
+  bool have_l = false, l_alive = true;
+  Clock::time_point l_heard;
+  std::map<int, ActorSeen> actors;
   std::map<std::uint64_t, int> writer_of;  // SampleMeta::writer -> actor id
   const auto start = Clock::now();
   auto last = Clock::now();
   while (!process::stop_flag().load()) {
-    if (o.duration_s > 0 &&
-        std::chrono::duration<double>(Clock::now() - start).count() > o.duration_s)
-      break;
+    if (o.duration_s > 0 && age_s(start) > o.duration_s) break;
     rl->wait(200ms);
     rl->take(8, [&](const buckrl_msg_LearnerStats& s, const transport::SampleMeta& m) {
-      if (m.valid) l = s, have_l = true;
+      if (m.valid) l = s, have_l = true, l_heard = Clock::now();
+      l_alive = m.instance_alive;
     });
     ra->take(64, [&](const buckrl_msg_ActorStats& s, const transport::SampleMeta& m) {
       // Every sample carries its instance's state: the last valid one may already be gone.
       if (m.valid) {
-        actors[s.actor_id] = s;
-        alive[s.actor_id] = !s.leaving;  // its last sample says it is stopping
+        actors[s.actor_id] = {s, !s.leaving, Clock::now()};  // a last sample says it stops
         writer_of[m.writer] = s.actor_id;
       }
-      if (!m.instance_alive && writer_of.count(m.writer)) alive[writer_of[m.writer]] = false;
+      if (!m.instance_alive && writer_of.count(m.writer)) actors[writer_of[m.writer]].alive = false;
     });
     if (Clock::now() - last < 1s) continue;
     last = Clock::now();
     fmt::print("--- run {} ---\n", o.service.run_id);
     if (have_l)
-      fmt::print(
-          "learner {} pid {}: updates {} ({:.0f}/s), inserted {} ({:.0f}/s), replay {}, loss "
-          "{:.3g}, Q {:.3f}, "
-          "weights v{}, rejected {}, dropped {}, actors alive {}\n",
-          l.host, l.pid, l.updates, l.updates_per_s, l.inserted, l.inserts_per_s, l.replay_size,
-          l.loss, l.mean_q, l.weights_version, l.rejected, l.dropped, l.actors_alive);
+      fmt::print("{}", learner_line(l, l_alive, l_heard));
     else
-      fmt::print("learner: not heard yet\n");
-    // An actor that stopped is shown as such ("left" when it said so, "DEAD" when its
-    // liveliness was lost), its rate marked as its last.
-    for (const auto& [id, a] : actors)
       fmt::print(
-          "actor {} {} pid {}: {}  {}{:.0f} steps/s, {} episodes, return {:.2f}, eps {:.3f}, "
-          "weights v{} (stale {}), sent {}, failed {}\n",
-          id, a.host, a.pid, alive[id] ? "alive" : (a.leaving ? "left " : "DEAD "),
-          alive[id] ? "" : "last ", a.env_steps_per_s, a.episodes, a.mean_return, a.epsilon,
-          a.weights_version, a.staleness, a.batches_sent, a.send_failures);
+          "learner: not heard yet (none is running for this run id on domain {}; a finished "
+          "run's learner has exited, and its stats went with it)\n",
+          o.service.domain);
+    for (const auto& [id, a] : actors) fmt::print("{}", actor_line(id, a));
     std::fflush(stdout);
   }
   return 0;
