@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -1082,6 +1083,11 @@ class TwoHosts : public ::testing::Test {
         fmt::format("ip netns del {} 2>/dev/null; ip netns del {} 2>/dev/null", ns_a_, ns_b_)
             .c_str());
   }
+  /// `args` run inside network namespace `ns`.
+  static std::vector<std::string> in_ns(const std::string& ns, std::vector<std::string> args) {
+    args.insert(args.begin(), {"/usr/sbin/ip", "netns", "exec", ns});
+    return args;
+  }
   std::string tag_, ns_a_, ns_b_, if_a_, if_b_;
   bool ready_ = false;
 };
@@ -1091,10 +1097,6 @@ TEST_F(TwoHosts, LearnerAndActorsInSeparateNamespacesTrainOverUnicast) {
   const std::string run = unique("2host");
   const fs::path dir = temp("2host");
   // The same learner and actors as above, each started inside its namespace.
-  auto in_ns = [](const std::string& ns, std::vector<std::string> args) {
-    args.insert(args.begin(), {"/usr/sbin/ip", "netns", "exec", ns});
-    return args;
-  };
   std::vector<std::string> l = in_ns(ns_a_, learner_args(run, dir, "200000"));
   l.insert(l.end(), {"--peers", "10.213.77.2", "--interface", if_a_});
   Child learner(l, dir / "learner.log");
@@ -1112,6 +1114,70 @@ TEST_F(TwoHosts, LearnerAndActorsInSeparateNamespacesTrainOverUnicast) {
   EXPECT_NE(log.find("actor 0 on"), std::string::npos) << log;
   EXPECT_NE(log.find("actor 1 on"), std::string::npos) << log;
   EXPECT_GE(learner_totals(log).transitions, 200'000) << log;  // all crossed the veth
+}
+
+// A 10 s link cut between the hosts: the actor's log gains a few rate-limited lines, not a
+// flood, and the learner's ingest comes back once the link does (curves.csv's rows carry the
+// learner's wall clock; a row every 5000 transitions). With --spdp-interval 1 the peers
+// announce themselves every second, in case the cut outlasts the 10 s participant lease.
+TEST_F(TwoHosts, ACutLinkIsAFewLogLinesAndIngestComesBack) {
+  ASSERT_TRUE(ready_);
+  // --spdp-interval: peers announce themselves every second (BUCKRL_TEST_SPDP=0: Cyclone's).
+  const char* env = std::getenv("BUCKRL_TEST_SPDP");
+  const std::string spdp = env && *env ? env : "1";
+  const std::string run = unique("cut");
+  const fs::path dir = temp("cut");
+  std::vector<std::string> l = in_ns(ns_a_, learner_args(run, dir, "100000000"));
+  l.insert(l.end(), {"--peers", "10.213.77.2", "--interface", if_a_, "--set",
+                     "train.log_every_steps=5000", "--spdp-interval", spdp});
+  const auto t0 = std::chrono::steady_clock::now();
+  Child learner(l, dir / "learner.log");
+  std::vector<std::string> a = in_ns(ns_b_, actor_args(run, 0, 1));
+  a.insert(a.end(), {"--peers", "10.213.77.1", "--interface", if_b_, "--spdp-interval", spdp});
+  Child actor(a, dir / "a0.log");
+  // The last curves row: (env_steps, wall_s).
+  auto last_row = [&] {
+    std::ifstream f(dir / "curves.csv");
+    std::pair<double, double> last{0.0, 0.0};
+    for (std::string line; std::getline(f, line);) {
+      double steps = 0, updates = 0, wall = 0;
+      if (std::sscanf(line.c_str(), "%lf,%lf,%lf", &steps, &updates, &wall) == 3)
+        last = {steps, wall};
+    }
+    return last;
+  };
+  auto wait_for = [&](const std::function<bool()>& f, std::chrono::seconds limit) {
+    const auto until = std::chrono::steady_clock::now() + limit;
+    while (!f() && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(50ms);
+    return f();
+  };
+  ASSERT_TRUE(wait_for([&] { return last_row().first > 50000; }, 90s)) << learner.log();
+  const std::size_t log_before = actor.log().size();
+  ASSERT_EQ(std::system(fmt::format("ip -n {} link set {} down", ns_b_, if_b_).c_str()), 0);
+  std::this_thread::sleep_for(10s);
+  ASSERT_EQ(std::system(fmt::format("ip -n {} link set {} up", ns_b_, if_b_).c_str()), 0);
+  const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double steps_at_up = last_row().first;
+  const bool back = wait_for([&] { return last_row().first > steps_at_up + 5000; }, 60s);
+  const std::string during = actor.log().substr(log_before);
+  const auto lines = std::count(during.begin(), during.end(), '\n');
+  double first_after = -1.0;  // the first row the learner wrote after the link came back
+  std::ifstream curves(dir / "curves.csv");
+  for (std::string line; std::getline(curves, line);) {
+    double steps = 0, updates = 0, wall = 0;
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf", &steps, &updates, &wall) == 3 && wall > up_s &&
+        first_after < 0)
+      first_after = wall;
+  }
+  std::printf("a 10 s cut: %ld actor log lines; ingest back %.2f s after the link\n",
+              static_cast<long>(lines), first_after - up_s);
+  EXPECT_TRUE(back) << learner.log();
+  EXPECT_GT(first_after, up_s);
+  EXPECT_LT(lines, 40) << during;
+  learner.signal(SIGTERM);
+  EXPECT_EQ(learner.wait(30s), 0) << learner.log();
+  actor.signal(SIGTERM);
+  actor.wait(10s);
 }
 
 }  // namespace

@@ -49,6 +49,8 @@ std::vector<std::string> service_args(const process::ServiceOptions& s) {
   }
   if (!s.net.interface.empty()) a.insert(a.end(), {"--interface", s.net.interface});
   if (s.net.multicast) a.push_back("--multicast");
+  if (s.net.spdp_interval_s > 0)
+    a.insert(a.end(), {"--spdp-interval", fmt::format("{}", s.net.spdp_interval_s)});
   if (!s.net.security_dir.empty()) a.insert(a.end(), {"--security", s.net.security_dir});
   return a;
 }

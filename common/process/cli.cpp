@@ -31,6 +31,11 @@ void add_network_options(CLI::App& app, ServiceOptions& o, const std::string& se
   app.add_flag("--multicast", o.net.multicast,
                "discover and send over multicast on the network (a docker bridge, a LAN): one "
                "weights packet reaches every actor of a host; default interface: Cyclone's choice");
+  app.add_option("--spdp-interval", o.net.spdp_interval_s,
+                 "seconds between DDS participant announcements with --peers or --interface "
+                 "(default: Cyclone's, about 8 s); 1 finds peers again within about a second "
+                 "after a link cut")
+      ->check(finite_in(0.0, 3600.0));
   app.add_option("--security", o.net.security_dir, security_doc);
   // The keystores' governance covers domains 0-230: Cyclone would refuse a higher one deep in
   // participant creation.

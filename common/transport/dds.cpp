@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -180,7 +181,7 @@ std::string cyclone_config_xml(const NetworkConfig& net) {
       "<CycloneDDS><Domain id=\"any\"><General>{}<AllowMulticast>{}</AllowMulticast>"
       "<MaxMessageSize>65500B</MaxMessageSize></General>"
       "<Discovery><ParticipantIndex>{}</ParticipantIndex>"
-      "<MaxAutoParticipantIndex>{}</MaxAutoParticipantIndex><Peers>{}</Peers></Discovery>"
+      "<MaxAutoParticipantIndex>{}</MaxAutoParticipantIndex><Peers>{}</Peers>{}</Discovery>"
       "<Internal><SocketReceiveBufferSize max=\"8MB\"/><SocketSendBufferSize "
       "max=\"2MB\"/></Internal>"
       "</Domain></CycloneDDS>",
@@ -190,7 +191,11 @@ std::string cyclone_config_xml(const NetworkConfig& net) {
       net.multicast ? "true" : "false",
       // Unicast discovery probes the ports of participant indices 0..max on each peer; with
       // multicast discovery, ephemeral ports and no per-host limit.
-      net.multicast && net.peers.empty() ? "none" : "auto", net.max_participant_index, peers);
+      net.multicast && net.peers.empty() ? "none" : "auto", net.max_participant_index, peers,
+      net.spdp_interval_s > 0
+          ? fmt::format("<SPDPInterval>{}ms</SPDPInterval>",
+                        static_cast<long long>(std::lround(net.spdp_interval_s * 1000.0)))
+          : std::string());
 }
 
 namespace {
