@@ -61,6 +61,10 @@ if ! "$docker" build --network host -f "$src/deploy/docker/Dockerfile" -t "$BUCK
   fail "docker build (log: $work/build.log)"
 fi
 say "image $BUCKRL_IMAGE built ($("$docker" image inspect -f '{{.Size}}' "$BUCKRL_IMAGE") bytes)"
+# The engine's cache in build/docker outlives the run: with the vfs driver every layer is a full
+# copy, and each earlier build's image, now untagged, would stay (74 GB after a day of runs
+# filled the disk). Keep only what the current image and its build cache use.
+"$docker" image prune -f >/dev/null 2>&1 || true
 
 # The multi-host file cannot run on one machine; compose checks it, and that it refuses to start
 # without the peers it needs.
