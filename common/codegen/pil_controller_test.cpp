@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "codegen/c_export.hpp"
 #include "codegen/test_checkpoint.hpp"
@@ -86,6 +88,26 @@ TEST(Pil, InstructionCountsAreCalibratedAndDeterministic) {
   EXPECT_GE(p.last_action(), 0);
 }
 
+// Whether every thread of `pid` is in the stopped state ('T' in /proc/PID/task/*/stat) within
+// `limit`: a group stop reaches each thread when it next runs.
+bool stopped_within(pid_t pid, std::chrono::seconds limit) {
+  const auto until = std::chrono::steady_clock::now() + limit;
+  const std::filesystem::path tasks = "/proc/" + std::to_string(pid) + "/task";
+  while (std::chrono::steady_clock::now() < until) {
+    bool all = true;
+    std::error_code ec;
+    for (const auto& t : std::filesystem::directory_iterator(tasks, ec)) {
+      std::ifstream f(t.path() / "stat");
+      std::string stat((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+      const auto paren = stat.rfind(')');  // the name may hold spaces
+      all = all && paren != std::string::npos && paren + 2 < stat.size() && stat[paren + 2] == 'T';
+    }
+    if (all && !ec) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
 // A stopped (SIGSTOP) emulator is detected at the reply timeout, reported, and reaped.
 TEST(Pil, AnEmulatorThatStopsAnsweringIsReportedWithinTheTimeoutAndReaped) {
   REQUIRE_PIL_TOOLS();
@@ -96,6 +118,9 @@ TEST(Pil, AnEmulatorThatStopsAnsweringIsReportedWithinTheTimeoutAndReaped) {
   PilController p(dir + "/c", "f32", o);
   const pid_t pid = p.pid();
   ASSERT_EQ(::kill(pid, SIGSTOP), 0);
+  // kill() returns before the stop takes hold: wait until /proc says it is stopped ('T'), or a
+  // request sent at once can still be answered (seen once with every core busy).
+  ASSERT_TRUE(stopped_within(pid, std::chrono::seconds(2)));
   const auto t0 = std::chrono::steady_clock::now();
   try {
     p.update(sample(50.0));
