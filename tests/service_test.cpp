@@ -1130,7 +1130,6 @@ TEST_F(TwoHosts, ACutLinkIsAFewLogLinesAndIngestComesBack) {
   std::vector<std::string> l = in_ns(ns_a_, learner_args(run, dir, "100000000"));
   l.insert(l.end(), {"--peers", "10.213.77.2", "--interface", if_a_, "--set",
                      "train.log_every_steps=5000", "--spdp-interval", spdp});
-  const auto t0 = std::chrono::steady_clock::now();
   Child learner(l, dir / "learner.log");
   std::vector<std::string> a = in_ns(ns_b_, actor_args(run, 0, 1));
   a.insert(a.end(), {"--peers", "10.213.77.1", "--interface", if_b_, "--spdp-interval", spdp});
@@ -1153,26 +1152,37 @@ TEST_F(TwoHosts, ACutLinkIsAFewLogLinesAndIngestComesBack) {
   };
   ASSERT_TRUE(wait_for([&] { return last_row().first > 50000; }, 90s)) << learner.log();
   const std::size_t log_before = actor.log().size();
+  const auto cut = std::chrono::steady_clock::now();
   ASSERT_EQ(std::system(fmt::format("ip -n {} link set {} down", ns_b_, if_b_).c_str()), 0);
   std::this_thread::sleep_for(10s);
   ASSERT_EQ(std::system(fmt::format("ip -n {} link set {} up", ns_b_, if_b_).c_str()), 0);
-  const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double cut_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - cut).count();
   const double steps_at_up = last_row().first;
   const bool back = wait_for([&] { return last_row().first > steps_at_up + 5000; }, 60s);
   const std::string during = actor.log().substr(log_before);
   const auto lines = std::count(during.begin(), during.end(), '\n');
-  double first_after = -1.0;  // the first row the learner wrote after the link came back
+  // The learner's clock starts after the test's, so the cut is found in its curves rows (they
+  // go on while it trains on its replay): the longest stretch of rows whose env_steps do not
+  // grow, less the cut, is when ingest came back (to within a row).
+  std::vector<std::pair<double, double>> rows;  // (env_steps, wall_s)
   std::ifstream curves(dir / "curves.csv");
   for (std::string line; std::getline(curves, line);) {
     double steps = 0, updates = 0, wall = 0;
-    if (std::sscanf(line.c_str(), "%lf,%lf,%lf", &steps, &updates, &wall) == 3 && wall > up_s &&
-        first_after < 0)
-      first_after = wall;
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf", &steps, &updates, &wall) == 3)
+      rows.push_back({steps, wall});
   }
-  std::printf("a 10 s cut: %ld actor log lines; ingest back %.2f s after the link\n",
-              static_cast<long>(lines), first_after - up_s);
+  double stall = 0.0;
+  for (std::size_t k = 1, since = 0; k < rows.size(); ++k) {
+    if (rows[k].first > rows[k - 1].first) {
+      stall = std::max(stall, rows[k].second - rows[since].second);
+      since = k;
+    }
+  }
+  std::printf("a %.1f s cut: %ld actor log lines; ingest back %.2f s after the link\n", cut_s,
+              static_cast<long>(lines), stall - cut_s);
   EXPECT_TRUE(back) << learner.log();
-  EXPECT_GT(first_after, up_s);
+  EXPECT_GE(stall, cut_s - 1.0);  // no transitions while the link was down
   EXPECT_LT(lines, 40) << during;
   learner.signal(SIGTERM);
   EXPECT_EQ(learner.wait(30s), 0) << learner.log();

@@ -84,8 +84,8 @@ struct NetworkConfig {
   bool multicast = false;
   /// Seconds between participant announcements (Cyclone's Discovery/SPDPInterval); 0 keeps
   /// Cyclone's (about 8 s with its 10 s lease). After a link cut longer than the lease the
-  /// peers find each other again at the next announcement: 1 s brought ingest back 0.11 s after
-  /// a 10 s cut, against 5.15 s by default.
+  /// peers find each other again at the next announcement: 1 s brought ingest back 0.04-0.21 s
+  /// after a 10 s cut, against 4.6-5.1 s by default.
   double spdp_interval_s = 0.0;
   /// DDS Security: the keystore `buckrl security init` wrote, and this process's role in it
   /// (learner, actor or monitor). Empty dir = security off.
