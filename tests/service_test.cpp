@@ -495,7 +495,10 @@ TEST(Service, AKilledLearnerLosesAtMostTheWeightsPeriod) {
   std::vector<std::string> again = learner_args(run, dir / "a", "100000000");
   again.insert(again.end(), {"--resume", (dir / "a" / "weights.ckpt").string()});
   Child second(again, dir / "lb.log");
-  ASSERT_TRUE(obs.until([&](const auto& s) { return s.updates > w.updates; }, 60s)) << second.log();
+  // The killed learner's last stats may still be on their way: wait for the new one's.
+  ASSERT_TRUE(obs.until(
+      [&](const auto& s) { return s.pid == second.pid() && s.updates > w.updates; }, 60s))
+      << second.log();
   EXPECT_NE(second.log().find(fmt::format("{} updates", w.updates)), std::string::npos)
       << second.log();
   second.signal(SIGTERM);
