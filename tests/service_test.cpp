@@ -107,6 +107,32 @@ std::vector<std::string> actor_args(const std::string& run, int i, int n) {
           "--num-actors", std::to_string(n), "--priority", "normal",        "-q"};
 }
 
+/// A learner into DIR/a that writes policy.ckpt every 500 updates, for tests that kill it.
+std::unique_ptr<Child> checkpointing_learner(const std::string& run, const fs::path& dir) {
+  std::vector<std::string> args = learner_args(run, dir / "a", "100000000");
+  args.insert(args.end(), {"--set", "train.checkpoint_every_updates=500"});
+  return std::make_unique<Child>(args, dir / "la.log");
+}
+
+/// Kills `first` with -9 (asserting it died of it) and starts a learner that resumes its last
+/// policy.ckpt into the same folder.
+std::unique_ptr<Child> kill_and_resume(std::unique_ptr<Child>& first, const std::string& run,
+                                       const fs::path& dir) {
+  first->signal(SIGKILL);
+  EXPECT_EQ(first->wait(5s), 128 + SIGKILL);
+  first.reset();
+  std::vector<std::string> args = learner_args(run, dir / "a", "100000000");
+  args.insert(args.end(), {"--resume", (dir / "a" / "policy.ckpt").string()});
+  return std::make_unique<Child>(args, dir / "lb.log");
+}
+
+/// Actor 0 of 1, not quiet: it logs what it refuses and whose weights it takes.
+std::vector<std::string> logging_actor_args(const std::string& run) {
+  std::vector<std::string> args = actor_args(run, 0, 1);
+  args.pop_back();
+  return args;
+}
+
 /// Watches a run's statistics from this test process.
 struct Observer {
   transport::Participant pp;
@@ -353,6 +379,54 @@ TEST(Service, BatchesReplayedUnderAnActorsIncarnationFromAnotherParticipantAreRe
   EXPECT_EQ(learner_totals(log).dropped, 0) << log;
 }
 
+// Weights copied from the real learner, valid in every field but republished under the epoch
+// 2^64 - 1 by a stranger on an unsecured domain: the actor refuses them (an epoch is a start
+// time, and that one is ahead of its clock), keeps acting on the real ones, and follows a
+// restarted learner at once.
+TEST(Service, CopiedWeightsUnderAnUnbelievableEpochAreRefusedAndARestartIsFollowed) {
+  const std::string run = unique("copyw");
+  const fs::path dir = temp("copyw");
+  auto first = checkpointing_learner(run, dir);
+  Child actor(logging_actor_args(run), dir / "actor.log");
+  Observer obs(run);
+  ASSERT_TRUE(obs.until(
+      [&](const auto& s) { return s.weights_version > 5 && fs::exists(dir / "a" / "policy.ckpt"); },
+      60s))
+      << first->log();
+  Child forge({BUCKRL_FORGE, "--run-id", run, "--seconds", "3", "copied_weights"},
+              dir / "forge.log");
+  EXPECT_EQ(forge.wait(60s), 0) << forge.log();
+  EXPECT_EQ(forge.log().find("wrote 0 copies"), std::string::npos) << forge.log();
+  EXPECT_NE(forge.log().find("copies of the learner's weights"), std::string::npos) << forge.log();
+  EXPECT_NE(actor.log().find("refusing weights: learner epoch"), std::string::npos) << actor.log();
+  EXPECT_NE(actor.log().find("ahead of this host's clock"), std::string::npos) << actor.log();
+  // Its staleness is counted against the real learner, not the forged version 1e9.
+  transport::Topic<buckrl_msg_ActorStats> ta(obs.pp);
+  auto ra = transport::make_reader(obs.pp, ta, run);
+  buckrl_msg_ActorStats last{};
+  bool heard = false;
+  const auto watch_from = std::chrono::steady_clock::now();
+  while (!heard && std::chrono::steady_clock::now() - watch_from < 10s) {
+    ra->wait(200ms);
+    ra->take(8, [&](const buckrl_msg_ActorStats& a, const transport::SampleMeta& m) {
+      if (m.valid) last = a, heard = true;
+    });
+  }
+  ASSERT_TRUE(heard);
+  EXPECT_LT(last.weights_version, 1'000'000'000u);
+  EXPECT_LT(last.staleness, 1'000'000);
+  auto second = kill_and_resume(first, run, dir);
+  const auto started = std::chrono::steady_clock::now();
+  while (actor.log().find("a new learner (epoch") == std::string::npos &&
+         std::chrono::steady_clock::now() - started < 60s)
+    std::this_thread::sleep_for(50ms);
+  EXPECT_NE(actor.log().find("a new learner (epoch"), std::string::npos) << actor.log();
+  second->signal(SIGTERM);
+  EXPECT_EQ(second->wait(30s), 0) << second->log();
+  actor.signal(SIGTERM);
+  EXPECT_EQ(actor.wait(10s), 0);
+}
+
 // A learner that stops on a fatal error (its checkpoint cannot be written: the disk is full)
 // tells its actors, which stop with exit 1 at once instead of waiting out their timeout.
 TEST(Service, ALearnerThatFailsTellsItsActorsWhichStop) {
@@ -496,8 +570,8 @@ TEST(Service, AKilledLearnerLosesAtMostTheWeightsPeriod) {
   again.insert(again.end(), {"--resume", (dir / "a" / "weights.ckpt").string()});
   Child second(again, dir / "lb.log");
   // The killed learner's last stats may still be on their way: wait for the new one's.
-  ASSERT_TRUE(obs.until(
-      [&](const auto& s) { return s.pid == second.pid() && s.updates > w.updates; }, 60s))
+  ASSERT_TRUE(
+      obs.until([&](const auto& s) { return s.pid == second.pid() && s.updates > w.updates; }, 60s))
       << second.log();
   EXPECT_NE(second.log().find(fmt::format("{} updates", w.updates)), std::string::npos)
       << second.log();
@@ -513,12 +587,8 @@ TEST(Service, AKilledLearnerLosesAtMostTheWeightsPeriod) {
 TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
   const std::string run = unique("relearn");
   const fs::path dir = temp("relearn");
-  std::vector<std::string> first_args = learner_args(run, dir / "a", "100000000");
-  first_args.insert(first_args.end(), {"--set", "train.checkpoint_every_updates=500"});
-  auto first = std::make_unique<Child>(first_args, dir / "la.log");
-  std::vector<std::string> args = actor_args(run, 0, 1);
-  args.pop_back();  // not quiet: the actor logs taking a new learner's weights
-  Child actor(args, dir / "actor.log");
+  auto first = checkpointing_learner(run, dir);
+  Child actor(logging_actor_args(run), dir / "actor.log");
   Observer obs(run);
   ASSERT_TRUE(obs.until(
       [&](const auto& s) {
@@ -527,17 +597,12 @@ TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
       60s))
       << first->log();
   const std::uint64_t old_epoch = obs.last.learner_epoch;
-  first->signal(SIGKILL);
-  EXPECT_EQ(first->wait(5s), 128 + SIGKILL);
-  first.reset();
   // The new learner resumes the dead one's last checkpoint into the same folder.
-  std::vector<std::string> second_args = learner_args(run, dir / "a", "100000000");
-  second_args.insert(second_args.end(), {"--resume", (dir / "a" / "policy.ckpt").string()});
-  Child second(second_args, dir / "lb.log");
+  auto second = kill_and_resume(first, run, dir);
   // The new learner publishes its weights before its first stats; by a second after those the
   // actor has taken them.
   ASSERT_TRUE(obs.until([&](const auto& s) { return s.learner_epoch > old_epoch; }, 60s))
-      << second.log();
+      << second->log();
   const auto heard = std::chrono::steady_clock::now();
   while (actor.log().find("a new learner (epoch") == std::string::npos &&
          std::chrono::steady_clock::now() - heard < 5s)
@@ -568,26 +633,26 @@ TEST(Service, ARestartedLearnersWeightsAreTakenAtOnce) {
     });
   }
   EXPECT_GT(checked, 0);
-  ASSERT_TRUE(obs.until([&](const auto& s) { return s.inserted > 20000; }, 60s)) << second.log();
-  second.signal(SIGTERM);
-  ASSERT_EQ(second.wait(30s), 0);
+  ASSERT_TRUE(obs.until([&](const auto& s) { return s.inserted > 20000; }, 60s)) << second->log();
+  second->signal(SIGTERM);
+  ASSERT_EQ(second->wait(30s), 0);
   actor.signal(SIGTERM);
   EXPECT_EQ(actor.wait(10s), 0);
-  const LearnerTotals t = learner_totals(second.log());
-  EXPECT_EQ(t.rejected, 0) << second.log();
+  const LearnerTotals t = learner_totals(second->log());
+  EXPECT_EQ(t.rejected, 0) << second->log();
   // Drops count from the actor's first batch to this learner, not from its sequence 0: the rule
   // is ActorTable.ANewIncarnationStartsCountingAtItsFirstBatch. Here real keep-last drops while
   // a loaded machine resumes (the actor is unthrottled until the new learner's rate arrives) can
   // be as many as that bug gave, so the count is not asserted.
-  EXPECT_GE(t.dropped, 0) << second.log();
+  EXPECT_GE(t.dropped, 0) << second->log();
   // It said what it restored: the replay too, not only the weights.
-  EXPECT_NE(second.log().find("resumed"), std::string::npos) << second.log();
-  EXPECT_NE(second.log().find("replay of"), std::string::npos) << second.log();
-  EXPECT_EQ(second.log().find("replay of 0 transitions"), std::string::npos) << second.log();
+  EXPECT_NE(second->log().find("resumed"), std::string::npos) << second->log();
+  EXPECT_NE(second->log().find("replay of"), std::string::npos) << second->log();
+  EXPECT_EQ(second->log().find("replay of 0 transitions"), std::string::npos) << second->log();
   // Its curves continue the first learner's: one header, rows from both; wall_s never goes
   // back, and env_steps (the run's total) goes back once at most, to no less than the resumed
   // checkpoint's count (what the killed learner did after it is lost), not to 0.
-  const std::string resumed = second.log();
+  const std::string resumed = second->log();
   const auto at = resumed.find(" updates, ", resumed.find("resumed"));
   ASSERT_NE(at, std::string::npos) << resumed;
   const double checkpoint_steps = std::stod(resumed.substr(at + 10));
@@ -854,6 +919,55 @@ TEST(Security, OnlyCredentialedRolesTakePartAndOnlyInTheirRoles) {
       << learner.log();
   for (const char* real : {"batch of actor 0", "batches of actor 0"})
     EXPECT_EQ(learner.log().find(real), std::string::npos) << learner.log();
+}
+
+// An insider holding an actor's credentials reads every auto-indexed actor's id and
+// incarnation off the assignment topic (the actor role may) and writes in-bounds batches under
+// them from sequence 500000 on: the learner refuses them all (another participant than the one
+// that announced each actor), counts no drop and keeps training on the real actors' batches.
+TEST(Security, AnInsiderWithActorCredentialsCannotStallTraining) {
+  const std::string run = unique("insider");
+  const fs::path dir = temp("insider");
+  Child init({BUCKRL_BIN, "security", "init", (dir / "ks").string()}, dir / "init.log");
+  ASSERT_EQ(init.wait(60s), 0) << init.log();
+  std::vector<std::string> largs = learner_args(run, dir / "run", "100000000");
+  largs.insert(largs.end(), {"--security", (dir / "ks").string(), "--expect-actors", "2"});
+  Child learner(largs, dir / "learner.log");
+  std::vector<std::unique_ptr<Child>> actors;
+  for (int i = 0; i < 2; ++i) {
+    std::vector<std::string> a = actor_args(run, 0, 1);
+    a[4] = "auto";  // --actor-index auto: the learner assigns, and publishes the incarnation
+    a.insert(a.end(), {"--security", (dir / "ks").string()});
+    actors.push_back(std::make_unique<Child>(a, dir / fmt::format("a{}.log", i)));
+  }
+  Observer monitor(run, secure(dir / "ks", "monitor"));
+  ASSERT_TRUE(monitor.until(
+      [](const auto& s) { return s.actors_alive == 2 && s.actors_sending == 2 && s.updates > 0; },
+      90s))
+      << learner.log();
+  Child forge({BUCKRL_FORGE, "--run-id", run, "--seconds", "4", "--security", (dir / "ks").string(),
+               "--role", "actor", "assigned_batches"},
+              dir / "forge.log");
+  EXPECT_EQ(forge.wait(60s), 0) << forge.log();
+  EXPECT_NE(forge.log().find("batches under 2 actors' incarnations"), std::string::npos)
+      << forge.log();
+  EXPECT_EQ(forge.log().find("wrote 0 batches"), std::string::npos) << forge.log();
+  const std::uint64_t inserted = monitor.last.inserted, updates = monitor.last.updates;
+  ASSERT_TRUE(monitor.until(
+      [&](const auto& s) { return s.inserted > inserted + 20000 && s.updates > updates + 500; },
+      60s))
+      << learner.log();
+  EXPECT_GT(monitor.last.rejected, 0u);
+  EXPECT_EQ(monitor.last.dropped, 0u);
+  learner.signal(SIGTERM);
+  EXPECT_EQ(learner.wait(30s), 0) << learner.log();
+  for (auto& a : actors) {
+    a->signal(SIGTERM);
+    EXPECT_EQ(a->wait(30s), 0) << a->log();
+  }
+  const std::string log = learner.log();
+  EXPECT_NE(log.find("that announced the actor"), std::string::npos) << log;
+  EXPECT_EQ(learner_totals(log).dropped, 0) << log;
 }
 
 // A missing keystore file and a document signed by another CA stop a process at start, exit 2,
