@@ -877,6 +877,17 @@ TEST(Security, OnlyCredentialedRolesTakePartAndOnlyInTheirRoles) {
   Observer monitor(run, secure(dir / "ks", "monitor"));
   ASSERT_TRUE(monitor.until([](const auto& s) { return s.inserted > 20000 && s.updates > 0; }, 60s))
       << learner.log() << actor.log();
+  // The monitor's credentials name every participant with its host and pid (Cyclone's own
+  // properties for them are not sent by a secured participant; buckrl's USER_DATA carries them).
+  Child topics({BUCKRL_BIN, "monitor", "topics", "--run-id", run, "--duration", "2", "--security",
+                (dir / "ks").string()},
+               dir / "topics.log");
+  EXPECT_EQ(topics.wait(30s), 0) << topics.log();
+  for (const auto& [name, pid] :
+       {std::pair{"buckrl-learner", learner.pid()}, {"buckrl-actor-0", actor.pid()}})
+    EXPECT_NE(topics.log().find(fmt::format("{} on {} pid {} (", name, process::host_name(), pid)),
+              std::string::npos)
+        << topics.log();
   // A process without credentials (one process: Cyclone wants one security setting per domain
   // in a process) hears nothing of the run.
   Child stranger({BUCKRL_BIN, "monitor", "stats", "--run-id", run, "--duration", "3"},

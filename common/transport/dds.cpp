@@ -6,12 +6,14 @@
 #include <netdb.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <mutex>
 
@@ -226,13 +228,21 @@ void release_domain(std::uint32_t id) {
 }
 }  // namespace
 
+std::string participant_userdata(const std::string& name) {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "unknown");
+  std::string process;
+  std::getline(std::ifstream("/proc/self/comm"), process);
+  return fmt::format("{}\nhost={}\npid={}\nprocess={}", name, host, getpid(), process);
+}
+
 Participant::Participant(std::uint32_t domain_id, const NetworkConfig& net,
                          const std::string& process_name)
     : domain_(domain_id) {
   install_cyclone_log_limiter();  // a cut link is a line a window, not a flood
   acquire_domain(domain_id, cyclone_config_xml(net));
   Qos q;
-  q.userdata(process_name);
+  q.userdata(participant_userdata(process_name));
   if (!net.security_dir.empty())
     for (const auto& [name, value] : security_properties(net.security_dir, net.security_role))
       q.property(name, value);

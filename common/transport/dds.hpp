@@ -118,6 +118,11 @@ inline constexpr int kSecuredDomainMax = 230;
 /// The Cyclone XML config that `net` implies (empty when CYCLONEDDS_URI decides).
 std::string cyclone_config_xml(const NetworkConfig& net);
 
+/// The USER_DATA every buckrl participant carries: `name`, then "host=", "pid=" and "process="
+/// lines. Cyclone's own __Hostname/__Pid properties are not sent once the participant carries
+/// DDS Security properties, so `monitor topics` reads these instead. O(1), thread-safe.
+std::string participant_userdata(const std::string& name);
+
 class Participant {
  public:
   Participant(std::uint32_t domain_id, const NetworkConfig& net, const std::string& process_name);

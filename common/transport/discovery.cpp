@@ -23,6 +23,26 @@ std::string prop(const dds_qos_t* q, const char* name) {
   return s;
 }
 
+// participant_userdata's text: the name, then key=value lines that fill what Cyclone's
+// properties left empty (all of them on a secured participant).
+void read_userdata(const std::string& text, ParticipantInfo& pi) {
+  std::size_t at = text.find('\n');
+  pi.name = text.substr(0, at);
+  while (at != std::string::npos) {
+    const std::size_t next = text.find('\n', at + 1);
+    const std::string line = text.substr(at + 1, next == std::string::npos ? next : next - at - 1);
+    const std::size_t eq = line.find('=');
+    at = next;
+    if (eq == std::string::npos) continue;
+    const std::string key = line.substr(0, eq), value = line.substr(eq + 1);
+    std::string* field = key == "host"      ? &pi.host
+                         : key == "pid"     ? &pi.pid
+                         : key == "process" ? &pi.process
+                                            : nullptr;
+    if (field && field->empty()) *field = value;
+  }
+}
+
 template <class Fn>
 void take_all(dds_entity_t reader, Fn&& fn) {
   void* buf[64];
@@ -76,7 +96,7 @@ Discovery discover(Participant& p, std::chrono::milliseconds settle) {
     void* ud = nullptr;
     size_t n = 0;
     if (x->qos && dds_qget_userdata(x->qos, &ud, &n) && ud) {
-      pi.name.assign(static_cast<const char*>(ud), n);
+      read_userdata(std::string(static_cast<const char*>(ud), n), pi);
       dds_free(ud);
     }
     d.participants.push_back(pi);

@@ -1,5 +1,6 @@
 #include "transport/discovery.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -36,6 +37,7 @@ TEST(Discovery, SeesParticipantsAndEndpointsWithPartitions) {
   ASSERT_NE(p, d.participants.end()) << "participant not discovered";
   EXPECT_EQ(p->pid, std::to_string(::getpid()));
   EXPECT_FALSE(p->host.empty());
+  EXPECT_FALSE(p->process.empty());
   int writers = 0, readers = 0;
   for (const auto& e : d.endpoints) {
     if (e.participant_guid != p->guid ||
@@ -46,6 +48,18 @@ TEST(Discovery, SeesParticipantsAndEndpointsWithPartitions) {
   }
   EXPECT_EQ(writers, 1);
   EXPECT_EQ(readers, 1);
+}
+
+// The USER_DATA names the participant first, then host, pid and process: what a secured
+// participant's discovery data would otherwise lack.
+TEST(Discovery, UserdataCarriesNameHostPidAndProcess) {
+  const std::string text = participant_userdata("unit-name");
+  EXPECT_EQ(text.substr(0, text.find('\n')), "unit-name");
+  EXPECT_NE(text.find(fmt::format("\npid={}\n", ::getpid())), std::string::npos) << text;
+  EXPECT_NE(text.find("\nhost="), std::string::npos) << text;
+  EXPECT_NE(text.find(fmt::format("\nprocess={}", program_invocation_short_name)),
+            std::string::npos)
+      << text;
 }
 
 }  // namespace
