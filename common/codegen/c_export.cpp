@@ -585,6 +585,12 @@ std::map<std::string, std::string> template_values(const config::RunConfig& c,
           {"CARRIER", carrier ? "1" : "0"},
           {"LAW_AT_STARTUP", ac.law_at_startup ? "1" : "0"},
           {"TOWARD_VREF", ac.override_toward_vref ? "1" : "0"},
+          {"ONCE_PER_EXCURSION", ac.override_once_per_excursion ? "1" : "0"},
+          // The field only where the rule is on: other exports keep their size to the byte.
+          {"EXCURSION_STATE", ac.override_once_per_excursion
+                                  ? "  int32_t handed_back;      /* cascade: the law has run in "
+                                    "this excursion */\n"
+                                  : ""},
           {"AGENT_DT_S", f(agent_dt_s)},
           {"VREF_V", f(oc.vref_v)},
           {"FEATURES", feature_list},

@@ -52,14 +52,16 @@ TEST_P(ExportedMdp, FloatPicksTheCppActionOnTheSameSamples) {
 INSTANTIATE_TEST_SUITE_P(
     Configs, ExportedMdp,
     ::testing::Values(
-        Mdp{"cascade_paper_critic", {}}, Mdp{"feedback_law", {}, "feedback.toml"},
+        Mdp{"cascade_paper_critic", {}, ""}, Mdp{"feedback_law", {}, "feedback.toml"},
+        Mdp{"mcu_setup_one_override_per_excursion", {}, "mcu.toml"},
         Mdp{"paper_constant_carrier", {}, "paper.toml"},
         Mdp{"authors_duties_mlp", {}, "authors.toml"},
         Mdp{"mlp_critic_all_features",
             {"network.kind=mlp", "network.hidden=[16,16]",
              "observation.features=[\"vo\",\"vo_delay\",\"dvo_dt\",\"e\",\"e_delay\",\"de_dt\","
-             "\"il\",\"e_integral\",\"prev_duty\"]"}},
-        Mdp{"two_periods_per_step", {"env.periods_per_step=2"}}),
+             "\"il\",\"e_integral\",\"prev_duty\"]"},
+            ""},
+        Mdp{"two_periods_per_step", {"env.periods_per_step=2"}, ""}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(Export, TheSourcesIncludeNothingButStdint) {

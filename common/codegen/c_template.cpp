@@ -38,7 +38,7 @@ typedef struct {
   float integral_v_s;       /* feedback law: conditional integral of e (V s) */
   float level;              /* the law's last duty (modulating level m) */
   int32_t holding, reached, excursion, overrode; /* cascade supervisor */
-  float settled_s;          /* cascade: time inside the band while holding (s) */
+@EXCURSION_STATE@  float settled_s;          /* cascade: time inside the band while holding (s) */
   float vo_last_v, il_last_a; /* cascade: last sample, for the load-current estimate */
   buckrl_pi pi, pi_before;  /* cascade: the law, and its state before this step's update */
 } buckrl_state;
@@ -74,6 +74,7 @@ const char* const kSourceTemplate = R"C(/* @BANNER@ */
 #define CARRIER @CARRIER@         /* 1: d = clamp(1/2 + (m - xi)/zeta), 0: fixed duties */
 #define LAW_AT_STARTUP @LAW_AT_STARTUP@
 #define TOWARD_VREF @TOWARD_VREF@
+#define ONCE_PER_EXCURSION @ONCE_PER_EXCURSION@
 
 #define kAgentDtS (@AGENT_DT_S@)   /* agent sample time (s) */
 #define kVrefV (@VREF_V@)          /* voltage reference (V) */
@@ -218,6 +219,9 @@ static float finish(buckrl_state *s, float duty, float vo_v, float il_a) {
   (void)il_a;
   if (in_band && s->excursion) {
     s->excursion = 0;
+#if ONCE_PER_EXCURSION
+    s->handed_back = 0;
+#endif
     s->holding = kLawSettleS > 0.0f;
     s->settled_s = 0.0f;
   }
@@ -230,6 +234,10 @@ static float finish(buckrl_state *s, float duty, float vo_v, float il_a) {
   away = TOWARD_VREF && (up ? vo_v > kVrefV : vo_v < kVrefV);
   is_law = absf(duty - s->level) <= 1e-6f; /* the law action's duty equals m up to rounding */
   s->overrode = !(in_band || s->holding || is_law || away);
+#if ONCE_PER_EXCURSION
+  s->overrode = s->overrode && !s->handed_back; /* the law has run: it keeps the excursion */
+  s->handed_back = s->handed_back || (s->excursion && !s->overrode);
+#endif
   s->excursion = s->excursion || s->overrode;
   if (!s->overrode) return s->level;
   s->pi = s->pi_before; /* this period runs the pinned current loop instead of the law */
@@ -280,6 +288,9 @@ void buckrl_init(buckrl_state *s) {
   s->integral_v_s = 0.0f;
   s->level = 0.0f;
   s->holding = s->reached = s->excursion = s->overrode = 0;
+#if ONCE_PER_EXCURSION
+  s->handed_back = 0;
+#endif
   s->settled_s = 0.0f;
   s->vo_last_v = s->il_last_a = 0.0f;
   pi_reset(&s->pi);
@@ -297,6 +308,9 @@ float buckrl_step(buckrl_state *s, float vo_v, float il_a, float vin_v) {
     s->integral_v_s = 0.0f;
     pi_reset(&s->pi);
     s->reached = s->overrode = s->excursion = 0;
+#if ONCE_PER_EXCURSION
+    s->handed_back = 0;
+#endif
     s->holding = LAW_AT_STARTUP;
     s->settled_s = 0.0f;
   }

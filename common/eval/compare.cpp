@@ -43,7 +43,8 @@ Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
     auto add = [&](const char* metric, double x, double y, double t) {
       record(metric, x, y, outcome(x, y, t));
     };
-    add("peak_v", a.peak_deviation_v, b.peak_deviation_v, tol.voltage_v);
+    add("peak_v", a.peak_deviation_v, b.peak_deviation_v,
+        std::max({tol.voltage_v, a.peak_resolution_v, b.peak_resolution_v}));
     if (a.kind == "startup")
       add("rise_s", or_never(a.rise_time_s), or_never(b.rise_time_s), tol.time_s);
     add("settle_1pct_s", or_never(a.settling_1pct_s), or_never(b.settling_1pct_s), tol.time_s);

@@ -42,6 +42,19 @@ TEST(CompareMetrics, BetterEverywhereBeatsAndFloorDifferencesTie) {
   EXPECT_NE(r.summary("DQN").find("300->900W @0.08s peak_v (19.6 vs 5)"), std::string::npos);
 }
 
+// Through a 12-bit ADC over 150 V (36.6 mV a step) two peaks 20 mV apart read alike: a tie;
+// 50 mV apart is a step and more: a loss. On the ideal platform 20 mV is a loss.
+TEST(CompareMetrics, PeaksWithinOneStepOfTheVoAdcTie) {
+  Metrics a, b;
+  a.events = {load_step(7.71, 2e-3, 0.05)};
+  b.events = {load_step(7.69, 2e-3, 0.05)};
+  EXPECT_EQ(compare_metrics(a, b).losses, 1);
+  a.events[0].peak_resolution_v = b.events[0].peak_resolution_v = 150.0 / 4096;
+  EXPECT_EQ(compare_metrics(a, b).losses, 0);
+  a.events[0].peak_deviation_v = 7.74;
+  EXPECT_EQ(compare_metrics(a, b).losses, 1);
+}
+
 // All tied reads as a tie, not as "loses ... on 0 of N metrics".
 TEST(CompareMetrics, AllTiedIsSaidAsATie) {
   Metrics a;

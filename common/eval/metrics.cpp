@@ -168,6 +168,7 @@ void steady_metrics(const Scenario& s, TraceIt first, TraceIt last, EventMetrics
   em.ripple_floor_v = pwm_ripple_floor_v(s.plant, s.vin_v.value_at(em.t_end_s - 1e-9), vref);
   em.sensor_error_floor_v = sensor_error_floor_v(s.platform.vo, vref);
   em.noise_ripple_floor_v = noise_ripple_floor_v(s.platform.vo);
+  em.peak_resolution_v = s.platform.vo.lsb();
   em.fine_band_unresolved =
       em.sensor_error_floor_v + 0.5 * em.noise_ripple_floor_v > 0.002 * std::abs(vref);
   em.limit_cycle =

@@ -59,6 +59,9 @@ struct EventMetrics {
   /// The ripple the vo ADC's noise (dithering its quantization) brings to the true output
   /// through a loop (V p-p): kNoiseRippleFactor x their rms. 0 without noise.
   double noise_ripple_floor_v = 0.0;
+  /// One step of the vo ADC (V): peak deviations closer than this tie, since the controller
+  /// reads both as the same code. 0 on the ideal platform.
+  double peak_resolution_v = 0.0;
   /// The +-0.2 % band is narrower than the sensor's error floor plus half the noise ripple
   /// floor: whether and when the output settles into it is the sensor's doing, not the
   /// controller's, so comparisons tie on it. False on the ideal platform.

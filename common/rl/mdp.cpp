@@ -119,6 +119,9 @@ Status validate(const ActionConfig& c) {
       return Status::error("law_settle_s must be >= 0 (0 = the start-up ends on reaching Vref)");
     if (!(c.cascade_capacitance_f >= 0.0 && std::isfinite(c.cascade_capacitance_f)))
       return Status::error("cascade_capacitance_f must be >= 0 (0 = resume at the sampled iL)");
+    if (c.override_once_per_excursion && c.law_band_v <= 0.0)
+      return Status::error(
+          "override_once_per_excursion needs law_band_v > 0 (an excursion ends in that band)");
     if (c.law_settle_s > 0.0 && c.law_band_v <= 0.0)
       return Status::error(
           "law_settle_s needs law_band_v > 0 (it counts the time inside that band)");
@@ -181,7 +184,8 @@ Modulator::Modulator(const ActionConfig& c, double vref_v, double agent_dt_s)
       law_settle_s_(c.law_settle_s),
       agent_dt_s_(agent_dt_s),
       capacitance_f_(c.cascade_capacitance_f),
-      toward_vref_(c.override_toward_vref) {
+      toward_vref_(c.override_toward_vref),
+      once_(c.override_once_per_excursion) {
   if (c.mode == ActionConfig::Mode::kCarrier && c.signal == ActionConfig::Signal::kCascade) {
     control::PiConfig p = c.cascade;
     p.vref_v = vref_v;
@@ -194,7 +198,7 @@ void Modulator::reset(double vo_v) {
   e_prev_v_ = vo_v - vref_v_;
   integral_v_s_ = 0.0;
   if (pi_) pi_->reset();
-  reached_ = overrode_ = excursion_ = false;
+  reached_ = overrode_ = excursion_ = handed_back_ = false;
   holding_ = law_at_startup_;
   settled_s_ = 0.0;
 }
@@ -226,6 +230,7 @@ double Modulator::finish(double duty, const control::Measurement& m) {
   // the band's edge period after period (a limit cycle).
   if (in_band && excursion_) {
     excursion_ = false;
+    handed_back_ = false;
     holding_ = law_settle_s_ > 0.0;
     settled_s_ = 0.0;
   }
@@ -239,7 +244,8 @@ double Modulator::finish(double duty, const control::Measurement& m) {
   // Full on above Vref and full off below it only push vo further away; the law's own current
   // loop already brings the current down (or up) from where an override left it.
   const bool away = toward_vref_ && (up ? m.vo_v > vref_v_ : m.vo_v < vref_v_);
-  overrode_ = !(in_band || holding_ || is_law(duty) || away);
+  overrode_ = !(in_band || holding_ || is_law(duty) || away || (once_ && handed_back_));
+  handed_back_ = handed_back_ || (excursion_ && !overrode_);
   excursion_ = excursion_ || overrode_;
   if (!overrode_) return level_;
   *pi_ = *pi_before_;  // this period runs the pinned current loop instead of the law

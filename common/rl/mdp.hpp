@@ -113,6 +113,12 @@ struct ActionConfig {
   /// Keeps a policy that has not learned a corner of the plant space from holding vo volts
   /// away with the wrong override (seen at Vin 164 V: full off at 93 V, 7 V low for good).
   bool override_toward_vref = false;
+  /// Cascade: one override per excursion. Once the law has run in an excursion (chosen, or an
+  /// override refused), no action overrides it again until vo is back in the band. Under one
+  /// period of computation delay a second full on, decided on a sample taken before the first
+  /// had shown its effect, drove iL 4 A past the load, and the law's recovery from it dipped
+  /// 3.8 V on a 200 W step (2.95 V the law alone). Needs law_band_v > 0 (the band ends it).
+  bool override_once_per_excursion = false;
   std::vector<double> duties;  ///< Duty mode.
   std::vector<double> xi;      ///< Carrier levels (carrier mode).
   std::vector<double> zeta;    ///< Carrier amplitudes > 0 (carrier mode).
@@ -191,6 +197,8 @@ class Modulator {
   /// (control::DoubleLoopPi::update_pinned): full on and full off within the same current
   /// limit, and bumpless when the law takes over. Other signals: limit_current. O(1).
   double finish(double duty, const control::Measurement& m);
+  /// Whether the last `finish` ran an override (full on or full off) instead of the law. O(1).
+  bool overrode() const { return overrode_; }
 
  private:
   double modulation_, kp_, kd_, ki_, band_v_, limit_, vref_v_, current_limit_a_, law_band_v_;
@@ -206,6 +214,8 @@ class Modulator {
   double law_settle_s_ = 0.0, agent_dt_s_ = 0.0, settled_s_ = 0.0;  // time in band while holding
   double capacitance_f_ = 0.0;
   bool toward_vref_ = false;
+  bool once_ = false;                         // override_once_per_excursion
+  bool handed_back_ = false;                  // the law has run in this excursion since it began
   bool overrode_ = false;                     // the last period ran full on or full off
   double vo_prev_v_ = 0.0, il_prev_a_ = 0.0;  // the last sample, for the load-current estimate
   std::optional<control::DoubleLoopPi> pi_;   // cascade signal only

@@ -455,6 +455,37 @@ TEST(Modulator, CascadeOverridesOnlyTowardVref) {
   EXPECT_TRUE(applies(0, 104.0, 3.0));
 }
 
+// With override_once_per_excursion the policy has one override per excursion: once the law has
+// run outside the band, every action is the law until vo has been back in the band.
+TEST(Modulator, CascadeOverridesOncePerExcursion) {
+  for (const bool once : {true, false}) {
+    ActionConfig c = cascade_law(1.0, false);
+    c.override_once_per_excursion = once;
+    const ActionSpace s(c);
+    Modulator m(c, 100.0, 50e-6);
+    m.reset(100.0);
+    int k = 0;
+    const auto applies = [&](int action, double vo_v) {
+      // iL above what the law asks keeps its duty off the clamps, so full on differs from it.
+      const control::Measurement x{50e-6 * k++, vo_v, 15.0, 200.0};
+      m.finish(s.duty(action, m.level(x, 50e-6)), x);
+      return m.overrode();
+    };
+    EXPECT_TRUE(applies(0, 96.0));       // full on 4 V low: the excursion is the policy's
+    EXPECT_TRUE(applies(0, 96.5));       // and stays so while it goes on overriding
+    EXPECT_FALSE(applies(1, 97.0));      // it hands back to the law
+    EXPECT_EQ(applies(0, 97.5), !once);  // a second full on in the same excursion
+    EXPECT_EQ(applies(0, 98.0), !once);
+    EXPECT_FALSE(applies(0, 100.5));  // back in the band: the excursion is over
+    // The next excursion is the policy's again (without the rule the overrides above wound the
+    // law up to full on, which is then the law itself).
+    if (once) EXPECT_TRUE(applies(0, 96.0));
+  }
+  ActionConfig bad = cascade_law(0.0, false);
+  bad.override_once_per_excursion = true;  // no band: an excursion would never end
+  EXPECT_NE(validate(bad).message().find("override_once_per_excursion"), std::string::npos);
+}
+
 // With law_settle_s the start-up lasts until vo has stayed inside the band that long after
 // reaching Vref, and so does every return to the band after an excursion the policy acted on;
 // leaving the band restarts the count.
