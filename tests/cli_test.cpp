@@ -57,6 +57,43 @@ TEST(Cli, EvalPrintsJsonWithBoundsForThePaperScenario) {
   EXPECT_GT(events[1]["bound_ratio"].get<double>(), 1.0);  // no controller beats the bound
 }
 
+// On a noisy platform one noise stream is one sample: the same PI on the next stream moves its
+// 300 -> 900 W dip by more than the verdict's tolerance. Over 4 paired streams smc's much
+// smaller dip is still a win, and every result says how many streams its verdicts paired.
+TEST(Cli, EvalOverNoiseSeedsPairsTheStreamsAndCountsWhereTheyAgree) {
+  const Result one = run("eval -c pi-tuned-mcu -s mcu-900w --json --integrator rk4");
+  ASSERT_EQ(one.code, 0) << one.err;
+  const auto j1 = nlohmann::json::parse(one.out);
+  std::ifstream in(j1["scenario"]["file"].get<std::string>());
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  const auto at = text.find("\nseed = 1");
+  ASSERT_NE(at, std::string::npos) << "mcu-900w names its noise seed";
+  text.replace(at, 9, "\nseed = 2");
+  const Result two =
+      run("eval -c pi-tuned-mcu --json --integrator rk4 -s " + write("mcu-900w-seed2.toml", text));
+  ASSERT_EQ(two.code, 0) << two.err;
+  const auto j2 = nlohmann::json::parse(two.out);
+  const double dip1 = j1["results"][0]["events"][1]["peak_deviation_v"];
+  const double dip2 = j2["results"][0]["events"][1]["peak_deviation_v"];
+  EXPECT_GT(std::abs(dip1 - dip2), 0.002) << dip1 << " " << dip2;  // beyond the 2 mV tolerance
+  const Result r =
+      run("eval -c pi-tuned-mcu -c smc -s mcu-900w --noise-seeds 4 --json --integrator rk4");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["results"][0]["noise_seeds"], 4);
+  EXPECT_EQ(j["results"][1]["noise_seeds"], 4);
+  const auto& v = j["results"][1]["versus"]["pi-tuned-mcu"];
+  ASSERT_TRUE(v["complete"].get<bool>()) << v.dump();
+  EXPECT_GT(v["better"].get<int>(), 0) << v.dump();
+  for (const auto& w : v["worse_metrics"]) EXPECT_NE(w, "300->900W @0.08s peak_v") << v.dump();
+  const Result text_out =
+      run("eval -c pi-tuned-mcu -c smc -s mcu-900w --noise-seeds 4 --integrator rk4");
+  EXPECT_NE(
+      text_out.out.find("verdicts over 4 noise seeds (a metric counts where 3 of them agree)"),
+      std::string::npos)
+      << text_out.out;
+}
+
 TEST(Cli, RobustnessScoresEveryDrawnPlantAgainstThePi) {
   const std::string args = "robustness -c pi -c duty:0.5 -s paper-startup -n 3 --json";
   const Result r = run(args);
@@ -234,6 +271,7 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"unknown_controller", "eval --controller lqr", "unknown controller"},
         Bad{"duty_range", "eval --controller duty:1.5", "duty must be"},
         Bad{"model", "eval --model spice", "--model spice"},
+        Bad{"noise_seeds_zero", "eval --noise-seeds 0", "--noise-seeds"},
         Bad{"integrator", "eval --integrator euler", "--integrator euler"},
         Bad{"set_value", "eval --set inductance_h=abc", "not a number"},
         Bad{"set_physical", "eval --set capacitance_f=-1", "plant.capacitance_f"},

@@ -79,6 +79,41 @@ Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
   return c;
 }
 
+int seed_quorum(int pairs) { return pairs - pairs / 4; }
+
+Comparison compare_over_seeds(const std::vector<Metrics>& candidate,
+                              const std::vector<Metrics>& baseline, const CompareTolerances& tol) {
+  if (candidate.empty() || candidate.size() != baseline.size()) {
+    Comparison c;
+    c.complete = false;
+    return c;
+  }
+  std::vector<Comparison> pairs;
+  for (std::size_t k = 0; k < candidate.size(); ++k)
+    pairs.push_back(compare_metrics(candidate[k], baseline[k], tol));
+  Comparison c;
+  c.complete = true;
+  for (const Comparison& p : pairs)
+    c.complete = c.complete && p.complete && p.metrics.size() == pairs[0].metrics.size();
+  if (!c.complete) return c;
+  const int n = static_cast<int>(pairs.size()), quorum = seed_quorum(n);
+  for (std::size_t m = 0; m < pairs[0].metrics.size(); ++m) {
+    MetricComparison out = pairs[0].metrics[m];
+    int better = 0, worse = 0;
+    out.candidate = out.baseline = 0.0;
+    for (const Comparison& p : pairs) {
+      better += p.metrics[m].outcome > 0;
+      worse += p.metrics[m].outcome < 0;
+      out.candidate += p.metrics[m].candidate / n;
+      out.baseline += p.metrics[m].baseline / n;
+    }
+    out.outcome = better >= quorum ? 1 : worse >= quorum ? -1 : 0;
+    (out.outcome > 0 ? c.wins : out.outcome < 0 ? c.losses : c.ties) += 1;
+    c.metrics.push_back(out);
+  }
+  return c;
+}
+
 int Comparison::current_violations() const {
   return static_cast<int>(std::count_if(metrics.begin(), metrics.end(), [](const auto& m) {
     return m.metric == "current_limit" && m.outcome < 0;

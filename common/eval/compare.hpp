@@ -50,4 +50,17 @@ struct Comparison {
 Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
                            const CompareTolerances& tol = {});
 
+/// Pairs needed for a verdict over `pairs` noise seeds: all but a quarter (5 of 6, 6 of 8).
+int seed_quorum(int pairs);
+
+/// compare_metrics over noise seeds, paired: candidate[k] and baseline[k] ran on the same
+/// noise stream k. A metric is better (worse) when compare_metrics calls it so on at least
+/// seed_quorum of the pairs, else a tie: on a noisy platform one stream is one sample, and the
+/// same controller's figures move between streams by more than the tolerances. Reported values
+/// are the means over the seeds. Incomplete when any pair is, or when the sizes differ or are
+/// 0. Pure function; O(seeds x events).
+Comparison compare_over_seeds(const std::vector<Metrics>& candidate,
+                              const std::vector<Metrics>& baseline,
+                              const CompareTolerances& tol = {});
+
 }  // namespace buckrl::eval

@@ -55,6 +55,34 @@ TEST(CompareMetrics, PeaksWithinOneStepOfTheVoAdcTie) {
   EXPECT_EQ(compare_metrics(a, b).losses, 1);
 }
 
+// Over noise seeds a metric is better only where all but a quarter of the pairs say so: a
+// win on 4 of 6 streams and a loss on 2 is a tie, a win on 5 of 6 a win; reported values are
+// the means.
+TEST(CompareMetrics, OverNoiseSeedsAMetricCountsWhereAllButAQuarterAgree) {
+  EXPECT_EQ(seed_quorum(6), 5);
+  EXPECT_EQ(seed_quorum(8), 6);
+  EXPECT_EQ(seed_quorum(1), 1);
+  std::vector<Metrics> a(6), b(6);
+  for (int k = 0; k < 6; ++k) {
+    a[k].events = {load_step(k < 4 ? 6.0 : 8.0, 2e-3, 0.05)};  // better on 4 streams
+    b[k].events = {load_step(7.0, 2e-3, 0.05)};
+  }
+  Comparison c = compare_over_seeds(a, b);
+  ASSERT_TRUE(c.complete);
+  EXPECT_EQ(c.wins, 0);
+  EXPECT_EQ(c.losses, 0);
+  EXPECT_NEAR(c.metrics[0].candidate, (4 * 6.0 + 2 * 8.0) / 6, 1e-12);
+  EXPECT_NEAR(c.metrics[0].baseline, 7.0, 1e-12);
+  a[4].events[0].peak_deviation_v = 6.5;  // now better on 5 of 6
+  c = compare_over_seeds(a, b);
+  EXPECT_EQ(c.wins, 1) << c.summary("b");
+  for (int k = 0; k < 6; ++k) a[k].events[0].peak_deviation_v = 9.0;  // worse on all
+  EXPECT_EQ(compare_over_seeds(a, b).losses, 1);
+  a.pop_back();
+  EXPECT_FALSE(compare_over_seeds(a, b).complete);  // unpaired
+  EXPECT_FALSE(compare_over_seeds({}, {}).complete);
+}
+
 // All tied reads as a tie, not as "loses ... on 0 of N metrics".
 TEST(CompareMetrics, AllTiedIsSaidAsATie) {
   Metrics a;

@@ -146,7 +146,8 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
                     {"noise_ripple_floor_v", e.noise_ripple_floor_v},
                     {"fine_band_unresolved", e.fine_band_unresolved},
                     {"limit_cycle", e.limit_cycle},
-                    {"offset", e.offset}});
+                    {"offset", e.offset},
+                    {"peak_resolution_v", e.peak_resolution_v}});
     }
     nlohmann::json row = {{"controller", r.run.controller}, {"status", to_string(r.run.status)},
                           {"message", r.run.message},       {"complete", r.metrics.complete},
@@ -154,9 +155,10 @@ nlohmann::json to_json(const Scenario& s, const std::vector<Evaluated>& results)
     nlohmann::json versus = nlohmann::json::object();
     for (const char* b : kVerdictBaselines)
       if (const Evaluated* base = find_result(results, b); base && base != &r)
-        versus[b] = to_json(compare_metrics(r.metrics, base->metrics));
+        versus[b] = to_json(compare(r, *base));
     if (versus.contains("pi")) row["versus_pi"] = versus["pi"];
     row["versus"] = versus;
+    row["noise_seeds"] = r.seed_metrics.size() + 1;  // the verdicts' paired noise streams
     j["results"].push_back(row);
   }
   return j;
@@ -174,6 +176,22 @@ const Evaluated* find_pi(const std::vector<Evaluated>& results) {
   return find_result(results, "pi");
 }
 
+Scenario with_noise_seed(const Scenario& s, int k) {
+  Scenario out = s;
+  out.platform.seed += static_cast<std::uint64_t>(k);
+  return out;
+}
+
+Comparison compare(const Evaluated& candidate, const Evaluated& baseline) {
+  if (candidate.seed_metrics.empty() ||
+      candidate.seed_metrics.size() != baseline.seed_metrics.size())
+    return compare_metrics(candidate.metrics, baseline.metrics);
+  std::vector<Metrics> a{candidate.metrics}, b{baseline.metrics};
+  a.insert(a.end(), candidate.seed_metrics.begin(), candidate.seed_metrics.end());
+  b.insert(b.end(), baseline.seed_metrics.begin(), baseline.seed_metrics.end());
+  return compare_over_seeds(a, b);
+}
+
 std::string format_verdicts(const std::vector<Evaluated>& results) {
   auto is_verdict_baseline = [](const std::string& n) {
     for (const char* b : kVerdictBaselines)
@@ -186,21 +204,20 @@ std::string format_verdicts(const std::vector<Evaluated>& results) {
     if (!base) continue;
     for (const auto& r : results)
       if (&r != base && !is_verdict_baseline(r.run.controller))
-        out += fmt::format("{}: {}\n", r.run.controller,
-                           compare_metrics(r.metrics, base->metrics).summary(baseline_label(b)));
+        out +=
+            fmt::format("{}: {}\n", r.run.controller, compare(r, *base).summary(baseline_label(b)));
   }
   // The strongest baseline against the paper's.
   const Evaluated* pi = find_pi(results);
   const Evaluated* strongest = find_result(results, kStrongestBaseline);
   if (pi && strongest)
-    out += fmt::format("{}: {}\n", kStrongestBaseline,
-                       compare_metrics(strongest->metrics, pi->metrics).summary("PI"));
+    out += fmt::format("{}: {}\n", kStrongestBaseline, compare(*strongest, *pi).summary("PI"));
   // The ablation: a policy against its own law held alone.
   for (const auto& r : results)
     for (const auto& h : results)
       if (r.run.controller.starts_with("dqn") && h.run.controller.starts_with("hold:"))
         out += fmt::format("{} against {}: {}\n", r.run.controller, h.run.controller,
-                           compare_metrics(r.metrics, h.metrics).summary(h.run.controller));
+                           compare(r, h).summary(h.run.controller));
   return out;
 }
 

@@ -16,7 +16,16 @@ namespace buckrl::eval {
 struct Evaluated {
   RunResult run;
   Metrics metrics;
+  /// The metrics under further noise seeds (with_noise_seed 1, 2, ...); empty = one seed.
+  std::vector<Metrics> seed_metrics;
 };
+
+/// `s` with its platform's noise stream moved to seed s.platform.seed + k (k = 0: `s`).
+Scenario with_noise_seed(const Scenario& s, int k);
+
+/// The verdict of `candidate` against `baseline`: compare_over_seeds when both ran the same
+/// further noise seeds, else compare_metrics on their one run. O(seeds x events).
+Comparison compare(const Evaluated& candidate, const Evaluated& baseline);
 
 /// Runs `controller` on `s` and computes its metrics.
 Evaluated evaluate(const Scenario& s, control::Controller& controller,

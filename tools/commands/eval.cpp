@@ -29,6 +29,7 @@ struct EvalArgs {
   std::string plot, csv, json_file;
   bool json = false;
   int rk4_substeps = 2;
+  int noise_seeds = 1;
 };
 
 sim::SimulatorOptions simulator_options(const EvalArgs& a) {
@@ -115,6 +116,12 @@ int run_eval(const EvalArgs& a) {
     controllers.push_back(controllers::make_controller(c, s));
   std::vector<eval::Evaluated> results;
   for (auto& c : controllers) results.push_back(eval::evaluate(s, *c, opt));
+  // Further noise streams for the verdicts; the table, traces and plots stay the scenario's.
+  for (int k = 1; k < a.noise_seeds; ++k) {
+    const eval::Scenario sk = eval::with_noise_seed(s, k);
+    for (std::size_t i = 0; i < controllers.size(); ++i)
+      results[i].seed_metrics.push_back(eval::evaluate(sk, *controllers[i], opt).metrics);
+  }
   if (!a.csv.empty()) write_csvs(a.csv, results);
   if (!a.plot.empty()) eval::plot_runs(a.plot, s, results, {});
   nlohmann::json j = eval::to_json(s, results);
@@ -123,7 +130,13 @@ int run_eval(const EvalArgs& a) {
   if (a.json)
     fmt::print("{}\n", j.dump(2));
   else
-    fmt::print("{}{}{}", eval::format_table(s, results), eval::format_verdicts(results), pil);
+    fmt::print("{}{}{}{}", eval::format_table(s, results),
+               a.noise_seeds > 1
+                   ? fmt::format("verdicts over {} noise seeds (a metric counts where {} of them "
+                                 "agree):\n",
+                                 a.noise_seeds, eval::seed_quorum(a.noise_seeds))
+                   : "",
+               eval::format_verdicts(results), pil);
   for (const auto& r : results)
     if (r.run.status != eval::RunStatus::kOk) return kExitRunFailed;
   return 0;
@@ -148,6 +161,12 @@ Handler add_eval(CLI::App& ev) {
   ev.add_option("--csv", a->csv, "write the trace as CSV (one file per controller)");
   ev.add_option("--json-file", a->json_file, "write the JSON report to a file");
   ev.add_flag("--json", a->json, "print the JSON report on stdout instead of the table");
+  ev.add_option("--noise-seeds", a->noise_seeds,
+                "verdicts over N noise streams of the scenario's platform (seed, seed + 1, "
+                "...): a metric is better or worse where all but a quarter of them agree; the "
+                "table is the first stream's")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
   return [a] { return run_eval(*a); };
 }
 
