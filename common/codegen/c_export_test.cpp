@@ -167,7 +167,9 @@ TEST(Export, ATrainedPolicyKeepsItsActionsAndMetricsInC) {
     }
     EXPECT_TRUE(k.metrics.complete) << report;
     for (const auto& m : k.metrics.metrics)
-      if (m.outcome != 0) EXPECT_NE(report.find(m.metric), std::string::npos) << m.metric;
+      if (m.outcome != 0) {
+        EXPECT_NE(report.find(m.metric), std::string::npos) << m.metric;
+      }
   }
 }
 

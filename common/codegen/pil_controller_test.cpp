@@ -60,7 +60,9 @@ TEST(Pil, ATrainedPolicyRunsClosedLoopOnTheEmulatedMcuAsInC) {
     EXPECT_LE(k.instructions.max * t.cpi_high, 50e-6 * t.clock_hz) << report;
     EXPECT_GT(k.stack.step_bytes, 0u) << report;
     EXPECT_LT(k.stack.step_bytes, 4096u) << report;
-    if (k.variant == "pil-f32") EXPECT_TRUE(k.metrics_equal()) << report;
+    if (k.variant == "pil-f32") {
+      EXPECT_TRUE(k.metrics_equal()) << report;
+    }
     EXPECT_TRUE(k.metrics.complete) << report;
   }
 }

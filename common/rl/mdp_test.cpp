@@ -479,7 +479,9 @@ TEST(Modulator, CascadeOverridesOncePerExcursion) {
     EXPECT_FALSE(applies(0, 100.5));  // back in the band: the excursion is over
     // The next excursion is the policy's again (without the rule the overrides above wound the
     // law up to full on, which is then the law itself).
-    if (once) EXPECT_TRUE(applies(0, 96.0));
+    if (once) {
+      EXPECT_TRUE(applies(0, 96.0));
+    }
   }
   ActionConfig bad = cascade_law(0.0, false);
   bad.override_once_per_excursion = true;  // no band: an excursion would never end
