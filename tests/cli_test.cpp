@@ -94,6 +94,28 @@ TEST(Cli, EvalOverNoiseSeedsPairsTheStreamsAndCountsWhereTheyAgree) {
       << text_out.out;
 }
 
+// Robustness over noise streams: every plant runs each controller on 3 paired streams; a
+// controller against itself ties on every metric, and one stream gives the one-stream verdict.
+TEST(Cli, RobustnessOverNoiseSeedsPairsEachPlantsStreams) {
+  const std::string args =
+      "robustness -c pi-tuned-mcu -c smc --space mcu -s mcu-500w -n 2 --baseline pi-tuned-mcu "
+      "--json";
+  const Result three = run(args + " --noise-seeds 3");
+  ASSERT_EQ(three.code, 0) << three.err;
+  const auto j = nlohmann::json::parse(three.out);
+  ASSERT_EQ(j["plants"].size(), 2u);
+  for (const auto& p : j["plants"]) {
+    const auto& self = p["results"][0]["versus"]["pi-tuned-mcu"];
+    EXPECT_EQ(self["better"], 0) << self.dump();
+    EXPECT_EQ(self["worse"], 0) << self.dump();
+    EXPECT_TRUE(p["results"][1]["versus"]["pi-tuned-mcu"]["complete"].get<bool>());
+  }
+  EXPECT_EQ(run(args).out, run(args + " --noise-seeds 1").out);
+  const Result bad = run(args + " --noise-seeds 0");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--noise-seeds 0"), std::string::npos) << bad.err;
+}
+
 TEST(Cli, RobustnessScoresEveryDrawnPlantAgainstThePi) {
   const std::string args = "robustness -c pi -c duty:0.5 -s paper-startup -n 3 --json";
   const Result r = run(args);

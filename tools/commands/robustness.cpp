@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -15,6 +16,7 @@
 #include "eval/baselines.hpp"
 #include "eval/compare.hpp"
 #include "eval/metrics.hpp"
+#include "eval/report.hpp"
 #include "eval/runner.hpp"
 #include "sim/plant_sampler.hpp"
 #include "tools/commands.hpp"
@@ -34,8 +36,12 @@ struct RobustnessArgs {
   std::string baseline{eval::kStrongestBaseline};  // scored beside the Table II PI
   int count = 32;
   int env_id = 100000;  // a plant stream apart from the training environments' 0, 1, ...
+  int noise_seeds = 1;  // noise streams per plant (eval --noise-seeds)
   bool json = false;
 };
+
+// One controller on one plant: its metrics on each noise stream (eval::with_noise_seed k).
+using Runs = std::vector<eval::Metrics>;
 
 // What one controller did over the plants, against each baseline.
 struct Tally {
@@ -44,19 +50,40 @@ struct Tally {
   std::map<std::string, int> faults;             // events faulty where the strongest is not
 };
 
-// "limit cycle, offset, current" flags of a run's events, for the per-plant verdict.
-std::string event_flags(const eval::Metrics& m) {
-  int lc = 0, off = 0, cur = 0;
-  for (const auto& e : m.events) {
-    lc += e.limit_cycle;
-    off += e.offset;
-    cur += e.current_violation;
+// Per event, whether it limit-cycles, offsets or breaks the current limit on all but a quarter
+// of the noise streams (eval::seed_quorum; on the one stream when there is one).
+struct EventFaults {
+  std::vector<bool> limit_cycle, offset, current;
+};
+EventFaults faults_of(const Runs& r) {
+  EventFaults f;
+  const int quorum = eval::seed_quorum(static_cast<int>(r.size()));
+  for (std::size_t e = 0; e < r.front().events.size(); ++e) {
+    int lc = 0, off = 0, cur = 0;
+    for (const eval::Metrics& m : r) {
+      if (e >= m.events.size()) continue;
+      lc += m.events[e].limit_cycle;
+      off += m.events[e].offset;
+      cur += m.events[e].current_violation;
+    }
+    f.limit_cycle.push_back(lc >= quorum);
+    f.offset.push_back(off >= quorum);
+    f.current.push_back(cur >= quorum);
   }
-  std::string f;
-  if (lc) f += " limit-cycle";
-  if (off) f += " offset";
-  if (cur) f += " current";
   return f;
+}
+
+// "limit cycle, offset, current" flags of a controller's events, for the per-plant verdict.
+std::string event_flags(const Runs& r) {
+  const EventFaults f = faults_of(r);
+  auto any = [](const std::vector<bool>& v) {
+    return std::find(v.begin(), v.end(), true) != v.end();
+  };
+  std::string out;
+  if (any(f.limit_cycle)) out += " limit-cycle";
+  if (any(f.offset)) out += " offset";
+  if (any(f.current)) out += " current";
+  return out;
 }
 
 void check(const RobustnessArgs& a) {
@@ -65,6 +92,8 @@ void check(const RobustnessArgs& a) {
         "--controller: name at least one controller to compare with the baselines");
   if (a.count < 1) throw config::ConfigError("--count: must be >= 1");
   if (a.env_id < 0) throw config::ConfigError("--env-id: must be >= 0");
+  if (a.noise_seeds < 1 || a.noise_seeds > 64)
+    throw config::ConfigError(fmt::format("--noise-seeds {}: must be in [1, 64]", a.noise_seeds));
   if (!a.space.empty() && !a.config.empty())
     throw config::ConfigError("--space and --config: give one of them");
   if (a.baseline == "pi" || !eval::is_baseline(a.baseline))
@@ -85,12 +114,12 @@ std::string space_path(const RobustnessArgs& a) {
   return path;
 }
 
-// Scores controller metrics `m` against each baseline's `mb` into `t`, returning the text cell.
-std::string score(const eval::Metrics& m, const std::vector<eval::Metrics>& mb,
+// Scores controller runs `m` against each baseline's `mb` into `t`, returning the text cell.
+std::string score(const Runs& m, const std::vector<Runs>& mb,
                   const std::vector<std::string>& baselines, Tally& t, nlohmann::json& result) {
   std::string cell;
   for (std::size_t j = 0; j < mb.size(); ++j) {
-    const eval::Comparison v = eval::compare_metrics(m, mb[j]);
+    const eval::Comparison v = eval::compare_over_seeds(m, mb[j]);
     t.beats[j] += v.beats_on_every_metric() ? 1 : 0;
     for (const auto& mc : v.metrics)
       if (mc.outcome < 0) ++t.lost[j][mc.event.substr(0, mc.event.find(' ')) + " " + mc.metric];
@@ -100,12 +129,11 @@ std::string score(const eval::Metrics& m, const std::vector<eval::Metrics>& mb,
                         !v.complete ? "stop" : fmt::format("{}/{}/{}", v.wins, v.ties, v.losses));
   }
   // Faults the controller has where the strongest baseline has none.
-  const eval::Metrics& strongest = mb.back();
-  for (std::size_t e = 0; e < m.events.size() && e < strongest.events.size(); ++e) {
-    const auto &x = m.events[e], &y = strongest.events[e];
-    if (x.limit_cycle && !y.limit_cycle) ++t.faults["limit cycle"];
-    if (x.offset && !y.offset) ++t.faults["offset"];
-    if (x.current_violation && !y.current_violation) ++t.faults["current limit"];
+  const EventFaults x = faults_of(m), y = faults_of(mb.back());
+  for (std::size_t e = 0; e < x.offset.size() && e < y.offset.size(); ++e) {
+    if (x.limit_cycle[e] && !y.limit_cycle[e]) ++t.faults["limit cycle"];
+    if (x.offset[e] && !y.offset[e]) ++t.faults["offset"];
+    if (x.current[e] && !y.current[e]) ++t.faults["current limit"];
   }
   return cell + event_flags(m);
 }
@@ -115,8 +143,13 @@ nlohmann::json run_plant(int k, const eval::Scenario& s, const sim::PlantDraw& d
                          const RobustnessArgs& a, const std::vector<std::string>& baselines,
                          std::vector<std::unique_ptr<control::Controller>>& ctrls,
                          std::vector<Tally>& tallies) {
-  std::vector<eval::Metrics> mb;
-  for (const auto& b : baselines) mb.push_back(eval::evaluate_baseline(b, s, {}).metrics);
+  std::vector<eval::Scenario> streams;
+  for (int n = 0; n < a.noise_seeds; ++n) streams.push_back(eval::with_noise_seed(s, n));
+  std::vector<Runs> mb;
+  for (const auto& b : baselines) {
+    mb.emplace_back();
+    for (const auto& sn : streams) mb.back().push_back(eval::evaluate_baseline(b, sn, {}).metrics);
+  }
   nlohmann::json row = {{"inductance_h", d.plant.inductance_h},
                         {"capacitance_f", d.plant.capacitance_f},
                         {"vin_v", d.plant.vin_v},
@@ -127,7 +160,8 @@ nlohmann::json run_plant(int k, const eval::Scenario& s, const sim::PlantDraw& d
     fmt::print("{:>5} {:>7.3f} {:>7.1f} {:>7.1f}", k, d.plant.inductance_h * 1e3,
                d.plant.capacitance_f * 1e6, d.plant.vin_v);
   for (std::size_t i = 0; i < ctrls.size(); ++i) {
-    const eval::Metrics m = eval::evaluate(s, *ctrls[i], {}).metrics;
+    Runs m;
+    for (const auto& sn : streams) m.push_back(eval::evaluate(sn, *ctrls[i], {}).metrics);
     nlohmann::json result = {{"controller", a.controllers[i]}, {"flags", event_flags(m)}};
     const std::string cell = score(m, mb, baselines, tallies[i], result);
     row["results"].push_back(result);
@@ -237,6 +271,10 @@ Handler add_robustness(CLI::App& rb) {
                 "the strongest baseline for this plant space, scored beside the Table II PI: "
                 "a shipped controller (pi-tuned, pi-tuned-wide, pi-tuned-mcu, toc, toc-mcu), "
                 "pi:FILE or smc")
+      ->capture_default_str();
+  rb.add_option("--noise-seeds", a->noise_seeds,
+                "noise streams per plant, paired as in eval --noise-seeds (a metric or a flag "
+                "counts where all but a quarter of them agree)")
       ->capture_default_str();
   rb.add_flag("--json", a->json, "JSON on stdout");
   return [a] { return run_robustness(*a); };
