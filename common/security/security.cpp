@@ -237,9 +237,8 @@ std::string check_keystore(const std::string& dir, const std::string& role) {
   const fs::path log =
       fs::temp_directory_path() / fmt::format("buckrl-security-{}.log", ::getpid());
   auto ok = [&](const std::string& cmd) {
-    const bool r = run(cmd, log);
-    fs::remove(log);
-    return r;
+    std::string ignored;
+    return run_reading(cmd, log, ignored);
   };
   if (std::string why = certificate_problem(f[0], f[1], log); !why.empty()) return why;
   for (const std::string& doc : {f[4], f[5]})
