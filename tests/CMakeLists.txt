@@ -5,6 +5,8 @@ add_dependencies(cli_test buckrl)
 
 add_executable(buckrl-bench bench/main.cpp bench/sim_bench.cpp bench/rl_bench.cpp)
 target_link_libraries(buckrl-bench PRIVATE buckrl_eval buckrl_rl benchmark::benchmark fmt::fmt)
+# The hand kernel is built with the batched kernel's flags (common/sim/CMakeLists.txt).
+set_source_files_properties(bench/sim_bench.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 
 # A stranger's participant for the security tests.
 add_executable(buckrl-forge forge.cpp)

@@ -292,6 +292,13 @@ const Key<T> kTrainKeys[] = {
     {.name = "strongest_baseline",
      .member = &T::strongest_baseline,
      .doc = "the controller validation scores losses against"},
+    {.name = "validation_noise_seeds",
+     .member = &T::validation_noise_seeds,
+     .lo = 1,
+     .hi = 16,
+     // Written when not 1: earlier resolved configs keep their text.
+     .written = [](const T& t) { return t.validation_noise_seeds != 1; },
+     .doc = "noise streams per validation scenario"},
 };
 
 template <class S, std::size_t K>

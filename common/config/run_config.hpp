@@ -55,6 +55,10 @@ struct TrainConfig {
                                                 "val-step-d",  "val-step-e",  "val-step-f"};
   /// The baseline validation counts losses against (a controller name, -c NAME).
   std::string strongest_baseline = "pi-tuned";
+  /// Noise streams each validation scenario runs on (platform seed + 0 .. n-1): losses are
+  /// counted over them as `eval --noise-seeds` counts them, the IAE is their mean. Only a
+  /// platform with noise needs more than 1.
+  int validation_noise_seeds = 1;
 };
 
 struct RunConfig {

@@ -6,9 +6,8 @@ BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps)
     : fidelity_(fidelity), substeps_(substeps) {
   const Eigen::Index n = num_envs;
   for (Array* a :
-       {&il_,  &vc_,  &vin_v_,  &p_cpl_w_, &inv_l_, &inv_c_, &inv_r_, &r_l_, &ron_,   &esr_,
-        &td_,  &vf_,  &vmin_v_, &d_,       &drive_, &zero_,  &r_,     &off_, &share_, &h_,
-        &k1i_, &k1v_, &k2i_,    &k2v_,     &k3i_,   &k3v_,   &k4i_,   &k4v_, &ti_,    &tv_})
+       {&il_, &vc_,     &vin_v_, &p_cpl_w_, &inv_l_, &inv_c_, &inv_r_, &r_l_,   &ron_, &esr_, &td_,
+        &vf_, &vmin_v_, &d_,     &drive_,   &zero_,  &r_,     &off_,   &share_, &h_,   &tv_})
     a->setZero(n);
   for (Array* a : {&inv_tau_vo_, &inv_tau_il_, &inv_tau_vin_, &fvo_, &fil_, &fvin_, &fx_vo_,
                    &fx_il_, &fz_, &fe_, &fx1_})
@@ -86,23 +85,36 @@ void BatchedBuck::filter_vin() {
   fvin_ = vin_v_ + (fvin_ - vin_v_) * fe_;
 }
 
+BatchedBuck::Lanes BatchedBuck::lanes() {
+  return {il_.data(),    vc_.data(),     p_cpl_w_.data(), inv_l_.data(), inv_c_.data(),
+          inv_r_.data(), vmin_v_.data(), esr_.data(),     il_.size()};
+}
+
+void BatchedBuck::rk4_substep(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
+  const Lanes x = lanes();
+  const double *drive = drive_v.data(), *r = r_ohm.data(), *h = h_s.data();
+  // A lane's RK4 step is the scalar integrator's, in registers. GCC vectorizes the loop only
+  // without trapping math (CMakeLists.txt): it will not if-convert the CPL's branches else.
+#pragma GCC ivdep
+  for (Eigen::Index i = 0; i < x.n; ++i) {
+    auto rhs = [&](double il, double vc, double& dil, double& dvc) {
+      buck_rhs(il, vc, drive[i], x.p[i], x.inv_l[i], x.inv_c[i], x.inv_r[i], r[i], x.vmin[i],
+               x.esr[i], dil, dvc);
+    };
+    const double i0 = x.il[i], v0 = x.vc[i], hs = h[i];
+    double k1i, k1v, k2i, k2v, k3i, k3v, k4i, k4v;
+    rhs(i0, v0, k1i, k1v);
+    rhs(i0 + 0.5 * hs * k1i, v0 + 0.5 * hs * k1v, k2i, k2v);
+    rhs(i0 + 0.5 * hs * k2i, v0 + 0.5 * hs * k2v, k3i, k3v);
+    rhs(i0 + hs * k3i, v0 + hs * k3v, k4i, k4v);
+    x.il[i] = i0 + hs / 6.0 * (k1i + 2.0 * k2i + 2.0 * k3i + k4i);
+    x.vc[i] = v0 + hs / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+  }
+}
+
 void BatchedBuck::integrate(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
-  auto rhs = [&](const Array& il, const Array& vc, Array& dil, Array& dvc) {
-    buck_rhs(il, vc, drive_v, p_cpl_w_, inv_l_, inv_c_, inv_r_, r_ohm, vmin_v_, esr_, dil, dvc);
-  };
   for (int s = 0; s < substeps_; ++s) {
-    rhs(il_, vc_, k1i_, k1v_);
-    ti_ = il_ + 0.5 * h_s * k1i_;
-    tv_ = vc_ + 0.5 * h_s * k1v_;
-    rhs(ti_, tv_, k2i_, k2v_);
-    ti_ = il_ + 0.5 * h_s * k2i_;
-    tv_ = vc_ + 0.5 * h_s * k2v_;
-    rhs(ti_, tv_, k3i_, k3v_);
-    ti_ = il_ + h_s * k3i_;
-    tv_ = vc_ + h_s * k3v_;
-    rhs(ti_, tv_, k4i_, k4v_);
-    il_ += h_s / 6.0 * (k1i_ + 2.0 * k2i_ + 2.0 * k3i_ + k4i_);
-    vc_ += h_s / 6.0 * (k1v_ + 2.0 * k2v_ + 2.0 * k3v_ + k4v_);
+    rk4_substep(drive_v, r_ohm, h_s);
     if (any_diode_) il_ = diode_.select(il_.max(0.0), il_);
     if (any_filter_) filter_step(h_s);
   }
@@ -136,11 +148,17 @@ void BatchedBuck::step_averaged() {
 void BatchedBuck::dead_step(const Array& interval) {
   // The dead time at the start of an interval `interval` periods long, of lanes that switch.
   dead_length(interval);
-  drive_ = dead_time_node_voltage(il_, vin_v_, vf_);
-  buck_rhs(il_, vc_, drive_, p_cpl_w_, inv_l_, inv_c_, inv_r_, r_l_, vmin_v_, esr_, k1i_, k1v_);
-  // iL is linear in time over so short a step (td^2 / 2 |iL''| is 1e-7 A); vc integrates it.
-  vc_ += share_ * (k1v_ + 0.5 * share_ * k1i_ * inv_c_);
-  il_ += share_ * k1i_;
+  const Lanes x = lanes();
+  const double *vin = vin_v_.data(), *vf = vf_.data(), *r_l = r_l_.data(), *td = share_.data();
+#pragma GCC ivdep
+  for (Eigen::Index i = 0; i < x.n; ++i) {
+    double dil, dvc;
+    buck_rhs(x.il[i], x.vc[i], dead_time_node_voltage(x.il[i], vin[i], vf[i]), x.p[i], x.inv_l[i],
+             x.inv_c[i], x.inv_r[i], r_l[i], x.vmin[i], x.esr[i], dil, dvc);
+    // iL is linear in time over so short a step (td^2 / 2 |iL''| is 1e-7 A); vc integrates it.
+    x.vc[i] += td[i] * (dvc + 0.5 * td[i] * dil * x.inv_c[i]);
+    x.il[i] += td[i] * dil;
+  }
   if (any_filter_) filter_step(share_);
 }
 

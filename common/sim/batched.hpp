@@ -56,7 +56,18 @@ class BatchedBuck {
   void step(const Eigen::Ref<const Array>& duty);
 
  private:
+  /// The state and the plant arrays a fused loop over the lanes reads, as raw pointers: each
+  /// is its own allocation, which the loops' `#pragma GCC ivdep` relies on.
+  struct Lanes {
+    double *il, *vc;
+    const double *p, *inv_l, *inv_c, *inv_r, *vmin, *esr;
+    Eigen::Index n;
+  };
+  Lanes lanes();
   void integrate(const Array& drive_v, const Array& r_ohm, const Array& h_s);
+  /// One RK4 step of length h_s of every lane, fused: one loop over the lanes, which the
+  /// compiler vectorizes, each lane's stages in registers (not one pass per operation).
+  void rk4_substep(const Array& drive_v, const Array& r_ohm, const Array& h_s);
   /// share_ = the length (s) of the dead time starting an interval `interval` periods long
   /// (d_ or off_): 0 in lanes that do not switch.
   void dead_length(const Array& interval);
@@ -80,9 +91,9 @@ class BatchedBuck {
   Array inv_l_, inv_c_, inv_r_, r_l_, ron_, esr_, td_, vf_, vmin_v_;  // plant
   Eigen::Array<bool, Eigen::Dynamic, 1> diode_;                       // topology per lane
   Array d_, off_, drive_, zero_, r_, share_, h_;                      // per-period scratch
-  Array k1i_, k1v_, k2i_, k2v_, k3i_, k3v_, k4i_, k4v_, ti_, tv_;     // RK4 scratch
-  Array inv_tau_vo_, inv_tau_il_, inv_tau_vin_;                       // filters (1/s, 0 = none)
-  Array fvo_, fil_, fvin_, fx_vo_, fx_il_, fz_, fe_, fx1_;            // filter state, scratch
+  Array tv_;                                     // the averaged model's dead-time scratch
+  Array inv_tau_vo_, inv_tau_il_, inv_tau_vin_;  // filters (1/s, 0 = none)
+  Array fvo_, fil_, fvin_, fx_vo_, fx_il_, fz_, fe_, fx1_;  // filter state, scratch
   bool any_diode_ = false;
   bool any_dead_time_ = false;
   bool any_filter_ = false;

@@ -9,14 +9,17 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "config/paths.hpp"
+#include "eval/baselines.hpp"
 #include "rl/checkpoint.hpp"
 #include "rl/critic.hpp"
 #include "rl/mdp.hpp"
 #include "train/policy_io.hpp"
+#include "train/selector.hpp"
 #include "train/trainer.hpp"
 
 namespace buckrl::train {
@@ -201,6 +204,55 @@ TEST(RunFolder, AResumedRunAppendsItsLogsAndKeepsItsBest) {
         << f << ": one header";
     EXPECT_GE(rows.size(), 3u) << f;
   }
+}
+
+/// The last row of validation.csv in `dir`, split at commas.
+std::vector<std::string> last_validation(const std::string& dir) {
+  const auto rows = lines(fs::path(dir) / "validation.csv");
+  std::vector<std::string> fields;
+  if (rows.empty()) return fields;
+  std::stringstream row(rows.back());
+  for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
+  return fields;
+}
+
+// On a noisy platform (mcu.toml's) validation over n noise streams scores the mean IAE of the
+// policy on them and counts the losses as eval::compare_over_seeds does: the figures
+// validation.csv logs are recomputed here from the streams one by one.
+TEST(RunFolder, ValidationOverNoiseSeedsScoresTheMeanIaeAndTheLossesOverTheStreams) {
+  config::RunConfig c = config::load_run_config(config::data_dir() + "/configs/mcu.toml");
+  c.replay.capacity = 2000;
+  c.train.min_replay = 64;
+  c.train.batch_size = 16;
+  c.train.updates_per_insert = 1.0;
+  c.train.validate_every_updates = 50;
+  c.train.validation_scenarios = {"val-step-f"};
+  c.train.validation_noise_seeds = 3;
+  const std::string dir = temp_dir("noise_seeds");
+  Core core(c);
+  RunFolder folder(c, dir, 0);
+  core.fill_and_train(150, folder);
+  const auto row = last_validation(dir);
+  ASSERT_EQ(row.size(), 7u);
+  // The last validation scored the weights the policy below has.
+  ASSERT_EQ(row[0], std::to_string(core.core.dqn().updates()));
+
+  const auto policy = greedy_policy(c, core.core.dqn().online());
+  const eval::Scenario nominal = with_run_effects(eval::load_scenario("val-step-f"), c);
+  std::vector<eval::Metrics> runs, pi;
+  std::vector<double> iae;
+  for (int k = 0; k < 3; ++k) {
+    const eval::Scenario s = eval::with_noise_seed(nominal, k);
+    const eval::Evaluated e = eval::evaluate(s, *policy, validation_options());
+    iae.push_back(validation_iae(s, e));
+    runs.push_back(e.metrics);
+    pi.push_back(eval::evaluate_baseline("pi-tuned-mcu", s, validation_options()).metrics);
+  }
+  EXPECT_NE(iae[0], iae[1]) << "the streams are not different noise";
+  EXPECT_NEAR(std::stod(row[5]), (iae[0] + iae[1] + iae[2]) / 3, 1e-5 * iae[0]);
+  const eval::Comparison over = eval::compare_over_seeds(runs, pi);
+  ASSERT_TRUE(over.complete);
+  EXPECT_EQ(std::stoi(row[4]), over.losses);
 }
 
 TEST(RunFolder, RemovesTheTmpFilesACrashLeftAndNothingElse) {

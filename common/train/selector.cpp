@@ -56,13 +56,18 @@ CheckpointSelector::CheckpointSelector(const config::RunConfig& c, std::string r
       best_path_((fs::path(run_dir) / "best.ckpt").string()),
       every_(c.train.validate_every_updates),
       last_(start_updates),
+      seeds_(c.train.validation_noise_seeds),
       best_score_(std::numeric_limits<double>::infinity()) {
   for (const auto& name : c.train.validation_scenarios) {
     scenarios_.push_back(with_run_effects(eval::load_scenario(name), c));
-    pi_metrics_.push_back(eval::evaluate_pi(scenarios_.back(), validation_options()).metrics);
-    strongest_metrics_.push_back(
-        eval::evaluate_baseline(c.train.strongest_baseline, scenarios_.back(), validation_options())
-            .metrics);
+    pi_metrics_.emplace_back();
+    strongest_metrics_.emplace_back();
+    for (int k = 0; k < seeds_; ++k) {
+      const eval::Scenario s = eval::with_noise_seed(scenarios_.back(), k);
+      pi_metrics_.back().push_back(eval::evaluate_pi(s, validation_options()).metrics);
+      strongest_metrics_.back().push_back(
+          eval::evaluate_baseline(c.train.strongest_baseline, s, validation_options()).metrics);
+    }
   }
   if (!enabled()) return;
   const fs::path csv = fs::path(run_dir) / "validation.csv";
@@ -76,6 +81,20 @@ CheckpointSelector::CheckpointSelector(const config::RunConfig& c, std::string r
     log_ << "updates,env_steps,score,losses_to_pi,losses_to_strongest,iae_v_s,best\n";
   }
 }
+
+namespace {
+
+/// Metrics `candidate` loses to `baseline` over their paired noise streams; a run that stopped
+/// early loses every metric the baseline has, and one more.
+int metrics_lost(const std::vector<eval::Metrics>& candidate,
+                 const std::vector<eval::Metrics>& baseline) {
+  const eval::Comparison first = eval::compare_metrics(candidate[0], baseline[0]);
+  const eval::Comparison all =
+      candidate.size() == 1 ? first : eval::compare_over_seeds(candidate, baseline);
+  return all.complete ? all.losses : static_cast<int>(first.metrics.size()) + 1;
+}
+
+}  // namespace
 
 double best_logged_score(const std::string& csv_path) {
   std::ifstream f(csv_path);
@@ -103,15 +122,16 @@ void CheckpointSelector::validate(const rl::Dqn& dqn, std::uint64_t env_steps) {
   auto policy = greedy_policy(c_, dqn.online());
   double iae = 0.0;
   int losses = 0, losses_strongest = 0;
-  // A run that stopped early loses every metric the baseline has.
-  auto lost = [](const eval::Comparison& cmp) {
-    return cmp.complete ? cmp.losses : static_cast<int>(cmp.metrics.size()) + 1;
-  };
   for (std::size_t k = 0; k < scenarios_.size(); ++k) {
-    const eval::Evaluated e = eval::evaluate(scenarios_[k], *policy, validation_options());
-    iae += validation_iae(scenarios_[k], e);
-    losses += lost(eval::compare_metrics(e.metrics, pi_metrics_[k]));
-    losses_strongest += lost(eval::compare_metrics(e.metrics, strongest_metrics_[k]));
+    std::vector<eval::Metrics> runs;
+    for (int j = 0; j < seeds_; ++j) {
+      const eval::Scenario s = eval::with_noise_seed(scenarios_[k], j);
+      const eval::Evaluated e = eval::evaluate(s, *policy, validation_options());
+      iae += validation_iae(s, e) / seeds_;
+      runs.push_back(e.metrics);
+    }
+    losses += metrics_lost(runs, pi_metrics_[k]);
+    losses_strongest += metrics_lost(runs, strongest_metrics_[k]);
   }
   const double score = 1e4 * losses + 100.0 * losses_strongest + iae;
   const bool better = score < best_score_;

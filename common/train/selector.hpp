@@ -7,6 +7,9 @@
 /// Score (lower is better), lexicographic: 10^4 per metric the policy loses to the Table II
 /// PI on the validation scenarios (eval::compare_metrics), 100 per metric it loses to the
 /// strongest baseline (train.strongest_baseline), plus the total IAE (V s, validation_total_iae).
+/// With `train.validation_noise_seeds` n > 1 every scenario runs on n noise streams, losses
+/// are counted over them (eval::compare_over_seeds) and the IAE is their mean: on a noisy
+/// platform one stream makes a metric's verdict a coin toss.
 /// The metric counts come first because IAE alone rewards a fast start-up whatever its
 /// overshoot, and ripple or offset hardly move it.
 
@@ -74,8 +77,9 @@ class CheckpointSelector {
   std::string best_path_;
   std::uint64_t every_, last_;
   std::vector<eval::Scenario> scenarios_;
-  std::vector<eval::Metrics> pi_metrics_;         // the paper's PI, per validation scenario
-  std::vector<eval::Metrics> strongest_metrics_;  // eval::kStrongestBaseline, likewise
+  int seeds_;  // noise streams per scenario: eval::with_noise_seed(scenario, 0 .. seeds_ - 1)
+  // Per validation scenario, per noise stream: the paper's PI, and train.strongest_baseline.
+  std::vector<std::vector<eval::Metrics>> pi_metrics_, strongest_metrics_;
   double best_score_;
   std::ofstream log_;
 };
