@@ -20,8 +20,8 @@ double time_optimal_deviation_v(double di_a, double inductance_h, double capacit
   return inductance_h * di_a * di_a / (2.0 * capacitance_f * slew_v);
 }
 
-double sampling_delay_deviation_v(double di_a, double capacitance_f, double period_s) {
-  return std::abs(di_a) * period_s / capacitance_f;
+double sampling_delay_deviation_v(double di_a, double capacitance_f, double late_s) {
+  return std::abs(di_a) * late_s / capacitance_f;
 }
 
 double time_optimal_rise_s(const sim::PlantParams& p, double vref_v, double p_cpl_w) {
@@ -191,8 +191,11 @@ void bounds(const Scenario& s, EventMetrics& em) {
     const double vin = s.vin_v.value_at(em.t_s);
     em.bound_v =
         time_optimal_deviation_v(di, s.plant.inductance_h, s.plant.capacitance_f, vin, vref);
+    // Sampled once a period, the step is seen up to a period late; a computation delay
+    // (platform.delay_periods) holds the old duty for that much longer again.
+    const double late_s = s.plant.period_s() * (1.0 + s.platform.delay_periods);
     em.bound_sampled_v =
-        *em.bound_v + sampling_delay_deviation_v(di, s.plant.capacitance_f, s.plant.period_s());
+        *em.bound_v + sampling_delay_deviation_v(di, s.plant.capacitance_f, late_s);
     if (*em.bound_v > 0.0) em.bound_ratio = em.peak_deviation_v / *em.bound_v;
   }
 }

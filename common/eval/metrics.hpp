@@ -16,8 +16,9 @@ namespace buckrl::eval {
 /// difference: L dI^2 / (2 C (Vin - Vo)) for a step up, L dI^2 / (2 C Vo) for a step down.
 double time_optimal_deviation_v(double di_a, double inductance_h, double capacitance_f,
                                 double vin_v, double vo_v);
-/// What a controller that sees the step one period late adds: |dI| T / C (V).
-double sampling_delay_deviation_v(double di_a, double capacitance_f, double period_s);
+/// What a controller whose duty answers the step `late_s` seconds late adds: |dI| late_s / C
+/// (V). Event metrics pass (1 + platform.delay_periods) T: sampling plus computation delay.
+double sampling_delay_deviation_v(double di_a, double capacitance_f, double late_s);
 
 /// Least time (s) to raise vo from rest to `vref_v` and hold it there: the bang-bang input
 /// (switch on, then off so that iL has fallen to the load current exactly as vo reaches Vref),
@@ -43,7 +44,7 @@ struct EventMetrics {
   double ss_ripple_pp_v = 0.0;              ///< max - min of vo over the steady tail.
   double iae_v_s = 0.0;                     ///< Integral of |vo - Vref| over the window (V s).
   std::optional<double> bound_v;            ///< Time-optimal least peak deviation (load events).
-  std::optional<double> bound_sampled_v;    ///< Bound plus one period of sampling delay.
+  std::optional<double> bound_sampled_v;    ///< Bound plus the sampling and computation delay.
   std::optional<double> bound_ratio;  ///< peak_deviation_v / bound_v; startup: rise / rise bound.
   double peak_il_a = 0.0;             ///< Largest inductor current in the window (A).
   /// What the rating allows (A): Scenario::current_max_a plus one period's rise at the peak,

@@ -79,6 +79,20 @@ TEST(Metrics, SyntheticTransientByHand) {
   EXPECT_EQ(*m.events[0].settling_1pct_s, 0.0);
 }
 
+// With a computation delay the duty answers the step a period later again: the sampled bound
+// adds dI (1 + delay) T / C, here 6 A x 2 x 50 us / 150 uF = 4 V beside the 2 V of no delay.
+TEST(Metrics, TheSampledBoundCountsTheComputationDelay) {
+  Scenario s;
+  s.t_end_s = 0.2;
+  s.load_w = sim::StepSchedule({{0.0, 300.0}, {0.1, 900.0}});
+  s.vin_v = sim::StepSchedule(200.0);
+  const double without = *compute_metrics(s, synthetic()).events[1].bound_sampled_v;
+  s.platform.delay_periods = 1.0;
+  const EventMetrics e = compute_metrics(s, synthetic()).events[1];
+  EXPECT_NEAR(without - *e.bound_v, 2.0, 1e-9);
+  EXPECT_NEAR(*e.bound_sampled_v - *e.bound_v, 4.0, 1e-9);
+}
+
 TEST(Metrics, PeakInductorCurrentAndTheRatingPlusOnePeriodsRise) {
   Scenario s;
   s.t_end_s = 0.2;
