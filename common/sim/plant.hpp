@@ -91,7 +91,7 @@ auto cpl_current(const T& vo_v, const P& p_cpl_w, const V& vmin_v) {
   using detail::select;
   const auto above = vo_v >= vmin_v;
   return select(above, p_cpl_w / select(above, vo_v, vmin_v),
-                detail::pos(vo_v) * (p_cpl_w / (vmin_v * vmin_v)));
+                detail::pos(vo_v) * p_cpl_w / (vmin_v * vmin_v));
 }
 
 /// Capacitor current (A) at capacitor voltage `vc_v`: iL less the R and CPL load currents. The
