@@ -2,8 +2,8 @@
 
 namespace buckrl::sim {
 
-BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps)
-    : fidelity_(fidelity), substeps_(substeps) {
+BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps, Loops loops)
+    : fidelity_(fidelity), substeps_(substeps), loops_(loops) {
   const Eigen::Index n = num_envs;
   for (Array* a :
        {&il_, &vc_,     &vin_v_, &p_cpl_w_, &inv_l_, &inv_c_, &inv_r_, &r_l_,   &ron_, &esr_, &td_,
@@ -112,9 +112,30 @@ void BatchedBuck::rk4_substep(const Array& drive_v, const Array& r_ohm, const Ar
   }
 }
 
+void BatchedBuck::rk4_substep_eigen(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
+  auto rhs = [&](const Array& il, const Array& vc, Array& dil, Array& dvc) {
+    buck_rhs(il, vc, drive_v, p_cpl_w_, inv_l_, inv_c_, inv_r_, r_ohm, vmin_v_, esr_, dil, dvc);
+  };
+  rhs(il_, vc_, k1i_, k1v_);
+  ti_ = il_ + 0.5 * h_s * k1i_;
+  tv_ = vc_ + 0.5 * h_s * k1v_;
+  rhs(ti_, tv_, k2i_, k2v_);
+  ti_ = il_ + 0.5 * h_s * k2i_;
+  tv_ = vc_ + 0.5 * h_s * k2v_;
+  rhs(ti_, tv_, k3i_, k3v_);
+  ti_ = il_ + h_s * k3i_;
+  tv_ = vc_ + h_s * k3v_;
+  rhs(ti_, tv_, k4i_, k4v_);
+  il_ += h_s / 6.0 * (k1i_ + 2.0 * k2i_ + 2.0 * k3i_ + k4i_);
+  vc_ += h_s / 6.0 * (k1v_ + 2.0 * k2v_ + 2.0 * k3v_ + k4v_);
+}
+
 void BatchedBuck::integrate(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
   for (int s = 0; s < substeps_; ++s) {
-    rk4_substep(drive_v, r_ohm, h_s);
+    if (loops_ == Loops::kFused)
+      rk4_substep(drive_v, r_ohm, h_s);
+    else
+      rk4_substep_eigen(drive_v, r_ohm, h_s);
     if (any_diode_) il_ = diode_.select(il_.max(0.0), il_);
     if (any_filter_) filter_step(h_s);
   }
@@ -147,17 +168,24 @@ void BatchedBuck::step_averaged() {
 
 void BatchedBuck::dead_step(const Array& interval) {
   // The dead time at the start of an interval `interval` periods long, of lanes that switch.
+  // iL is linear in time over so short a step (td^2 / 2 |iL''| is 1e-7 A); vc integrates it.
   dead_length(interval);
-  const Lanes x = lanes();
-  const double *vin = vin_v_.data(), *vf = vf_.data(), *r_l = r_l_.data(), *td = share_.data();
+  if (loops_ == Loops::kEigen) {
+    drive_ = dead_time_node_voltage(il_, vin_v_, vf_);
+    buck_rhs(il_, vc_, drive_, p_cpl_w_, inv_l_, inv_c_, inv_r_, r_l_, vmin_v_, esr_, k1i_, k1v_);
+    vc_ += share_ * (k1v_ + 0.5 * share_ * k1i_ * inv_c_);
+    il_ += share_ * k1i_;
+  } else {
+    const Lanes x = lanes();
+    const double *vin = vin_v_.data(), *vf = vf_.data(), *r_l = r_l_.data(), *td = share_.data();
 #pragma GCC ivdep
-  for (Eigen::Index i = 0; i < x.n; ++i) {
-    double dil, dvc;
-    buck_rhs(x.il[i], x.vc[i], dead_time_node_voltage(x.il[i], vin[i], vf[i]), x.p[i], x.inv_l[i],
-             x.inv_c[i], x.inv_r[i], r_l[i], x.vmin[i], x.esr[i], dil, dvc);
-    // iL is linear in time over so short a step (td^2 / 2 |iL''| is 1e-7 A); vc integrates it.
-    x.vc[i] += td[i] * (dvc + 0.5 * td[i] * dil * x.inv_c[i]);
-    x.il[i] += td[i] * dil;
+    for (Eigen::Index i = 0; i < x.n; ++i) {
+      double dil, dvc;
+      buck_rhs(x.il[i], x.vc[i], dead_time_node_voltage(x.il[i], vin[i], vf[i]), x.p[i], x.inv_l[i],
+               x.inv_c[i], x.inv_r[i], r_l[i], x.vmin[i], x.esr[i], dil, dvc);
+      x.vc[i] += td[i] * (dvc + 0.5 * td[i] * dil * x.inv_c[i]);
+      x.il[i] += td[i] * dil;
+    }
   }
   if (any_filter_) filter_step(share_);
 }

@@ -22,8 +22,21 @@ class BatchedBuck {
  public:
   using Array = Eigen::ArrayXd;
 
+  /// How the RK4 stages run over the lanes; both compute the same values bit for bit.
+  enum class Loops {
+    kEigen,  ///< One Eigen expression per operation over all lanes: Eigen's own SIMD packets.
+    kFused,  ///< One loop per substep, each lane's stages in registers, vectorized by GCC.
+  };
+  /// The faster of the two for this build (measured, docs/results.md): the fused loop where
+  /// the compiler has AVX2 or wider, Eigen's passes on baseline x86-64 (SSE2).
+#if defined(__AVX2__)
+  static constexpr Loops kDefaultLoops = Loops::kFused;
+#else
+  static constexpr Loops kDefaultLoops = Loops::kEigen;
+#endif
+
   /// `substeps` RK4 steps per interval (switched: per on and per off interval).
-  BatchedBuck(int num_envs, Fidelity fidelity, int substeps = 2);
+  BatchedBuck(int num_envs, Fidelity fidelity, int substeps = 2, Loops loops = kDefaultLoops);
 
   int size() const { return static_cast<int>(il_.size()); }
   Fidelity fidelity() const { return fidelity_; }
@@ -65,9 +78,10 @@ class BatchedBuck {
   };
   Lanes lanes();
   void integrate(const Array& drive_v, const Array& r_ohm, const Array& h_s);
-  /// One RK4 step of length h_s of every lane, fused: one loop over the lanes, which the
-  /// compiler vectorizes, each lane's stages in registers (not one pass per operation).
+  /// One RK4 step of length h_s of every lane, Loops::kFused.
   void rk4_substep(const Array& drive_v, const Array& r_ohm, const Array& h_s);
+  /// The same step, Loops::kEigen (the stages in k*_, t*_).
+  void rk4_substep_eigen(const Array& drive_v, const Array& r_ohm, const Array& h_s);
   /// share_ = the length (s) of the dead time starting an interval `interval` periods long
   /// (d_ or off_): 0 in lanes that do not switch.
   void dead_length(const Array& interval);
@@ -85,15 +99,16 @@ class BatchedBuck {
 
   Fidelity fidelity_;
   int substeps_;
+  Loops loops_;
   double period_s_ = 50e-6;
   Array il_, vc_;                                                     // state
   Array vin_v_, p_cpl_w_;                                             // inputs
   Array inv_l_, inv_c_, inv_r_, r_l_, ron_, esr_, td_, vf_, vmin_v_;  // plant
   Eigen::Array<bool, Eigen::Dynamic, 1> diode_;                       // topology per lane
   Array d_, off_, drive_, zero_, r_, share_, h_;                      // per-period scratch
-  Array tv_;                                     // the averaged model's dead-time scratch
-  Array inv_tau_vo_, inv_tau_il_, inv_tau_vin_;  // filters (1/s, 0 = none)
-  Array fvo_, fil_, fvin_, fx_vo_, fx_il_, fz_, fe_, fx1_;  // filter state, scratch
+  Array k1i_, k1v_, k2i_, k2v_, k3i_, k3v_, k4i_, k4v_, ti_, tv_;     // RK4 scratch (kEigen)
+  Array inv_tau_vo_, inv_tau_il_, inv_tau_vin_;                       // filters (1/s, 0 = none)
+  Array fvo_, fil_, fvin_, fx_vo_, fx_il_, fz_, fe_, fx1_;            // filter state, scratch
   bool any_diode_ = false;
   bool any_dead_time_ = false;
   bool any_filter_ = false;

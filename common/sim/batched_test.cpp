@@ -214,6 +214,44 @@ TEST_P(BatchedFidelity, ALaneDoesNotDependOnItsNeighboursDeadTime) {
   EXPECT_EQ(alone.vc_v()[0], mixed.vc_v()[0]);
 }
 
+// The fused lane loop and Eigen's passes run the same arithmetic: every lane's state is the
+// same bit for bit, with dead time, body diodes, Ron, ESR, diode lanes, sensor filters and a
+// restart from rest (the CPL's branch below Vmin) among 67 lanes (not a multiple of a vector).
+TEST_P(BatchedFidelity, TheFusedLoopsComputeWhatEigensPassesDoBitForBit) {
+  const int n = 67;
+  BatchedBuck fused(n, GetParam(), 2, BatchedBuck::Loops::kFused);
+  BatchedBuck eigen(n, GetParam(), 2, BatchedBuck::Loops::kEigen);
+  for (BatchedBuck* b : {&fused, &eigen})
+    for (int i = 0; i < n; ++i) {
+      PlantParams p = lane_plant(i % 5);
+      if (i % 2) {
+        p.dead_time_s = 200e-9;
+        p.body_diode_drop_v = 1.0;
+        p.capacitor_esr_ohm = 0.1;
+        p.switch_resistance_ohm = 0.05;
+      }
+      if (i % 7 == 3) p.topology = Topology::kDiode;
+      b->set_plant(i, p);
+      b->set_load_w(i, 100.0 + 10.0 * i);
+      if (i % 11 == 5) b->set_sensor_filter(i, 5e-6, 2e-6, 0.0);
+    }
+  Eigen::ArrayXd duty(n);
+  for (int k = 0; k < 3000; ++k) {
+    for (int i = 0; i < n; ++i) duty[i] = lane_duty(k, i);
+    if (k == 1500)
+      for (BatchedBuck* b : {&fused, &eigen})
+        for (int i = 0; i < n; i += 3) b->set_state(i, 0.0, 0.0);
+    fused.step(duty);
+    eigen.step(duty);
+  }
+  for (int i = 0; i < n; ++i) {
+    ASSERT_EQ(fused.il_a()[i], eigen.il_a()[i]) << "lane " << i;
+    ASSERT_EQ(fused.vc_v()[i], eigen.vc_v()[i]) << "lane " << i;
+    ASSERT_EQ(fused.sensed_vo_v()[i], eigen.sensed_vo_v()[i]) << "lane " << i;
+  }
+  EXPECT_GT(fused.vc_v().maxCoeff(), 50.0) << "the lanes reached the CPL's branch above Vmin";
+}
+
 TEST(BatchedBuck, ClampsDutyAndDiodeCurrent) {
   BatchedBuck b(2, Fidelity::kSwitched, 4);
   PlantParams diode;

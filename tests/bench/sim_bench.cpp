@@ -46,8 +46,9 @@ BENCHMARK(BM_Scalar)->ArgNames({"integrator", "fidelity"})->ArgsProduct({{0, 1, 
 
 // `effects`: the MCU scenarios' power stage (DCR, Ron, dead time and body diode, ESR) in
 // every lane, against none.
-void run_batched(benchmark::State& state, int n, sim::Fidelity f, bool effects) {
-  sim::BatchedBuck b(n, f, 2);
+void run_batched(benchmark::State& state, int n, sim::Fidelity f, bool effects,
+                 sim::BatchedBuck::Loops loops = sim::BatchedBuck::kDefaultLoops) {
+  sim::BatchedBuck b(n, f, 2, loops);
   for (int i = 0; i < n; ++i) {
     sim::PlantParams p = bench_plant();
     p.inductance_h *= 1.0 + 0.2 * (i % 5) / 5.0;
@@ -71,7 +72,8 @@ void run_batched(benchmark::State& state, int n, sim::Fidelity f, bool effects) 
     ++k;
   }
   state.SetItemsProcessed(k * n);
-  state.SetLabel(fmt::format("batched/{}{}", sim::to_string(f), effects ? "/parasitics" : ""));
+  state.SetLabel(fmt::format("batched/{}{}{}", sim::to_string(f), effects ? "/parasitics" : "",
+                             loops == sim::BatchedBuck::Loops::kFused ? "/fused" : "/eigen"));
 }
 
 void BM_Batched(benchmark::State& state) {
@@ -84,6 +86,13 @@ void BM_BatchedParasitics(benchmark::State& state) {
   run_batched(state, 4096, static_cast<sim::Fidelity>(state.range(0)), true);
 }
 BENCHMARK(BM_BatchedParasitics)->ArgNames({"fidelity"})->Arg(0)->Arg(1);
+
+// Both loop forms of the kernel in one run: which one BatchedBuck::kDefaultLoops should be.
+void BM_BatchedLoops(benchmark::State& state) {
+  run_batched(state, static_cast<int>(state.range(0)), sim::Fidelity::kSwitched, false,
+              static_cast<sim::BatchedBuck::Loops>(state.range(1)));
+}
+BENCHMARK(BM_BatchedLoops)->ArgNames({"envs", "loops"})->ArgsProduct({{16, 64, 4096}, {0, 1}});
 
 // The comparison kernel: the same switched model (R load, CPL with its Vmin resistor, DCR) as
 // a plain structure-of-arrays RK4 written by hand, one loop over the lanes per stage, left to
