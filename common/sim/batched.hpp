@@ -22,7 +22,8 @@ class BatchedBuck {
  public:
   using Array = Eigen::ArrayXd;
 
-  /// How the RK4 stages run over the lanes; both compute the same values bit for bit.
+  /// How the RK4 stages run over the lanes; both compute the same values, bit for bit without
+  /// FMA (with it GCC contracts each its own way: within 1e-9).
   enum class Loops {
     kEigen,  ///< One Eigen expression per operation over all lanes: Eigen's own SIMD packets.
     kFused,  ///< One loop per substep, each lane's stages in registers, vectorized by GCC.

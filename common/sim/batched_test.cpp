@@ -217,6 +217,12 @@ TEST_P(BatchedFidelity, ALaneDoesNotDependOnItsNeighboursDeadTime) {
 // The fused lane loop and Eigen's passes run the same arithmetic: every lane's state is the
 // same bit for bit, with dead time, body diodes, Ron, ESR, diode lanes, sensor filters and a
 // restart from rest (the CPL's branch below Vmin) among 67 lanes (not a multiple of a vector).
+// A build with FMA (BUCKRL_NATIVE) contracts the two differently: there they agree to 1e-9.
+#if defined(__FMA__)
+constexpr double kLoopsTolerance = 1e-9;
+#else
+constexpr double kLoopsTolerance = 0.0;
+#endif
 TEST_P(BatchedFidelity, TheFusedLoopsComputeWhatEigensPassesDoBitForBit) {
   const int n = 67;
   BatchedBuck fused(n, GetParam(), 2, BatchedBuck::Loops::kFused);
@@ -245,9 +251,9 @@ TEST_P(BatchedFidelity, TheFusedLoopsComputeWhatEigensPassesDoBitForBit) {
     eigen.step(duty);
   }
   for (int i = 0; i < n; ++i) {
-    ASSERT_EQ(fused.il_a()[i], eigen.il_a()[i]) << "lane " << i;
-    ASSERT_EQ(fused.vc_v()[i], eigen.vc_v()[i]) << "lane " << i;
-    ASSERT_EQ(fused.sensed_vo_v()[i], eigen.sensed_vo_v()[i]) << "lane " << i;
+    ASSERT_NEAR(fused.il_a()[i], eigen.il_a()[i], kLoopsTolerance) << "lane " << i;
+    ASSERT_NEAR(fused.vc_v()[i], eigen.vc_v()[i], kLoopsTolerance) << "lane " << i;
+    ASSERT_NEAR(fused.sensed_vo_v()[i], eigen.sensed_vo_v()[i], kLoopsTolerance) << "lane " << i;
   }
   EXPECT_GT(fused.vc_v().maxCoeff(), 50.0) << "the lanes reached the CPL's branch above Vmin";
 }
