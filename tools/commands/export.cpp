@@ -5,7 +5,6 @@
 #include <fmt/format.h>
 
 #include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -111,17 +110,16 @@ long host_text_bytes(const std::string& source) {
   const fs::path obj = fs::temp_directory_path() / fmt::format("buckrl-size-{}.o", ::getpid());
   const std::string cmd = fmt::format("cc {} -Os -c -o '{}' '{}' 2>/dev/null && size -A '{}'",
                                       codegen::kCFlags, obj.string(), source, obj.string());
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return -1;
+  std::string out;
+  const int status = codegen::run_captured(cmd, out);
   long text = -1;
-  std::array<char, 256> line{};
-  while (std::fgets(line.data(), line.size(), p)) {
-    char name[64];
+  std::istringstream lines(out);
+  for (std::string line; status == 0 && std::getline(lines, line);) {
+    std::istringstream row(line);
+    std::string name;
     long bytes = 0;
-    if (std::sscanf(line.data(), "%63s %ld", name, &bytes) == 2 && std::string(name) == ".text")
-      text = bytes;
+    if (row >> name >> bytes && name == ".text") text = bytes;
   }
-  ::pclose(p);
   std::error_code ec;
   fs::remove(obj, ec);
   return text;
