@@ -88,10 +88,10 @@ namespace {
 /// early loses every metric the baseline has, and one more.
 int metrics_lost(const std::vector<eval::Metrics>& candidate,
                  const std::vector<eval::Metrics>& baseline) {
-  const eval::Comparison first = eval::compare_metrics(candidate[0], baseline[0]);
-  const eval::Comparison all =
-      candidate.size() == 1 ? first : eval::compare_over_seeds(candidate, baseline);
-  return all.complete ? all.losses : static_cast<int>(first.metrics.size()) + 1;
+  // On one pair compare_over_seeds is compare_metrics; incomplete, it lists no metrics.
+  const eval::Comparison all = eval::compare_over_seeds(candidate, baseline);
+  if (all.complete) return all.losses;
+  return static_cast<int>(eval::compare_metrics(candidate[0], baseline[0]).metrics.size()) + 1;
 }
 
 }  // namespace
