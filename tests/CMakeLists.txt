@@ -1,6 +1,7 @@
 # Tests of the real binaries, run as separate processes. Unit tests sit beside their components.
 buckrl_test(cli_test SOURCES cli_test.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
-target_compile_definitions(cli_test PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>")
+target_compile_definitions(cli_test PRIVATE BUCKRL_BIN="$<TARGET_FILE:buckrl>"
+  BUCKRL_DATA_DIR="${BUCKRL_DATA_DIR}")
 add_dependencies(cli_test buckrl)
 
 add_executable(buckrl-bench bench/main.cpp bench/sim_bench.cpp bench/rl_bench.cpp)

@@ -235,15 +235,19 @@ TEST(Cli, TuneWritesAControllerFileThatEvalLoadsAndThatBeatsTableTwo) {
   EXPECT_GT(j["results"][1]["versus"]["pi"]["better"].get<int>(), 0);
 }
 
-// `buckrl tune` as shipped (the global search, its default budget and cases) from Table II
-// finds a PI as fast as one tuned by hand: on paper-900w (switched model, CVODE) both steps
-// inside +-0.2 % within 1.5 ms with IAE at most 4 mV s, the start-up within the current
-// rating; no limit cycle, offset or current violation there nor on 32 plants of the default
-// space.
+// `buckrl tune` as shipped (the global search, its default budget, cases, soft-start and
+// overshoot bound) from Table II finds a PI as fast as one tuned by hand: on paper-900w
+// (switched model, CVODE) both steps inside +-0.2 % within 1.5 ms with IAE at most 4 mV s, the
+// start-up within the current rating and 0.2 V of overshoot; no limit cycle, offset or current
+// violation there nor on 32 plants of the default space. It is the shipped pi-tuned.
 TEST(Cli, TuneFromTableTwoFindsAPiAsFastAsOneTunedByHand) {
   const std::string file = ::testing::TempDir() + "/" + std::to_string(::getpid()) + "_global.toml";
   const Result t = run("tune -q --name pi-global -o " + file);
   ASSERT_EQ(t.code, 0) << t.err;
+  // Gains, limits and soft-start as shipped (both files come from the same writer).
+  auto pi_table = [](const std::string& text) { return text.substr(text.find("[pi]")); };
+  EXPECT_EQ(pi_table(slurp(file)),
+            pi_table(slurp(std::string(BUCKRL_DATA_DIR) + "/controllers/pi-tuned.toml")));
   const Result e = run("eval -c pi:" + file + " -s paper-900w --json");
   ASSERT_EQ(e.code, 0) << e.err;
   const auto events = nlohmann::json::parse(e.out)["results"][0]["events"];
@@ -253,6 +257,7 @@ TEST(Cli, TuneFromTableTwoFindsAPiAsFastAsOneTunedByHand) {
     EXPECT_FALSE(ev["offset"].get<bool>()) << ev;
     EXPECT_FALSE(ev["current_violation"].get<bool>()) << ev;
   }
+  EXPECT_LE(events[0]["peak_deviation_v"].get<double>(), 0.2) << events[0];
   for (int k : {1, 2}) {
     ASSERT_TRUE(events[k]["settling_0p2pct_s"].is_number()) << events[k];
     EXPECT_LE(events[k]["settling_0p2pct_s"].get<double>(), 1.5e-3) << events[k];

@@ -56,7 +56,8 @@ CController::CController(const std::string& dir, const std::string& variant) : v
     step_ = reinterpret_cast<float (*)(void*, float, float, float)>(sym("buckrl_step"));
     action_ = reinterpret_cast<std::int32_t (*)(const void*)>(sym("buckrl_action"));
     auto size = reinterpret_cast<std::uint32_t (*)()>(sym("buckrl_state_size"));
-    state_.assign((size() + 7) / 8, 0);
+    state_bytes_ = size();
+    state_.assign((state_bytes_ + 7) / 8, 0);
   } catch (...) {
     ::dlclose(lib_);
     fs::remove_all(tmp_dir_);

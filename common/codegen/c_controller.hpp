@@ -41,9 +41,12 @@ class CController final : public ExportedController {
   double update(const control::Measurement& m) override;
   std::string name() const override { return "c:" + variant_; }
   int last_action() const override;
+  /// sizeof(buckrl_state) as compiled (bytes). O(1).
+  std::size_t state_bytes() const { return state_bytes_; }
 
  private:
   std::string variant_, tmp_dir_;
+  std::size_t state_bytes_ = 0;
   void* lib_ = nullptr;
   void (*init_)(void*) = nullptr;
   float (*step_)(void*, float, float, float) = nullptr;

@@ -576,6 +576,9 @@ std::map<std::string, std::string> template_values(const config::RunConfig& c,
                      : ac.signal == rl::ActionConfig::Signal::kFeedback ? 1
                                                                         : 0;
   const double agent_dt_s = c.env.periods_per_step * c.plant.period_s();
+  // The PI's soft-start filter step per agent period, as control::DoubleLoopPi computes it.
+  const double soft_start_gain =
+      ac.cascade.soft_start_s > 0.0 ? -std::expm1(-agent_dt_s / ac.cascade.soft_start_s) : 0.0;
   return {{"BANNER", banner},
           {"FREQUENCY_HZ", fmt::format("{:g}", c.plant.switching_frequency_hz)},
           {"NUM_OBS", std::to_string(oc.features.size())},
@@ -616,6 +619,7 @@ std::map<std::string, std::string> template_values(const config::RunConfig& c,
           {"KCI", f(ac.cascade.kci)},
           {"CURRENT_MAX_A", f(ac.cascade.current_max_a)},
           {"CURRENT_MIN_A", f(ac.cascade.current_min_a)},
+          {"SOFT_START_GAIN", f(soft_start_gain)},
           {"LAW_BAND_V", f(ac.law_band_v)},
           {"LAW_SETTLE_S", f(ac.law_settle_s)},
           {"CAPACITANCE_F", f(ac.cascade_capacitance_f)}};
@@ -661,7 +665,10 @@ void count_resources(const config::RunConfig& c, const CriticNet& net, std::uint
                                   ? net.layers[0].out + path
                                   : macs / std::max<std::uint64_t>(1, widest);
   const std::uint64_t divisions = pipeline_divisions(c), ops = pipeline_ops(c);
-  const std::size_t state_bytes = 4 * (13 + 7 + 2 * 6);  // buckrl_state: 4-byte fields only
+  // buckrl_state: 17 four-byte fields, handed_back with one override per excursion, and two
+  // buckrl_pi of 8 (a test holds this to the compiled sizeof).
+  const std::size_t state_bytes =
+      4 * (17 + (c.actions.override_once_per_excursion ? 1 : 0) + 2 * 8);
   out.f32 = {"f32",
              4 * (weights + biases + path + tables),
              state_bytes,

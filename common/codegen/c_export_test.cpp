@@ -39,6 +39,7 @@ TEST_P(ExportedMdp, FloatPicksTheCppActionOnTheSameSamples) {
   const std::string ckpt = random_checkpoint(c, dir, 11);
   const ExportResult r = export_controller(ckpt, dir + "/c", {"paper-900w"});
   ASSERT_EQ(r.files.size(), 3u);
+  EXPECT_EQ(r.f32.state_bytes, CController(dir + "/c", "f32").state_bytes());  // EXPORT.md's RAM
   // The PI drives, so an untrained policy's choices are compared on a regulated trajectory.
   const auto checks = verify_export(ckpt, dir + "/c", {"paper-900w"}, {"f32", "q15"}, "pi");
   ASSERT_EQ(checks.size(), 2u);
@@ -147,8 +148,11 @@ TEST(CController, ACompilerErrorIsReportedWithItsOutput) {
 }
 
 // The figure on a trained policy: in closed loop on the paper scenarios the float32
-// build picks the C++ policy's action on at least 99.9 % of the steps and ties it on every
-// metric; the Q15 build's differences, if any, are all named in the report.
+// build picks the C++ policy's action on at least 99.9 % of the steps whose action decides the
+// duty and ties it on every metric; the Q15 build's differences, if any, are all named in the
+// report. Inside the law's band every action gives the law's duty, the critic's Q-values tie
+// there, and float32 breaks the tie either way (98.8 % over all steps with a law as fast as
+// pi-tuned, the duty within 1e-4 throughout).
 TEST(Export, ATrainedPolicyKeepsItsActionsAndMetricsInC) {
   const std::string dir = temp_dir("trained");
   const std::string ckpt = trained_checkpoint(dir);
@@ -161,7 +165,9 @@ TEST(Export, ATrainedPolicyKeepsItsActionsAndMetricsInC) {
   for (const auto& k : checks) {
     EXPECT_GE(k.steps, 1000u) << k.scenario;
     if (k.variant == "f32") {
-      EXPECT_GE(k.agreement(), 0.999) << report;
+      EXPECT_GE(k.decided_agreement(), 0.999) << report;
+      // The law holds the whole start-up; after a load step the policy decides.
+      if (k.scenario != "paper-startup") EXPECT_GT(k.decided_steps, 0u) << report;
       EXPECT_TRUE(k.metrics_equal()) << report;
       continue;
     }

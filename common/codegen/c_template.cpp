@@ -23,6 +23,8 @@ typedef struct {
   float resume_a;           /* current the next update resumes at (A), if has_resume */
   int32_t has_resume;
   int32_t track_on_update;  /* the last period ran the pinned current loop */
+  float reference_v;        /* soft-start: the voltage loop's reference (V), if has_reference */
+  int32_t has_reference;
 } buckrl_pi;
 
 /* Everything the controller keeps between periods: no other storage is written. */
@@ -113,6 +115,7 @@ static const float kDutyOf[NUM_ACTIONS] = {@DUTIES@};
 #define kKci (@KCI@)  /* 1/(A s) */
 #define kCurrentMaxA (@CURRENT_MAX_A@)
 #define kCurrentMinA (@CURRENT_MIN_A@)
+#define kSoftStartGain (@SOFT_START_GAIN@) /* per-period step of the soft-start filter (0 = none) */
 #define kLawBandV (@LAW_BAND_V@)
 #define kLawSettleS (@LAW_SETTLE_S@)
 #define kCapacitanceF (@CAPACITANCE_F@)
@@ -131,6 +134,8 @@ static void pi_reset(buckrl_pi *p) {
   p->resume_a = 0.0f;
   p->has_resume = 0;
   p->track_on_update = 0;
+  p->reference_v = 0.0f;
+  p->has_reference = 0;
 }
 
 #if SIGNAL == 2
@@ -150,8 +155,20 @@ static float pi_current_loop(buckrl_pi *p, float il_a) {
   return clampf(kKcp * ei + p->current_integral, 0.0f, 1.0f);
 }
 
+/* The voltage loop's error after advancing the soft-start reference (0.1 mV snaps to Vref). */
+static float pi_voltage_error(buckrl_pi *p, float vo_v) {
+  if (kSoftStartGain == 0.0f) return kVrefV - vo_v;
+  if (!p->has_reference) {
+    p->reference_v = vo_v < kVrefV ? vo_v : kVrefV;
+    p->has_reference = 1;
+  }
+  p->reference_v += (kVrefV - p->reference_v) * kSoftStartGain;
+  if (absf(kVrefV - p->reference_v) < 1e-4f) p->reference_v = kVrefV;
+  return p->reference_v - vo_v;
+}
+
 static float pi_update(buckrl_pi *p, float vo_v, float il_a) {
-  const float ev = kVrefV - vo_v;
+  const float ev = pi_voltage_error(p, vo_v);
   if (p->track_on_update) {
     const float from_a = p->has_resume ? p->resume_a : il_a;
     p->voltage_integral_a = clampf(from_a, kCurrentMinA, kCurrentMaxA) - kKvp * ev;
@@ -165,7 +182,8 @@ static float pi_update(buckrl_pi *p, float vo_v, float il_a) {
 }
 
 /* Full on (up) or full off within the current clamp: the current loop alone. */
-static float pi_update_pinned(buckrl_pi *p, float il_a, int up) {
+static float pi_update_pinned(buckrl_pi *p, float vo_v, float il_a, int up) {
+  (void)pi_voltage_error(p, vo_v); /* the soft-start's time passes under an override too */
   p->iref_a = up ? kCurrentMaxA : kCurrentMinA;
   p->has_resume = 0;
   p->track_on_update = 1;
@@ -241,7 +259,7 @@ static float finish(buckrl_state *s, float duty, float vo_v, float il_a) {
   s->excursion = s->excursion || s->overrode;
   if (!s->overrode) return s->level;
   s->pi = s->pi_before; /* this period runs the pinned current loop instead of the law */
-  return pi_update_pinned(&s->pi, il_a, up);
+  return pi_update_pinned(&s->pi, vo_v, il_a, up);
 #else
   (void)s;
   (void)vo_v;

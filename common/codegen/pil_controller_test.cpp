@@ -37,9 +37,10 @@ control::Measurement sample(double vo_v) {
 }
 
 // The agreement on a trained policy, every duty computed inside QEMU: on the three
-// paper scenarios f32 and Q15 take the C++ policy's action on >= 99.9 % of the agent steps,
-// the float32 build ties it on every metric, and both compute the host C build's duty bit for
-// bit (the same source on two instruction sets); each step fits the 20 kHz period at 168 MHz.
+// paper scenarios f32 and Q15 take the C++ policy's action on >= 99.9 % of the agent steps
+// whose action decides the duty, the float32 build ties it on every metric, and both compute
+// the host C build's duty bit for bit (the same source on two instruction sets); each step fits
+// the 20 kHz period at 168 MHz.
 TEST(Pil, ATrainedPolicyRunsClosedLoopOnTheEmulatedMcuAsInC) {
   REQUIRE_PIL_TOOLS();
   const std::string dir = temp_dir("pil_trained");
@@ -53,7 +54,7 @@ TEST(Pil, ATrainedPolicyRunsClosedLoopOnTheEmulatedMcuAsInC) {
   const CrossTarget t;
   for (const auto& k : checks) {
     EXPECT_GE(k.steps, 1000u) << k.scenario;
-    EXPECT_GE(k.agreement(), 0.999) << report;
+    EXPECT_GE(k.decided_agreement(), 0.999) << report;
     EXPECT_EQ(k.same_duty_as_host, k.periods) << report;
     EXPECT_EQ(k.instructions.steps, k.periods) << report;
     EXPECT_GT(k.instructions.min, 100u) << report;

@@ -42,6 +42,10 @@ class Lockstep final : public control::Controller {
     if (p_.agent_steps() != before) {
       ++check_.steps;
       check_.same += c_.last_action() == p_.last_action();
+      if (p_.last_action_decided()) {
+        ++check_.decided_steps;
+        check_.same_decided += c_.last_action() == p_.last_action();
+      }
     }
     return driver_ ? driver_->update(m) : d;
   }
@@ -95,9 +99,10 @@ std::string format_checks(const std::vector<VariantCheck>& checks) {
   std::string s;
   for (const auto& c : checks) {
     s += fmt::format(
-        "{} on {}: the same action as the C++ policy on {} of {} steps ({:.3f} %), duty within "
-        "{:.2g}{}; ",
-        c.variant, c.scenario, c.same, c.steps, 100.0 * c.agreement(), c.max_duty_diff,
+        "{} on {}: the same action as the C++ policy on {} of {} steps ({:.3f} %; {} of the {} "
+        "whose action decided the duty, {:.3f} %), duty within {:.2g}{}; ",
+        c.variant, c.scenario, c.same, c.steps, 100.0 * c.agreement(), c.same_decided,
+        c.decided_steps, 100.0 * c.decided_agreement(), c.max_duty_diff,
         c.first_diff_s >= 0 ? fmt::format(" (first off by > 1e-4 at {:.6f} s)", c.first_diff_s)
                             : std::string());
     if (c.instructions.steps > 0)

@@ -27,7 +27,14 @@ struct VariantCheck {
   /// pil- variants: what the emulated Cortex-M4F measured over the run.
   InstructionStats instructions;
   StackUse stack;
+  /// Agent steps whose action decided the duty (rl::DqnPolicy::last_action_decided), and how
+  /// many of them the C controller chose as the C++ policy did. Elsewhere every action gives the
+  /// law's duty, and a critic whose Q-values tie there may pick either in float32.
+  std::uint64_t decided_steps = 0, same_decided = 0;
   double agreement() const { return steps ? static_cast<double>(same) / steps : 0.0; }
+  double decided_agreement() const {
+    return decided_steps ? static_cast<double>(same_decided) / decided_steps : 1.0;
+  }
   /// Every metric tied within the verdict's tolerances and both runs complete.
   bool metrics_equal() const {
     return metrics.complete && metrics.wins == 0 && metrics.losses == 0;

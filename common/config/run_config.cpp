@@ -193,7 +193,7 @@ const Key<A> kActionKeys[] = {
      .lo = 0,
      .doc = "pulse skipping at this iL (0 = none)"},
 };
-constexpr std::size_t kCascadePiKeys = 5;  // kvp, kvi, kcp, kci, current_max_a
+constexpr std::size_t kCascadePiKeys = 6;  // kvp, kvi, kcp, kci, current_max_a, soft_start_s
 
 using R = rl::RewardConfig;
 const Key<R> kRewardKeys[] = {

@@ -102,6 +102,7 @@ void expect_law_is(const RunConfig& c, const std::string& controller) {
   EXPECT_EQ(c.actions.cascade.kcp, pi["kcp"].value<double>().value()) << c.file;
   EXPECT_EQ(c.actions.cascade.kci, pi["kci"].value<double>().value()) << c.file;
   EXPECT_EQ(c.actions.cascade.current_max_a, pi["current_max_a"].value<double>().value());
+  EXPECT_EQ(c.actions.cascade.soft_start_s, pi["soft_start_s"].value_or(0.0)) << c.file;
 }
 
 // The default's law is the shipped strongest baseline: the same gains and current clamp as

@@ -18,12 +18,15 @@ Status validate(const PiConfig& c) {
   if (Status e = validate_current_limits(c.current_min_a, c.current_max_a); !e.ok()) return e;
   if (!std::isfinite(c.sample_period_s) || c.sample_period_s <= 0.0)
     return Status::error(fmt::format("sample_period_s must be > 0 (got {})", c.sample_period_s));
+  if (!std::isfinite(c.soft_start_s) || c.soft_start_s < 0.0)
+    return Status::error(fmt::format("soft_start_s must be >= 0 (got {})", c.soft_start_s));
   return {};
 }
 
 DoubleLoopPi::DoubleLoopPi(const PiConfig& config, std::string name)
     : c_(config), name_(std::move(name)) {
   if (Status e = validate(config); !e.ok()) throw std::invalid_argument("pi: " + e.message());
+  if (c_.soft_start_s > 0.0) soft_start_gain_ = -std::expm1(-c_.sample_period_s / c_.soft_start_s);
 }
 
 void DoubleLoopPi::reset() {
@@ -32,6 +35,17 @@ void DoubleLoopPi::reset() {
   iref_a_ = 0.0;
   track_on_update_ = false;
   resume_a_ = std::numeric_limits<double>::quiet_NaN();
+  reference_v_ = std::numeric_limits<double>::quiet_NaN();
+}
+
+double DoubleLoopPi::voltage_error(const Measurement& m) {
+  if (soft_start_gain_ == 0.0) return c_.vref_v - m.vo_v;  // no soft-start: exactly as before
+  // Within 0.1 mV of Vref the reference snaps to it, so the steady loop is the plain PI.
+  constexpr double kSnapV = 1e-4;
+  if (std::isnan(reference_v_)) reference_v_ = std::min(m.vo_v, c_.vref_v);
+  reference_v_ += (c_.vref_v - reference_v_) * soft_start_gain_;
+  if (std::abs(c_.vref_v - reference_v_) < kSnapV) reference_v_ = c_.vref_v;
+  return reference_v_ - m.vo_v;
 }
 
 namespace {
@@ -59,7 +73,7 @@ double DoubleLoopPi::resume_integral(const Measurement& m, double ev) const {
 
 double DoubleLoopPi::update(const Measurement& m) {
   const double ts = c_.sample_period_s;
-  const double ev = c_.vref_v - m.vo_v;
+  const double ev = voltage_error(m);
   if (track_on_update_) {
     voltage_integral_a_ = resume_integral(m, ev);
     track_on_update_ = false;
@@ -76,6 +90,7 @@ double DoubleLoopPi::update(const Measurement& m) {
 
 double DoubleLoopPi::update_pinned(const Measurement& m, double iref_a) {
   iref_a_ = std::clamp(iref_a, c_.current_min_a, c_.current_max_a);
+  voltage_error(m);  // the soft-start's time passes under an override too
   // The voltage integral is set by the next update, from the iL (or resume_at) it sees then.
   resume_a_ = std::numeric_limits<double>::quiet_NaN();
   track_on_update_ = true;
@@ -86,6 +101,7 @@ double DoubleLoopPi::update_pinned(const Measurement& m, double iref_a) {
 }
 
 void DoubleLoopPi::preset(const Measurement& m, double iref_a, double duty) {
+  reference_v_ = c_.vref_v;  // a controller that had the converter has done the start-up
   iref_a_ = std::clamp(iref_a, c_.current_min_a, c_.current_max_a);
   voltage_integral_a_ = iref_a_ - c_.kvp * (c_.vref_v - m.vo_v);
   current_integral_ = std::clamp(duty, 0.0, 1.0) - c_.kcp * (iref_a_ - m.il_a);

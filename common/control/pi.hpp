@@ -1,6 +1,8 @@
 #pragma once
 /// The double-loop (cascaded) PI of Table II: the voltage PI sets a limited current reference,
-/// the current PI sets the duty in [0, 1]; both integrators have clamping anti-windup.
+/// the current PI sets the duty in [0, 1]; both integrators have clamping anti-windup. An
+/// optional soft-start moves the voltage loop's reference from the first sampled vo to Vref
+/// along a first-order curve, as a converter's controller ramps its reference at power-up.
 
 #include <limits>
 #include <string>
@@ -19,6 +21,11 @@ struct PiConfig {
   double current_max_a = 20.0;     ///< Upper limit of the current reference (A).
   double current_min_a = 0.0;      ///< Lower limit of the current reference (A).
   double sample_period_s = 50e-6;  ///< Integration step of the discrete integrators (s).
+  /// Soft-start time constant (s): from reset the voltage loop's reference starts at the first
+  /// sampled vo (if below Vref) and approaches Vref as 1 - exp(-t / soft_start_s), so the
+  /// charging current tapers off instead of ending at once and the voltage integral does not
+  /// wind up on the rise. 0 = none: the reference is Vref from the first sample.
+  double soft_start_s = 0.0;
 };
 
 /// Ok when `c` is usable, else an error naming the field and the reason.
@@ -54,7 +61,11 @@ class DoubleLoopPi final : public Controller {
   double resume_a_ = std::numeric_limits<double>::quiet_NaN();  // from this, or iL if NaN
   /// The voltage integral under which the current reference starts at resume_a_ (or iL).
   double resume_integral(const Measurement& m, double ev) const;
+  /// The voltage loop's error at sample `m`, after advancing the soft-start reference.
+  double voltage_error(const Measurement& m);
   std::string name_;
+  double soft_start_gain_ = 0.0;  // per-sample step of the soft-start filter (1)
+  double reference_v_ = std::numeric_limits<double>::quiet_NaN();  // NaN until the first sample
   double voltage_integral_a_ = 0.0;  // integral part of the current reference (A)
   double current_integral_ = 0.0;    // integral part of the duty (1)
   double iref_a_ = 0.0;

@@ -51,6 +51,49 @@ TEST(DoubleLoopPi, PinnedReferenceRunsTheCurrentLoopAndHandsBackBumplessly) {
   EXPECT_NEAR(pi.current_reference_a(), 15.0 + 2 * 40 * 5.0 * 50e-6, 1e-9);
 }
 
+// The soft-start's reference, read back through the voltage loop's P part alone (kvi = 0):
+// iref = kvp (reference - vo) for as long as iref stays inside the clamp.
+TEST(DoubleLoopPi, SoftStartRaisesTheReferenceFromTheFirstSampleAlongAFirstOrderCurve) {
+  PiConfig c;
+  c.kvi = 0.0;
+  c.kvp = 0.1;
+  c.soft_start_s = 1e-3;
+  DoubleLoopPi pi(c);
+  pi.reset();
+  const double a = 1.0 - std::exp(-50e-6 / 1e-3);  // one period's step of the filter
+  double reference_v = 0.0;                        // the first sample's vo
+  for (int k = 0; k < 200; ++k) {
+    reference_v += (100.0 - reference_v) * a;
+    pi.update({k * 50e-6, 0.0, 0.0, 200.0});  // vo held at 0 V: iref = kvp x reference
+    ASSERT_NEAR(pi.current_reference_a(), std::min(0.1 * reference_v, 20.0), 1e-9) << k;
+  }
+  // A reset starts again from the next first sample (here 60 V).
+  pi.reset();
+  pi.update({0.0, 60.0, 0.0, 200.0});
+  EXPECT_NEAR(pi.current_reference_a(), 0.1 * (40.0 * a), 1e-9);
+  // A preset (a hand-over after a controller did the start-up) ends the soft-start: the
+  // integral is set for iref 0 A against Vref at 60 V, and 10 V lower adds kvp x 10 V.
+  pi.preset({0.0, 60.0, 0.0, 200.0}, 0.0, 0.0);
+  pi.update({50e-6, 50.0, 0.0, 200.0});
+  EXPECT_NEAR(pi.current_reference_a(), 0.1 * 10.0, 1e-9);
+  // Started at or above Vref, the reference is Vref.
+  pi.reset();
+  pi.update({0.0, 101.0, 0.0, 200.0});
+  EXPECT_EQ(pi.current_reference_a(), 0.0);  // -0.1 A clamped at the 0 A limit
+}
+
+TEST(DoubleLoopPi, WithoutSoftStartTheReferenceIsVrefFromTheFirstSample) {
+  PiConfig c;
+  c.kvi = 0.0;
+  c.kvp = 0.1;
+  DoubleLoopPi pi(c);
+  pi.reset();
+  pi.update({0.0, 60.0, 0.0, 200.0});
+  EXPECT_EQ(pi.current_reference_a(), 0.1 * (100.0 - 60.0));
+  c.soft_start_s = -1e-3;
+  EXPECT_NE(validate(c).message().find("soft_start_s"), std::string::npos);
+}
+
 TEST(DoubleLoopPi, DutyStaysInUnitInterval) {
   DoubleLoopPi pi(PiConfig{});
   for (double vo : {-50.0, 0.0, 50.0, 100.0, 150.0, 1e4})

@@ -77,6 +77,7 @@ void write_controller_file(const std::string& path, const ControllerFile& f,
                       f.pi.kvi, f.pi.kcp, f.pi.kci);
   text += fmt::format("current_max_a = {:.6g}\ncurrent_min_a = {:.6g}\n", f.pi.current_max_a,
                       f.pi.current_min_a);
+  if (f.pi.soft_start_s > 0.0) text += fmt::format("soft_start_s = {:.6g}\n", f.pi.soft_start_s);
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::trunc);

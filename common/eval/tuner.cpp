@@ -15,7 +15,7 @@
 namespace buckrl::eval {
 
 PiCost pi_cost(const control::PiConfig& pi, const std::vector<Scenario>& cases,
-               const sim::SimulatorOptions& options) {
+               const sim::SimulatorOptions& options, double startup_overshoot_max_v) {
   PiCost c;
   auto infeasible = [&](const std::string& why) {
     c.penalty += kInfeasiblePenalty;
@@ -44,6 +44,9 @@ PiCost pi_cost(const control::PiConfig& pi, const std::vector<Scenario>& cases,
       if (m.current_violation)
         infeasible(fmt::format("{} {}: current {:.1f} A above the {:.1f} A allowed", where,
                                event_label(m), m.peak_il_a, m.il_allowed_a));
+      if (m.kind == "startup" && m.peak_deviation_v > startup_overshoot_max_v)
+        infeasible(fmt::format("{} {}: overshoot {:.3f} V above the {:g} V allowed", where,
+                               event_label(m), m.peak_deviation_v, startup_overshoot_max_v));
     }
   }
   c.cost += c.penalty;
@@ -89,6 +92,9 @@ Status validate(const TuneOptions& o) {
   if (o.grid < 1 || o.grid > 9)
     return Status::error(fmt::format("grid must be in [1, 9] (got {})", o.grid));
   if (o.budget < 1) return Status::error(fmt::format("budget must be >= 1 (got {})", o.budget));
+  if (!(o.startup_overshoot_max_v > 0.0))
+    return Status::error(
+        fmt::format("max overshoot must be > 0 V (got {})", o.startup_overshoot_max_v));
   if (o.search == TuneSearch::kGlobal) {
     if (!(o.global_share > 0.0 && o.global_share < 1.0))
       return Status::error(fmt::format("global_share must be in (0, 1) (got {})", o.global_share));
@@ -131,7 +137,7 @@ struct Search {
 
   PiCost evaluate_cost(const double* x) {
     const control::PiConfig p = with_gains(base, x);
-    const PiCost c = pi_cost(p, *cases, options->sim);
+    const PiCost c = pi_cost(p, *cases, options->sim, options->startup_overshoot_max_v);
     ++result.evaluations;
     if (c.cost < best_any) {
       best_any = c.cost;

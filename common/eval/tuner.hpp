@@ -6,9 +6,9 @@
 /// Objective, summed over every event of every case (a case is a scenario on one plant):
 ///   IAE (mV s) + settling into +-0.2 % (ms; never = the window's length) + peak deviation (V),
 /// plus kInfeasiblePenalty for each event that limit-cycles (ripple above 1.5 x the PWM floor),
-/// offsets (|mean error| above 0.05 V) or breaks the current rating, and for each run that
-/// collapses or diverges. Gains with any such event are infeasible; the tuner returns the best
-/// feasible point it saw, or says that it saw none.
+/// offsets (|mean error| above 0.05 V), breaks the current rating or, at start-up, overshoots
+/// more than a bound, and for each run that collapses or diverges. Gains with any such event are
+/// infeasible; the tuner returns the best feasible point it saw, or says that it saw none.
 ///
 /// Optimizer: a global phase (TuneSearch::kGlobal: controlled random search over wide log
 /// ranges of every gain; kGrid: a coarse grid of `grid` log-spaced values per gain around the
@@ -19,6 +19,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -39,9 +40,11 @@ struct PiCost {
   bool feasible() const { return penalty == 0.0; }
 };
 
-/// The objective for `pi` on `cases` (each run with `options`). O(cases x run).
+/// The objective for `pi` on `cases` (each run with `options`); a start-up overshoot above
+/// `startup_overshoot_max_v` (V) is infeasible. O(cases x run).
 PiCost pi_cost(const control::PiConfig& pi, const std::vector<Scenario>& cases,
-               const sim::SimulatorOptions& options);
+               const sim::SimulatorOptions& options,
+               double startup_overshoot_max_v = std::numeric_limits<double>::infinity());
 
 struct TuneProgress {
   int evaluation = 0, budget = 0;
@@ -68,6 +71,10 @@ struct TuneOptions {
   int grid = 3;            ///< kGrid: values per gain in the coarse grid (1 = start point only).
   int budget = 200;        ///< Objective evaluations in all (grid included); >= grid^4.
   double spread = 4;       ///< The grid spans start / spread .. start * spread per gain.
+  /// A start-up that overshoots Vref by more than this (V) is infeasible: a fast voltage
+  /// integral winds up on the current-limited rise, and the objective alone would trade a
+  /// volts-high overshoot for a faster load step.
+  double startup_overshoot_max_v = std::numeric_limits<double>::infinity();
   sim::SimulatorOptions sim;
   std::function<void(const TuneProgress&)> progress;  ///< Called after every evaluation.
 };

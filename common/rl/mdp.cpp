@@ -244,7 +244,8 @@ double Modulator::finish(double duty, const control::Measurement& m) {
   // Full on above Vref and full off below it only push vo further away; the law's own current
   // loop already brings the current down (or up) from where an override left it.
   const bool away = toward_vref_ && (up ? m.vo_v > vref_v_ : m.vo_v < vref_v_);
-  overrode_ = !(in_band || holding_ || is_law(duty) || away || (once_ && handed_back_));
+  forced_ = in_band || holding_ || (once_ && handed_back_);
+  overrode_ = !(forced_ || is_law(duty) || away);
   handed_back_ = handed_back_ || (excursion_ && !overrode_);
   excursion_ = excursion_ || overrode_;
   if (!overrode_) return level_;

@@ -199,6 +199,10 @@ class Modulator {
   double finish(double duty, const control::Measurement& m);
   /// Whether the last `finish` ran an override (full on or full off) instead of the law. O(1).
   bool overrode() const { return overrode_; }
+  /// Whether the last `finish` applied the law whatever the action (inside the band, while the
+  /// law holds, or after the excursion's one override): then every action gives one duty, and
+  /// which of them a critic prefers decides nothing. False outside cascade mode. O(1).
+  bool law_forced() const { return forced_; }
 
  private:
   double modulation_, kp_, kd_, ki_, band_v_, limit_, vref_v_, current_limit_a_, law_band_v_;
@@ -217,6 +221,7 @@ class Modulator {
   bool once_ = false;                         // override_once_per_excursion
   bool handed_back_ = false;                  // the law has run in this excursion since it began
   bool overrode_ = false;                     // the last period ran full on or full off
+  bool forced_ = false;                       // the last period's law applied whatever the action
   double vo_prev_v_ = 0.0, il_prev_a_ = 0.0;  // the last sample, for the load-current estimate
   std::optional<control::DoubleLoopPi> pi_;   // cascade signal only
   std::optional<control::DoubleLoopPi> pi_before_;  // its state before this step's law update

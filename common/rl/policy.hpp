@@ -33,6 +33,9 @@ class DqnPolicy final : public control::Controller {
   const Matrix& last_observation() const { return obs_; }
   /// Agent steps taken since reset (one per periods_per_step calls of update).
   std::uint64_t agent_steps() const { return steps_; }
+  /// Whether the last agent step's action decided its duty (Modulator::law_forced false): where
+  /// it did not, every action gave the law's duty.
+  bool last_action_decided() const { return !modulator_.law_forced(); }
 
  private:
   ObservationBuilder builder_;

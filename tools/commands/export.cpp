@@ -136,14 +136,15 @@ std::string figures_row(const codegen::Figures& f, long text) {
 
 double period_s(const std::string& ckpt) { return train::checkpoint_config(ckpt).plant.period_s(); }
 
-// 3 when a float32 build (for this host or the emulated MCU) misses the 99.9 % agreement or a
-// metric, or a step on the MCU needs more cycles than the period at the high CPI; else 0.
+// 3 when a float32 build (for this host or the emulated MCU) misses the 99.9 % agreement on the
+// steps whose action decides the duty or a metric, or a step on the MCU needs more cycles than
+// the period at the high CPI; else 0.
 int export_exit_code(const std::vector<codegen::VariantCheck>& checks,
                      const codegen::CrossTarget& t, double period_s) {
   int rc = 0;
   for (const auto& c : checks) {
     const bool f32 = c.variant == "f32" || c.variant.starts_with("pil-f32");
-    if (f32 && (c.agreement() < 0.999 || !c.metrics_equal())) rc = 3;
+    if (f32 && (c.decided_agreement() < 0.999 || !c.metrics_equal())) rc = 3;
     if (c.instructions.max * t.cpi_high > period_s * t.clock_hz) {
       fmt::print(
           "{} on {}: {} instructions in a step, more than a {:.0f}-cycle period at {} "

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <limits>
 #include <memory>
 
 #include "config/paths.hpp"
@@ -33,6 +34,10 @@ struct TuneArgs {
   std::string search = "global";
   int grid = 3;
   int budget = 600;
+  // What pi-tuned.toml was tuned with: a start-up without a volts-high overshoot, which the
+  // objective alone would trade for a faster load step.
+  double max_overshoot_v = 0.2;  // 0 = no bound
+  double soft_start_s = 5e-4;    // 0 = none
   bool quiet = false;
 };
 
@@ -46,6 +51,11 @@ eval::TuneOptions tune_options(const TuneArgs& a) {
   o.search = a.search == "global" ? eval::TuneSearch::kGlobal : eval::TuneSearch::kGrid;
   o.grid = a.grid;
   o.budget = a.budget;
+  if (!(a.max_overshoot_v >= 0.0))
+    throw config::ConfigError(
+        fmt::format("--max-overshoot {}: must be >= 0 V (0 = no bound)", a.max_overshoot_v));
+  o.startup_overshoot_max_v =
+      a.max_overshoot_v > 0.0 ? a.max_overshoot_v : std::numeric_limits<double>::infinity();
   o.sim.integrator = sim::IntegratorKind::kRk4;  // held against CVODE by the integrator tests
   if (Status e = eval::validate(o); !e.ok()) throw config::ConfigError("tune: " + e.message());
   o.progress = [quiet = a.quiet](const eval::TuneProgress& p) {
@@ -79,10 +89,12 @@ void write_result(const TuneArgs& a, const eval::TuneResult& r, const std::strin
     f.description += fmt::format(", on the platform and power stage of {}", a.platform);
   eval::write_controller_file(
       a.out, f,
-      {fmt::format("buckrl tune --config {} --plants {} --env-id {} --search {}{} --budget {}{}",
+      {fmt::format("buckrl tune --config {} --plants {} --env-id {} --search {}{} --budget {}{} "
+                   "--soft-start {:g} --max-overshoot {:g}",
                    config_shown, a.plants, a.env_id, a.search,
                    a.search == "grid" ? fmt::format(" --grid {}", a.grid) : "", a.budget,
-                   a.platform.empty() ? "" : " --platform " + a.platform),
+                   a.platform.empty() ? "" : " --platform " + a.platform, a.soft_start_s,
+                   a.max_overshoot_v),
        fmt::format("objective {:.2f} (start {:.2f}{}), {} evaluations", r.cost.cost,
                    r.start_cost.cost, r.start_cost.feasible() ? "" : ", infeasible",
                    r.evaluations)});
@@ -106,7 +118,8 @@ int run_tune(const TuneArgs& a) {
   const std::uint64_t seed = util::env_seed(c.seed, static_cast<std::uint64_t>(a.env_id));
   const eval::TuningCases tc =
       eval::tuning_cases(paper, c.plant, c.randomize, c.vref_v, a.plants, seed);
-  const control::PiConfig start = start_point(a.start, tc.cases[0]);
+  control::PiConfig start = start_point(a.start, tc.cases[0]);
+  start.soft_start_s = a.soft_start_s;
   fmt::print(stderr,
              "buckrl tune: {} cases (3 paper scenarios, {} corners and {} random plants of {}, "
              "seed {}), {} search, budget {}\n",
@@ -162,6 +175,14 @@ Handler add_tune(CLI::App& tu) {
   tu.add_option("--grid", a->grid, "--search grid: values per gain")->capture_default_str();
   tu.add_option("--budget", a->budget, "objective evaluations in all (grid included)")
       ->capture_default_str();
+  tu.add_option("--max-overshoot", a->max_overshoot_v,
+                "start-up overshoot (V) above which gains are infeasible (0 = no bound)")
+      ->capture_default_str();
+  tu.add_option("--soft-start", a->soft_start_s,
+                "the PI's soft-start time constant (s), kept while the gains are searched "
+                "(0 = none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   tu.add_flag("-q,--quiet", a->quiet, "no progress lines");
   return [a] { return run_tune(*a); };
 }
