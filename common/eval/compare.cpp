@@ -70,11 +70,12 @@ Comparison compare_metrics(const Metrics& candidate, const Metrics& baseline,
     add("iae_v_s", a.iae_v_s, b.iae_v_s, tol.iae_rel * std::max(a.iae_v_s, b.iae_v_s));
     // The current rating is a constraint, not an objective: a lower peak within it is no
     // better (a faster transient needs more current), a peak beyond it loses whatever else
-    // is better.
+    // is better. When both break it, neither loses it to the other: a policy that holds the
+    // law's start-up broke the rating no more than the law did.
     record("current_limit", a.peak_il_a, b.peak_il_a,
-           a.current_violation   ? -1
-           : b.current_violation ? 1
-                                 : 0);
+           a.current_violation == b.current_violation ? 0
+           : a.current_violation                      ? -1
+                                                      : 1);
   }
   return c;
 }

@@ -133,6 +133,11 @@ TEST(CompareMetrics, BreakingTheCurrentLimitLosesWhateverElseIsBetter) {
   // Only the baseline breaking it is a win for the candidate.
   b.events[0].current_violation = true;
   EXPECT_EQ(compare_metrics(a, b).metrics.back().outcome, 1);
+  // Both breaking it tie on it (the same start-up, say): no violation against the other.
+  a.events[0].current_violation = true;
+  c = compare_metrics(a, b);
+  EXPECT_EQ(c.metrics.back().outcome, 0);
+  EXPECT_EQ(c.current_violations(), 0);
 }
 
 TEST(CompareMetrics, StartupAddsRiseTimeAndIncompleteRunsAreNotComparable) {

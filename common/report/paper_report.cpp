@@ -603,7 +603,8 @@ void write_head(std::ostringstream& body, const Page& p, const ReportSummary& su
   body << "</table>\n<p class='note'>The paper's MDP (deploy/configs/paper.toml) is the paper as "
           "printed: the eq. 11 state, its 18 carrier-tuning actions on a fixed level, the eq. 12 "
           "reward. buckrl's (deploy/configs/default.toml) adds iL to the state and lets the policy "
-          "supervise the double-loop law of pi-tuned: the law holds at start-up and inside +-1 V, "
+          "supervise the double-loop law of pi-tuned: the law holds at start-up and inside a band "
+          "around Vref (law_band_v), "
           "the policy chooses full on or full off within the 20 A limit after load steps. The "
           "studies of Figs. 4-5 vary the paper's MDP, as the paper did. Each run's best.ckpt is "
           "the one chosen on the validation scenarios.</p>\n";
