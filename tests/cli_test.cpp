@@ -219,7 +219,10 @@ TEST(Cli, TrainLocalThenEvalPolicyBesideThePi) {
 
 TEST(Cli, TuneWritesAControllerFileThatEvalLoadsAndThatBeatsTableTwo) {
   const std::string file = ::testing::TempDir() + "/" + std::to_string(::getpid()) + "_tuned.toml";
-  const std::string args = "tune -q -o " + file + " --search grid --grid 1 --budget 12 --plants 0";
+  // Table II without a soft-start overshoots 1.1 V: feasible only without the 0.2 V bound.
+  const std::string args = "tune -q -o " + file +
+                           " --search grid --grid 1 --budget 12 --plants 0 --soft-start 0 "
+                           "--max-overshoot 0";
   const Result t = run(args);
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_NE(t.out.find("tuned: kvp"), std::string::npos) << t.out;

@@ -166,8 +166,9 @@ TEST(Export, ATrainedPolicyKeepsItsActionsAndMetricsInC) {
     EXPECT_GE(k.steps, 1000u) << k.scenario;
     if (k.variant == "f32") {
       EXPECT_GE(k.decided_agreement(), 0.999) << report;
-      // The law holds the whole start-up; after a load step the policy decides.
-      if (k.scenario != "paper-startup") EXPECT_GT(k.decided_steps, 0u) << report;
+      // The law holds the whole start-up and the 200 W steps (inside its 2 V band); after
+      // the 600 W steps the policy decides.
+      if (k.scenario == "paper-900w") EXPECT_GT(k.decided_steps, 0u) << report;
       EXPECT_TRUE(k.metrics_equal()) << report;
       continue;
     }

@@ -487,14 +487,16 @@ void claims_900w(const std::vector<eval::Evaluated>& r9, std::vector<Claim>& cla
        "the policy within +-1 % by 5 ms and in at most half the PI's time"});
 }
 
-// 6. Robustness heat maps against the strongest baseline: (L, C) and (Vin, CPL step power).
-std::pair<HeatMap, HeatMap> robustness_maps(const Run& main_run, const fs::path& out, int grid,
-                                            const Progress& progress) {
+// 6. Robustness heat maps against `baseline`: (L, C) and (Vin, CPL step power), into files
+// robust-lc`suffix`.png and robust-vin-p`suffix`.png.
+std::pair<HeatMap, HeatMap> robustness_maps(const Run& main_run, const std::string& baseline,
+                                            const std::string& suffix, const fs::path& out,
+                                            int grid, const Progress& progress) {
   const config::RunConfig dc = config::load_run_config(config::default_config_path());
   const sim::PlantRanges& r = dc.randomize;
   HeatMap lc = heat_map(
-      main_run, eval::kStrongestBaseline, out, "robust-lc", grid, r.inductance_h.lo,
-      r.inductance_h.hi, r.capacitance_f.lo, r.capacitance_f.hi, "L [mH]", "C [uF]", 1e3, 1e6,
+      main_run, baseline, out, "robust-lc" + suffix, grid, r.inductance_h.lo, r.inductance_h.hi,
+      r.capacitance_f.lo, r.capacitance_f.hi, "L [mH]", "C [uF]", 1e3, 1e6,
       [](const eval::Scenario& s, double l, double c) {
         sim::PlantParams p = s.plant;
         p.inductance_h = l;
@@ -503,8 +505,8 @@ std::pair<HeatMap, HeatMap> robustness_maps(const Run& main_run, const fs::path&
       },
       progress);
   HeatMap vp = heat_map(
-      main_run, eval::kStrongestBaseline, out, "robust-vin-p", grid, r.vin_v.lo, r.vin_v.hi,
-      r.p_cpl_w.lo, r.p_cpl_w.hi, "Vin [V]", "CPL step power [W]", 1.0, 1.0,
+      main_run, baseline, out, "robust-vin-p" + suffix, grid, r.vin_v.lo, r.vin_v.hi, r.p_cpl_w.lo,
+      r.p_cpl_w.hi, "Vin [V]", "CPL step power [W]", 1.0, 1.0,
       [](const eval::Scenario& s, double vin, double p_w) {
         sim::PlantParams p = s.plant;
         p.vin_v = vin;
@@ -579,7 +581,8 @@ struct Page {
   std::vector<eval::Evaluated> neurons, rewards;
   StepRuns steps, mcu;
   std::string curves;
-  HeatMap lc, vp;
+  HeatMap lc, vp;          // against eval::kStrongestBaseline
+  HeatMap lc_toc, vp_toc;  // against toc, the near-time-optimal baseline
 };
 
 // The page's head: title, the claims and the runs.
@@ -634,12 +637,18 @@ void write_figures(std::ostringstream& body, const Page& p) {
   }
   body << "<h2>Training</h2>\n<img src='" << p.curves << "'>\n";
   body << fmt::format(
-      "<h2>Robustness over the plant space</h2>\n<p>The default policy against {} (the strongest "
-      "classical controller buckrl has, the same 20 A current limit) on paper-900w, each plant "
-      "coloured by the verdict over every metric of the three events.</p>\n"
-      "<h3>L and C (Vin 200 V)</h3><img src='{}'><p class='note'>{}</p>\n"
-      "<h3>Vin and the CPL step (300 W -> P -> 300 W)</h3><img src='{}'><p class='note'>{}</p>\n",
-      eval::kStrongestBaseline, p.lc.png, esc(p.lc.caption), p.vp.png, esc(p.vp.caption));
+      "<h2>Robustness over the plant space</h2>\n<p>The default policy against {} and against "
+      "toc (the strongest classical controllers buckrl has, the same 20 A current limit; toc "
+      "keeps its nominal model) on paper-900w, each plant coloured by the verdict over every "
+      "metric of the three events.</p>\n",
+      eval::kStrongestBaseline);
+  for (const auto& [name, lc, vp] : {std::tuple{eval::kStrongestBaseline, &p.lc, &p.vp},
+                                     std::tuple{"toc", &p.lc_toc, &p.vp_toc}})
+    body << fmt::format(
+        "<h3>Against {}: L and C (Vin 200 V)</h3><img src='{}'><p class='note'>{}</p>\n"
+        "<h3>Against {}: Vin and the CPL step (300 W -> P -> 300 W)</h3><img src='{}'>"
+        "<p class='note'>{}</p>\n",
+        name, lc->png, esc(lc->caption), name, vp->png, esc(vp->caption));
   body << "<h2>Sim to real: on a typical MCU setup</h2>\n<p>Every figure above is on the "
           "ideal sampled controller. The MCU scenarios (deploy/scenarios/mcu-*.toml, each figure "
           "sourced in the file) add one period of computation delay, 12-bit ADCs with noise and "
@@ -664,7 +673,8 @@ ReportSummary write_page(const Page& p, const fs::path& out, const Progress& pro
   std::ofstream(summary.html) << body.str();
   if (!fs::exists(summary.html)) throw std::runtime_error("report: cannot write " + summary.html);
   summary.images = {"fig4-neurons.png", "fig5-rewards.png", "paper-500w.png", "paper-900w.png",
-                    p.curves,           p.lc.png,           p.vp.png,         "mcu-900w.png"};
+                    p.curves,           p.lc.png,           p.vp.png,         p.lc_toc.png,
+                    p.vp_toc.png,       "mcu-900w.png"};
   return summary;
 }
 
@@ -687,7 +697,9 @@ ReportSummary write_report(const ReportOptions& o) {
   claims_900w(p.steps[1].second, p.claims);
   progress.say("plotting the training curves");
   p.curves = curves_plot(p.runs, out);
-  std::tie(p.lc, p.vp) = robustness_maps(p.runs[0], out, o.grid, progress);
+  std::tie(p.lc, p.vp) =
+      robustness_maps(p.runs[0], eval::kStrongestBaseline, "", out, o.grid, progress);
+  std::tie(p.lc_toc, p.vp_toc) = robustness_maps(p.runs[0], "toc", "-toc", out, o.grid, progress);
   p.mcu = sim_to_real(p.runs[0], run_named(p.runs, "mcu"), out, progress);
   const ReportSummary summary = write_page(p, out, progress);
   progress.say(fmt::format("wrote {} ({} of {} claims reproduced)", summary.html,

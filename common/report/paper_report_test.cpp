@@ -28,7 +28,7 @@ TEST(Report, WritesEveryFigureAndClaimAndReusesRuns) {
   const std::string html = slurp(s.html);
   for (const char* want : {"Fig. 4", "Fig. 5", "Figs. 6-7", "Figs. 8-9", "paper-500w", "paper-900w",
                            "Training", "Robustness", "time-optimal bound", "pi-tuned", "reproduced",
-                           "Sim to real", "mcu-500w", "pi-tuned-mcu", "dqn-mcu"})
+                           "Sim to real", "mcu-500w", "pi-tuned-mcu", "dqn-mcu", "Against toc"})
     EXPECT_NE(html.find(want), std::string::npos) << want;
   for (const auto& img : s.images) {
     EXPECT_GT(fs::file_size(fs::path(o.out_dir) / img), 1000u) << img;

@@ -130,7 +130,8 @@ int run_tune(const TuneArgs& a) {
   if (!r.found_feasible) {
     fmt::print(stderr,
                "buckrl tune: no feasible gains in {} evaluations (every point limit-cycled, "
-               "offset, broke the current limit or collapsed); nothing written\n",
+               "offset, broke the current limit, overshot the start-up by more than "
+               "--max-overshoot or collapsed); nothing written\n",
                r.evaluations);
     return 1;
   }
