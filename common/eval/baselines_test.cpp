@@ -187,11 +187,12 @@ TEST(ControllerFile, MalformedFilesAndUnknownNamesAreRefusedNamingTheProblem) {
   auto refused = [&](const std::string& text, const std::string& needle) {
     expect_refused(s, text, needle);
   };
-  refused("kind = \"pi\"\n", "pi");                      // no [pi] table
-  refused("[pi]\nkvp = -1.0\n", "kvp");                  // negative gain
-  refused("[pi]\nkvp = 1.0\nbogus = 2\n", "bogus");      // unknown key
-  refused("kind = \"mpc\"\n[pi]\nkvp = 1.0\n", "kind");  // unknown kind
-  refused("[pi\nkvp = 1.0\n", path);                     // not TOML
+  refused("kind = \"pi\"\n", "pi");                         // no [pi] table
+  refused("[pi]\nkvp = -1.0\n", "kvp");                     // negative gain
+  refused("[pi]\nsoft_start_s = -1e-3\n", "soft_start_s");  // negative soft-start
+  refused("[pi]\nkvp = 1.0\nbogus = 2\n", "bogus");         // unknown key
+  refused("kind = \"mpc\"\n[pi]\nkvp = 1.0\n", "kind");     // unknown kind
+  refused("[pi\nkvp = 1.0\n", path);                        // not TOML
   EXPECT_THROW(load_controller_file(path + ".missing", s), config::ConfigError);
   try {
     make_baseline("pid", s);
