@@ -12,6 +12,7 @@
 
 #include "codegen/c_template.hpp"
 #include "config/run_config.hpp"
+#include "control/pi.hpp"
 #include "eval/runner.hpp"
 #include "eval/scenario.hpp"
 #include "rl/checkpoint.hpp"
@@ -576,9 +577,8 @@ std::map<std::string, std::string> template_values(const config::RunConfig& c,
                      : ac.signal == rl::ActionConfig::Signal::kFeedback ? 1
                                                                         : 0;
   const double agent_dt_s = c.env.periods_per_step * c.plant.period_s();
-  // The PI's soft-start filter step per agent period, as control::DoubleLoopPi computes it.
-  const double soft_start_gain =
-      ac.cascade.soft_start_s > 0.0 ? -std::expm1(-agent_dt_s / ac.cascade.soft_start_s) : 0.0;
+  control::PiConfig law = ac.cascade;  // the MDP runs the law once per agent step
+  law.sample_period_s = agent_dt_s;
   return {{"BANNER", banner},
           {"FREQUENCY_HZ", fmt::format("{:g}", c.plant.switching_frequency_hz)},
           {"NUM_OBS", std::to_string(oc.features.size())},
@@ -619,7 +619,8 @@ std::map<std::string, std::string> template_values(const config::RunConfig& c,
           {"KCI", f(ac.cascade.kci)},
           {"CURRENT_MAX_A", f(ac.cascade.current_max_a)},
           {"CURRENT_MIN_A", f(ac.cascade.current_min_a)},
-          {"SOFT_START_GAIN", f(soft_start_gain)},
+          {"SOFT_START_GAIN", f(control::soft_start_step(law))},
+          {"SOFT_START_SNAP_V", f(control::kSoftStartSnapV)},
           {"LAW_BAND_V", f(ac.law_band_v)},
           {"LAW_SETTLE_S", f(ac.law_settle_s)},
           {"CAPACITANCE_F", f(ac.cascade_capacitance_f)}};

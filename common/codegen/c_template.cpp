@@ -116,6 +116,7 @@ static const float kDutyOf[NUM_ACTIONS] = {@DUTIES@};
 #define kCurrentMaxA (@CURRENT_MAX_A@)
 #define kCurrentMinA (@CURRENT_MIN_A@)
 #define kSoftStartGain (@SOFT_START_GAIN@) /* per-period step of the soft-start filter (0 = none) */
+#define kSoftStartSnapV (@SOFT_START_SNAP_V@) /* the reference snaps to Vref this close (V) */
 #define kLawBandV (@LAW_BAND_V@)
 #define kLawSettleS (@LAW_SETTLE_S@)
 #define kCapacitanceF (@CAPACITANCE_F@)
@@ -155,7 +156,7 @@ static float pi_current_loop(buckrl_pi *p, float il_a) {
   return clampf(kKcp * ei + p->current_integral, 0.0f, 1.0f);
 }
 
-/* The voltage loop's error after advancing the soft-start reference (0.1 mV snaps to Vref). */
+/* The voltage loop's error after advancing the soft-start reference. */
 static float pi_voltage_error(buckrl_pi *p, float vo_v) {
   if (kSoftStartGain == 0.0f) return kVrefV - vo_v;
   if (!p->has_reference) {
@@ -163,7 +164,7 @@ static float pi_voltage_error(buckrl_pi *p, float vo_v) {
     p->has_reference = 1;
   }
   p->reference_v += (kVrefV - p->reference_v) * kSoftStartGain;
-  if (absf(kVrefV - p->reference_v) < 1e-4f) p->reference_v = kVrefV;
+  if (absf(kVrefV - p->reference_v) < kSoftStartSnapV) p->reference_v = kVrefV;
   return p->reference_v - vo_v;
 }
 

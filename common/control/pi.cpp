@@ -26,7 +26,11 @@ Status validate(const PiConfig& c) {
 DoubleLoopPi::DoubleLoopPi(const PiConfig& config, std::string name)
     : c_(config), name_(std::move(name)) {
   if (Status e = validate(config); !e.ok()) throw std::invalid_argument("pi: " + e.message());
-  if (c_.soft_start_s > 0.0) soft_start_gain_ = -std::expm1(-c_.sample_period_s / c_.soft_start_s);
+  soft_start_gain_ = soft_start_step(c_);
+}
+
+double soft_start_step(const PiConfig& c) {
+  return c.soft_start_s > 0.0 ? -std::expm1(-c.sample_period_s / c.soft_start_s) : 0.0;
 }
 
 void DoubleLoopPi::reset() {
@@ -40,11 +44,9 @@ void DoubleLoopPi::reset() {
 
 double DoubleLoopPi::voltage_error(const Measurement& m) {
   if (soft_start_gain_ == 0.0) return c_.vref_v - m.vo_v;  // no soft-start: exactly as before
-  // Within 0.1 mV of Vref the reference snaps to it, so the steady loop is the plain PI.
-  constexpr double kSnapV = 1e-4;
   if (std::isnan(reference_v_)) reference_v_ = std::min(m.vo_v, c_.vref_v);
   reference_v_ += (c_.vref_v - reference_v_) * soft_start_gain_;
-  if (std::abs(c_.vref_v - reference_v_) < kSnapV) reference_v_ = c_.vref_v;
+  if (std::abs(c_.vref_v - reference_v_) < kSoftStartSnapV) reference_v_ = c_.vref_v;
   return reference_v_ - m.vo_v;
 }
 

@@ -31,6 +31,13 @@ struct PiConfig {
 /// Ok when `c` is usable, else an error naming the field and the reason.
 Status validate(const PiConfig& c);
 
+/// The soft-start filter's step per sample: the share of the way to Vref its reference moves
+/// each sample_period_s, 1 - exp(-sample_period_s / soft_start_s); 0 without a soft-start. O(1).
+double soft_start_step(const PiConfig& c);
+/// Within this of Vref (V) the soft-start reference snaps to it, so the steady loop is the
+/// plain PI's (an exported controller snaps at the same distance).
+inline constexpr double kSoftStartSnapV = 1e-4;
+
 class DoubleLoopPi final : public Controller {
  public:
   explicit DoubleLoopPi(const PiConfig& config, std::string name = "pi");
