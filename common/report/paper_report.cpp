@@ -189,64 +189,95 @@ struct HeatMap {
   std::string png, caption;
 };
 
-// The policy against `baseline` on paper-900w over a grid: x and y from `set(s, x, y)`.
-template <class Set>
-HeatMap heat_map(const Run& run, const std::string& baseline, const fs::path& out,
-                 const std::string& file, int n, double x0, double x1, double y0, double y1,
-                 const std::string& xlabel, const std::string& ylabel, double xscale, double yscale,
-                 Set set, const Progress& progress) {
-  const eval::Scenario base = eval::load_scenario("paper-900w");
-  auto policy =
-      controllers::make_controller("dqn:" + (fs::path(run.dir) / "best.ckpt").string(), base);
-  const fs::path data = out / (file + ".dat");
-  std::ofstream d(data);
+// One baseline's map while the grid is evaluated: the gnuplot data file and the tallies.
+struct MapTally {
+  std::string baseline, file;
+  std::ofstream data;
   int counts[5] = {0, 0, 0, 0, 0}, policy_faults = 0, baseline_faults = 0;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) {
-      const double x = n == 1 ? x0 : x0 + (x1 - x0) * i / (n - 1);
-      const double y = n == 1 ? y0 : y0 + (y1 - y0) * j / (n - 1);
-      const eval::Scenario s = set(base, x, y);
-      const eval::Metrics mp = eval::evaluate(s, *policy, {}).metrics;
-      const eval::Metrics mb = eval::evaluate_baseline(baseline, s, {}).metrics;
-      const int c = classify(eval::compare_metrics(mp, mb));
-      ++counts[c];
-      const std::string fp = faults(mp), fb = faults(mb);
-      policy_faults += fp != "-";
-      baseline_faults += fb != "-";
-      d << fmt::format("{:.6g} {:.6g} {} \"{}\"\n", x * xscale, y * yscale, c, fp == "-" ? "" : fp);
-    }
-  d.close();
-  progress.say(fmt::format("heat map {} done ({} plants)", file, n * n));
-  const double dx = n > 1 ? (x1 - x0) * xscale / (n - 1) : 1.0;
-  const double dy = n > 1 ? (y1 - y0) * yscale / (n - 1) : 1.0;
+};
+
+struct GridAxes {
+  int n;
+  double x0, x1, y0, y1;
+  std::string xlabel, ylabel;
+  double xscale, yscale;
+};
+
+// The tally's map: the png drawn with gnuplot from its data file, and the caption.
+HeatMap draw_heat_map(MapTally& t, const GridAxes& g, const fs::path& out) {
+  t.data.close();
+  const fs::path data = out / (t.file + ".dat");
+  const double dx = g.n > 1 ? (g.x1 - g.x0) * g.xscale / (g.n - 1) : 1.0;
+  const double dy = g.n > 1 ? (g.y1 - g.y0) * g.yscale / (g.n - 1) : 1.0;
   std::string gp;
   gp += "set terminal pngcairo size 760,640 font 'Sans,11'\n";
-  gp += fmt::format("set output '{}'\n", (out / (file + ".png")).string());
-  gp += fmt::format("set xlabel '{}'\nset ylabel '{}'\n", xlabel, ylabel);
-  gp += fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\n", x0 * xscale - dx / 2,
-                    x1 * xscale + dx / 2, y0 * yscale - dy / 2, y1 * yscale + dy / 2);
+  gp += fmt::format("set output '{}'\n", (out / (t.file + ".png")).string());
+  gp += fmt::format("set xlabel '{}'\nset ylabel '{}'\n", g.xlabel, g.ylabel);
+  gp += fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\n", g.x0 * g.xscale - dx / 2,
+                    g.x1 * g.xscale + dx / 2, g.y0 * g.yscale - dy / 2, g.y1 * g.yscale + dy / 2);
   gp += "set cbrange [-0.5:4.5]\nset palette maxcolors 5\n";
   gp += "set palette defined (0 '#444444', 1 '#d62728', 2 '#ffbf3f', 3 '#bbbbbb', 4 '#2ca02c')\n";
   gp += "set cbtics ('stopped' 0, 'loses' 1, 'mixed' 2, 'ties' 3, 'beats' 4)\n";
-  gp += fmt::format("set title 'buckrl default policy vs {} on paper-900w'\n", baseline);
+  gp += fmt::format("set title 'buckrl default policy vs {} on paper-900w'\n", t.baseline);
   gp += fmt::format(
       "plot '{0}' using 1:2:3 with image notitle, '{0}' using 1:2:4 with labels font ',9' "
       "notitle\n",
       data.string());
-  eval::run_gnuplot((out / (file + ".gp")).string(), gp, (out / (file + ".png")).string());
+  eval::run_gnuplot((out / (t.file + ".gp")).string(), gp, (out / (t.file + ".png")).string());
   fs::remove(data);
   HeatMap h;
-  h.png = file + ".png";
+  h.png = t.file + ".png";
   h.caption = fmt::format(
       "{} plants: beats {} on every metric on {}, ties {}, mixed (some metrics better, some worse) "
       "{}, loses {}, stopped {}. Marks are the policy's faults: LC limit cycle (steady ripple "
       "above "
       "{:g} x the PWM floor), OFF offset (|steady error| above {:g} V), I current above the "
       "rating, STOP run ended early; the policy has some on {} plants, {} on {}.",
-      n * n, baseline, counts[kBeats], counts[kTies], counts[kMixed], counts[kLoses],
-      counts[kStopped], eval::kLimitCycleRatio, eval::kOffsetV, policy_faults, baseline,
-      baseline_faults);
+      g.n * g.n, t.baseline, t.counts[kBeats], t.counts[kTies], t.counts[kMixed], t.counts[kLoses],
+      t.counts[kStopped], eval::kLimitCycleRatio, eval::kOffsetV, t.policy_faults, t.baseline,
+      t.baseline_faults);
   return h;
+}
+
+// The policy against each of `baselines` (name, file) on paper-900w over a grid: x and y from
+// `set(s, x, y)`. The policy runs once per plant, whatever the number of baselines.
+template <class Set>
+std::vector<HeatMap> heat_maps(const Run& run,
+                               const std::vector<std::pair<std::string, std::string>>& baselines,
+                               const fs::path& out, const GridAxes& g, Set set,
+                               const Progress& progress) {
+  const eval::Scenario base = eval::load_scenario("paper-900w");
+  auto policy =
+      controllers::make_controller("dqn:" + (fs::path(run.dir) / "best.ckpt").string(), base);
+  std::vector<MapTally> tallies(baselines.size());
+  for (std::size_t k = 0; k < baselines.size(); ++k) {
+    tallies[k].baseline = baselines[k].first;
+    tallies[k].file = baselines[k].second;
+    tallies[k].data.open(out / (tallies[k].file + ".dat"));
+  }
+  for (int i = 0; i < g.n; ++i)
+    for (int j = 0; j < g.n; ++j) {
+      const double x = g.n == 1 ? g.x0 : g.x0 + (g.x1 - g.x0) * i / (g.n - 1);
+      const double y = g.n == 1 ? g.y0 : g.y0 + (g.y1 - g.y0) * j / (g.n - 1);
+      const eval::Scenario s = set(base, x, y);
+      const eval::Metrics mp = eval::evaluate(s, *policy, {}).metrics;
+      const std::string fp = faults(mp);
+      for (MapTally& t : tallies) {
+        const eval::Metrics mb = eval::evaluate_baseline(t.baseline, s, {}).metrics;
+        const int c = classify(eval::compare_metrics(mp, mb));
+        ++t.counts[c];
+        t.policy_faults += fp != "-";
+        t.baseline_faults += faults(mb) != "-";
+        t.data << fmt::format("{:.6g} {:.6g} {} \"{}\"\n", x * g.xscale, y * g.yscale, c,
+                              fp == "-" ? "" : fp);
+      }
+    }
+  std::vector<HeatMap> maps;
+  for (MapTally& t : tallies) {
+    progress.say(fmt::format("heat map {} done ({} plants)", t.file, g.n * g.n));
+    maps.push_back(draw_heat_map(t, g, out));
+  }
+  return maps;
 }
 
 std::string curves_plot(const std::vector<Run>& runs, const fs::path& out) {
@@ -487,35 +518,53 @@ void claims_900w(const std::vector<eval::Evaluated>& r9, std::vector<Claim>& cla
        "the policy within +-1 % by 5 ms and in at most half the PI's time"});
 }
 
-// 6. Robustness heat maps against `baseline`: (L, C) and (Vin, CPL step power), into files
-// robust-lc`suffix`.png and robust-vin-p`suffix`.png.
-std::pair<HeatMap, HeatMap> robustness_maps(const Run& main_run, const std::string& baseline,
-                                            const std::string& suffix, const fs::path& out,
-                                            int grid, const Progress& progress) {
+// What the page shows, gathered by the steps here.
+struct Page {
+  std::vector<Run> runs;
+  std::vector<Claim> claims;
+  std::vector<eval::Evaluated> neurons, rewards;
+  StepRuns steps, mcu;
+  std::string curves;
+  HeatMap lc, vp;          // against eval::kStrongestBaseline
+  HeatMap lc_toc, vp_toc;  // against toc, the near-time-optimal baseline
+};
+
+// 6. Robustness heat maps against eval::kStrongestBaseline and toc: (L, C) and (Vin, CPL step
+// power), into robust-lc.png, robust-vin-p.png and the same names with -toc.
+void robustness_maps(Page& p, const fs::path& out, int grid, const Progress& progress) {
   const config::RunConfig dc = config::load_run_config(config::default_config_path());
   const sim::PlantRanges& r = dc.randomize;
-  HeatMap lc = heat_map(
-      main_run, baseline, out, "robust-lc" + suffix, grid, r.inductance_h.lo, r.inductance_h.hi,
-      r.capacitance_f.lo, r.capacitance_f.hi, "L [mH]", "C [uF]", 1e3, 1e6,
+  auto against = [](const std::string& file) {
+    return std::vector<std::pair<std::string, std::string>>{{eval::kStrongestBaseline, file},
+                                                            {"toc", file + "-toc"}};
+  };
+  const std::vector<HeatMap> lc = heat_maps(
+      p.runs[0], against("robust-lc"), out,
+      {grid, r.inductance_h.lo, r.inductance_h.hi, r.capacitance_f.lo, r.capacitance_f.hi, "L [mH]",
+       "C [uF]", 1e3, 1e6},
       [](const eval::Scenario& s, double l, double c) {
-        sim::PlantParams p = s.plant;
-        p.inductance_h = l;
-        p.capacitance_f = c;
-        return eval::with_plant(s, p);
+        sim::PlantParams q = s.plant;
+        q.inductance_h = l;
+        q.capacitance_f = c;
+        return eval::with_plant(s, q);
       },
       progress);
-  HeatMap vp = heat_map(
-      main_run, baseline, out, "robust-vin-p" + suffix, grid, r.vin_v.lo, r.vin_v.hi, r.p_cpl_w.lo,
-      r.p_cpl_w.hi, "Vin [V]", "CPL step power [W]", 1.0, 1.0,
+  const std::vector<HeatMap> vp = heat_maps(
+      p.runs[0], against("robust-vin-p"), out,
+      {grid, r.vin_v.lo, r.vin_v.hi, r.p_cpl_w.lo, r.p_cpl_w.hi, "Vin [V]", "CPL step power [W]",
+       1.0, 1.0},
       [](const eval::Scenario& s, double vin, double p_w) {
-        sim::PlantParams p = s.plant;
-        p.vin_v = vin;
-        eval::Scenario sc = eval::with_plant(s, p);
+        sim::PlantParams q = s.plant;
+        q.vin_v = vin;
+        eval::Scenario sc = eval::with_plant(s, q);
         sc.load_w = sim::StepSchedule({{0.0, 300.0}, {0.08, p_w}, {0.14, 300.0}});
         return sc;
       },
       progress);
-  return {lc, vp};
+  p.lc = lc[0];
+  p.lc_toc = lc[1];
+  p.vp = vp[0];
+  p.vp_toc = vp[1];
 }
 
 const Run& run_named(const std::vector<Run>& runs, const std::string& name) {
@@ -573,17 +622,6 @@ std::string sim_to_real_table(const StepRuns& steps) {
   }
   return h + "</table>\n";
 }
-
-// What the page shows, gathered by the steps above.
-struct Page {
-  std::vector<Run> runs;
-  std::vector<Claim> claims;
-  std::vector<eval::Evaluated> neurons, rewards;
-  StepRuns steps, mcu;
-  std::string curves;
-  HeatMap lc, vp;          // against eval::kStrongestBaseline
-  HeatMap lc_toc, vp_toc;  // against toc, the near-time-optimal baseline
-};
 
 // The page's head: title, the claims and the runs.
 void write_head(std::ostringstream& body, const Page& p, const ReportSummary& summary) {
@@ -697,9 +735,7 @@ ReportSummary write_report(const ReportOptions& o) {
   claims_900w(p.steps[1].second, p.claims);
   progress.say("plotting the training curves");
   p.curves = curves_plot(p.runs, out);
-  std::tie(p.lc, p.vp) =
-      robustness_maps(p.runs[0], eval::kStrongestBaseline, "", out, o.grid, progress);
-  std::tie(p.lc_toc, p.vp_toc) = robustness_maps(p.runs[0], "toc", "-toc", out, o.grid, progress);
+  robustness_maps(p, out, o.grid, progress);
   p.mcu = sim_to_real(p.runs[0], run_named(p.runs, "mcu"), out, progress);
   const ReportSummary summary = write_page(p, out, progress);
   progress.say(fmt::format("wrote {} ({} of {} claims reproduced)", summary.html,
