@@ -730,6 +730,10 @@ std::string describe_formats(const rl::ObservationConfig& oc, const CriticNet& n
 ExportResult export_controller(const std::string& ckpt, const std::string& dir,
                                const std::vector<std::string>& calibration) {
   const config::RunConfig c = train::checkpoint_config(ckpt);
+  if (c.actions.toc_action)
+    throw std::runtime_error(
+        "export: actions.toc_action (the action that hands an excursion to toc) has no C "
+        "implementation yet; export a policy trained without it");
   auto policy = train::load_policy(ckpt);
   const rl::ActionSpace& actions = policy->actions();
   const CriticNet net = critic_net(policy->critic(), actions.features());

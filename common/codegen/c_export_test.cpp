@@ -124,6 +124,20 @@ TEST(Export, Q15FormatsHoldTheRecordedRangesAndBoundTheAccumulators) {
   EXPECT_GT(r.f32.cycles_m4, 0.0);
 }
 
+// The toc action has no C implementation: the export says so, naming the key, and writes
+// nothing.
+TEST(Export, RefusesAPolicyWithTheTocActionNamingIt) {
+  const std::string dir = temp_dir("toc_action");
+  const std::string ckpt = random_checkpoint(default_config({"actions.toc_action=true"}), dir, 1);
+  try {
+    export_controller(ckpt, dir + "/out", default_calibration());
+    FAIL() << "exported";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("actions.toc_action"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out/buckrl_controller_f32.c"));
+}
+
 TEST(CController, RefusesAMissingExportAndABadVariantNamingThem) {
   try {
     CController c("/nonexistent-export", "f32");

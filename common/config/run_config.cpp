@@ -187,6 +187,12 @@ const Key<A> kActionKeys[] = {
      .applies = carrier,
      .written = cascade,
      .doc = "no override after the law ran, until back in the band"},
+    {.name = "toc_action",
+     .member = &A::toc_action,
+     .write = W::kIfSet,
+     .applies = carrier,
+     .written = cascade,
+     .doc = "one more action: toc takes the excursion (model: toc_*)"},
     {.name = "current_limit_a",
      .member = &A::current_limit_a,
      .unit = "A",
@@ -331,7 +337,9 @@ void read_actions(TableReader& t, rl::ActionConfig& a) {
     a = mode == rl::ActionConfig::Mode::kDuty ? rl::ActionConfig::authors_duties()
                                               : rl::ActionConfig::paper_carrier();
   read_section(t, a, kActionKeys);
-  if (carrier(a)) read_keys(t, a.cascade, pi_keys().first(kCascadePiKeys), "cascade_");
+  if (!carrier(a)) return;
+  read_keys(t, a.cascade, pi_keys().first(kCascadePiKeys), "cascade_");
+  read_keys(t, a.toc, toc_keys(), "toc_");
 }
 
 void read_network(TableReader& t, NetworkConfig& n) {
@@ -501,6 +509,8 @@ std::string to_toml(const RunConfig& c) {
   actions.insert("mode", std::string(util::name_of(rl::kActionModeNames, c.actions.mode)));
   if (cascade(c.actions))
     write_keys(actions, c.actions.cascade, pi_keys().first(kCascadePiKeys), "cascade_");
+  if (cascade(c.actions) && c.actions.toc_action)
+    write_keys(actions, c.actions.toc, toc_keys(), "toc_");
   t.insert("actions", std::move(actions));
   t.insert("reward", section_table(c.reward, kRewardKeys));
   toml::table network = section_table(c.network, kNetworkKeys);
@@ -543,6 +553,7 @@ std::string key_reference() {
                       util::quoted_names(rl::kActionModeNames), "carrier tuning or fixed duties");
   add("actions", kActionKeys);
   add("actions", std::span(pi_keys().first(kCascadePiKeys)), "cascade_");
+  add("actions", toc_keys(), "toc_");
   add("reward", kRewardKeys);
   add("network", kNetworkKeys);
   text += fmt::format("{:<36} {:<8} {:<22} {}\n", "network.hidden", "", "in [1, 4096] each",

@@ -116,6 +116,19 @@ TEST(RunConfig, DefaultCascadeLawIsThePiTunedController) {
                 "pi-tuned-wide");
   const RunConfig mcu = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/mcu.toml");
   expect_law_is(mcu, "pi-tuned-mcu");
+  // toc-action.toml: the same law, and the toc it hands excursions to is toc.toml's model.
+  const RunConfig toc = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/toc-action.toml");
+  expect_law_is(toc, "pi-tuned");
+  ASSERT_TRUE(toc.actions.toc_action);
+  const toml::table toc_file =
+      toml::parse_file(std::string(BUCKRL_DATA_DIR) + "/controllers/toc.toml");
+  EXPECT_EQ(toc.actions.toc.inductance_h, toc_file["toc"]["inductance_h"].value_or(0.0));
+  EXPECT_EQ(toc.actions.toc.capacitance_f, toc_file["toc"]["capacitance_f"].value_or(0.0));
+  EXPECT_EQ(toc.actions.toc.current_max_a, toc_file["toc"]["current_max_a"].value_or(0.0));
+  EXPECT_EQ(toc.actions.toc.handover_v, toc_file["toc"]["handover_v"].value_or(0.0));
+  EXPECT_EQ(toc.actions.toc.handover_a, toc_file["toc"]["handover_a"].value_or(0.0));
+  EXPECT_EQ(toc.actions.toc.takeover_v, toc_file["toc"]["takeover_v"].value_or(0.0));
+  EXPECT_EQ(toc.actions.toc.takeover_a, toc_file["toc"]["takeover_a"].value_or(0.0));
   const toml::table scenario =
       toml::parse_file(std::string(BUCKRL_DATA_DIR) + "/scenarios/mcu-900w.toml");
   for (const auto& [name, range, member] : sim::kParasitics)
@@ -195,6 +208,30 @@ TEST(RunConfig, RefusesUnknownSectionsAndBadValues) {
             std::string::npos);
   EXPECT_NE(load_error("[actions]\nsignal = 'feedback'\nki_per_v_s = -1.0\n")
                 .find("actions.ki_per_v_s: must be >= 0"),
+            std::string::npos);
+}
+
+// The toc action and its model are [actions] keys (toc_action, toc_*), written only when the
+// action is on, so files without it keep their resolved form and fingerprint.
+TEST(RunConfig, TheTocActionAndItsModelAreActionsKeys) {
+  const std::string def = std::string(BUCKRL_DATA_DIR) + "/configs/default.toml";
+  const RunConfig off = load_run_config(def);
+  EXPECT_FALSE(off.actions.toc_action);
+  EXPECT_EQ(to_toml(off).find("toc_"), std::string::npos);
+  const RunConfig on = load_run_config(
+      def,
+      {"actions.toc_action=true", "actions.toc_handover_a=1.0", "actions.toc_inductance_h=2.2e-3"});
+  EXPECT_TRUE(on.actions.toc_action);
+  EXPECT_EQ(on.actions.toc.handover_a, 1.0);
+  EXPECT_EQ(on.actions.toc.inductance_h, 2.2e-3);
+  const RunConfig back = load_run_config(write("toc.toml", to_toml(on)));
+  EXPECT_TRUE(back.actions.toc_action);
+  EXPECT_EQ(back.actions.toc.inductance_h, 2.2e-3);
+  EXPECT_EQ(to_toml(back), to_toml(on));
+  EXPECT_NE(mdp_fingerprint(on), mdp_fingerprint(off));
+  EXPECT_NE(load_error("[actions]\ntoc_handover_v = -1.0\n").find("actions.toc_handover_v"),
+            std::string::npos);
+  EXPECT_NE(load_error("[actions]\ntoc_action = true\n").find("actions.toc_action: needs signal"),
             std::string::npos);
 }
 

@@ -151,11 +151,20 @@ double TimeOptimalController::update(const Measurement& m) {
       pi_.preset({m.time_s, x.vo_v, x.il_a, m.vin_v}, valley_a, duty);
     }
   }
+  record(m, duty);
+  return duty;
+}
+
+void TimeOptimalController::record(const Measurement& m, double duty) {
   first_ = false;
   prev_ = m;
   out_prev2_ = out_prev_;
   out_prev_ = duty;
-  return duty;
+}
+
+void TimeOptimalController::observe(const Measurement& m, double applied_duty) {
+  estimate_load(m);
+  record(m, applied_duty);
 }
 
 }  // namespace buckrl::control

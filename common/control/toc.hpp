@@ -94,11 +94,24 @@ class TimeOptimalController final : public Controller {
   /// Whether the PI has the converter (else the switching surface).
   bool pi_active() const { return pi_active_; }
 
+  // For a supervisor that hands toc some transients (rl::Modulator): between them another
+  // controller has the converter, and toc only follows the load. Not thread-safe, O(1).
+
+  /// Instead of `update`, for a period whose duty came from elsewhere: `m` is its sample and
+  /// `applied_duty` the duty it was given. Keeps the load estimate, as `update` would.
+  void observe(const Measurement& m, double applied_duty);
+  /// The next `update` starts on the switching surface, whatever had the converter before.
+  void engage() { pi_active_ = false; }
+  /// The PI near the equilibrium, preset at the hand-over: a supervisor's law continues
+  /// bumplessly from a copy of it.
+  const DoubleLoopPi& pi() const { return pi_; }
+
  private:
   void estimate_load(const Measurement& m);
   /// The duty that ends the period from `x` on the surface, within the current limits.
   double surface_duty(StatePoint x, double vin_v) const;
   double load_current_at(double vo_v) const;
+  void record(const Measurement& m, double duty);
 
   TocConfig c_;
   std::string name_;

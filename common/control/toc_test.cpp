@@ -68,6 +68,27 @@ TEST(Toc, ALoadStepGetsFullOnWithinTheCurrentLimit) {
   EXPECT_NEAR(peak, 20.0, 0.01);  // its load estimate, not 900 W / 95 V exactly
 }
 
+// A toc that only observes a loop another controller runs keeps the load estimate that the
+// acting toc builds from the same samples and duties, and, engaged, takes over on the surface.
+TEST(Toc, ObservingAnotherControllersLoopKeepsTheLoadEstimate) {
+  TocConfig c;
+  c.delay_periods = 1;  // the duty that fed the plant is the one before last
+  TimeOptimalController acting(c), watching(c);
+  acting.reset();
+  watching.reset();
+  for (int k = 0; k < 60; ++k) {
+    const double p_w = k < 30 ? 300.0 : 900.0;  // a load step half-way through
+    const Measurement m{k * 50e-6, 100.0 - 0.05 * (k % 7), p_w / 100.0 - 0.3, 200.0};
+    watching.observe(m, acting.update(m));
+    ASSERT_DOUBLE_EQ(watching.target_current_a(), acting.target_current_a()) << "period " << k;
+  }
+  EXPECT_GT(watching.target_current_a(), 8.0);
+  // An observer that had been handed over to its PI goes back to the surface when engaged.
+  watching.engage();
+  EXPECT_FALSE(watching.pi_active());
+  EXPECT_EQ(watching.update(sample(96.0, 5.0)), 1.0);  // 4 V low, far below the load: full on
+}
+
 TEST(Toc, BadSettingsAreRefusedNamingTheField) {
   auto why = [](auto&& spoil) {
     TocConfig c;

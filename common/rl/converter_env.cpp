@@ -127,7 +127,9 @@ void ConverterEnv::step(const std::vector<std::int32_t>& actions, std::vector<Ep
   for (int i = 0; i < env_.num_envs; ++i) {
     Modulator& m = modulators_[i];
     const control::Measurement& meas = meas_[i];
-    const double commanded = m.finish(actions_.duty(actions[i], m.level(meas, agent_dt_s())), meas);
+    const int a = actions[i];
+    const double commanded =
+        m.finish(actions_.duty(a, m.level(meas, agent_dt_s())), meas, actions_.delegates(a));
     duty_[i] = platforms_[i].apply(commanded);
     duty_rest_[i] = platforms_[i].committed();
   }

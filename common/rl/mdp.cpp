@@ -125,6 +125,13 @@ Status validate(const ActionConfig& c) {
     if (c.law_settle_s > 0.0 && c.law_band_v <= 0.0)
       return Status::error(
           "law_settle_s needs law_band_v > 0 (it counts the time inside that band)");
+    if (c.toc_action) {
+      control::TocConfig t = c.toc;
+      t.pi = c.cascade;
+      if (Status e = control::validate(t); !e.ok()) return e.prefixed("toc_");
+    }
+  } else if (c.toc_action) {
+    return Status::error("toc_action needs signal = \"cascade\" (toc hands over to that law)");
   }
   if (c.signal == ActionConfig::Signal::kFeedback) {
     if (!(c.kp_per_v >= 0.0 && std::isfinite(c.kp_per_v)))
@@ -160,6 +167,16 @@ ActionSpace::ActionSpace(const ActionConfig& c) : config_(c) {
       features_(a, 1) = static_cast<float>(z);
       ++a;
     }
+  if (!c.toc_action) return;
+  // Until toc takes the excursion the action gives the law's duty, as the law action does;
+  // its features (modulation, 0) are no carrier's (zeta > 0).
+  toc_index_ = a;
+  xi_.push_back(c.modulation);
+  zeta_.push_back(1.0);
+  duty_.push_back(duty(a, c.modulation));
+  features_.conservativeResize(a + 1, 2);
+  features_(a, 0) = static_cast<float>(c.modulation);
+  features_(a, 1) = 0.0f;
 }
 
 double ActionSpace::duty(int a, double m) const {
@@ -191,6 +208,13 @@ Modulator::Modulator(const ActionConfig& c, double vref_v, double agent_dt_s)
     p.vref_v = vref_v;
     p.sample_period_s = agent_dt_s;
     pi_.emplace(p, "cascade");
+    if (c.toc_action) {
+      control::TocConfig t = c.toc;
+      t.vref_v = vref_v;
+      t.sample_period_s = agent_dt_s;
+      t.pi = p;
+      toc_.emplace(t, "toc");
+    }
   }
 }
 
@@ -198,14 +222,17 @@ void Modulator::reset(double vo_v) {
   e_prev_v_ = vo_v - vref_v_;
   integral_v_s_ = 0.0;
   if (pi_) pi_->reset();
-  reached_ = overrode_ = excursion_ = handed_back_ = false;
+  if (toc_) toc_->reset();
+  reached_ = overrode_ = excursion_ = handed_back_ = delegated_ = handed_over_ = false;
   holding_ = law_at_startup_;
   settled_s_ = 0.0;
 }
 
 double Modulator::level(const control::Measurement& m, double dt_s) {
   if (pi_) {
-    if (overrode_ && capacitance_f_ > 0.0)
+    if (handed_over_)
+      *pi_ = toc_->pi();  // preset by toc at its hand-over: the law moves on from toc's duty
+    else if (overrode_ && capacitance_f_ > 0.0)
       pi_->resume_at(0.5 * (il_prev_a_ + m.il_a) - capacitance_f_ * (m.vo_v - vo_prev_v_) / dt_s);
     vo_prev_v_ = m.vo_v;
     il_prev_a_ = m.il_a;
@@ -222,8 +249,28 @@ double Modulator::level(const control::Measurement& m, double dt_s) {
   return level_ = modulation_ - (kp_ * e + kd_ * de_dt + ki_ * integral_v_s_);
 }
 
-double Modulator::finish(double duty, const control::Measurement& m) {
+double Modulator::finish(double duty, const control::Measurement& m, bool delegate) {
   if (!pi_) return limit_current(duty, m.il_a);
+  handed_over_ = false;
+  if (delegated_) {
+    forced_ = true;  // toc keeps the excursion until it hands over, whatever the action
+    return run_toc(m);
+  }
+  const double d = finish_law(duty, m, delegate);
+  // toc follows the load while the law or an override acts (not in a period it ran itself).
+  if (toc_ && !delegated_ && !handed_over_) toc_->observe(m, d);
+  return d;
+}
+
+double Modulator::run_toc(const control::Measurement& m) {
+  const double d = toc_->update(m);
+  overrode_ = excursion_ = true;
+  delegated_ = !toc_->pi_active();
+  handed_over_ = !delegated_;
+  return d;
+}
+
+double Modulator::finish_law(double duty, const control::Measurement& m, bool delegate) {
   const bool in_band = std::abs(m.vo_v - vref_v_) < law_band_v_;
   // An excursion the policy acted on ends when vo is back in the band; the law then holds
   // until it has settled there, as after the start-up, so the policy cannot kick the law at
@@ -245,6 +292,10 @@ double Modulator::finish(double duty, const control::Measurement& m) {
   // loop already brings the current down (or up) from where an override left it.
   const bool away = toward_vref_ && (up ? m.vo_v > vref_v_ : m.vo_v < vref_v_);
   forced_ = in_band || holding_ || (once_ && handed_back_);
+  if (delegate && toc_ && !forced_) {
+    toc_->engage();
+    return run_toc(m);
+  }
   overrode_ = !(forced_ || is_law(duty) || away);
   handed_back_ = handed_back_ || (excursion_ && !overrode_);
   excursion_ = excursion_ || overrode_;

@@ -11,6 +11,7 @@
 
 #include "control/controller.hpp"
 #include "control/pi.hpp"
+#include "control/toc.hpp"
 #include "util/enum_names.hpp"
 #include "util/status.hpp"
 
@@ -119,6 +120,14 @@ struct ActionConfig {
   /// had shown its effect, drove iL 4 A past the load, and the law's recovery from it dipped
   /// 3.8 V on a 200 W step (2.95 V the law alone). Needs law_band_v > 0 (the band ends it).
   bool override_once_per_excursion = false;
+  /// Cascade: one more action, after the carrier grid, that hands the excursion to
+  /// near-time-optimal control (control::TimeOptimalController on the model `toc`) until toc
+  /// hands over to the law near the equilibrium, bumplessly (its PI is the law's `cascade`).
+  /// Like the overrides it acts only where they may (outside the band, after the start-up).
+  bool toc_action = false;
+  /// toc_action: the model toc believes (L, C, current limits, delay, bands); Vref, the sample
+  /// period and the PI come from the run and `cascade`.
+  control::TocConfig toc;
   std::vector<double> duties;  ///< Duty mode.
   std::vector<double> xi;      ///< Carrier levels (carrier mode).
   std::vector<double> zeta;    ///< Carrier amplitudes > 0 (carrier mode).
@@ -162,11 +171,14 @@ class ActionSpace {
   int feature_dim() const { return static_cast<int>(features_.cols()); }
   /// The action whose duty is closest to `d`.
   int nearest(double d) const;
+  /// Whether action `a` hands the excursion to toc (ActionConfig::toc_action). O(1).
+  bool delegates(int a) const { return a == toc_index_; }
 
  private:
   std::vector<double> duty_;
   std::vector<double> xi_, zeta_;  // per action, carrier mode
   bool carrier_ = false;
+  int toc_index_ = -1;  // the toc action, or -1
   ActionConfig config_;
   Eigen::MatrixXf features_;
 };
@@ -196,7 +208,12 @@ class Modulator {
   /// pinned at its upper clamp, one below it at the lower clamp
   /// (control::DoubleLoopPi::update_pinned): full on and full off within the same current
   /// limit, and bumpless when the law takes over. Other signals: limit_current. O(1).
-  double finish(double duty, const control::Measurement& m);
+  double finish(double duty, const control::Measurement& m) { return finish(duty, m, false); }
+  /// The same, for an action that hands the excursion to toc when `delegate` (ActionSpace::
+  /// delegates): where an override may act, toc takes the converter from this period until it
+  /// hands over to the law; it may keep it inside the band. While toc has it, every action
+  /// gives toc's duty (law_forced). O(1) while toc is idle; O(toc's bisections) while it acts.
+  double finish(double duty, const control::Measurement& m, bool delegate);
   /// Whether the last `finish` ran an override (full on or full off) instead of the law. O(1).
   bool overrode() const { return overrode_; }
   /// Whether the last `finish` applied the law whatever the action (inside the band, while the
@@ -224,7 +241,12 @@ class Modulator {
   bool forced_ = false;                       // the last period's law applied whatever the action
   double vo_prev_v_ = 0.0, il_prev_a_ = 0.0;  // the last sample, for the load-current estimate
   std::optional<control::DoubleLoopPi> pi_;   // cascade signal only
-  std::optional<control::DoubleLoopPi> pi_before_;  // its state before this step's law update
+  std::optional<control::DoubleLoopPi> pi_before_;     // its state before this step's law update
+  std::optional<control::TimeOptimalController> toc_;  // toc_action only
+  bool delegated_ = false;                             // toc has the converter
+  bool handed_over_ = false;  // toc handed over last period: the law continues from its PI
+  double run_toc(const control::Measurement& m);
+  double finish_law(double duty, const control::Measurement& m, bool delegate);
 };
 
 /// eq. (12) with a floor: r = beta / max(|e|, e_floor) if |e| < eps, else -alpha |e|.

@@ -522,6 +522,86 @@ TEST(Modulator, CascadeStartUpEndsAfterSettlingInTheBand) {
   EXPECT_FALSE(override_applies(103.0));
 }
 
+struct LoopPeriod {
+  double vo_v, duty;
+  bool forced, overrode;
+};
+
+// The cascade on toc's own lossless model (control::period_map) with a 3 -> 9 A load-current
+// step at period 200, `action` held throughout.
+std::vector<LoopPeriod> toc_action_loop(const ActionConfig& c, int action) {
+  const ActionSpace s(c);
+  Modulator m(c, 100.0, 50e-6);
+  const control::TocConfig plant;  // 2 mH, 150 uF, 50 us
+  control::StatePoint x{3.0, 100.0};
+  m.reset(x.vo_v);
+  std::vector<LoopPeriod> out;
+  for (int k = 0; k < 400; ++k) {
+    const control::Measurement meas{50e-6 * k, x.vo_v, x.il_a, 200.0};
+    const double d = m.finish(s.duty(action, m.level(meas, 50e-6)), meas, s.delegates(action));
+    out.push_back({x.vo_v, d, m.law_forced(), m.overrode()});
+    x = control::period_map(plant, x, d, k < 200 ? 3.0 : 9.0, 200.0);
+  }
+  return out;
+}
+
+// The toc action comes after the carrier grid: until toc takes an excursion it gives the law's
+// duty, and the critic tells it apart by features no carrier has (zeta 0).
+TEST(ActionSpace, TheTocActionFollowsTheGridWithTheLawsDuty) {
+  ActionConfig c = cascade_law(0.5, false);
+  c.toc_action = true;
+  const ActionSpace s(c);
+  ASSERT_EQ(s.size(), 4);
+  EXPECT_TRUE(s.delegates(3));
+  EXPECT_FALSE(s.delegates(1));
+  EXPECT_EQ(s.duty(3, 0.37), s.duty(1, 0.37));
+  EXPECT_EQ(s.features()(3, 1), 0.0f);
+  for (int a = 0; a < 3; ++a) EXPECT_GT(s.features()(a, 1), 0.0f);
+  ActionConfig constant = ActionConfig::paper_carrier();
+  constant.toc_action = true;
+  EXPECT_NE(validate(constant).message().find("toc_action"), std::string::npos);
+  c.toc.handover_v = -1.0;
+  EXPECT_NE(validate(c).message().find("toc_handover_v"), std::string::npos);
+}
+
+// Held, the toc action leaves the steady state to the law, takes the load step's excursion
+// from its first sample outside the band until toc hands over near the equilibrium, and the
+// law carries on from there: back inside +-0.2 % sooner than the law alone.
+TEST(Modulator, TheTocActionTakesTheExcursionUntilTocHandsOver) {
+  ActionConfig c = cascade_law(0.5, false);
+  c.toc_action = true;
+  c.toc.handover_a = 1.0;
+  const std::vector<LoopPeriod> toc = toc_action_loop(c, 3), law = toc_action_loop(c, 1);
+  for (int k = 150; k < 200; ++k) ASSERT_TRUE(toc[k].forced) << "steady, period " << k;
+  int engaged = -1, handed = -1;
+  for (int k = 200; k < 400 && handed < 0; ++k) {
+    if (engaged < 0 && toc[k].overrode) {
+      engaged = k;
+      EXPECT_FALSE(toc[k].forced);  // the action decided this period
+    } else if (engaged >= 0 && !toc[k].overrode) {
+      handed = k;
+    } else if (engaged >= 0) {
+      EXPECT_TRUE(toc[k].forced) << "toc keeps the excursion, period " << k;
+    }
+  }
+  ASSERT_GT(engaged, 200);
+  EXPECT_LT(engaged, 205);  // the first sample 0.5 V low
+  ASSERT_GT(handed, engaged);
+  EXPECT_LT(handed - engaged, 20);
+  for (int k = handed; k < 400; ++k) {
+    EXPECT_FALSE(toc[k].overrode) << "the law keeps it, period " << k;
+    EXPECT_NEAR(toc[k].duty, 0.5, 0.05) << "no bump at the hand-over, period " << k;
+  }
+  auto settled = [](const std::vector<LoopPeriod>& run) {
+    int last_out = 200;
+    for (int k = 200; k < 400; ++k)
+      if (std::abs(run[k].vo_v - 100.0) > 0.2) last_out = k;
+    return last_out - 200 + 1;  // periods after the step until it stays inside +-0.2 %
+  };
+  EXPECT_LE(settled(toc), 12);  // toc's <= 0.6 ms
+  EXPECT_LT(settled(toc), settled(law));
+}
+
 TEST(Modulator, CascadeRefusesBadGainsAndBand) {
   ActionConfig c = cascade_law(1.0, true);
   c.cascade.kvi = -1.0;

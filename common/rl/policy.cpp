@@ -50,7 +50,8 @@ double DqnPolicy::update(const control::Measurement& m) {
       q_.col(0).maxCoeff(&best);
       a = static_cast<int>(best);
     }
-    duty_ = modulator_.finish(actions_.duty(a, modulator_.level(m, agent_dt_s_)), m);
+    duty_ = modulator_.finish(actions_.duty(a, modulator_.level(m, agent_dt_s_)), m,
+                              actions_.delegates(a));
     action_ = a;
     ++steps_;
   }

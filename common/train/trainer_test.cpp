@@ -8,7 +8,10 @@
 #include <fstream>
 
 #include "control/pi.hpp"
+#include "eval/baselines.hpp"
+#include "eval/compare.hpp"
 #include "eval/metrics.hpp"
+#include "eval/report.hpp"
 #include "eval/runner.hpp"
 #include "rl/checkpoint.hpp"
 #include "rl/critic.hpp"
@@ -114,6 +117,35 @@ TEST(LawAlone, RegulatesWithoutOffsetFromVin150To250) {
         EXPECT_LT(std::abs(e.ss_mean_error_v), 0.05)
             << name << " at Vin " << vin_v << " V, " << eval::event_label(e);
     }
+  }
+}
+
+// The default MDP with the toc action and a 0.5 V band, that action held (no decisions): on
+// the paper's load steps it is toc (switched model, CVODE), from the first sample outside the
+// band to toc's own hand-over, and its start-up is the law's soft-start, so it beats pi-tuned.
+TEST(TocAction, HeldItIsTocOnThePaperLoadStepsAndBeatsPiTuned) {
+  config::RunConfig c = config::load_run_config(config::data_dir() + "/configs/default.toml");
+  c.actions.toc_action = true;
+  c.actions.toc.handover_a = 1.0;  // as deploy/controllers/toc.toml
+  c.actions.law_band_v = 0.5;
+  const rl::ActionSpace actions(c.actions);
+  auto critic = rl::make_critic(config::architecture(c), actions.features(), c.seed);
+  auto policy = greedy_policy(c, *critic, "toc-action");
+  policy->hold_action(actions.size() - 1);
+  ASSERT_TRUE(actions.delegates(actions.size() - 1));
+  const sim::SimulatorOptions cvode;
+  for (const char* name : {"paper-500w", "paper-900w"}) {
+    const eval::Scenario s = eval::load_scenario(name);
+    const eval::Metrics held = eval::evaluate(s, *policy, cvode).metrics;
+    const eval::Comparison vs_toc =
+        eval::compare_metrics(held, eval::evaluate_baseline("toc", s, cvode).metrics);
+    for (const eval::MetricComparison& m : vs_toc.metrics)
+      if (m.event.find("startup") == std::string::npos)
+        EXPECT_EQ(m.outcome, 0) << name << " " << m.event << " " << m.metric << ": " << m.candidate
+                                << " against toc's " << m.baseline;
+    const eval::Comparison vs_pi =
+        eval::compare_metrics(held, eval::evaluate_baseline("pi-tuned", s, cvode).metrics);
+    EXPECT_TRUE(vs_pi.beats_on_every_metric()) << name << ": " << vs_pi.summary("pi-tuned");
   }
 }
 
