@@ -17,6 +17,15 @@ std::string data_dir() {
 
 std::string default_config_path() { return data_dir() + "/configs/default.toml"; }
 
+std::string scenario_dir() { return data_dir() + "/scenarios"; }
+
+std::string scenario_path(const std::string& name_or_path) {
+  const std::string path = name_or_path.ends_with(".toml")
+                               ? name_or_path
+                               : scenario_dir() + "/" + name_or_path + ".toml";
+  return std::filesystem::is_regular_file(path) ? path : std::string{};
+}
+
 std::string controller_dir() { return data_dir() + "/controllers"; }
 
 std::string named_controller_path(const std::string& name) {

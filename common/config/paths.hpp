@@ -12,6 +12,11 @@ namespace buckrl::config {
 std::string data_dir();
 /// The default run configuration: data_dir()/configs/default.toml.
 std::string default_config_path();
+/// The shipped scenarios' folder: data_dir()/scenarios.
+std::string scenario_dir();
+/// The path of scenario `name_or_path`: a path ending in .toml as given, else
+/// scenario_dir()/NAME.toml; "" when that file does not exist.
+std::string scenario_path(const std::string& name_or_path);
 /// The shipped controller files' folder: data_dir()/controllers.
 std::string controller_dir();
 /// The path of the shipped controller file `name` (controller_dir()/NAME.toml), or "" when

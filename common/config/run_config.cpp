@@ -1,6 +1,7 @@
 #include "config/run_config.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -436,6 +437,12 @@ RunConfig parse_run_config(const toml::table& doc, const std::string& path) {
           t.fail("strongest_baseline",
                  fmt::format("expected pi, smc or a controller of {}, got \"{}\"", controller_dir(),
                              b));
+        // Checked here, not when the learner starts: a run would launch its actors first.
+        for (const std::string& v : c.train.validation_scenarios)
+          if (scenario_path(v).empty())
+            t.fail("validation_scenarios",
+                   fmt::format("unknown scenario \"{}\" (known: {})", v,
+                               fmt::join(toml_names(scenario_dir()), ", ")));
       },
       none);
   root.finish();

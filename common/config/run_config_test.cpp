@@ -204,6 +204,11 @@ TEST(RunConfig, RefusesUnknownSectionsAndBadValues) {
             std::string::npos);
   EXPECT_NE(load_error("[dqn]\ngamma = 1.5\n").find("dqn.gamma: must be in [0, 1)"),
             std::string::npos);
+  const std::string unknown = load_error("[train]\nvalidation_scenarios = ['val-nope']\n");
+  EXPECT_NE(unknown.find("train.validation_scenarios"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("\"val-nope\""), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("val-step-f"), std::string::npos) << unknown;  // the known ones
+  EXPECT_EQ(load_error("[train]\nvalidation_scenarios = ['paper-900w']\n"), "");
   EXPECT_NE(load_error("[actions]\nsignal = 'analog'\n").find("actions.signal: expected"),
             std::string::npos);
   EXPECT_NE(load_error("[actions]\nsignal = 'feedback'\nki_per_v_s = -1.0\n")

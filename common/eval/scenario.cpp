@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 using config::ConfigError;
 using config::TableReader;
 
-std::string scenario_dir() { return config::data_dir() + "/scenarios"; }
+std::string scenario_dir() { return config::scenario_dir(); }
 
 std::vector<std::string> list_scenarios() { return config::toml_names(scenario_dir()); }
 
