@@ -236,6 +236,9 @@ TEST(RunConfig, TheTocActionAndItsModelAreActionsKeys) {
   EXPECT_NE(mdp_fingerprint(on), mdp_fingerprint(off));
   EXPECT_NE(load_error("[actions]\ntoc_handover_v = -1.0\n").find("actions.toc_handover_v"),
             std::string::npos);
+  const RunConfig back_on =
+      load_run_config(def, {"actions.toc_action=true", "actions.toc_take_back=true"});
+  EXPECT_TRUE(load_run_config(write("back.toml", to_toml(back_on))).actions.toc_take_back);
   EXPECT_NE(load_error("[actions]\ntoc_action = true\n").find("actions.toc_action: needs signal"),
             std::string::npos);
 }

@@ -130,7 +130,9 @@ Status validate(const ActionConfig& c) {
       t.pi = c.cascade;
       if (Status e = control::validate(t); !e.ok()) return e.prefixed("toc_");
     }
-  } else if (c.toc_action) {
+  }
+  if (c.toc_take_back && !c.toc_action) return Status::error("toc_take_back needs toc_action");
+  if (c.signal != ActionConfig::Signal::kCascade && c.toc_action) {
     return Status::error("toc_action needs signal = \"cascade\" (toc hands over to that law)");
   }
   if (c.signal == ActionConfig::Signal::kFeedback) {
@@ -214,6 +216,7 @@ Modulator::Modulator(const ActionConfig& c, double vref_v, double agent_dt_s)
       t.sample_period_s = agent_dt_s;
       t.pi = p;
       toc_.emplace(t, "toc");
+      take_back_ = c.toc_take_back;
     }
   }
 }
@@ -252,10 +255,11 @@ double Modulator::level(const control::Measurement& m, double dt_s) {
 double Modulator::finish(double duty, const control::Measurement& m, bool delegate) {
   if (!pi_) return limit_current(duty, m.il_a);
   handed_over_ = false;
-  if (delegated_) {
-    forced_ = true;  // toc keeps the excursion until it hands over, whatever the action
+  if (delegated_ && (delegate || !take_back_)) {
+    forced_ = !take_back_;  // without take-back toc keeps the excursion whatever the action
     return run_toc(m);
   }
+  delegated_ = false;  // another action took the excursion back from toc
   const double d = finish_law(duty, m, delegate);
   // toc follows the load while the law or an override acts (not in a period it ran itself).
   if (toc_ && !delegated_ && !handed_over_) toc_->observe(m, d);

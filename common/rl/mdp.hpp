@@ -128,6 +128,10 @@ struct ActionConfig {
   /// toc_action: the model toc believes (L, C, current limits, delay, bands); Vref, the sample
   /// period and the PI come from the run and `cascade`.
   control::TocConfig toc;
+  /// toc_action: while toc has an excursion, any other action takes it back at once (that
+  /// period runs the law or the override chosen), so the policy decides period by period how
+  /// long toc keeps it. False: toc keeps it until its own hand-over, whatever the action.
+  bool toc_take_back = false;
   std::vector<double> duties;  ///< Duty mode.
   std::vector<double> xi;      ///< Carrier levels (carrier mode).
   std::vector<double> zeta;    ///< Carrier amplitudes > 0 (carrier mode).
@@ -244,6 +248,7 @@ class Modulator {
   std::optional<control::DoubleLoopPi> pi_before_;     // its state before this step's law update
   std::optional<control::TimeOptimalController> toc_;  // toc_action only
   bool delegated_ = false;                             // toc has the converter
+  bool take_back_ = false;                             // toc_take_back
   bool handed_over_ = false;  // toc handed over last period: the law continues from its PI
   double run_toc(const control::Measurement& m);
   double finish_law(double duty, const control::Measurement& m, bool delegate);

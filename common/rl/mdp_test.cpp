@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "rl/converter_env.hpp"
 
 namespace buckrl::rl {
@@ -528,8 +530,9 @@ struct LoopPeriod {
 };
 
 // The cascade on toc's own lossless model (control::period_map) with a 3 -> 9 A load-current
-// step at period 200, `action` held throughout.
-std::vector<LoopPeriod> toc_action_loop(const ActionConfig& c, int action) {
+// step at period 200, action(k) in period k.
+std::vector<LoopPeriod> toc_action_loop(const ActionConfig& c,
+                                        const std::function<int(int)>& action_at) {
   const ActionSpace s(c);
   Modulator m(c, 100.0, 50e-6);
   const control::TocConfig plant;  // 2 mH, 150 uF, 50 us
@@ -538,6 +541,7 @@ std::vector<LoopPeriod> toc_action_loop(const ActionConfig& c, int action) {
   std::vector<LoopPeriod> out;
   for (int k = 0; k < 400; ++k) {
     const control::Measurement meas{50e-6 * k, x.vo_v, x.il_a, 200.0};
+    const int action = action_at(k);
     const double d = m.finish(s.duty(action, m.level(meas, 50e-6)), meas, s.delegates(action));
     out.push_back({x.vo_v, d, m.law_forced(), m.overrode()});
     x = control::period_map(plant, x, d, k < 200 ? 3.0 : 9.0, 200.0);
@@ -571,7 +575,8 @@ TEST(Modulator, TheTocActionTakesTheExcursionUntilTocHandsOver) {
   ActionConfig c = cascade_law(0.5, false);
   c.toc_action = true;
   c.toc.handover_a = 1.0;
-  const std::vector<LoopPeriod> toc = toc_action_loop(c, 3), law = toc_action_loop(c, 1);
+  const std::vector<LoopPeriod> toc = toc_action_loop(c, [](int) { return 3; });
+  const std::vector<LoopPeriod> law = toc_action_loop(c, [](int) { return 1; });
   for (int k = 150; k < 200; ++k) ASSERT_TRUE(toc[k].forced) << "steady, period " << k;
   int engaged = -1, handed = -1;
   for (int k = 200; k < 400 && handed < 0; ++k) {
@@ -600,6 +605,31 @@ TEST(Modulator, TheTocActionTakesTheExcursionUntilTocHandsOver) {
   };
   EXPECT_LE(settled(toc), 12);  // toc's <= 0.6 ms
   EXPECT_LT(settled(toc), settled(law));
+}
+
+// With toc_take_back the law action ends toc's excursion at once; without it toc keeps it.
+TEST(Modulator, TakeBackEndsTocsExcursionOnTheNextOtherAction) {
+  ActionConfig c = cascade_law(0.5, false);
+  c.toc_action = true;
+  c.toc.handover_a = 1.0;
+  const std::vector<LoopPeriod> all = toc_action_loop(c, [](int) { return 3; });
+  int e = 200;  // the period toc engages: the first sample 0.5 V low
+  while (e < 400 && !all[e].overrode) ++e;
+  ASSERT_LT(e, 210);
+  // toc until one period after it engaged, then the law action.
+  const auto toc_then_law = [e](int k) { return k <= e + 1 ? 3 : 1; };
+  const std::vector<LoopPeriod> kept = toc_action_loop(c, toc_then_law);
+  c.toc_take_back = true;
+  const std::vector<LoopPeriod> back = toc_action_loop(c, toc_then_law);
+  ASSERT_TRUE(kept[e + 1].overrode && back[e + 1].overrode);  // toc has it in both
+  EXPECT_FALSE(back[e + 1].forced);                           // with take-back the action decides
+  EXPECT_TRUE(kept[e + 2].overrode);                          // the law action: toc keeps it
+  EXPECT_TRUE(kept[e + 2].forced);
+  EXPECT_FALSE(back[e + 2].overrode);  // taken back: the law runs
+  EXPECT_NE(kept[e + 2].duty, back[e + 2].duty);
+  ActionConfig bad = cascade_law(0.5, false);
+  bad.toc_take_back = true;  // no toc action to take back from
+  EXPECT_NE(validate(bad).message().find("toc_take_back"), std::string::npos);
 }
 
 TEST(Modulator, CascadeRefusesBadGainsAndBand) {
