@@ -216,7 +216,8 @@ class Modulator {
   /// The same, for an action that hands the excursion to toc when `delegate` (ActionSpace::
   /// delegates): where an override may act, toc takes the converter from this period until it
   /// hands over to the law; it may keep it inside the band. While toc has it, every action
-  /// gives toc's duty (law_forced). O(1) while toc is idle; O(toc's bisections) while it acts.
+  /// gives toc's duty (law_forced), or with toc_take_back any other action takes it back.
+  /// O(1) while toc is idle; O(toc's bisections) while it acts.
   double finish(double duty, const control::Measurement& m, bool delegate);
   /// Whether the last `finish` ran an override (full on or full off) instead of the law. O(1).
   bool overrode() const { return overrode_; }
