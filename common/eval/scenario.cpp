@@ -1,6 +1,7 @@
 #include "eval/scenario.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <charconv>
@@ -101,16 +102,12 @@ Scenario with_plant(const Scenario& s, const sim::PlantParams& p) {
 }
 
 Scenario load_scenario(const std::string& name_or_path, const Overrides& overrides) {
-  std::string path = name_or_path;
-  if (!name_or_path.ends_with(".toml")) {
-    path = scenario_dir() + "/" + name_or_path + ".toml";
-    if (!fs::exists(path)) {
-      std::string known;
-      for (const auto& n : list_scenarios()) known += (known.empty() ? "" : ", ") + n;
-      throw ConfigError(fmt::format("unknown scenario \"{}\" (known: {})", name_or_path, known));
-    }
-  }
-  if (!fs::exists(path)) throw ConfigError(fmt::format("{}: no such file", path));
+  const std::string path = config::scenario_path(name_or_path);
+  if (path.empty() && name_or_path.ends_with(".toml"))
+    throw ConfigError(fmt::format("{}: no such file", name_or_path));
+  if (path.empty())
+    throw ConfigError(fmt::format("unknown scenario \"{}\" (known: {})", name_or_path,
+                                  fmt::join(list_scenarios(), ", ")));
   toml::table doc = config::parse_file(path);
   // Overrides go into [plant] before it is read, so they pass the same validation.
   if (!overrides.empty()) {
