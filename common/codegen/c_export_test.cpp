@@ -182,7 +182,9 @@ TEST(Export, ATrainedPolicyKeepsItsActionsAndMetricsInC) {
       EXPECT_GE(k.decided_agreement(), 0.999) << report;
       // The law holds the whole start-up and the 200 W steps (inside its 2 V band); after
       // the 600 W steps the policy decides.
-      if (k.scenario == "paper-900w") EXPECT_GT(k.decided_steps, 0u) << report;
+      if (k.scenario == "paper-900w") {
+        EXPECT_GT(k.decided_steps, 0u) << report;
+      }
       EXPECT_TRUE(k.metrics_equal()) << report;
       continue;
     }

@@ -167,6 +167,8 @@ ActionSpace::ActionSpace(const ActionConfig& c) : config_(c) {
       duty_.push_back(duty(a, c.modulation));
       features_(a, 0) = static_cast<float>(x);
       features_(a, 1) = static_cast<float>(z);
+      if (c.signal == ActionConfig::Signal::kCascade && x == 0.5 && z == 1.0 && law_index_ < 0)
+        law_index_ = a;
       ++a;
     }
   if (!c.toc_action) return;

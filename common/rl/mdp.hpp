@@ -177,12 +177,18 @@ class ActionSpace {
   int nearest(double d) const;
   /// Whether action `a` hands the excursion to toc (ActionConfig::toc_action). O(1).
   bool delegates(int a) const { return a == toc_index_; }
+  /// The action that applies the cascade law itself (xi = 1/2, zeta = 1, so d = m), or -1
+  /// outside the cascade signal or when the grid has none: what a policy supervises. O(1).
+  int law_action() const { return law_index_; }
+  /// The toc action (ActionConfig::toc_action), or -1. O(1).
+  int toc_action() const { return toc_index_; }
 
  private:
   std::vector<double> duty_;
   std::vector<double> xi_, zeta_;  // per action, carrier mode
   bool carrier_ = false;
   int toc_index_ = -1;  // the toc action, or -1
+  int law_index_ = -1;  // the cascade law's action, or -1
   ActionConfig config_;
   Eigen::MatrixXf features_;
 };

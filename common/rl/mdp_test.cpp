@@ -551,6 +551,18 @@ std::vector<LoopPeriod> toc_action_loop(const ActionConfig& c,
 
 // The toc action comes after the carrier grid: until toc takes an excursion it gives the law's
 // duty, and the critic tells it apart by features no carrier has (zeta 0).
+// The law is the cascade action whose duty is the PI's own (d = m); other signals have none.
+TEST(ActionSpace, FindsTheCascadeLawsAction) {
+  const ActionSpace law(cascade_law(0.5, false));
+  ASSERT_GE(law.law_action(), 0);
+  for (double m : {0.12, 0.5, 0.83}) EXPECT_NEAR(law.duty(law.law_action(), m), m, 1e-12);
+  EXPECT_EQ(law.toc_action(), -1);
+  EXPECT_EQ(ActionSpace(ActionConfig::paper_carrier()).law_action(), -1);
+  ActionConfig no_law = cascade_law(0.5, false);
+  no_law.xi = {-1.0, 2.0};
+  EXPECT_EQ(ActionSpace(no_law).law_action(), -1);
+}
+
 TEST(ActionSpace, TheTocActionFollowsTheGridWithTheLawsDuty) {
   ActionConfig c = cascade_law(0.5, false);
   c.toc_action = true;
@@ -561,6 +573,8 @@ TEST(ActionSpace, TheTocActionFollowsTheGridWithTheLawsDuty) {
   EXPECT_EQ(s.duty(3, 0.37), s.duty(1, 0.37));
   EXPECT_EQ(s.features()(3, 1), 0.0f);
   for (int a = 0; a < 3; ++a) EXPECT_GT(s.features()(a, 1), 0.0f);
+  EXPECT_EQ(s.toc_action(), 3);
+  EXPECT_EQ(s.law_action(), 1);
   ActionConfig constant = ActionConfig::paper_carrier();
   constant.toc_action = true;
   EXPECT_NE(validate(constant).message().find("toc_action"), std::string::npos);

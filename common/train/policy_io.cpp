@@ -35,4 +35,15 @@ std::unique_ptr<rl::DqnPolicy> load_policy(const std::string& path, std::string 
   return greedy_policy(c, dqn.online(), std::move(name));
 }
 
+std::vector<std::unique_ptr<rl::DqnPolicy>> held_laws(const std::string& path) {
+  const rl::ActionSpace actions(checkpoint_config(path).actions);
+  std::vector<std::unique_ptr<rl::DqnPolicy>> laws;
+  for (int a : {actions.law_action(), actions.toc_action()}) {
+    if (a < 0) continue;
+    laws.push_back(load_policy(path, fmt::format("hold:{}", a)));
+    laws.back()->hold_action(a);
+  }
+  return laws;
+}
+
 }  // namespace buckrl::train

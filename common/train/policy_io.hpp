@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "config/run_config.hpp"
 #include "rl/policy.hpp"
@@ -14,6 +15,13 @@ namespace buckrl::train {
 /// (its embedded config is refused), naming the path.
 std::unique_ptr<rl::DqnPolicy> load_policy(const std::string& checkpoint_path,
                                            std::string name = "dqn");
+
+/// The laws a policy of this checkpoint supervises, each as the checkpoint's MDP with that
+/// action held and named "hold:A" (as `-c hold:A:CHECKPOINT`): the cascade law's action and
+/// the toc action (rl::ActionSpace::law_action, toc_action), those the MDP has; empty for an
+/// MDP with neither (the paper's). What learning adds is the policy against them. Throws as
+/// load_policy; blocks to read the file.
+std::vector<std::unique_ptr<rl::DqnPolicy>> held_laws(const std::string& checkpoint_path);
 
 /// The greedy controller of `critic` (a copy of it) under config `c`'s observation and actions.
 std::unique_ptr<rl::DqnPolicy> greedy_policy(const config::RunConfig& c, const rl::Critic& critic,

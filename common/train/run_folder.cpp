@@ -244,13 +244,14 @@ FinalReport evaluate_against_pi(const std::string& policy_ckpt,
                                 const std::string& out_dir) {
   fs::create_directories(out_dir);
   FinalReport report;
-  auto policy = load_policy(policy_ckpt);  // reset by every run
+  auto policy = load_policy(policy_ckpt);    // reset by every run
+  const auto laws = held_laws(policy_ckpt);  // what learning adds: the policy against them
   for (const auto& name : scenarios) {
     const eval::Scenario s = eval::load_scenario(name);
-    const std::vector<eval::Evaluated> results{
-        eval::evaluate(s, *policy, {}), eval::evaluate_pi(s, {}),
-        eval::evaluate_baseline(eval::kStrongestBaseline, s, {}),
-        eval::evaluate_baseline("toc", s, {})};
+    std::vector<eval::Evaluated> results{eval::evaluate(s, *policy, {}), eval::evaluate_pi(s, {}),
+                                         eval::evaluate_baseline(eval::kStrongestBaseline, s, {}),
+                                         eval::evaluate_baseline("toc", s, {})};
+    for (const auto& law : laws) results.push_back(eval::evaluate(s, *law, {}));
     const fs::path base = fs::path(out_dir) / name;
     eval::plot_runs(base.string() + ".png", s, results, {});
     write_text(base.string() + ".json", eval::to_json(s, results).dump(2) + "\n");
@@ -258,7 +259,8 @@ FinalReport evaluate_against_pi(const std::string& policy_ckpt,
     report.tables += eval::format_table(s, results) + verdicts;
     std::istringstream lines(verdicts);
     for (std::string line; std::getline(lines, line);)
-      if (line.starts_with(results[0].run.controller + ":")) {
+      if (line.starts_with(results[0].run.controller + ":") ||
+          line.starts_with(results[0].run.controller + " against ")) {
         // The count only; which metrics are lost is in summary.txt.
         if (const auto detail = line.find("): "); detail != std::string::npos)
           line.resize(detail + 1);

@@ -17,6 +17,7 @@
 #include "rl/critic.hpp"
 #include "rl/mdp.hpp"
 #include "train/policy_io.hpp"
+#include "train/run_folder.hpp"
 #include "util/test_files.hpp"
 namespace buckrl::train {
 namespace {
@@ -139,14 +140,49 @@ TEST(TocAction, HeldItIsTocOnThePaperLoadStepsAndBeatsPiTuned) {
     const eval::Metrics held = eval::evaluate(s, *policy, cvode).metrics;
     const eval::Comparison vs_toc =
         eval::compare_metrics(held, eval::evaluate_baseline("toc", s, cvode).metrics);
-    for (const eval::MetricComparison& m : vs_toc.metrics)
-      if (m.event.find("startup") == std::string::npos)
-        EXPECT_EQ(m.outcome, 0) << name << " " << m.event << " " << m.metric << ": " << m.candidate
-                                << " against toc's " << m.baseline;
+    for (const eval::MetricComparison& m : vs_toc.metrics) {
+      if (m.event.find("startup") != std::string::npos) continue;
+      EXPECT_EQ(m.outcome, 0) << name << " " << m.event << " " << m.metric << ": " << m.candidate
+                              << " against toc's " << m.baseline;
+    }
     const eval::Comparison vs_pi =
         eval::compare_metrics(held, eval::evaluate_baseline("pi-tuned", s, cvode).metrics);
     EXPECT_TRUE(vs_pi.beats_on_every_metric()) << name << ": " << vs_pi.summary("pi-tuned");
   }
+}
+
+// An untrained checkpoint of config `c` at `path`, as a run would write it.
+void save_untrained(const config::RunConfig& c, const std::string& path) {
+  const rl::ActionSpace actions(c.actions);
+  rl::Dqn dqn(c.dqn, rl::make_critic(config::architecture(c), actions.features(), c.seed));
+  rl::CheckpointMeta meta;
+  meta.arch = config::architecture(c);
+  meta.config_toml = config::to_toml(c);
+  rl::save_checkpoint(path, dqn, meta, nullptr);
+}
+
+// The laws a policy supervises are its MDP with the law's and the toc action held, named as
+// `-c hold:A:CHECKPOINT` names them; held, the law is pi-tuned itself. The final report sets
+// the policy against each (what learning adds); the paper's MDP has neither.
+TEST(HeldLaws, AreTheLawAndTheTocActionHeldAndTheFinalReportScoresThePolicyAgainstThem) {
+  config::RunConfig c = config::load_run_config(config::data_dir() + "/configs/toc-action.toml");
+  const std::string dir = temp_dir("held_laws");
+  fs::create_directories(dir);
+  save_untrained(c, dir + "/toc.ckpt");
+  const auto laws = held_laws(dir + "/toc.ckpt");
+  ASSERT_EQ(laws.size(), 2u);
+  EXPECT_EQ(laws[0]->name(), "hold:1");
+  EXPECT_EQ(laws[1]->name(), "hold:3");
+  const eval::Scenario s = eval::load_scenario("paper-500w");
+  const eval::Comparison law_vs_pi = eval::compare_metrics(
+      eval::evaluate(s, *laws[0], {}).metrics, eval::evaluate_baseline("pi-tuned", s, {}).metrics);
+  EXPECT_EQ(law_vs_pi.wins + law_vs_pi.losses, 0) << law_vs_pi.summary("pi-tuned");
+  const FinalReport r = evaluate_against_pi(dir + "/toc.ckpt", {"paper-500w"}, dir + "/eval");
+  EXPECT_NE(r.verdicts.find("paper-500w: dqn against hold:1: "), std::string::npos) << r.verdicts;
+  EXPECT_NE(r.verdicts.find("paper-500w: dqn against hold:3: "), std::string::npos) << r.verdicts;
+  save_untrained(config::load_run_config(config::data_dir() + "/configs/paper.toml"),
+                 dir + "/paper.ckpt");
+  EXPECT_TRUE(held_laws(dir + "/paper.ckpt").empty());
 }
 
 TEST(LoadPolicy, RefusesAFileThatIsNotACheckpoint) {

@@ -4,7 +4,8 @@
 // eval::compare_metrics, and against the strongest baseline (eval::kStrongestBaseline) on
 // paper-startup, paper-500w and paper-900w. Prints each run (both verdicts, the start-up's
 // peak inductor current, the wall time) and the ratio of the median wall time to the 5-minute
-// target.
+// target; and what learning adds: the policy against each law it supervises, held
+// (train::held_laws), over the 3 scenarios.
 //
 //   buckrl-bench-train [--runs N] [--steps TRANSITIONS] [--keep DIR] [--config FILE]
 // --config FILE trains on that run config and scores on the paper scenarios as it models them
@@ -19,6 +20,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -47,7 +49,26 @@ struct RunResult {
   int load_steps_won = 0;  // load-step scenarios with a win and no loss against it
   std::string strongest_lost;
   double startup_peak_il_a = 0.0;
+  // What learning adds: per law the policy supervises (train::held_laws), its name and the
+  // metrics the policy wins and loses against it over the 3 paper scenarios.
+  struct AgainstLaw {
+    std::string name;
+    int wins = 0, losses = 0;
+  };
+  std::vector<AgainstLaw> laws;
 };
+
+// Adds the policy's verdict against each held law on scenario `p` to `r.laws`.
+void score_against_laws(const eval::Scenario& p, const eval::Metrics& m,
+                        const std::vector<std::unique_ptr<rl::DqnPolicy>>& laws, RunResult& r) {
+  r.laws.resize(laws.size());
+  for (std::size_t k = 0; k < laws.size(); ++k) {
+    const eval::Comparison v = eval::compare_metrics(m, eval::evaluate(p, *laws[k], {}).metrics);
+    r.laws[k].name = laws[k]->name();
+    r.laws[k].wins += v.wins;
+    r.laws[k].losses += v.complete ? v.losses : static_cast<int>(v.metrics.size()) + 1;
+  }
+}
 
 RunResult one_run(const fs::path& dir, long steps, const std::string& config_path,
                   const config::RunConfig& c) {
@@ -60,9 +81,11 @@ RunResult one_run(const fs::path& dir, long steps, const std::string& config_pat
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!r.ok) return r;
   auto policy = train::load_policy((dir / "best.ckpt").string());
+  const auto laws = train::held_laws((dir / "best.ckpt").string());
   for (const std::string& name : train::paper_scenarios()) {
     const eval::Scenario p = train::with_run_effects(eval::load_scenario(name), c);
     const eval::Metrics m = eval::evaluate(p, *policy, {}).metrics;
+    score_against_laws(p, m, laws, r);
     if (name == "paper-900w") {
       r.versus = eval::compare_metrics(m, eval::evaluate_pi(p, {}).metrics);
       r.startup_peak_il_a = m.events.front().peak_il_a;
@@ -136,6 +159,9 @@ void report_run(int k, const RunResult& r, const std::string& baseline, Totals& 
       baseline, r.strongest_beaten, r.strongest_lost.empty() ? "" : ": ", r.strongest_lost,
       r.strongest_wins, r.strongest_losses,
       overall ? "beats it (no metric worse)" : "does not beat it", item5 ? "yes" : "no");
+  for (const auto& law : r.laws)
+    fmt::print("         what learning adds, against its law {} held: {} better, {} worse\n",
+               law.name, law.wins, law.losses);
 }
 
 }  // namespace
