@@ -92,6 +92,20 @@ ActionConfig ActionConfig::authors_duties() {
   return c;
 }
 
+namespace {
+
+// The model the toc action's controller believes (c.toc), with the law `pi` to hand over to
+// and that law's Vref and sample period.
+control::TocConfig toc_model(const ActionConfig& c, const control::PiConfig& pi) {
+  control::TocConfig t = c.toc;
+  t.vref_v = pi.vref_v;
+  t.sample_period_s = pi.sample_period_s;
+  t.pi = pi;
+  return t;
+}
+
+}  // namespace
+
 Status validate(const ActionConfig& c) {
   if (c.mode == ActionConfig::Mode::kDuty) {
     if (c.duties.size() < 2) return Status::error("duties: at least two duty levels");
@@ -125,11 +139,8 @@ Status validate(const ActionConfig& c) {
     if (c.law_settle_s > 0.0 && c.law_band_v <= 0.0)
       return Status::error(
           "law_settle_s needs law_band_v > 0 (it counts the time inside that band)");
-    if (c.toc_action) {
-      control::TocConfig t = c.toc;
-      t.pi = c.cascade;
-      if (Status e = control::validate(t); !e.ok()) return e.prefixed("toc_");
-    }
+    if (c.toc_action)
+      if (Status e = control::validate(toc_model(c, c.cascade)); !e.ok()) return e.prefixed("toc_");
   }
   if (c.toc_take_back && !c.toc_action) return Status::error("toc_take_back needs toc_action");
   if (c.signal != ActionConfig::Signal::kCascade && c.toc_action) {
@@ -213,11 +224,7 @@ Modulator::Modulator(const ActionConfig& c, double vref_v, double agent_dt_s)
     p.sample_period_s = agent_dt_s;
     pi_.emplace(p, "cascade");
     if (c.toc_action) {
-      control::TocConfig t = c.toc;
-      t.vref_v = vref_v;
-      t.sample_period_s = agent_dt_s;
-      t.pi = p;
-      toc_.emplace(t, "toc");
+      toc_.emplace(toc_model(c, p), "toc");
       take_back_ = c.toc_take_back;
     }
   }
