@@ -173,6 +173,11 @@ const Key<Toc> kTocKeys[] = {
      .lo = 0,
      .lo_open = true,
      .doc = "... or when the load estimate moves this far"},
+    {.name = "landing_margin_v",
+     .member = &Toc::landing_margin_v,
+     .unit = "V",
+     .lo = 0,
+     .doc = "land this far below Vref coming from below (0 = on Vref)"},
 };
 
 using Pf = sim::PlatformConfig;

@@ -19,6 +19,9 @@ Status validate(const TocConfig& c) {
                       {"takeover_a", c.takeover_a}})
     if (!(v > 0.0) || !std::isfinite(v))
       return Status::error(fmt::format("{} must be > 0 (got {})", n, v));
+  if (!(c.landing_margin_v >= 0.0 && c.landing_margin_v < c.takeover_v))
+    return Status::error(
+        fmt::format("landing_margin_v must be in [0, takeover_v) (got {})", c.landing_margin_v));
   if (!(c.series_resistance_ohm >= 0.0) || !(c.node_drop_v >= 0.0) ||
       !std::isfinite(c.series_resistance_ohm) || !std::isfinite(c.node_drop_v))
     return Status::error("series_resistance_ohm and node_drop_v must be >= 0 and finite");
@@ -51,17 +54,18 @@ StatePoint period_map(const TocConfig& c, StatePoint x, double duty, double io_a
   return natural_trajectory(c, edge, false, (1.0 - duty) * t, io_a, vin_v);
 }
 
-double switching_surface_v(const TocConfig& c, StatePoint x, double it_a, double vin_v) {
+double switching_surface_v(const TocConfig& c, StatePoint x, double it_a, double vin_v,
+                           double target_v) {
   // The ellipses through the target are centred on the node voltages at it: both sit
   // R it + node_drop below the ideal ones.
   const double k = c.inductance_h / c.capacitance_f, di = x.il_a - it_a;
   const double drop = c.series_resistance_ohm * it_a + c.node_drop_v;
   if (di >= 0.0) {
     const double v = x.vo_v + drop;
-    return std::sqrt(v * v + k * di * di) - (c.vref_v + drop);
+    return std::sqrt(v * v + k * di * di) - (target_v + drop);
   }
   const double node = vin_v - drop, dv = node - x.vo_v;
-  return node - std::sqrt(dv * dv + k * di * di) - c.vref_v;
+  return node - std::sqrt(dv * dv + k * di * di) - target_v;
 }
 
 TimeOptimalController::TimeOptimalController(const TocConfig& c, std::string name)
@@ -116,8 +120,13 @@ double TimeOptimalController::surface_duty(StatePoint x, double vin_v) const {
     lo = valley(hi) <= c_.current_min_a
              ? hi
              : bisect(0.0, hi, [&](double d) { return valley(d) < c_.current_min_a; });
+  // Coming from below, the coast lands landing_margin_v low; the dip branch (iL below the
+  // target) keeps Vref, so a standing regime on the surface has no offset.
+  const double coast_v = x.vo_v < c_.vref_v ? c_.vref_v - c_.landing_margin_v : c_.vref_v;
   auto g = [&](double d) {
-    return switching_surface_v(c_, period_map(c_, x, d, io, vin_v), target_a_, vin_v);
+    const StatePoint end = period_map(c_, x, d, io, vin_v);
+    return switching_surface_v(c_, end, target_a_, vin_v,
+                               end.il_a >= target_a_ ? coast_v : c_.vref_v);
   };
   if (g(hi) <= 0.0) return hi;
   if (g(lo) >= 0.0) return lo;

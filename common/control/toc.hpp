@@ -63,7 +63,11 @@ struct TocConfig {
   double handover_a = 0.5;  ///< ... with the valley iL within this of the steady valley (A).
   double takeover_v = 1.0;  ///< Take back beyond this |vo - Vref| (V) ...
   double takeover_a = 1.0;  ///< ... or when the load estimate moves this far (A).
-  PiConfig pi;              ///< The PI near the equilibrium (e.g. pi-tuned's gains).
+  /// Land this far below Vref (V) when coming from below (the start-up, a dip's recovery):
+  /// the last partial period's on-time comes at the period's start, before the peak, and
+  /// lifts it above the surface's; the PI takes the rest. 0 = land on Vref.
+  double landing_margin_v = 0.0;
+  PiConfig pi;  ///< The PI near the equilibrium (e.g. pi-tuned's gains).
 };
 
 /// Ok when `c` is usable, else an error naming the field and the reason.
@@ -79,8 +83,14 @@ StatePoint natural_trajectory(const TocConfig& c, StatePoint x, bool on, double 
                               double vin_v);
 /// One period of duty `duty` (on, then off) from `x`. O(1), thread-safe.
 StatePoint period_map(const TocConfig& c, StatePoint x, double duty, double io_a, double vin_v);
-/// The switching surface g (V) above for target current `it_a`. O(1), thread-safe.
-double switching_surface_v(const TocConfig& c, StatePoint x, double it_a, double vin_v);
+/// The switching surface g (V) above for target current `it_a` and target voltage
+/// `target_v`. O(1), thread-safe.
+double switching_surface_v(const TocConfig& c, StatePoint x, double it_a, double vin_v,
+                           double target_v);
+/// The same with target Vref.
+inline double switching_surface_v(const TocConfig& c, StatePoint x, double it_a, double vin_v) {
+  return switching_surface_v(c, x, it_a, vin_v, c.vref_v);
+}
 
 class TimeOptimalController final : public Controller {
  public:

@@ -102,7 +102,11 @@ TEST(Toc, BadSettingsAreRefusedNamingTheField) {
   EXPECT_NE(why([](TocConfig& c) { c.load_gain = 0.0; }).find("load_gain"), std::string::npos);
   EXPECT_NE(why([](TocConfig& c) { c.takeover_v = 0.05; }).find("takeover_v"), std::string::npos);
   EXPECT_NE(why([](TocConfig& c) { c.pi.kvp = -1.0; }).find("pi"), std::string::npos);
-  EXPECT_THROW(TimeOptimalController(TocConfig{.vref_v = -1.0}), std::invalid_argument);
+  EXPECT_NE(why([](TocConfig& c) { c.landing_margin_v = c.takeover_v; }).find("landing_margin_v"),
+            std::string::npos);
+  TocConfig negative_vref;
+  negative_vref.vref_v = -1.0;
+  EXPECT_THROW(TimeOptimalController{negative_vref}, std::invalid_argument);
 }
 
 }  // namespace

@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "config/paths.hpp"
 #include "config/toml_reader.hpp"
+#include "eval/compare.hpp"
 #include "eval/runner.hpp"
 
 namespace buckrl::eval {
@@ -101,6 +103,34 @@ TEST(Toc, OnTheNominalPlantItMeetsTheTimeOptimalFloors) {
   EXPECT_NEAR(up.peak_deviation_v, floor_v, 0.02 * floor_v);
 }
 
+// toc with a landing margin (toc.toml plus landing_margin_v = 0.07 V): coming from below, the
+// coast lands 0.07 V low and the partial period's on-time no longer lifts the start-up's peak
+// above it, so the overshoot falls from 0.10 V to about 0.05 V with no metric worse than toc's
+// on paper-900w; and where toc does not hand over (L 1.64 mH, C 151 uF, Vin 198.6 V: a margin
+// on the whole surface held vo 0.07 V low there, and chattered) no limit cycle or offset.
+TEST(Toc, ALandingMarginLowersTheStartUpPeakWithoutAnOffset) {
+  std::ifstream in(config::named_controller_path("toc"));
+  std::stringstream text;
+  text << in.rdbuf() << "landing_margin_v = 0.07\n";  // the file ends inside [toc]
+  const std::string path = ::testing::TempDir() + "/toc-margin.toml";
+  std::ofstream(path, std::ios::trunc) << text.str();
+  const Scenario nominal = load_scenario("paper-900w");
+  const Evaluated margin = evaluate_baseline("pi:" + path, nominal, {});
+  const Evaluated toc = evaluate_baseline("toc", nominal, {});
+  ASSERT_EQ(margin.run.status, RunStatus::kOk) << margin.run.message;
+  EXPECT_LE(margin.metrics.events[0].peak_deviation_v, 0.06);
+  EXPECT_LE(margin.metrics.events[0].peak_deviation_v,
+            toc.metrics.events[0].peak_deviation_v - 0.03);
+  const Comparison vs_toc = compare_metrics(margin.metrics, toc.metrics);
+  EXPECT_EQ(vs_toc.losses, 0) << vs_toc.summary("toc");
+  const Scenario off = load_scenario(
+      "paper-900w", {{"inductance_h", 1.637e-3}, {"capacitance_f", 151e-6}, {"vin_v", 198.6}});
+  for (const EventMetrics& m : evaluate_baseline("pi:" + path, off, {}).metrics.events) {
+    EXPECT_FALSE(m.limit_cycle) << event_label(m) << " ripple " << m.ss_ripple_pp_v;
+    EXPECT_FALSE(m.offset) << event_label(m) << " error " << m.ss_mean_error_v;
+  }
+}
+
 // toc-mcu on the MCU setup (one period of delay, ADC noise and errors, DPWM, dead time, Ron,
 // ESR): it predicts across the delay and holds every event without a limit cycle, an offset
 // or a current violation.
@@ -141,6 +171,8 @@ TEST(Toc, ItsFileKeepsItsModelAndNamesAShippedPi) {
   refused("kind = \"toc\"\nhandover = \"pi-tuned\"\n", "toc");
   refused("kind = \"toc\"\nhandover = \"pi-tuned\"\n[toc]\ndelay_periods = 3\n", "delay_periods");
   refused("kind = \"toc\"\nhandover = \"pi-tuned\"\n[toc]\nload_gain = 0.0\n", "load_gain");
+  refused("kind = \"toc\"\nhandover = \"pi-tuned\"\n[toc]\nlanding_margin_v = 2.0\n",
+          "landing_margin_v");
 }
 
 TEST(ControllerFile, RoundTripsAndLoadsAsABaseline) {

@@ -349,9 +349,11 @@ TEST(PlatformRun, TheVerdictAllowsForTheSensorsErrorAndNoiseFloors) {
     }
   EXPECT_TRUE(tuned.limit_cycles());  // 3.4-3.6 V p-p is far above the noise floor
   const Comparison c = compare_metrics(smc.metrics, pi.metrics);
-  for (const MetricComparison& m : c.metrics)
-    if (m.metric == "abs_ss_error_v" || m.metric == "ripple_v" || m.metric == "settle_0p2pct_s")
-      EXPECT_EQ(m.outcome, 0) << m.event << " " << m.metric;  // both at the floors: a tie
+  for (const MetricComparison& m : c.metrics) {
+    if (m.metric != "abs_ss_error_v" && m.metric != "ripple_v" && m.metric != "settle_0p2pct_s")
+      continue;
+    EXPECT_EQ(m.outcome, 0) << m.event << " " << m.metric;  // both at the floors: a tie
+  }
   // The +-0.2 % band (0.2 V) lies inside the 0.2 % gain error: unresolved on the MCU, resolved
   // on the ideal platform, where the fine band is compared as before.
   for (const EventMetrics& e : pi.metrics.events) EXPECT_TRUE(e.fine_band_unresolved) << e.kind;
