@@ -78,7 +78,7 @@ void TimeOptimalController::reset() {
   first_ = true;
   pi_active_ = false;
   out_prev_ = out_prev2_ = 0.0;
-  power_w_ = target_a_ = target_at_handover_a_ = 0.0;
+  power_w_ = target_a_ = target_at_handover_a_ = margin_v_ = 0.0;
 }
 
 double TimeOptimalController::load_current_at(double vo_v) const {
@@ -120,17 +120,23 @@ double TimeOptimalController::surface_duty(StatePoint x, double vin_v) const {
     lo = valley(hi) <= c_.current_min_a
              ? hi
              : bisect(0.0, hi, [&](double d) { return valley(d) < c_.current_min_a; });
-  // Coming from below, the coast lands landing_margin_v low; the dip branch (iL below the
-  // target) keeps Vref, so a standing regime on the surface has no offset.
-  const double coast_v = x.vo_v < c_.vref_v ? c_.vref_v - c_.landing_margin_v : c_.vref_v;
+  const double target_v = x.vo_v < c_.vref_v ? c_.vref_v - margin_v_ : c_.vref_v;
   auto g = [&](double d) {
-    const StatePoint end = period_map(c_, x, d, io, vin_v);
-    return switching_surface_v(c_, end, target_a_, vin_v,
-                               end.il_a >= target_a_ ? coast_v : c_.vref_v);
+    return switching_surface_v(c_, period_map(c_, x, d, io, vin_v), target_a_, vin_v, target_v);
   };
   if (g(hi) <= 0.0) return hi;
   if (g(lo) >= 0.0) return lo;
   return bisect(lo, hi, [&](double d) { return g(d) < 0.0; });
+}
+
+void TimeOptimalController::update_margin(double vo_v) {
+  // Armed by every approach from beyond takeover_v below Vref; let go near the low target, so
+  // a regime in which toc keeps the converter (no hand-over) ends on Vref, not below it.
+  constexpr double kDecayPeriods = 80.0;  // 4 ms at 20 kHz: 0.9 mV a period
+  if (vo_v < c_.vref_v - c_.takeover_v)
+    margin_v_ = c_.landing_margin_v;
+  else if (std::fabs(vo_v - (c_.vref_v - margin_v_)) < c_.handover_v)
+    margin_v_ = std::max(0.0, margin_v_ - c_.landing_margin_v / kDecayPeriods);
 }
 
 double TimeOptimalController::update(const Measurement& m) {
@@ -138,6 +144,7 @@ double TimeOptimalController::update(const Measurement& m) {
   // The state at the start of the period this duty applies to.
   StatePoint x{m.il_a, m.vo_v};
   if (c_.delay_periods) x = period_map(c_, x, out_prev_, load_current_at(m.vo_v), m.vin_v);
+  update_margin(x.vo_v);
   const double t = c_.sample_period_s;
   const double drop = c_.series_resistance_ohm * target_a_ + c_.node_drop_v;
   const double ripple_a = (m.vin_v - drop - c_.vref_v) * ((c_.vref_v + drop) / m.vin_v) * t /
@@ -151,7 +158,8 @@ double TimeOptimalController::update(const Measurement& m) {
     duty = pi_.update(m);
   } else {
     duty = surface_duty(x, m.vin_v);
-    if (std::fabs(x.vo_v - c_.vref_v) < c_.handover_v &&
+    // Near the target the surface aims at (Vref, or the landing margin below it).
+    if (std::fabs(x.vo_v - (c_.vref_v - margin_v_)) < c_.handover_v &&
         std::fabs(x.il_a - valley_a) < c_.handover_a) {
       pi_active_ = true;
       target_at_handover_a_ = target_a_;
@@ -173,6 +181,7 @@ void TimeOptimalController::record(const Measurement& m, double duty) {
 
 void TimeOptimalController::observe(const Measurement& m, double applied_duty) {
   estimate_load(m);
+  update_margin(m.vo_v);
   record(m, applied_duty);
 }
 

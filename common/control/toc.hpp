@@ -65,7 +65,10 @@ struct TocConfig {
   double takeover_a = 1.0;  ///< ... or when the load estimate moves this far (A).
   /// Land this far below Vref (V) when coming from below (the start-up, a dip's recovery):
   /// the last partial period's on-time comes at the period's start, before the peak, and
-  /// lifts it above the surface's; the PI takes the rest. 0 = land on Vref.
+  /// lifts it above the surface's; the PI takes the rest. Armed by each approach from beyond
+  /// takeover_v below Vref, it decays to 0 over 80 periods once vo is within handover_v of
+  /// that low target, where the hand-over happens too, so toc never holds vo low where it
+  /// keeps the converter. 0 = on Vref.
   double landing_margin_v = 0.0;
   PiConfig pi;  ///< The PI near the equilibrium (e.g. pi-tuned's gains).
 };
@@ -121,6 +124,8 @@ class TimeOptimalController final : public Controller {
   /// The duty that ends the period from `x` on the surface, within the current limits.
   double surface_duty(StatePoint x, double vin_v) const;
   double load_current_at(double vo_v) const;
+  /// Arms or lets go the landing margin (TocConfig::landing_margin_v) at this period's vo.
+  void update_margin(double vo_v);
   void record(const Measurement& m, double duty);
 
   TocConfig c_;
@@ -133,6 +138,7 @@ class TimeOptimalController final : public Controller {
   double power_w_ = 0.0;                     // load estimate, as a power (W)
   double target_a_ = 0.0;                    // power_w_ / Vref
   double target_at_handover_a_ = 0.0;
+  double margin_v_ = 0.0;  // the landing margin in force (V)
 };
 
 }  // namespace buckrl::control

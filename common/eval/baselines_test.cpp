@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "config/paths.hpp"
 #include "config/toml_reader.hpp"
@@ -103,29 +102,25 @@ TEST(Toc, OnTheNominalPlantItMeetsTheTimeOptimalFloors) {
   EXPECT_NEAR(up.peak_deviation_v, floor_v, 0.02 * floor_v);
 }
 
-// toc with a landing margin (toc.toml plus landing_margin_v = 0.07 V): coming from below, the
-// coast lands 0.07 V low and the partial period's on-time no longer lifts the start-up's peak
-// above it, so the overshoot falls from 0.10 V to about 0.05 V with no metric worse than toc's
-// on paper-900w; and where toc does not hand over (L 1.64 mH, C 151 uF, Vin 198.6 V: a margin
-// on the whole surface held vo 0.07 V low there, and chattered) no limit cycle or offset.
-TEST(Toc, ALandingMarginLowersTheStartUpPeakWithoutAnOffset) {
-  std::ifstream in(config::named_controller_path("toc"));
-  std::stringstream text;
-  text << in.rdbuf() << "landing_margin_v = 0.07\n";  // the file ends inside [toc]
-  const std::string path = ::testing::TempDir() + "/toc-margin.toml";
-  std::ofstream(path, std::ios::trunc) << text.str();
+// toc-margin (toc.toml plus landing_margin_v = 0.07 V): coming from below, the surface aims
+// 0.07 V low, so the partial period's early on-time no longer lifts the start-up's peak above
+// Vref: on paper-900w no metric worse than toc's or pi-tuned's, the start-up at pi-tuned's
+// peak. Where toc lands off its model (L 1.64 mH, C 151 uF, Vin 198.6 V) no limit cycle or
+// offset: a margin kept, or a hand-over tested against Vref, chattered 0.2 V low there.
+TEST(Toc, ALandingMarginTakesTheStartUpsPeakToPiTunedsWithoutAnOffset) {
   const Scenario nominal = load_scenario("paper-900w");
-  const Evaluated margin = evaluate_baseline("pi:" + path, nominal, {});
-  const Evaluated toc = evaluate_baseline("toc", nominal, {});
+  const Evaluated margin = evaluate_baseline("toc-margin", nominal, {});
   ASSERT_EQ(margin.run.status, RunStatus::kOk) << margin.run.message;
-  EXPECT_LE(margin.metrics.events[0].peak_deviation_v, 0.06);
+  for (const char* baseline : {"toc", "pi-tuned"}) {
+    const Comparison c =
+        compare_metrics(margin.metrics, evaluate_baseline(baseline, nominal, {}).metrics);
+    EXPECT_EQ(c.losses, 0) << c.summary(baseline);
+  }
   EXPECT_LE(margin.metrics.events[0].peak_deviation_v,
-            toc.metrics.events[0].peak_deviation_v - 0.03);
-  const Comparison vs_toc = compare_metrics(margin.metrics, toc.metrics);
-  EXPECT_EQ(vs_toc.losses, 0) << vs_toc.summary("toc");
+            evaluate_baseline("toc", nominal, {}).metrics.events[0].peak_deviation_v - 0.05);
   const Scenario off = load_scenario(
       "paper-900w", {{"inductance_h", 1.637e-3}, {"capacitance_f", 151e-6}, {"vin_v", 198.6}});
-  for (const EventMetrics& m : evaluate_baseline("pi:" + path, off, {}).metrics.events) {
+  for (const EventMetrics& m : evaluate_baseline("toc-margin", off, {}).metrics.events) {
     EXPECT_FALSE(m.limit_cycle) << event_label(m) << " ripple " << m.ss_ripple_pp_v;
     EXPECT_FALSE(m.offset) << event_label(m) << " error " << m.ss_mean_error_v;
   }
