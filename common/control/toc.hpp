@@ -25,7 +25,8 @@
 /// iL from the nominal model, minus C dvo / T) as a power, low-passed. Delay: with
 /// delay_periods = 1 the duty applies one period after its sample (an MCU's shadow register):
 /// the controller predicts the state at that period's start with the duty already committed.
-/// Hand-over: inside handover_v of Vref with the valley current within handover_a of the
+/// Hand-over: inside handover_v of Vref (of the low target while a landing margin lasts,
+/// TocConfig::landing_margin_v) with the valley current within handover_a of the
 /// steady valley, the PI takes over with its integrals preset to the present current and duty;
 /// toc takes back beyond takeover_v, or when the load estimate moves by takeover_a.
 ///
