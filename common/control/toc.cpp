@@ -120,7 +120,7 @@ double TimeOptimalController::surface_duty(StatePoint x, double vin_v) const {
     lo = valley(hi) <= c_.current_min_a
              ? hi
              : bisect(0.0, hi, [&](double d) { return valley(d) < c_.current_min_a; });
-  const double target_v = x.vo_v < c_.vref_v ? c_.vref_v - margin_v_ : c_.vref_v;
+  const double target_v = x.vo_v < c_.vref_v ? landing_target_v() : c_.vref_v;
   auto g = [&](double d) {
     return switching_surface_v(c_, period_map(c_, x, d, io, vin_v), target_a_, vin_v, target_v);
   };
@@ -135,7 +135,7 @@ void TimeOptimalController::update_margin(double vo_v) {
   constexpr double kDecayPeriods = 80.0;  // 4 ms at 20 kHz: 0.9 mV a period
   if (vo_v < c_.vref_v - c_.takeover_v)
     margin_v_ = c_.landing_margin_v;
-  else if (std::fabs(vo_v - (c_.vref_v - margin_v_)) < c_.handover_v)
+  else if (std::fabs(vo_v - landing_target_v()) < c_.handover_v)
     margin_v_ = std::max(0.0, margin_v_ - c_.landing_margin_v / kDecayPeriods);
 }
 
@@ -159,7 +159,7 @@ double TimeOptimalController::update(const Measurement& m) {
   } else {
     duty = surface_duty(x, m.vin_v);
     // Near the target the surface aims at (Vref, or the landing margin below it).
-    if (std::fabs(x.vo_v - (c_.vref_v - margin_v_)) < c_.handover_v &&
+    if (std::fabs(x.vo_v - landing_target_v()) < c_.handover_v &&
         std::fabs(x.il_a - valley_a) < c_.handover_a) {
       pi_active_ = true;
       target_at_handover_a_ = target_a_;

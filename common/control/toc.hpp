@@ -127,6 +127,8 @@ class TimeOptimalController final : public Controller {
   double load_current_at(double vo_v) const;
   /// Arms or lets go the landing margin (TocConfig::landing_margin_v) at this period's vo.
   void update_margin(double vo_v);
+  /// The voltage a landing from below aims at: Vref less the margin in force (V).
+  double landing_target_v() const { return c_.vref_v - margin_v_; }
   void record(const Measurement& m, double duty);
 
   TocConfig c_;

@@ -5,6 +5,7 @@
 
 #include <charconv>
 #include <cstdlib>
+#include <stdexcept>
 
 #include "codegen/c_controller.hpp"
 #include "codegen/pil_controller.hpp"
@@ -32,12 +33,11 @@ std::unique_ptr<control::Controller> make_hold(const std::string& spec) {
   if (colon == std::string::npos || ec != std::errc() || end != rest.data() + colon || a < 0)
     throw config::ConfigError(
         fmt::format("--controller {}: expected hold:ACTION:CHECKPOINT, ACTION an index", spec));
-  auto p = train::load_policy(rest.substr(colon + 1), fmt::format("hold:{}", a));
-  if (a >= p->actions().size())
-    throw config::ConfigError(
-        fmt::format("--controller {}: the checkpoint has {} actions", spec, p->actions().size()));
-  p->hold_action(a);
-  return p;
+  try {
+    return train::held_policy(rest.substr(colon + 1), a);
+  } catch (const std::out_of_range& e) {
+    throw config::ConfigError(fmt::format("--controller {}: {}", spec, e.what()));
+  }
 }
 
 std::unique_ptr<control::Controller> make_duty(const std::string& spec) {

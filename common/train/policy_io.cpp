@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <stdexcept>
+
 #include "rl/checkpoint.hpp"
 #include "util/seeds.hpp"
 
@@ -35,14 +37,19 @@ std::unique_ptr<rl::DqnPolicy> load_policy(const std::string& path, std::string 
   return greedy_policy(c, dqn.online(), std::move(name));
 }
 
+std::unique_ptr<rl::DqnPolicy> held_policy(const std::string& path, int a) {
+  auto p = load_policy(path, fmt::format("hold:{}", a));
+  if (a < 0 || a >= p->actions().size())
+    throw std::out_of_range(fmt::format("the checkpoint has {} actions", p->actions().size()));
+  p->hold_action(a);
+  return p;
+}
+
 std::vector<std::unique_ptr<rl::DqnPolicy>> held_laws(const std::string& path) {
   const rl::ActionSpace actions(checkpoint_config(path).actions);
   std::vector<std::unique_ptr<rl::DqnPolicy>> laws;
-  for (int a : {actions.law_action(), actions.toc_action()}) {
-    if (a < 0) continue;
-    laws.push_back(load_policy(path, fmt::format("hold:{}", a)));
-    laws.back()->hold_action(a);
-  }
+  for (int a : {actions.law_action(), actions.toc_action()})
+    if (a >= 0) laws.push_back(held_policy(path, a));
   return laws;
 }
 

@@ -16,6 +16,11 @@ namespace buckrl::train {
 std::unique_ptr<rl::DqnPolicy> load_policy(const std::string& checkpoint_path,
                                            std::string name = "dqn");
 
+/// The checkpoint's MDP with action `a` always taken, named "hold:A" as `-c hold:A:CHECKPOINT`
+/// names it. Throws as load_policy, and std::out_of_range ("the checkpoint has N actions")
+/// when `a` is not one of its actions.
+std::unique_ptr<rl::DqnPolicy> held_policy(const std::string& checkpoint_path, int a);
+
 /// The laws a policy of this checkpoint supervises, each as the checkpoint's MDP with that
 /// action held and named "hold:A" (as `-c hold:A:CHECKPOINT`): the cascade law's action and
 /// the toc action (rl::ActionSpace::law_action, toc_action), those the MDP has; empty for an
