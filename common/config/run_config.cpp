@@ -82,7 +82,10 @@ const Key<Env> kEnvKeys[] = {
      .member = &Env::substeps,
      .lo = 1,
      .hi = 1000,
-     .doc = "RK4 steps per switch interval"},
+     .doc = "integration steps per switch interval (taylor5: 1 is more accurate than rk4's 2)"},
+    {.name = "integrator",
+     .member = enum_member<Env, &Env::integrator, sim::kBatchedIntegratorNames>(),
+     .doc = "the training kernel's integrator: rk4 or taylor5 (sim::BatchedBuck)"},
 };
 
 using Obs = rl::ObservationConfig;

@@ -25,8 +25,9 @@ TEST_P(PaperScenario, PiHoldsReferenceWithinPointTwoVoltsAndRecoversFromEverySte
     EXPECT_LT(e.t_s + *e.settling_0p2pct_s, e.t_end_s - 0.005);
     // Every point of the steady tail inside 100 V +- 0.2 V (ripple included).
     for (const TracePoint& p : r.trace)
-      if (p.t_s > e.t_end_s - 0.005 && p.t_s <= e.t_end_s)
+      if (p.t_s > e.t_end_s - 0.005 && p.t_s <= e.t_end_s) {
         ASSERT_LT(std::abs(p.vo_v - s.vref_v), 0.2) << "t = " << p.t_s;
+      }
   }
 }
 

@@ -31,7 +31,7 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
       actions_(actions),
       vref_v_(vref_v),
       obs_dim_(static_cast<int>(obs.features.size())),
-      sim_(env.num_envs, env.fidelity, env.substeps),
+      sim_(env.num_envs, env.fidelity, env.substeps, env.integrator),
       ranges_(ranges) {
   if (Status e = validate(env); !e.ok()) throw std::invalid_argument("env: " + e.message());
   sim_.set_period_s(nominal.period_s());

@@ -29,7 +29,8 @@ struct EnvConfig {
   int load_steps_per_episode = 2;  ///< CPL steps at uniform random times in the episode.
   double start_rest_prob = 0.25;   ///< Chance of starting from 0 V (start-up); else at Vref.
   sim::Fidelity fidelity = sim::Fidelity::kSwitched;
-  int substeps = 2;  ///< RK4 steps per on / off interval.
+  int substeps = 2;  ///< Integration steps per on / off interval (taylor5: 1 suffices).
+  sim::BatchedIntegrator integrator = sim::BatchedIntegrator::kRk4;  ///< sim::BatchedBuck's
 };
 Status validate(const EnvConfig& c);
 

@@ -1,9 +1,15 @@
 #include "sim/batched.hpp"
 
+#include <algorithm>
+
 namespace buckrl::sim {
 
-BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps, Loops loops)
-    : fidelity_(fidelity), substeps_(substeps), loops_(loops) {
+BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps,
+                         BatchedIntegrator integrator, Loops loops)
+    : fidelity_(fidelity),
+      substeps_(std::max(substeps, 1)),
+      integrator_(integrator),
+      loops_(loops) {
   const Eigen::Index n = num_envs;
   for (Array* a :
        {&il_, &vc_,     &vin_v_, &p_cpl_w_, &inv_l_, &inv_c_, &inv_r_, &r_l_,   &ron_, &esr_, &td_,
@@ -12,6 +18,7 @@ BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps, Loops lo
   for (Array* a : {&inv_tau_vo_, &inv_tau_il_, &inv_tau_vin_, &fvo_, &fil_, &fvin_, &fx_vo_,
                    &fx_il_, &fz_, &fe_, &fx1_})
     a->setZero(n);
+  for (Array* a : {&diode_mask_, &il_next_, &vc_next_, &kink_, &il_mid_, &vc_mid_}) a->setZero(n);
   diode_.setConstant(n, false);
   const PlantParams nominal;
   for (int i = 0; i < num_envs; ++i) set_plant(i, nominal);
@@ -30,6 +37,7 @@ void BatchedBuck::set_plant(int env, const PlantParams& p) {
   vmin_v_[env] = p.cpl_vmin_v;
   vin_v_[env] = p.vin_v;
   diode_[env] = p.topology == Topology::kDiode;
+  diode_mask_[env] = diode_[env] ? 1.0 : 0.0;
   any_diode_ = diode_.any();
   any_dead_time_ = (td_ > 0.0).any();
 }
@@ -53,8 +61,8 @@ void BatchedBuck::set_sensor_filter(int env, double tau_vo_s, double tau_il_s, d
   set_state(env, il_[env], vc_[env]);
 }
 
-void BatchedBuck::output_voltage(Array& out) const {
-  out = vc_ + esr_ * capacitor_current(il_, vc_, p_cpl_w_, inv_r_, vmin_v_);
+void BatchedBuck::output_voltage(const Array& il, const Array& vc, Array& out) const {
+  out = vc + esr_ * capacitor_current(il, vc, p_cpl_w_, inv_r_, vmin_v_);
 }
 
 namespace {
@@ -72,12 +80,12 @@ void hold(Eigen::ArrayXd& y, const Eigen::ArrayXd& x0, const Eigen::ArrayXd& x1,
 
 }  // namespace
 
-void BatchedBuck::filter_step(const Array& h_s) {
-  output_voltage(fx1_);
+void BatchedBuck::filter_step(const Array& h_s, const Array& il, const Array& vc) {
+  output_voltage(il, vc, fx1_);
   hold(fvo_, fx_vo_, fx1_, h_s, inv_tau_vo_, fz_, fe_);
   fx_vo_ = fx1_;
-  hold(fil_, fx_il_, il_, h_s, inv_tau_il_, fz_, fe_);
-  fx_il_ = il_;
+  hold(fil_, fx_il_, il, h_s, inv_tau_il_, fz_, fe_);
+  fx_il_ = il;
 }
 
 void BatchedBuck::filter_vin() {
@@ -137,8 +145,193 @@ void BatchedBuck::integrate(const Array& drive_v, const Array& r_ohm, const Arra
     else
       rk4_substep_eigen(drive_v, r_ohm, h_s);
     if (any_diode_) il_ = diode_.select(il_.max(0.0), il_);
-    if (any_filter_) filter_step(h_s);
+    if (any_filter_) filter_step(h_s, il_, vc_);
   }
+}
+
+namespace {
+
+constexpr int kOrder = 5;  // of the Taylor series
+constexpr double kInverse[kOrder] = {1.0, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5};
+constexpr double kHalfPower[kOrder + 1] = {1.0, 1.0 / 2, 1.0 / 4, 1.0 / 8, 1.0 / 16, 1.0 / 32};
+
+}  // namespace
+
+BatchedBuck::DeadLanes BatchedBuck::dead_lanes() const {
+  return {td_.data(),  d_.data(), dead_interval_->data(), vin_v_.data(), vf_.data(),
+          r_l_.data(), period_s_};
+}
+
+[[gnu::always_inline]] inline void BatchedBuck::dead_kick(const Lanes& x, const DeadLanes& d,
+                                                          Eigen::Index i, double u, double rs,
+                                                          double& il, double& vc) {
+  // Over the dead time only the switch-node voltage and the series resistance differ from the
+  // interval's own: iL's slope by a, constant over so short a time (td^2 / 2 |iL''| is 1e-7 A).
+  // Dead time then the interval's dynamics end where these alone do from (il + a td,
+  // vc - a td^2 / 2C), to second order in td.
+  const double a =
+      ((dead_time_node_voltage(il, d.vin[i], d.vf[i]) - u) - (d.r_l[i] - rs) * il) * x.inv_l[i];
+  // A period that does not switch has no dead time; every load before the select.
+  const double duty = d.d[i], td_full = d.td[i], interval_s = d.interval[i] * d.period_s;
+  const double td = (duty > 0.0) & (duty < 1.0) ? std::min(td_full, interval_s) : 0.0;
+  il += a * td;
+  vc -= 0.5 * a * td * td * x.inv_c[i];
+}
+
+template <bool kMidpoint, bool kDiode, bool kDead>
+bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
+  const Lanes x = lanes();
+  const DeadLanes dl = dead_lanes();
+  double *il_mid = il_mid_.data(), *vc_mid = vc_mid_.data();
+  const double *drive = drive_v.data(), *r = r_ohm.data(), *h = h_s.data();
+  const double* diode = diode_mask_.data();
+  double *il_next = il_next_.data(), *vc_next = vc_next_.data(), *kink = kink_.data();
+  // Every load is unconditional and every branch a select, so GCC vectorizes the loop (it
+  // will not if-convert the compares without -fno-trapping-math: CMakeLists.txt).
+  auto lane = [&](Eigen::Index i) {
+    // ik, vk[k]: the k-th Taylor coefficients of iL and vc about the step's start, each times
+    // h^k, so the step's end is their sum and its midpoint the sum weighted by 2^-k; q[k]
+    // those of the CPL's current above Vmin, P / vc (from vc q = P); below it q is 0 and the
+    // CPL's slope joins the R load's conductance g. Each coefficient depends on the last, so
+    // the loop is latency bound: terms off that chain are grouped apart.
+    const double hs = h[i];
+    double ik = x.il[i], vk[kOrder + 1], q[kOrder];
+    vk[0] = x.vc[i];
+    if constexpr (kDead) dead_kick(x, dl, i, drive[i], r[i], ik, vk[0]);
+    const double p = x.p[i], vmin = x.vmin[i];
+    const bool above = vk[0] >= vmin;
+    const double w0 = 1.0 / (above ? vk[0] : vmin), slope = p * w0 * w0;  // below: P / Vmin^2
+    q[0] = above ? p * w0 : 0.0;
+    const double g = x.inv_r[i] + ((above | (vk[0] <= 0.0)) ? 0.0 : slope);
+    const double h_l = x.inv_l[i] * hs, h_c = x.inv_c[i] * hs, esr = x.esr[i], rs = r[i];
+    const double u = drive[i];
+    double il = ik, vc = vk[0], il_half = ik, vc_half = vk[0];
+#pragma GCC unroll 8
+    for (int k = 0; k < kOrder; ++k) {
+      if (k > 0) {
+        double conv = 0.0;  // sum of vk[j] q[k - j], j = 1..k: vk[k], the newest, last
+#pragma GCC unroll 8
+        for (int j = 1; j <= k; ++j) conv += vk[j] * q[k - j];
+        q[k] = -w0 * conv;
+      }
+      const double ic = (ik - vk[k] * g) - q[k];
+      const double drive_k = ((k == 0 ? u : 0.0) - vk[k]) - rs * ik;
+      ik = (drive_k - esr * ic) * (h_l * kInverse[k]);
+      vk[k + 1] = ic * (h_c * kInverse[k]);
+      il += ik;
+      vc += vk[k + 1];
+      if constexpr (kMidpoint) {
+        il_half += ik * kHalfPower[k + 1];
+        vc_half += vk[k + 1] * kHalfPower[k + 1];
+      }
+    }
+    if constexpr (kMidpoint) {
+      il_mid[i] = il_half;
+      vc_mid[i] = vc_half;
+    }
+    bool crossed = ((vc >= vmin) != above) | ((vc > 0.0) != (vk[0] > 0.0));  // no branch
+    if constexpr (kDiode) crossed = crossed | ((diode[i] > 0.0) & (il < 0.0));
+    kink[i] = crossed ? 1.0 : 0.0;
+    il_next[i] = il;  // apart from the start, which a lane to redo steps from
+    vc_next[i] = vc;
+  };
+  // Two lanes per iteration, two independent chains: lane i and lane i + split. The split is
+  // 8 lanes past half so the two streams' addresses never differ by a multiple of 4 KiB (at
+  // 2048 lanes apart they would, and each store would stall the other stream's loads).
+  const Eigen::Index split = x.n / 2 + 8, pairs = std::max<Eigen::Index>(x.n - split, 0);
+#pragma GCC ivdep
+  for (Eigen::Index i = 0; i < pairs; ++i) {
+    lane(i);
+    lane(i + split);
+  }
+  for (Eigen::Index i = pairs; i < std::min(split, x.n); ++i) lane(i);
+  return (kink_ != 0.0).any();  // a pass of its own: a sum in the loop would not vectorize
+}
+
+void BatchedBuck::redo_kinks(const Array& drive_v, const Array& r_ohm, const Array& h_s,
+                             bool dead) {
+  const Lanes x = lanes();
+  const DeadLanes dl = dead_lanes();
+  for (Eigen::Index i = 0; i < x.n; ++i) {
+    if (kink_[i] == 0.0) continue;
+    auto rhs = [&](double il, double vc, double& dil, double& dvc) {
+      buck_rhs(il, vc, drive_v[i], x.p[i], x.inv_l[i], x.inv_c[i], x.inv_r[i], r_ohm[i], x.vmin[i],
+               x.esr[i], dil, dvc);
+    };
+    const double hs = h_s[i] / kKinkRk4Substeps;
+    double il = x.il[i], vc = x.vc[i];
+    if (dead) dead_kick(x, dl, i, drive_v[i], r_ohm[i], il, vc);
+    for (int s = 0; s < kKinkRk4Substeps; ++s) {
+      if (2 * s == kKinkRk4Substeps) {  // the midpoint, for the sensor filters
+        il_mid_[i] = il;
+        vc_mid_[i] = vc;
+      }
+      double k1i, k1v, k2i, k2v, k3i, k3v, k4i, k4v;
+      rhs(il, vc, k1i, k1v);
+      rhs(il + 0.5 * hs * k1i, vc + 0.5 * hs * k1v, k2i, k2v);
+      rhs(il + 0.5 * hs * k2i, vc + 0.5 * hs * k2v, k3i, k3v);
+      rhs(il + hs * k3i, vc + hs * k3v, k4i, k4v);
+      il += hs / 6.0 * (k1i + 2.0 * k2i + 2.0 * k3i + k4i);
+      vc += hs / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+      if (diode_[i]) il = std::max(il, 0.0);
+    }
+    il_next_[i] = il;
+    vc_next_[i] = vc;
+  }
+}
+
+bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s,
+                              bool dead) {
+  const int form = (any_filter_ ? 4 : 0) + (any_diode_ ? 2 : 0) + (dead ? 1 : 0);
+  switch (form) {
+    case 0:
+      return taylor_step<false, false, false>(drive_v, r_ohm, h_s);
+    case 1:
+      return taylor_step<false, false, true>(drive_v, r_ohm, h_s);
+    case 2:
+      return taylor_step<false, true, false>(drive_v, r_ohm, h_s);
+    case 3:
+      return taylor_step<false, true, true>(drive_v, r_ohm, h_s);
+    case 4:
+      return taylor_step<true, false, false>(drive_v, r_ohm, h_s);
+    case 5:
+      return taylor_step<true, false, true>(drive_v, r_ohm, h_s);
+    case 6:
+      return taylor_step<true, true, false>(drive_v, r_ohm, h_s);
+    default:
+      return taylor_step<true, true, true>(drive_v, r_ohm, h_s);
+  }
+}
+
+void BatchedBuck::integrate_taylor(const Array& drive_v, const Array& r_ohm, const Array& h_s,
+                                   bool dead) {
+  // The sensor filters see each step as two straight segments, through its midpoint: vc is
+  // a parabola within an interval, whose bulge a single chord would leave out of their input.
+  for (int s = 0; s < substeps_; ++s) {
+    const bool first_dead = dead && s == 0;
+    if (taylor_step(drive_v, r_ohm, h_s, first_dead)) redo_kinks(drive_v, r_ohm, h_s, first_dead);
+    il_.swap(il_next_);  // O(1): the arrays trade their buffers
+    vc_.swap(vc_next_);
+    if (any_filter_) {
+      tv_ = 0.5 * h_s;
+      filter_step(tv_, il_mid_, vc_mid_);
+      filter_step(tv_, il_, vc_);
+    }
+  }
+}
+
+void BatchedBuck::step_switched_taylor() {
+  const double inv_n = 1.0 / substeps_;
+  r_ = r_l_ + ron_;
+  // On interval: the high-side switch, after the dead time starting it (if any: dead_kick).
+  dead_interval_ = &d_;
+  h_ = d_ * (period_s_ * inv_n);
+  integrate_taylor(vin_v_, r_, h_, any_dead_time_);
+  // Off interval: the low-side switch (or the diode, without Ron), after its dead time.
+  dead_interval_ = &off_;
+  h_ = off_ * (period_s_ * inv_n);
+  r_ = diode_.select(r_l_, r_);
+  integrate_taylor(zero_, r_, h_, any_dead_time_);
 }
 
 void BatchedBuck::dead_length(const Array& interval) {
@@ -149,10 +342,16 @@ void BatchedBuck::dead_length(const Array& interval) {
 void BatchedBuck::step_averaged() {
   const double inv_n = 1.0 / substeps_;
   h_.setConstant(period_s_ * inv_n);
+  auto run = [this] {
+    if (integrator_ == BatchedIntegrator::kTaylor5)
+      integrate_taylor(drive_, r_, h_, false);
+    else
+      integrate(drive_, r_, h_);
+  };
   if (!any_dead_time_) {
     drive_ = d_ * vin_v_;
     r_ = r_l_ + ron_ * diode_.select(d_, 1.0);
-    integrate(drive_, r_, h_);
+    run();
     return;
   }
   // The period's average node voltage and switch conduction, as the scalar averaged_input.
@@ -163,7 +362,7 @@ void BatchedBuck::step_averaged() {
   drive_ = vin_v_ * (d_ - tv_ / period_s_) +
            dead_time_node_voltage(il_, vin_v_, vf_) * (share_ / period_s_);
   r_ = r_l_ + ron_ * diode_.select(d_, 1.0 - share_ / period_s_);  // the diode: Ron while on
-  integrate(drive_, r_, h_);
+  run();
 }
 
 void BatchedBuck::dead_step(const Array& interval) {
@@ -187,19 +386,23 @@ void BatchedBuck::dead_step(const Array& interval) {
       x.il[i] += td[i] * dil;
     }
   }
-  if (any_filter_) filter_step(share_);
+  if (any_filter_) filter_step(share_, il_, vc_);
 }
 
 void BatchedBuck::step(const Eigen::Ref<const Array>& duty) {
   d_ = duty.max(0.0).min(1.0);
   off_ = 1.0 - d_;
   if (any_filter_) {  // the period's signals start here (after any load step's ESR jump)
-    output_voltage(fx_vo_);
+    output_voltage(il_, vc_, fx_vo_);
     fx_il_ = il_;
     filter_vin();
   }
   if (fidelity_ == Fidelity::kAveraged) {
     step_averaged();
+    return;
+  }
+  if (integrator_ == BatchedIntegrator::kTaylor5) {
+    step_switched_taylor();
     return;
   }
   const double inv_n = 1.0 / substeps_;

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "sim/integrator.hpp"
 #include "sim/platform.hpp"
 #include "sim/simulator.hpp"
@@ -25,11 +28,11 @@ double lane_duty(int k, int i) { return 0.5 + 0.08 * std::sin(0.05 * k + i); }
 
 // Reference: each lane on its own scalar integrator, PWM segments of the same duty sequence.
 void run_scalar(IntegratorKind kind, Fidelity f, int lanes, int periods,
-                std::vector<PlantState>& out) {
+                std::vector<PlantState>& out, PlantState start = {}, int rk4_substeps = 2) {
   IntegratorOptions o;
-  o.rk4_substeps = 2;
+  o.rk4_substeps = rk4_substeps;
   auto integ = make_integrator(kind, o);
-  out.assign(lanes, PlantState{});
+  out.assign(lanes, start);
   for (int i = 0; i < lanes; ++i) {
     const PlantParams p = lane_plant(i);
     const double T = p.period_s();
@@ -45,10 +48,11 @@ void run_scalar(IntegratorKind kind, Fidelity f, int lanes, int periods,
   }
 }
 
-void run_batched(Fidelity /*f*/, int lanes, int periods, BatchedBuck& b) {
+void run_batched(int lanes, int periods, BatchedBuck& b, PlantState start = {}) {
   for (int i = 0; i < lanes; ++i) {
     b.set_plant(i, lane_plant(i));
     b.set_load_w(i, 100.0);
+    b.set_state(i, start.il_a, start.vc_v);
   }
   Eigen::ArrayXd duty(lanes);
   for (int k = 0; k < periods; ++k) {
@@ -59,10 +63,70 @@ void run_batched(Fidelity /*f*/, int lanes, int periods, BatchedBuck& b) {
 
 class BatchedFidelity : public ::testing::TestWithParam<Fidelity> {};
 
-TEST_P(BatchedFidelity, EqualsScalarRk4LaneByLane) {
+/// A plant model and an integrator; each integrator at its training default (rk4 2 steps per
+/// interval, taylor5 1).
+struct Kernel {
+  Fidelity fidelity;
+  BatchedIntegrator integrator;
+};
+void PrintTo(const Kernel& k, std::ostream* os) {
+  *os << to_string(k.fidelity) << "/" << to_string(k.integrator);
+}
+int default_steps(BatchedIntegrator k) { return k == BatchedIntegrator::kRk4 ? 2 : 1; }
+
+class BatchedKernel : public ::testing::TestWithParam<Kernel> {
+ protected:
+  BatchedBuck make(int lanes) const {
+    return BatchedBuck(lanes, GetParam().fidelity, default_steps(GetParam().integrator),
+                       GetParam().integrator);
+  }
+  Fidelity fidelity() const { return GetParam().fidelity; }
+};
+
+double max_error(const BatchedBuck& b, const std::vector<PlantState>& ref) {
+  double e = 0.0;
+  for (int i = 0; i < b.size(); ++i)
+    e = std::max({e, std::fabs(b.vc_v()[i] - ref[i].vc_v), std::fabs(b.il_a()[i] - ref[i].il_a)});
+  return e;
+}
+
+// The Taylor step against RK4 with two steps per interval, the kernel's former integrator, on
+// the same lanes over 1000 periods of a varying duty from 100 V (above the CPL's Vmin all
+// along: no step is redone). The reference is RK4 at 64 steps per interval, converged where
+// CVODE at rtol 1e-10 is not (1e-7 V off both). Measured: switched 5.7e-8 against 1.7e-7,
+// averaged 3.4e-7 against 1.7e-6.
+TEST_P(BatchedFidelity, IsMoreAccurateThanTwoRk4StepsPerInterval) {
   const int lanes = 5, periods = 1000;
-  BatchedBuck b(lanes, GetParam(), 2);
-  run_batched(GetParam(), lanes, periods, b);
+  const PlantState start{5.0, 100.0, false};
+  BatchedBuck b(lanes, GetParam(), 1, BatchedIntegrator::kTaylor5);
+  run_batched(lanes, periods, b, start);
+  std::vector<PlantState> ref, rk4;
+  run_scalar(IntegratorKind::kRk4, GetParam(), lanes, periods, ref, start, 64);
+  run_scalar(IntegratorKind::kRk4, GetParam(), lanes, periods, rk4, start);
+  BatchedBuck rk4_batch(lanes, GetParam());  // the scalar RK4's states, to measure them alike
+  for (int i = 0; i < lanes; ++i) rk4_batch.set_state(i, rk4[i].il_a, rk4[i].vc_v);
+  const double taylor_error = max_error(b, ref), rk4_error = max_error(rk4_batch, ref);
+  EXPECT_LT(taylor_error, 0.5 * rk4_error) << "Taylor " << taylor_error << ", RK4 " << rk4_error;
+  for (int i = 0; i < lanes; ++i) EXPECT_GT(ref[i].vc_v, 50.0) << "lane " << i;
+}
+
+// A start-up from 0 V into a 100 W CPL crosses its Vmin (50 V), where one branch's series
+// does not hold: the crossing steps are redone with RK4, so the lanes stay on CVODE's path.
+TEST_P(BatchedFidelity, AStepAcrossTheCplsVminIsRedone) {
+  const int lanes = 5, periods = 200;
+  BatchedBuck b(lanes, GetParam(), 1, BatchedIntegrator::kTaylor5);
+  run_batched(lanes, periods, b);
+  std::vector<PlantState> cvode;
+  run_scalar(IntegratorKind::kCvode, GetParam(), lanes, periods, cvode);
+  // Measured: 1.2e-5 (switched), 2.2e-5 (averaged); without the redo 1e-2 and 4e-2.
+  EXPECT_LT(max_error(b, cvode), 1e-4);
+  for (int i = 0; i < lanes; ++i) EXPECT_GT(cvode[i].vc_v, 50.0) << "lane " << i;
+}
+
+TEST_P(BatchedFidelity, Rk4EqualsScalarRk4LaneByLane) {
+  const int lanes = 5, periods = 1000;
+  BatchedBuck b(lanes, GetParam(), 2, BatchedIntegrator::kRk4);
+  run_batched(lanes, periods, b);
   std::vector<PlantState> ref;
   run_scalar(IntegratorKind::kRk4, GetParam(), lanes, periods, ref);
   for (int i = 0; i < lanes; ++i) {
@@ -71,12 +135,12 @@ TEST_P(BatchedFidelity, EqualsScalarRk4LaneByLane) {
   }
 }
 
-TEST_P(BatchedFidelity, AgreesWithCvode) {
+TEST_P(BatchedKernel, AgreesWithCvode) {
   const int lanes = 5, periods = 1000;
-  BatchedBuck b(lanes, GetParam(), 2);
-  run_batched(GetParam(), lanes, periods, b);
+  BatchedBuck b = make(lanes);
+  run_batched(lanes, periods, b);
   std::vector<PlantState> ref;
-  run_scalar(IntegratorKind::kCvode, GetParam(), lanes, periods, ref);
+  run_scalar(IntegratorKind::kCvode, fidelity(), lanes, periods, ref);
   for (int i = 0; i < lanes; ++i) {
     EXPECT_NEAR(b.vc_v()[i], ref[i].vc_v, 2e-4) << "lane " << i;
     EXPECT_NEAR(b.il_a()[i], ref[i].il_a, 2e-4) << "lane " << i;
@@ -87,12 +151,22 @@ TEST_P(BatchedFidelity, AgreesWithCvode) {
 INSTANTIATE_TEST_SUITE_P(Both, BatchedFidelity,
                          ::testing::Values(Fidelity::kSwitched, Fidelity::kAveraged),
                          [](const auto& info) { return std::string(to_string(info.param)); });
+INSTANTIATE_TEST_SUITE_P(Every, BatchedKernel,
+                         ::testing::Values(Kernel{Fidelity::kSwitched, BatchedIntegrator::kRk4},
+                                           Kernel{Fidelity::kAveraged, BatchedIntegrator::kRk4},
+                                           Kernel{Fidelity::kSwitched, BatchedIntegrator::kTaylor5},
+                                           Kernel{Fidelity::kAveraged,
+                                                  BatchedIntegrator::kTaylor5}),
+                         [](const auto& info) {
+                           return std::string(to_string(info.param.fidelity)) + "_" +
+                                  std::string(to_string(info.param.integrator));
+                         });
 
 // Every parasitic on (DCR, switch resistance, dead time with its body diode, ESR) and a CPL:
 // the batched kernel, which averages dead time into its interval, against CVODE splitting the
 // period at every dead-time edge. Duties from 0.02 (under the dead time: no conduction at all)
 // to 1 (no edges) exercise both ends. Measured worst lane: 4e-4 V, 4e-5 A after 1000 periods.
-TEST_P(BatchedFidelity, AgreesWithCvodeWithEveryParasiticOn) {
+TEST_P(BatchedKernel, AgreesWithCvodeWithEveryParasiticOn) {
   const int lanes = 5, periods = 1000;
   auto plant = [](int i) {
     PlantParams p = lane_plant(i);
@@ -106,7 +180,7 @@ TEST_P(BatchedFidelity, AgreesWithCvodeWithEveryParasiticOn) {
   auto duty = [](int k, int i) {
     return k % 97 == 0 ? 0.02 * (i % 2) + (i == 4 ? 1.0 : 0.0) : lane_duty(k, i);
   };
-  BatchedBuck b(lanes, GetParam(), 2);
+  BatchedBuck b = make(lanes);
   for (int i = 0; i < lanes; ++i) {
     b.set_plant(i, plant(i));
     b.set_load_w(i, 100.0);
@@ -117,7 +191,7 @@ TEST_P(BatchedFidelity, AgreesWithCvodeWithEveryParasiticOn) {
     b.step(d);
   }
   SimulatorOptions o;
-  o.fidelity = GetParam();
+  o.fidelity = fidelity();
   for (int i = 0; i < lanes; ++i) {
     Simulator sim(plant(i), StepSchedule(100.0), {}, o);
     PlantState x;
@@ -132,7 +206,7 @@ TEST_P(BatchedFidelity, AgreesWithCvodeWithEveryParasiticOn) {
 // The sensor filters (first-order anti-alias RCs on vo, iL and Vin) the kernel runs per
 // substep against a scalar SensorFilter fed every CVODE segment of the same plant, parasitics
 // and ESR on (vo jumps at each load step), corners from fs / 20 to 2 fs; the load steps.
-TEST_P(BatchedFidelity, ItsSensorFiltersAgreeWithTheScalarSimulatorsFeedingASensorFilter) {
+TEST_P(BatchedKernel, ItsSensorFiltersAgreeWithTheScalarSimulatorsFeedingASensorFilter) {
   const int lanes = 4, periods = 600;
   auto plant = [](int i) {
     PlantParams p = lane_plant(i);
@@ -149,7 +223,7 @@ TEST_P(BatchedFidelity, ItsSensorFiltersAgreeWithTheScalarSimulatorsFeedingASens
     return c;
   };
   auto load = [](int k) { return k < 300 ? 100.0 : 600.0; };
-  BatchedBuck b(lanes, GetParam(), 2);
+  BatchedBuck b = make(lanes);
   for (int i = 0; i < lanes; ++i) {
     b.set_plant(i, plant(i));
     b.set_load_w(i, load(0));
@@ -165,7 +239,7 @@ TEST_P(BatchedFidelity, ItsSensorFiltersAgreeWithTheScalarSimulatorsFeedingASens
     b.step(d);
   }
   SimulatorOptions o;
-  o.fidelity = GetParam();
+  o.fidelity = fidelity();
   for (int i = 0; i < lanes; ++i) {
     const PlantParams p = plant(i);
     const StepSchedule loads(
@@ -193,14 +267,14 @@ TEST_P(BatchedFidelity, ItsSensorFiltersAgreeWithTheScalarSimulatorsFeedingASens
 
 // A lane's model does not depend on its neighbours': a diode lane with a switch resistance
 // steps the same whether or not another lane of the batch has dead time.
-TEST_P(BatchedFidelity, ALaneDoesNotDependOnItsNeighboursDeadTime) {
+TEST_P(BatchedKernel, ALaneDoesNotDependOnItsNeighboursDeadTime) {
   PlantParams diode;
   diode.topology = Topology::kDiode;
   diode.load_resistance_ohm = 20.0;
   diode.switch_resistance_ohm = 0.5;
   PlantParams dead;
   dead.dead_time_s = 500e-9;
-  BatchedBuck alone(2, GetParam(), 2), mixed(2, GetParam(), 2);
+  BatchedBuck alone = make(2), mixed = make(2);
   alone.set_plant(0, diode);
   alone.set_plant(1, PlantParams{});
   mixed.set_plant(0, diode);
@@ -214,7 +288,59 @@ TEST_P(BatchedFidelity, ALaneDoesNotDependOnItsNeighboursDeadTime) {
   EXPECT_EQ(alone.vc_v()[0], mixed.vc_v()[0]);
 }
 
-// The fused lane loop and Eigen's passes run the same arithmetic: every lane's state is the
+// A lane's state does not depend on its place in the batch: each of 67 lanes (not a multiple
+// of a vector: the loops' remainders) with dead time, body diodes, Ron, ESR, diode lanes,
+// sensor filters and a restart from rest (the CPL's branch below Vmin, the RK4 redo) equals
+// the same lane run alone, bit for bit. A build with FMA (BUCKRL_NATIVE) may contract a
+// vector body and its scalar remainder differently: there they agree to 1e-9.
+#if defined(__FMA__)
+constexpr double kLaneTolerance = 1e-9;
+#else
+constexpr double kLaneTolerance = 0.0;
+#endif
+TEST_P(BatchedKernel, ALaneStepsTheSameInABatchAsAlone) {
+  const int n = 67, periods = 3000;
+  auto setup = [](BatchedBuck& b, int slot, int i) {
+    PlantParams p = lane_plant(i % 5);
+    if (i % 2) {
+      p.dead_time_s = 200e-9;
+      p.body_diode_drop_v = 1.0;
+      p.capacitor_esr_ohm = 0.1;
+      p.switch_resistance_ohm = 0.05;
+    }
+    if (i % 7 == 3) p.topology = Topology::kDiode;
+    b.set_plant(slot, p);
+    b.set_load_w(slot, 100.0 + 10.0 * i);
+    if (i % 11 == 5) b.set_sensor_filter(slot, 5e-6, 2e-6, 0.0);
+  };
+  BatchedBuck batch = make(n);
+  for (int i = 0; i < n; ++i) setup(batch, i, i);
+  Eigen::ArrayXd duty(n);
+  for (int k = 0; k < periods; ++k) {
+    for (int i = 0; i < n; ++i) duty[i] = lane_duty(k, i);
+    if (k == 1500)
+      for (int i = 0; i < n; i += 3) batch.set_state(i, 0.0, 0.0);
+    batch.step(duty);
+  }
+  for (int i : {0, 3, 5, 10, 38, 66}) {  // plain, diode, filtered, diode, both, the last
+    BatchedBuck alone = make(1);
+    setup(alone, 0, i);
+    Eigen::ArrayXd d(1);
+    for (int k = 0; k < periods; ++k) {
+      d[0] = lane_duty(k, i);
+      if (k == 1500 && i % 3 == 0) alone.set_state(0, 0.0, 0.0);
+      alone.step(d);
+    }
+    ASSERT_NEAR(batch.il_a()[i], alone.il_a()[0], kLaneTolerance) << "lane " << i;
+    ASSERT_NEAR(batch.vc_v()[i], alone.vc_v()[0], kLaneTolerance) << "lane " << i;
+    if (i % 11 == 5) {  // lanes without a filter are not filtered alone (sensed_vo_v's contract)
+      ASSERT_NEAR(batch.sensed_vo_v()[i], alone.sensed_vo_v()[0], kLaneTolerance) << "lane " << i;
+    }
+  }
+  EXPECT_GT(batch.vc_v().maxCoeff(), 50.0) << "the lanes reached the CPL's branch above Vmin";
+}
+
+// kRk4: the fused lane loop and Eigen's passes run the same arithmetic: every lane's state is the
 // same bit for bit, with dead time, body diodes, Ron, ESR, diode lanes, sensor filters and a
 // restart from rest (the CPL's branch below Vmin) among 67 lanes (not a multiple of a vector).
 // A build with FMA (BUCKRL_NATIVE) contracts the two differently: there they agree to 1e-9.
@@ -223,10 +349,10 @@ constexpr double kLoopsTolerance = 1e-9;
 #else
 constexpr double kLoopsTolerance = 0.0;
 #endif
-TEST_P(BatchedFidelity, TheFusedLoopsComputeWhatEigensPassesDoBitForBit) {
+TEST_P(BatchedFidelity, Rk4sFusedLoopsComputeWhatEigensPassesDoBitForBit) {
   const int n = 67;
-  BatchedBuck fused(n, GetParam(), 2, BatchedBuck::Loops::kFused);
-  BatchedBuck eigen(n, GetParam(), 2, BatchedBuck::Loops::kEigen);
+  BatchedBuck fused(n, GetParam(), 2, BatchedIntegrator::kRk4, BatchedBuck::Loops::kFused);
+  BatchedBuck eigen(n, GetParam(), 2, BatchedIntegrator::kRk4, BatchedBuck::Loops::kEigen);
   for (BatchedBuck* b : {&fused, &eigen})
     for (int i = 0; i < n; ++i) {
       PlantParams p = lane_plant(i % 5);
@@ -258,8 +384,8 @@ TEST_P(BatchedFidelity, TheFusedLoopsComputeWhatEigensPassesDoBitForBit) {
   EXPECT_GT(fused.vc_v().maxCoeff(), 50.0) << "the lanes reached the CPL's branch above Vmin";
 }
 
-TEST(BatchedBuck, ClampsDutyAndDiodeCurrent) {
-  BatchedBuck b(2, Fidelity::kSwitched, 4);
+TEST_P(BatchedKernel, ClampsDutyAndDiodeCurrent) {
+  BatchedBuck b = make(2);
   PlantParams diode;
   diode.topology = Topology::kDiode;
   diode.load_resistance_ohm = 1000.0;

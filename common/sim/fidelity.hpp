@@ -21,4 +21,15 @@ inline bool parse_fidelity(std::string_view text, Fidelity& out) {
 }
 inline std::string_view to_string(Fidelity f) { return util::name_of(kFidelityNames, f); }
 
+/// The batched training kernel's integrator (sim::BatchedBuck).
+enum class BatchedIntegrator {
+  kRk4,      ///< Classical RK4, `substeps` per interval (2 by default).
+  kTaylor5,  ///< A fifth-order Taylor series; 1 step per interval beats RK4's 2 in accuracy.
+};
+inline constexpr std::array<util::EnumName<BatchedIntegrator>, 2> kBatchedIntegratorNames{
+    {{BatchedIntegrator::kRk4, "rk4"}, {BatchedIntegrator::kTaylor5, "taylor5"}}};
+inline std::string_view to_string(BatchedIntegrator k) {
+  return util::name_of(kBatchedIntegratorNames, k);
+}
+
 }  // namespace buckrl::sim

@@ -3,27 +3,43 @@
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace {
 
-/// Keeps each run's time and rate for the summary.
+/// Keeps each run's time and rate for the summary: with --benchmark_repetitions=N the median
+/// of the N (with --benchmark_enable_random_interleaving=true the benchmarks' repetitions take
+/// turns, so a burst of load on a shared machine hits them alike).
 class Collector : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
+      if (r.run_type != Run::RT_Iteration) continue;  // the aggregates: computed here instead
       const auto it = r.counters.find("items_per_second");
-      rate[r.benchmark_name()] = it != r.counters.end() ? double(it->second) : 0.0;
+      rate[r.benchmark_name()].push_back(it != r.counters.end() ? double(it->second) : 0.0);
       // Per-iteration real time in seconds, whatever the display unit.
-      seconds[r.benchmark_name()] =
-          r.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(r.time_unit);
+      seconds[r.benchmark_name()].push_back(r.GetAdjustedRealTime() /
+                                            benchmark::GetTimeUnitMultiplier(r.time_unit));
     }
     ConsoleReporter::ReportRuns(runs);
   }
-  double r(const std::string& n) const { return rate.count(n) ? rate.at(n) : 0.0; }
-  double s(const std::string& n) const { return seconds.count(n) ? seconds.at(n) : 0.0; }
-  std::map<std::string, double> rate, seconds;
+  double r(const std::string& n) const { return median(rate, n); }
+  double s(const std::string& n) const { return median(seconds, n); }
+
+ private:
+  using Samples = std::map<std::string, std::vector<double>>;
+  static double median(const Samples& m, const std::string& n) {
+    const auto it = m.find(n);
+    if (it == m.end() || it->second.empty()) return 0.0;
+    std::vector<double> v = it->second;
+    std::sort(v.begin(), v.end());
+    const std::size_t k = v.size() / 2;
+    return v.size() % 2 ? v[k] : 0.5 * (v[k - 1] + v[k]);
+  }
+  Samples rate, seconds;
 };
 
 }  // namespace
@@ -35,30 +51,35 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks(&c);
   fmt::print("\nsummary (one core)\n");
   const double rk4 = c.r("BM_Scalar/integrator:2/fidelity:0");
-  const double big = c.r("BM_Batched/envs:4096/fidelity:0");
-  if (big > 0)
-    fmt::print(
-        "  batched switched, 4096 envs: {:.2f} M env-periods/s = {:.2f} x the 10 M/s target, "
-        "{:.1f} x scalar RK4\n",
-        big / 1e6, big / 10e6, rk4 > 0 ? big / rk4 : 0.0);
-  if (const double hand = c.r("BM_HandSoaRk4"); hand > 0 && big > 0)
-    fmt::print(
-        "  batched switched, 4096 envs, against a hand-written SoA RK4 of the same model built "
-        "the same way: {:.2f} x (target >= 1.5 x)\n",
-        big / hand);
-  for (int f : {0, 1}) {
-    const double off = c.r(fmt::format("BM_Batched/envs:4096/fidelity:{}", f));
-    const double on = c.r(fmt::format("BM_BatchedParasitics/fidelity:{}", f));
-    if (off > 0 && on > 0)
+  const double hand = c.r("BM_HandSoaRk4");
+  for (int k : {0, 1}) {
+    const char* kernel = k == 0 ? "rk4" : "taylor5";
+    const double big = c.r(fmt::format("BM_Batched/envs:4096/fidelity:0/integrator:{}", k));
+    if (big > 0)
       fmt::print(
-          "  batched {}, 4096 envs, parasitics on: {:.2f} M env-periods/s = {:.0f} % of off "
-          "(target >= 80 %)\n",
-          f == 0 ? "switched" : "averaged", on / 1e6, 100.0 * on / off);
+          "  batched {} switched, 4096 envs: {:.2f} M env-periods/s = {:.2f} x the 10 M/s "
+          "target, {:.1f} x scalar RK4\n",
+          kernel, big / 1e6, big / 10e6, rk4 > 0 ? big / rk4 : 0.0);
+    if (hand > 0 && big > 0)
+      fmt::print(
+          "  batched {} switched, 4096 envs, against a hand-written SoA RK4 of the same model "
+          "built the same way: {:.2f} x (target >= 1.5 x)\n",
+          kernel, big / hand);
+    for (int f : {0, 1}) {
+      const double off = c.r(fmt::format("BM_Batched/envs:4096/fidelity:{}/integrator:{}", f, k));
+      const double on = c.r(fmt::format("BM_BatchedParasitics/fidelity:{}/integrator:{}", f, k));
+      if (off > 0 && on > 0)
+        fmt::print(
+            "  batched {} {}, 4096 envs, parasitics on: {:.2f} M env-periods/s = {:.0f} % of "
+            "off (target >= 80 %)\n",
+            kernel, f == 0 ? "switched" : "averaged", on / 1e6, 100.0 * on / off);
+    }
   }
+  const double big = c.r("BM_Batched/envs:4096/fidelity:0/integrator:0");
   for (const char* n : {"BM_Scalar/integrator:0/fidelity:0", "BM_Scalar/integrator:1/fidelity:0",
                         "BM_Scalar/integrator:2/fidelity:0", "BM_Scalar/integrator:2/fidelity:1"})
     if (c.r(n) > 0)
-      fmt::print("  {:<36} {:>9.3f} us/period, {:.1f} x slower than batched\n", n, 1e6 / c.r(n),
+      fmt::print("  {:<36} {:>9.3f} us/period, {:.1f} x slower than batched rk4\n", n, 1e6 / c.r(n),
                  big > 0 ? big / c.r(n) : 0.0);
   if (c.s("BM_CvodePaper900w/iterations:3") > 0)
     fmt::print("  CVODE reference, paper-900w: {:.3f} s per run (target: well under 1 s)\n",

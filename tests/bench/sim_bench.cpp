@@ -46,9 +46,12 @@ BENCHMARK(BM_Scalar)->ArgNames({"integrator", "fidelity"})->ArgsProduct({{0, 1, 
 
 // `effects`: the MCU scenarios' power stage (DCR, Ron, dead time and body diode, ESR) in
 // every lane, against none.
+// `integrator` at its default steps per interval (rk4 2, taylor5 1: more accurate than rk4's 2).
 void run_batched(benchmark::State& state, int n, sim::Fidelity f, bool effects,
+                 sim::BatchedIntegrator integrator = sim::BatchedIntegrator::kRk4,
                  sim::BatchedBuck::Loops loops = sim::BatchedBuck::kDefaultLoops) {
-  sim::BatchedBuck b(n, f, 2, loops);
+  const bool rk4 = integrator == sim::BatchedIntegrator::kRk4;
+  sim::BatchedBuck b(n, f, rk4 ? 2 : 1, integrator, loops);
   for (int i = 0; i < n; ++i) {
     sim::PlantParams p = bench_plant();
     p.inductance_h *= 1.0 + 0.2 * (i % 5) / 5.0;
@@ -72,31 +75,41 @@ void run_batched(benchmark::State& state, int n, sim::Fidelity f, bool effects,
     ++k;
   }
   state.SetItemsProcessed(k * n);
-  state.SetLabel(fmt::format("batched/{}{}{}", sim::to_string(f), effects ? "/parasitics" : "",
-                             loops == sim::BatchedBuck::Loops::kFused ? "/fused" : "/eigen"));
+  state.SetLabel(fmt::format("batched/{}/{}{}{}", sim::to_string(integrator), sim::to_string(f),
+                             effects ? "/parasitics" : "",
+                             !rk4                                       ? ""
+                             : loops == sim::BatchedBuck::Loops::kFused ? "/fused"
+                                                                        : "/eigen"));
 }
 
 void BM_Batched(benchmark::State& state) {
   run_batched(state, static_cast<int>(state.range(0)), static_cast<sim::Fidelity>(state.range(1)),
-              false);
+              false, static_cast<sim::BatchedIntegrator>(state.range(2)));
 }
-BENCHMARK(BM_Batched)->ArgNames({"envs", "fidelity"})->ArgsProduct({{1, 64, 256, 4096}, {0, 1}});
+BENCHMARK(BM_Batched)
+    ->ArgNames({"envs", "fidelity", "integrator"})
+    ->ArgsProduct({{1, 64, 256, 4096}, {0, 1}, {0, 1}});
 
 void BM_BatchedParasitics(benchmark::State& state) {
-  run_batched(state, 4096, static_cast<sim::Fidelity>(state.range(0)), true);
+  run_batched(state, 4096, static_cast<sim::Fidelity>(state.range(0)), true,
+              static_cast<sim::BatchedIntegrator>(state.range(1)));
 }
-BENCHMARK(BM_BatchedParasitics)->ArgNames({"fidelity"})->Arg(0)->Arg(1);
+BENCHMARK(BM_BatchedParasitics)
+    ->ArgNames({"fidelity", "integrator"})
+    ->ArgsProduct({{0, 1}, {0, 1}});
 
 // Both loop forms of the kernel in one run: which one BatchedBuck::kDefaultLoops should be.
 void BM_BatchedLoops(benchmark::State& state) {
   run_batched(state, static_cast<int>(state.range(0)), sim::Fidelity::kSwitched, false,
-              static_cast<sim::BatchedBuck::Loops>(state.range(1)));
+              sim::BatchedIntegrator::kRk4, static_cast<sim::BatchedBuck::Loops>(state.range(1)));
 }
 BENCHMARK(BM_BatchedLoops)->ArgNames({"envs", "loops"})->ArgsProduct({{16, 64, 4096}, {0, 1}});
 
 // The comparison kernel: the same switched model (R load, CPL with its Vmin resistor, DCR) as
-// a plain structure-of-arrays RK4 written by hand, one loop over the lanes per stage, left to
-// the compiler to vectorize. BatchedBuck should stay well ahead of it built the same way.
+// a plain structure-of-arrays RK4 written by hand, two steps per interval, one loop over the
+// lanes per step, left to the compiler to vectorize. BatchedBuck should stay well ahead of it
+// built the same way; its taylor5 is more accurate at one step per interval (sim_test's
+// BatchedFidelity.IsMoreAccurateThanTwoRk4StepsPerInterval).
 struct HandLanes {
   std::vector<double> il, vc, vin, p, inv_l, inv_c, inv_r, r_l, vmin, d;
 };
