@@ -216,6 +216,17 @@ TEST(RunConfig, RefusesUnknownSectionsAndBadValues) {
             std::string::npos);
 }
 
+// The batched kernel's integrator is an [env] key: rk4 by default, taylor5 by name, anything
+// else refused naming the key and the names it takes.
+TEST(RunConfig, TheBatchedIntegratorIsAnEnvKey) {
+  EXPECT_EQ(load_run_config(default_config_path()).env.integrator, sim::BatchedIntegrator::kRk4);
+  const RunConfig t = load_run_config(default_config_path(), {"env.integrator=taylor5"});
+  EXPECT_EQ(t.env.integrator, sim::BatchedIntegrator::kTaylor5);
+  const std::string bad = load_error("[env]\nintegrator = 'euler'\n");
+  EXPECT_NE(bad.find("env.integrator"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("taylor5"), std::string::npos) << bad;
+}
+
 // The toc action and its model are [actions] keys (toc_action, toc_*), written only when the
 // action is on, so files without it keep their resolved form and fingerprint.
 TEST(RunConfig, TheTocActionAndItsModelAreActionsKeys) {
