@@ -158,8 +158,7 @@ constexpr double kHalfPower[kOrder + 1] = {1.0, 1.0 / 2, 1.0 / 4, 1.0 / 8, 1.0 /
 }  // namespace
 
 BatchedBuck::DeadLanes BatchedBuck::dead_lanes() const {
-  return {td_.data(),  d_.data(), dead_interval_->data(), vin_v_.data(), vf_.data(),
-          r_l_.data(), period_s_};
+  return {share_.data(), vin_v_.data(), vf_.data(), r_l_.data()};
 }
 
 [[gnu::always_inline]] inline void BatchedBuck::dead_kick(const Lanes& x, const DeadLanes& d,
@@ -171,9 +170,7 @@ BatchedBuck::DeadLanes BatchedBuck::dead_lanes() const {
   // vc - a td^2 / 2C), to second order in td.
   const double a =
       ((dead_time_node_voltage(il, d.vin[i], d.vf[i]) - u) - (d.r_l[i] - rs) * il) * x.inv_l[i];
-  // A period that does not switch has no dead time; every load before the select.
-  const double duty = d.d[i], td_full = d.td[i], interval_s = d.interval[i] * d.period_s;
-  const double td = (duty > 0.0) & (duty < 1.0) ? std::min(td_full, interval_s) : 0.0;
+  const double td = d.td[i];
   il += a * td;
   vc -= 0.5 * a * td * td * x.inv_c[i];
 }
@@ -324,19 +321,26 @@ void BatchedBuck::step_switched_taylor() {
   const double inv_n = 1.0 / substeps_;
   r_ = r_l_ + ron_;
   // On interval: the high-side switch, after the dead time starting it (if any: dead_kick).
-  dead_interval_ = &d_;
+  if (any_dead_time_) dead_length(d_);
   h_ = d_ * (period_s_ * inv_n);
   integrate_taylor(vin_v_, r_, h_, any_dead_time_);
   // Off interval: the low-side switch (or the diode, without Ron), after its dead time.
-  dead_interval_ = &off_;
+  if (any_dead_time_) dead_length(off_);
   h_ = off_ * (period_s_ * inv_n);
   r_ = diode_.select(r_l_, r_);
   integrate_taylor(zero_, r_, h_, any_dead_time_);
 }
 
 void BatchedBuck::dead_length(const Array& interval) {
-  // min(td, interval T) where the period switches (0 < d < 1), else 0.
-  share_ = ((d_ > 0.0) && (d_ < 1.0)).select(td_.min(interval * period_s_), 0.0);
+  // min(td, interval T) where the period switches (0 < d < 1), else 0: a loop GCC vectorizes
+  // (Eigen's && of two comparisons is not).
+  const double *d = d_.data(), *td = td_.data(), *length = interval.data();
+  double* share = share_.data();
+#pragma GCC ivdep
+  for (Eigen::Index i = 0; i < share_.size(); ++i) {
+    const double di = d[i], tdi = td[i], interval_s = length[i] * period_s_;
+    share[i] = (di > 0.0) & (di < 1.0) ? std::min(tdi, interval_s) : 0.0;
+  }
 }
 
 void BatchedBuck::step_averaged() {

@@ -112,11 +112,9 @@ class BatchedBuck {
   /// off_) of the lanes that switch; leaves its length (s) in share_.
   void dead_step(const Array& interval);
 
-  /// What kTaylor5's dead time reads besides Lanes: td, the duty, the interval (d_ or off_:
-  /// the dead time is at most its length), Vin, Vf, the DCR.
+  /// What kTaylor5's dead time reads besides Lanes: its length (share_), Vin, Vf, the DCR.
   struct DeadLanes {
-    const double *td, *d, *interval, *vin, *vf, *r_l;
-    double period_s;
+    const double *td, *vin, *vf, *r_l;
   };
   DeadLanes dead_lanes() const;
   /// Lane i's state (il, vc) at the start of an interval (drive u, series resistance rs)
@@ -159,7 +157,6 @@ class BatchedBuck {
   Array diode_mask_;                              // the same, 1.0 or 0.0, for the lane loop
   Array d_, off_, drive_, zero_, r_, share_, h_;  // per-period scratch
   Array k1i_, k1v_, k2i_, k2v_, k3i_, k3v_, k4i_, k4v_, ti_, tv_;  // RK4 scratch (kEigen)
-  const Array* dead_interval_ = &d_;                  // kTaylor5: the interval being stepped
   Array il_next_, vc_next_, kink_, il_mid_, vc_mid_;  // kTaylor5: a step's end, kinks, midpoint
   Array inv_tau_vo_, inv_tau_il_, inv_tau_vin_;       // filters (1/s, 0 = none)
   Array fvo_, fil_, fvin_, fx_vo_, fx_il_, fz_, fe_, fx1_;  // filter state, scratch
