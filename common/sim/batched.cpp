@@ -98,26 +98,30 @@ BatchedBuck::Lanes BatchedBuck::lanes() {
           inv_r_.data(), vmin_v_.data(), esr_.data(),     il_.size()};
 }
 
+[[gnu::always_inline]] inline void BatchedBuck::rk4_lane(const Lanes& x, Eigen::Index i,
+                                                         double drive, double r, double hs,
+                                                         double& il, double& vc) {
+  auto rhs = [&](double i_a, double v_v, double& dil, double& dvc) {
+    buck_rhs(i_a, v_v, drive, x.p[i], x.inv_l[i], x.inv_c[i], x.inv_r[i], r, x.vmin[i], x.esr[i],
+             dil, dvc);
+  };
+  const double i0 = il, v0 = vc;
+  double k1i, k1v, k2i, k2v, k3i, k3v, k4i, k4v;
+  rhs(i0, v0, k1i, k1v);
+  rhs(i0 + 0.5 * hs * k1i, v0 + 0.5 * hs * k1v, k2i, k2v);
+  rhs(i0 + 0.5 * hs * k2i, v0 + 0.5 * hs * k2v, k3i, k3v);
+  rhs(i0 + hs * k3i, v0 + hs * k3v, k4i, k4v);
+  il = i0 + hs / 6.0 * (k1i + 2.0 * k2i + 2.0 * k3i + k4i);
+  vc = v0 + hs / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+}
+
 void BatchedBuck::rk4_substep(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
   const Lanes x = lanes();
   const double *drive = drive_v.data(), *r = r_ohm.data(), *h = h_s.data();
   // A lane's RK4 step is the scalar integrator's, in registers. GCC vectorizes the loop only
   // without trapping math (CMakeLists.txt): it will not if-convert the CPL's branches else.
 #pragma GCC ivdep
-  for (Eigen::Index i = 0; i < x.n; ++i) {
-    auto rhs = [&](double il, double vc, double& dil, double& dvc) {
-      buck_rhs(il, vc, drive[i], x.p[i], x.inv_l[i], x.inv_c[i], x.inv_r[i], r[i], x.vmin[i],
-               x.esr[i], dil, dvc);
-    };
-    const double i0 = x.il[i], v0 = x.vc[i], hs = h[i];
-    double k1i, k1v, k2i, k2v, k3i, k3v, k4i, k4v;
-    rhs(i0, v0, k1i, k1v);
-    rhs(i0 + 0.5 * hs * k1i, v0 + 0.5 * hs * k1v, k2i, k2v);
-    rhs(i0 + 0.5 * hs * k2i, v0 + 0.5 * hs * k2v, k3i, k3v);
-    rhs(i0 + hs * k3i, v0 + hs * k3v, k4i, k4v);
-    x.il[i] = i0 + hs / 6.0 * (k1i + 2.0 * k2i + 2.0 * k3i + k4i);
-    x.vc[i] = v0 + hs / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-  }
+  for (Eigen::Index i = 0; i < x.n; ++i) rk4_lane(x, i, drive[i], r[i], h[i], x.il[i], x.vc[i]);
 }
 
 void BatchedBuck::rk4_substep_eigen(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
@@ -251,10 +255,6 @@ void BatchedBuck::redo_kinks(const Array& drive_v, const Array& r_ohm, const Arr
   const DeadLanes dl = dead_lanes();
   for (Eigen::Index i = 0; i < x.n; ++i) {
     if (kink_[i] == 0.0) continue;
-    auto rhs = [&](double il, double vc, double& dil, double& dvc) {
-      buck_rhs(il, vc, drive_v[i], x.p[i], x.inv_l[i], x.inv_c[i], x.inv_r[i], r_ohm[i], x.vmin[i],
-               x.esr[i], dil, dvc);
-    };
     const double hs = h_s[i] / kKinkRk4Substeps;
     double il = x.il[i], vc = x.vc[i];
     if (dead) dead_kick(x, dl, i, drive_v[i], r_ohm[i], il, vc);
@@ -263,13 +263,7 @@ void BatchedBuck::redo_kinks(const Array& drive_v, const Array& r_ohm, const Arr
         il_mid_[i] = il;
         vc_mid_[i] = vc;
       }
-      double k1i, k1v, k2i, k2v, k3i, k3v, k4i, k4v;
-      rhs(il, vc, k1i, k1v);
-      rhs(il + 0.5 * hs * k1i, vc + 0.5 * hs * k1v, k2i, k2v);
-      rhs(il + 0.5 * hs * k2i, vc + 0.5 * hs * k2v, k3i, k3v);
-      rhs(il + hs * k3i, vc + hs * k3v, k4i, k4v);
-      il += hs / 6.0 * (k1i + 2.0 * k2i + 2.0 * k3i + k4i);
-      vc += hs / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+      rk4_lane(x, i, drive_v[i], r_ohm[i], hs, il, vc);
       if (diode_[i]) il = std::max(il, 0.0);
     }
     il_next_[i] = il;

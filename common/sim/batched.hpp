@@ -100,6 +100,10 @@ class BatchedBuck {
   Lanes lanes();
   /// kRk4: `substeps_` steps of every lane.
   void integrate(const Array& drive_v, const Array& r_ohm, const Array& h_s);
+  /// One RK4 step of length hs (s) of lane i's (il, vc) with drive (V) and series resistance r
+  /// (ohm): the scalar integrator's, shared by Loops::kFused and kTaylor5's kink redo.
+  static void rk4_lane(const Lanes& x, Eigen::Index i, double drive, double r, double hs,
+                       double& il, double& vc);
   /// One RK4 step of length h_s of every lane, Loops::kFused.
   void rk4_substep(const Array& drive_v, const Array& r_ohm, const Array& h_s);
   /// The same step, Loops::kEigen (the stages in k*_, t*_).

@@ -83,14 +83,20 @@ class BatchedKernel : public ::testing::TestWithParam<Kernel> {
   Fidelity fidelity() const { return GetParam().fidelity; }
 };
 
-double max_error(const BatchedBuck& b, const std::vector<PlantState>& ref) {
+double max_error(const std::vector<PlantState>& x, const std::vector<PlantState>& ref) {
   double e = 0.0;
-  for (int i = 0; i < b.size(); ++i)
-    e = std::max({e, std::fabs(b.vc_v()[i] - ref[i].vc_v), std::fabs(b.il_a()[i] - ref[i].il_a)});
+  for (std::size_t i = 0; i < x.size(); ++i)
+    e = std::max({e, std::fabs(x[i].vc_v - ref[i].vc_v), std::fabs(x[i].il_a - ref[i].il_a)});
   return e;
 }
 
-// The Taylor step against RK4 with two steps per interval, the kernel's former integrator, on
+double max_error(const BatchedBuck& b, const std::vector<PlantState>& ref) {
+  std::vector<PlantState> x(b.size());
+  for (int i = 0; i < b.size(); ++i) x[i] = {b.il_a()[i], b.vc_v()[i], false};
+  return max_error(x, ref);
+}
+
+// The Taylor step against RK4 with two steps per interval, the kernel's rk4 (the default), on
 // the same lanes over 1000 periods of a varying duty from 100 V (above the CPL's Vmin all
 // along: no step is redone). The reference is RK4 at 64 steps per interval, converged where
 // CVODE at rtol 1e-10 is not (1e-7 V off both). Measured: switched 5.7e-8 against 1.7e-7,
@@ -103,9 +109,7 @@ TEST_P(BatchedFidelity, IsMoreAccurateThanTwoRk4StepsPerInterval) {
   std::vector<PlantState> ref, rk4;
   run_scalar(IntegratorKind::kRk4, GetParam(), lanes, periods, ref, start, 64);
   run_scalar(IntegratorKind::kRk4, GetParam(), lanes, periods, rk4, start);
-  BatchedBuck rk4_batch(lanes, GetParam());  // the scalar RK4's states, to measure them alike
-  for (int i = 0; i < lanes; ++i) rk4_batch.set_state(i, rk4[i].il_a, rk4[i].vc_v);
-  const double taylor_error = max_error(b, ref), rk4_error = max_error(rk4_batch, ref);
+  const double taylor_error = max_error(b, ref), rk4_error = max_error(rk4, ref);
   EXPECT_LT(taylor_error, 0.5 * rk4_error) << "Taylor " << taylor_error << ", RK4 " << rk4_error;
   for (int i = 0; i < lanes; ++i) EXPECT_GT(ref[i].vc_v, 50.0) << "lane " << i;
 }
