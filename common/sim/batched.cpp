@@ -18,7 +18,10 @@ BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps,
   for (Array* a : {&inv_tau_vo_, &inv_tau_il_, &inv_tau_vin_, &fvo_, &fil_, &fvin_, &fx_vo_,
                    &fx_il_, &fz_, &fe_, &fx1_})
     a->setZero(n);
-  for (Array* a : {&diode_mask_, &il_next_, &vc_next_, &kink_, &il_mid_, &vc_mid_}) a->setZero(n);
+  for (Array* a : {&diode_mask_, &il_next_, &vc_next_, &kink_, &il_mid_, &vc_mid_, &dead_pos_on_,
+                   &dead_pos_off_, &dead_jump_, &dead_dr_off_, &series_on_, &series_off_, &h_off_,
+                   &share_off_})
+    a->setZero(n);
   diode_.setConstant(n, false);
   const PlantParams nominal;
   for (int i = 0; i < num_envs; ++i) set_plant(i, nominal);
@@ -40,6 +43,23 @@ void BatchedBuck::set_plant(int env, const PlantParams& p) {
   diode_mask_[env] = diode_[env] ? 1.0 : 0.0;
   any_diode_ = diode_.any();
   any_dead_time_ = (td_ > 0.0).any();
+  set_dead_lanes(env);
+}
+
+void BatchedBuck::set_vin_v(int env, double vin_v) {
+  vin_v_[env] = vin_v;
+  set_dead_lanes(env);
+}
+
+void BatchedBuck::set_dead_lanes(int env) {
+  // dead_time_node_voltage less the drive: the on interval's is Vin, the off one's 0.
+  const double vin = vin_v_[env], vf = vf_[env];
+  dead_pos_on_[env] = -vf - vin;
+  dead_pos_off_[env] = -vf;
+  dead_jump_[env] = vin + 2.0 * vf;  // iL < 0: the high-side diode conducts instead
+  dead_dr_off_[env] = diode_[env] ? 0.0 : ron_[env];  // the on interval's: ron_
+  series_on_[env] = r_l_[env] + ron_[env];
+  series_off_[env] = diode_[env] ? r_l_[env] : series_on_[env];
 }
 
 void BatchedBuck::set_state(int env, double il_a, double vc_v) {
@@ -161,28 +181,29 @@ constexpr double kHalfPower[kOrder + 1] = {1.0, 1.0 / 2, 1.0 / 4, 1.0 / 8, 1.0 /
 
 }  // namespace
 
-BatchedBuck::DeadLanes BatchedBuck::dead_lanes() const {
-  return {share_.data(), vin_v_.data(), vf_.data(), r_l_.data()};
+BatchedBuck::DeadLanes BatchedBuck::dead_lanes(bool on) const {
+  if (on) return {share_.data(), dead_pos_on_.data(), dead_jump_.data(), ron_.data()};
+  return {share_off_.data(), dead_pos_off_.data(), dead_jump_.data(), dead_dr_off_.data()};
 }
 
 [[gnu::always_inline]] inline void BatchedBuck::dead_kick(const Lanes& x, const DeadLanes& d,
-                                                          Eigen::Index i, double u, double rs,
-                                                          double& il, double& vc) {
+                                                          Eigen::Index i, double& il, double& vc) {
   // Over the dead time only the switch-node voltage and the series resistance differ from the
   // interval's own: iL's slope by a, constant over so short a time (td^2 / 2 |iL''| is 1e-7 A).
   // Dead time then the interval's dynamics end where these alone do from (il + a td,
   // vc - a td^2 / 2C), to second order in td.
-  const double a =
-      ((dead_time_node_voltage(il, d.vin[i], d.vf[i]) - u) - (d.r_l[i] - rs) * il) * x.inv_l[i];
-  const double td = d.td[i];
-  il += a * td;
-  vc -= 0.5 * a * td * td * x.inv_c[i];
+  // (A load under ?: would not vectorize: `jump` is loaded apart.)
+  const double td = d.td[i], jump = d.jump[i];
+  const double node_v = d.pos[i] + (il < 0.0 ? jump : 0.0);  // less the interval's drive
+  const double kick = (node_v + d.dr[i] * il) * (td * x.inv_l[i]);
+  il += kick;
+  vc -= kick * (0.5 * td) * x.inv_c[i];
 }
 
 template <bool kMidpoint, bool kDiode, bool kDead>
-bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s) {
+bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s,
+                              const DeadLanes& dl) {
   const Lanes x = lanes();
-  const DeadLanes dl = dead_lanes();
   double *il_mid = il_mid_.data(), *vc_mid = vc_mid_.data();
   const double *drive = drive_v.data(), *r = r_ohm.data(), *h = h_s.data();
   const double* diode = diode_mask_.data();
@@ -198,7 +219,7 @@ bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Ar
     const double hs = h[i];
     double ik = x.il[i], vk[kOrder + 1], q[kOrder];
     vk[0] = x.vc[i];
-    if constexpr (kDead) dead_kick(x, dl, i, drive[i], r[i], ik, vk[0]);
+    if constexpr (kDead) dead_kick(x, dl, i, ik, vk[0]);
     const double p = x.p[i], vmin = x.vmin[i];
     const bool above = vk[0] >= vmin;
     const double w0 = 1.0 / (above ? vk[0] : vmin), slope = p * w0 * w0;  // below: P / Vmin^2
@@ -250,14 +271,13 @@ bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Ar
 }
 
 void BatchedBuck::redo_kinks(const Array& drive_v, const Array& r_ohm, const Array& h_s,
-                             bool dead) {
+                             const DeadLanes* dead) {
   const Lanes x = lanes();
-  const DeadLanes dl = dead_lanes();
   for (Eigen::Index i = 0; i < x.n; ++i) {
     if (kink_[i] == 0.0) continue;
     const double hs = h_s[i] / kKinkRk4Substeps;
     double il = x.il[i], vc = x.vc[i];
-    if (dead) dead_kick(x, dl, i, drive_v[i], r_ohm[i], il, vc);
+    if (dead) dead_kick(x, *dead, i, il, vc);
     for (int s = 0; s < kKinkRk4Substeps; ++s) {
       if (2 * s == kKinkRk4Substeps) {  // the midpoint, for the sensor filters
         il_mid_[i] = il;
@@ -272,34 +292,36 @@ void BatchedBuck::redo_kinks(const Array& drive_v, const Array& r_ohm, const Arr
 }
 
 bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s,
-                              bool dead) {
+                              const DeadLanes* dead) {
   const int form = (any_filter_ ? 4 : 0) + (any_diode_ ? 2 : 0) + (dead ? 1 : 0);
+  const DeadLanes dl = dead ? *dead : DeadLanes{};
   switch (form) {
     case 0:
-      return taylor_step<false, false, false>(drive_v, r_ohm, h_s);
+      return taylor_step<false, false, false>(drive_v, r_ohm, h_s, dl);
     case 1:
-      return taylor_step<false, false, true>(drive_v, r_ohm, h_s);
+      return taylor_step<false, false, true>(drive_v, r_ohm, h_s, dl);
     case 2:
-      return taylor_step<false, true, false>(drive_v, r_ohm, h_s);
+      return taylor_step<false, true, false>(drive_v, r_ohm, h_s, dl);
     case 3:
-      return taylor_step<false, true, true>(drive_v, r_ohm, h_s);
+      return taylor_step<false, true, true>(drive_v, r_ohm, h_s, dl);
     case 4:
-      return taylor_step<true, false, false>(drive_v, r_ohm, h_s);
+      return taylor_step<true, false, false>(drive_v, r_ohm, h_s, dl);
     case 5:
-      return taylor_step<true, false, true>(drive_v, r_ohm, h_s);
+      return taylor_step<true, false, true>(drive_v, r_ohm, h_s, dl);
     case 6:
-      return taylor_step<true, true, false>(drive_v, r_ohm, h_s);
+      return taylor_step<true, true, false>(drive_v, r_ohm, h_s, dl);
     default:
-      return taylor_step<true, true, true>(drive_v, r_ohm, h_s);
+      return taylor_step<true, true, true>(drive_v, r_ohm, h_s, dl);
   }
 }
 
 void BatchedBuck::integrate_taylor(const Array& drive_v, const Array& r_ohm, const Array& h_s,
-                                   bool dead) {
+                                   bool dead, bool on) {
+  const DeadLanes dl = dead_lanes(on);
   // The sensor filters see each step as two straight segments, through its midpoint: vc is
   // a parabola within an interval, whose bulge a single chord would leave out of their input.
   for (int s = 0; s < substeps_; ++s) {
-    const bool first_dead = dead && s == 0;
+    const DeadLanes* first_dead = dead && s == 0 ? &dl : nullptr;
     if (taylor_step(drive_v, r_ohm, h_s, first_dead)) redo_kinks(drive_v, r_ohm, h_s, first_dead);
     il_.swap(il_next_);  // O(1): the arrays trade their buffers
     vc_.swap(vc_next_);
@@ -311,18 +333,34 @@ void BatchedBuck::integrate_taylor(const Array& drive_v, const Array& r_ohm, con
   }
 }
 
+void BatchedBuck::taylor_lengths(const Eigen::Ref<const Array>& duty) {
+  // d_, off_, each interval's step (h_, h_off_) and dead time (share_, share_off_: min(td,
+  // interval) where the period switches, 0 < d < 1, else 0) in one loop GCC vectorizes.
+  const double *u = duty.data(), *td = td_.data();
+  double *d = d_.data(), *off = off_.data(), *h_on = h_.data(), *h_off = h_off_.data();
+  double *share_on = share_.data(), *share_off = share_off_.data();
+  const double period = period_s_, step_s = period_s_ / substeps_;
+  const bool dead = any_dead_time_;
+#pragma GCC ivdep
+  for (Eigen::Index i = 0; i < d_.size(); ++i) {
+    const double di = std::min(std::max(u[i], 0.0), 1.0), offi = 1.0 - di;
+    d[i] = di;
+    off[i] = offi;
+    h_on[i] = di * step_s;
+    h_off[i] = offi * step_s;
+    if (dead) {
+      const bool switches = (di > 0.0) & (di < 1.0);
+      share_on[i] = switches ? std::min(td[i], di * period) : 0.0;
+      share_off[i] = switches ? std::min(td[i], offi * period) : 0.0;
+    }
+  }
+}
+
 void BatchedBuck::step_switched_taylor() {
-  const double inv_n = 1.0 / substeps_;
-  r_ = r_l_ + ron_;
   // On interval: the high-side switch, after the dead time starting it (if any: dead_kick).
-  if (any_dead_time_) dead_length(d_);
-  h_ = d_ * (period_s_ * inv_n);
-  integrate_taylor(vin_v_, r_, h_, any_dead_time_);
+  integrate_taylor(vin_v_, series_on_, h_, any_dead_time_, true);
   // Off interval: the low-side switch (or the diode, without Ron), after its dead time.
-  if (any_dead_time_) dead_length(off_);
-  h_ = off_ * (period_s_ * inv_n);
-  r_ = diode_.select(r_l_, r_);
-  integrate_taylor(zero_, r_, h_, any_dead_time_);
+  integrate_taylor(zero_, series_off_, h_off_, any_dead_time_, false);
 }
 
 void BatchedBuck::dead_length(const Array& interval) {
@@ -342,7 +380,7 @@ void BatchedBuck::step_averaged() {
   h_.setConstant(period_s_ * inv_n);
   auto run = [this] {
     if (integrator_ == BatchedIntegrator::kTaylor5)
-      integrate_taylor(drive_, r_, h_, false);
+      integrate_taylor(drive_, r_, h_, false, true);
     else
       integrate(drive_, r_, h_);
   };
@@ -352,15 +390,29 @@ void BatchedBuck::step_averaged() {
     run();
     return;
   }
-  // The period's average node voltage and switch conduction, as the scalar averaged_input.
-  dead_length(d_);
-  tv_ = share_;  // after the rising edge (s)
-  dead_length(off_);
-  share_ += tv_;  // after both edges (s)
-  drive_ = vin_v_ * (d_ - tv_ / period_s_) +
-           dead_time_node_voltage(il_, vin_v_, vf_) * (share_ / period_s_);
-  r_ = r_l_ + ron_ * diode_.select(d_, 1.0 - share_ / period_s_);  // the diode: Ron while on
+  averaged_dead_inputs();
   run();
+}
+
+void BatchedBuck::averaged_dead_inputs() {
+  // The period's average node voltage and switch conduction, as the scalar averaged_input:
+  // one loop GCC vectorizes (as Eigen passes, six).
+  const double *d = d_.data(), *off = off_.data(), *td = td_.data(), *il = il_.data();
+  const double *vin = vin_v_.data(), *vf = vf_.data(), *r_l = r_l_.data(), *ron = ron_.data();
+  const double* diode = diode_mask_.data();
+  double *drive = drive_.data(), *r = r_.data();
+  const double period = period_s_;
+#pragma GCC ivdep
+  for (Eigen::Index i = 0; i < d_.size(); ++i) {
+    const double di = d[i], tdi = td[i], vini = vin[i], vfi = vf[i], ili = il[i];
+    const bool switches = (di > 0.0) & (di < 1.0);
+    const double rise_s = switches ? std::min(tdi, di * period) : 0.0;
+    const double dead_s = (switches ? std::min(tdi, off[i] * period) : 0.0) + rise_s;
+    const double node_v = dead_time_node_voltage(ili, vini, vfi);
+    drive[i] = vini * (di - rise_s / period) + node_v * (dead_s / period);
+    const double conducts = diode[i] > 0.0 ? di : 1.0 - dead_s / period;  // the diode: while on
+    r[i] = r_l[i] + ron[i] * conducts;
+  }
 }
 
 void BatchedBuck::dead_step(const Array& interval) {
@@ -388,8 +440,14 @@ void BatchedBuck::dead_step(const Array& interval) {
 }
 
 void BatchedBuck::step(const Eigen::Ref<const Array>& duty) {
-  d_ = duty.max(0.0).min(1.0);
-  off_ = 1.0 - d_;
+  const bool taylor_switched =
+      fidelity_ == Fidelity::kSwitched && integrator_ == BatchedIntegrator::kTaylor5;
+  if (taylor_switched) {
+    taylor_lengths(duty);
+  } else {
+    d_ = duty.max(0.0).min(1.0);
+    off_ = 1.0 - d_;
+  }
   if (any_filter_) {  // the period's signals start here (after any load step's ESR jump)
     output_voltage(il_, vc_, fx_vo_);
     fx_il_ = il_;
@@ -399,7 +457,7 @@ void BatchedBuck::step(const Eigen::Ref<const Array>& duty) {
     step_averaged();
     return;
   }
-  if (integrator_ == BatchedIntegrator::kTaylor5) {
+  if (taylor_switched) {
     step_switched_taylor();
     return;
   }

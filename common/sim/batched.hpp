@@ -63,7 +63,7 @@ class BatchedBuck {
   /// Sets lane `env`'s plant (all but switching frequency, which is shared: `period_s`).
   void set_plant(int env, const PlantParams& p);
   void set_load_w(int env, double p_cpl_w) { p_cpl_w_[env] = p_cpl_w; }
-  void set_vin_v(int env, double vin_v) { vin_v_[env] = vin_v; }
+  void set_vin_v(int env, double vin_v);
   /// Sets lane `env`'s state; its sensor filters settle on it (output = input).
   void set_state(int env, double il_a, double vc_v);
   /// Gives lane `env` first-order anti-alias filters (time constants, s; 0 = none) on its
@@ -111,34 +111,48 @@ class BatchedBuck {
   /// share_ = the length (s) of the dead time starting an interval `interval` periods long
   /// (d_ or off_): 0 in lanes that do not switch.
   void dead_length(const Array& interval);
+  /// drive_, r_: the averaged model's inputs over a period with dead time.
+  void averaged_dead_inputs();
   void step_averaged();
   /// kRk4: one step over the dead time starting an interval `interval` periods long (d_ or
   /// off_) of the lanes that switch; leaves its length (s) in share_.
   void dead_step(const Array& interval);
 
-  /// What kTaylor5's dead time reads besides Lanes: its length (share_), Vin, Vf, the DCR.
+  /// What kTaylor5's dead time at the start of an interval reads besides Lanes: its length
+  /// (share_), the switch-node voltage less the interval's drive with iL >= 0 (V), what it
+  /// rises by with iL < 0 (V), and the interval's series resistance less the dead time's (ohm).
   struct DeadLanes {
-    const double *td, *vin, *vf, *r_l;
+    const double *td, *pos, *jump, *dr;
   };
-  DeadLanes dead_lanes() const;
-  /// Lane i's state (il, vc) at the start of an interval (drive u, series resistance rs)
-  /// that opens with a dead time, moved so that the interval's own dynamics from there end
-  /// where the dead time's and then its own would.
-  static void dead_kick(const Lanes& x, const DeadLanes& d, Eigen::Index i, double u, double rs,
-                        double& il, double& vc);
-  /// kTaylor5: `substeps_` steps of every lane; `dead`: the first starts with the dead time.
-  void integrate_taylor(const Array& drive_v, const Array& r_ohm, const Array& h_s, bool dead);
+  /// `on`: the on interval's, else the off interval's.
+  DeadLanes dead_lanes(bool on) const;
+  /// Lane env's dead-time arrays (DeadLanes) from its plant and Vin.
+  void set_dead_lanes(int env);
+  /// Lane i's state (il, vc) at the start of an interval that opens with the dead time `d`,
+  /// moved so that the interval's own dynamics from there end where the dead time's and then
+  /// its own would.
+  static void dead_kick(const Lanes& x, const DeadLanes& d, Eigen::Index i, double& il, double& vc);
+  /// kTaylor5: `substeps_` steps of every lane; `dead`: the first starts with the dead time,
+  /// of the on interval (`on`) or the off one.
+  void integrate_taylor(const Array& drive_v, const Array& r_ohm, const Array& h_s, bool dead,
+                        bool on);
   /// One Taylor step of length h_s of every lane (its dead time kicked in first, with `dead`
   /// or kDead); flags in kink_ (1) the lanes whose step crossed a kink and returns whether
   /// there are any; the new state into *_next_. kMidpoint: the state at h_s / 2 into *_mid_
   /// (for the sensor filters); kDiode: some lanes are diode lanes. The untemplated form picks
   /// the one this batch needs.
-  bool taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s, bool dead);
+  bool taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s,
+                   const DeadLanes* dead);
   template <bool kMidpoint, bool kDiode, bool kDead>
-  bool taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s);
+  bool taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s,
+                   const DeadLanes& dead);
   /// Redoes the flagged lanes' step (and midpoint) from their start with RK4, into *_next_.
-  void redo_kinks(const Array& drive_v, const Array& r_ohm, const Array& h_s, bool dead);
-  /// The switched period, kTaylor5.
+  void redo_kinks(const Array& drive_v, const Array& r_ohm, const Array& h_s,
+                  const DeadLanes* dead);
+  /// kTaylor5, switched: d_, off_ from `duty`, the on and off intervals' steps (h_, h_off_)
+  /// and dead times (share_, share_off_).
+  void taylor_lengths(const Eigen::Ref<const Array>& duty);
+  /// The switched period, kTaylor5, after taylor_lengths.
   void step_switched_taylor();
 
   /// The output voltage of every lane at state (il, vc) into `out`.
@@ -164,6 +178,9 @@ class BatchedBuck {
   Array il_next_, vc_next_, kink_, il_mid_, vc_mid_;  // kTaylor5: a step's end, kinks, midpoint
   Array inv_tau_vo_, inv_tau_il_, inv_tau_vin_;       // filters (1/s, 0 = none)
   Array fvo_, fil_, fvin_, fx_vo_, fx_il_, fz_, fe_, fx1_;  // filter state, scratch
+  // kTaylor5's dead time (DeadLanes) per interval: on, off
+  Array dead_pos_on_, dead_pos_off_, dead_jump_, dead_dr_off_;
+  Array series_on_, series_off_, h_off_, share_off_;  // kTaylor5, switched: per interval
   bool any_diode_ = false;
   bool any_dead_time_ = false;
   bool any_filter_ = false;

@@ -388,6 +388,48 @@ TEST_P(BatchedFidelity, Rk4sFusedLoopsComputeWhatEigensPassesDoBitForBit) {
   EXPECT_GT(fused.vc_v().maxCoeff(), 50.0) << "the lanes reached the CPL's branch above Vmin";
 }
 
+// A synchronous converter discharging its output through the low-side switch: iL turns
+// negative, and each dead time's current then flows through the high-side body diode (the node
+// at Vin + Vf instead of -Vf). Against CVODE; Vin set after the plant (set_vin_v) in one lane,
+// which must move the dead time's node voltage with it.
+TEST_P(BatchedKernel, AgreesWithCvodeWhileTheDeadTimeCurrentIsNegative) {
+  const int lanes = 3, periods = 400;
+  auto plant = [](int i) {
+    PlantParams p = lane_plant(i);
+    p.load_resistance_ohm = 40.0;
+    p.dead_time_s = 300e-9;
+    p.body_diode_drop_v = 1.0;
+    p.switch_resistance_ohm = 0.05;
+    return p;
+  };
+  BatchedBuck b = make(lanes);
+  for (int i = 0; i < lanes; ++i) {
+    PlantParams p = plant(i);
+    if (i == 2) p.vin_v = 120.0;  // then set_vin_v to plant(2)'s
+    b.set_plant(i, p);
+    b.set_load_w(i, 0.0);
+    b.set_state(i, 0.0, 150.0);
+  }
+  b.set_vin_v(2, plant(2).vin_v);
+  const double duty = 0.25;  // about 50 V against the 150 V start: iL swings negative
+  double il_min_a = 0.0;
+  for (int k = 0; k < periods; ++k) {
+    b.step(Eigen::ArrayXd::Constant(lanes, duty));
+    il_min_a = std::min(il_min_a, b.il_a().minCoeff());
+  }
+  EXPECT_LT(il_min_a, -2.0) << "the dead times saw a negative current";
+  SimulatorOptions o;
+  o.fidelity = fidelity();
+  for (int i = 0; i < lanes; ++i) {
+    Simulator sim(plant(i), StepSchedule(0.0), {}, o);
+    PlantState x{0.0, 150.0, false};
+    double t = 0.0;
+    for (int k = 0; k < periods; ++k) ASSERT_TRUE(sim.step_period(duty, t, x, nullptr).ok());
+    EXPECT_NEAR(b.vc_v()[i], x.vc_v, 1e-3) << "lane " << i;
+    EXPECT_NEAR(b.il_a()[i], x.il_a, 1e-3) << "lane " << i;
+  }
+}
+
 TEST_P(BatchedKernel, ClampsDutyAndDiodeCurrent) {
   BatchedBuck b = make(2);
   PlantParams diode;
