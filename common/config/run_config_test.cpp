@@ -218,10 +218,17 @@ TEST(RunConfig, RefusesUnknownSectionsAndBadValues) {
 
 // The batched kernel's integrator is an [env] key: rk4 by default, taylor5 by name, anything
 // else refused naming the key and the names it takes.
+// default.toml trains on taylor5 at one step per interval; a config without the key gets the
+// built-in rk4 at 2, as every shipped config but default.toml does.
 TEST(RunConfig, TheBatchedIntegratorIsAnEnvKey) {
-  EXPECT_EQ(load_run_config(default_config_path()).env.integrator, sim::BatchedIntegrator::kRk4);
-  const RunConfig t = load_run_config(default_config_path(), {"env.integrator=taylor5"});
-  EXPECT_EQ(t.env.integrator, sim::BatchedIntegrator::kTaylor5);
+  const RunConfig def = load_run_config(default_config_path());
+  EXPECT_EQ(def.env.integrator, sim::BatchedIntegrator::kTaylor5);
+  EXPECT_EQ(def.env.substeps, 1);
+  const RunConfig mcu = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/mcu.toml");
+  EXPECT_EQ(mcu.env.integrator, sim::BatchedIntegrator::kRk4);
+  EXPECT_EQ(mcu.env.substeps, 2);
+  const RunConfig t = load_run_config(default_config_path(), {"env.integrator=rk4"});
+  EXPECT_EQ(t.env.integrator, sim::BatchedIntegrator::kRk4);
   const std::string bad = load_error("[env]\nintegrator = 'euler'\n");
   EXPECT_NE(bad.find("env.integrator"), std::string::npos) << bad;
   EXPECT_NE(bad.find("taylor5"), std::string::npos) << bad;

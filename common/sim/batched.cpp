@@ -29,6 +29,9 @@ BatchedBuck::BatchedBuck(int num_envs, Fidelity fidelity, int substeps,
 }
 
 void BatchedBuck::set_plant(int env, const PlantParams& p) {
+  // Counts, not a scan of every lane: setting n lanes costs O(n).
+  num_diode_ += (p.topology == Topology::kDiode) - (diode_[env] ? 1 : 0);
+  num_dead_time_ += (p.dead_time_s > 0.0) - (td_[env] > 0.0 ? 1 : 0);
   inv_l_[env] = 1.0 / p.inductance_h;
   inv_c_[env] = 1.0 / p.capacitance_f;
   inv_r_[env] = 1.0 / p.load_resistance_ohm;
@@ -41,8 +44,8 @@ void BatchedBuck::set_plant(int env, const PlantParams& p) {
   vin_v_[env] = p.vin_v;
   diode_[env] = p.topology == Topology::kDiode;
   diode_mask_[env] = diode_[env] ? 1.0 : 0.0;
-  any_diode_ = diode_.any();
-  any_dead_time_ = (td_ > 0.0).any();
+  any_diode_ = num_diode_ > 0;
+  any_dead_time_ = num_dead_time_ > 0;
   set_dead_lanes(env);
 }
 
@@ -214,8 +217,8 @@ bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Ar
     // ik, vk[k]: the k-th Taylor coefficients of iL and vc about the step's start, each times
     // h^k, so the step's end is their sum and its midpoint the sum weighted by 2^-k; q[k]
     // those of the CPL's current above Vmin, P / vc (from vc q = P); below it q is 0 and the
-    // CPL's slope joins the R load's conductance g. Each coefficient depends on the last, so
-    // the loop is latency bound: terms off that chain are grouped apart.
+    // CPL's slope joins the R load's conductance g. Each coefficient depends on the last:
+    // terms off that chain are grouped apart, for the core to overlap lanes' chains.
     const double hs = h[i];
     double ik = x.il[i], vk[kOrder + 1], q[kOrder];
     vk[0] = x.vc[i];
@@ -257,16 +260,8 @@ bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Ar
     il_next[i] = il;  // apart from the start, which a lane to redo steps from
     vc_next[i] = vc;
   };
-  // Two lanes per iteration, two independent chains: lane i and lane i + split. The split is
-  // 8 lanes past half so the two streams' addresses never differ by a multiple of 4 KiB (at
-  // 2048 lanes apart they would, and each store would stall the other stream's loads).
-  const Eigen::Index split = x.n / 2 + 8, pairs = std::max<Eigen::Index>(x.n - split, 0);
 #pragma GCC ivdep
-  for (Eigen::Index i = 0; i < pairs; ++i) {
-    lane(i);
-    lane(i + split);
-  }
-  for (Eigen::Index i = pairs; i < std::min(split, x.n); ++i) lane(i);
+  for (Eigen::Index i = 0; i < x.n; ++i) lane(i);
   return (kink_ != 0.0).any();  // a pass of its own: a sum in the loop would not vectorize
 }
 

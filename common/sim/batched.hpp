@@ -181,6 +181,7 @@ class BatchedBuck {
   // kTaylor5's dead time (DeadLanes) per interval: on, off
   Array dead_pos_on_, dead_pos_off_, dead_jump_, dead_dr_off_;
   Array series_on_, series_off_, h_off_, share_off_;  // kTaylor5, switched: per interval
+  Eigen::Index num_diode_ = 0, num_dead_time_ = 0;    // lanes of each
   bool any_diode_ = false;
   bool any_dead_time_ = false;
   bool any_filter_ = false;

@@ -28,8 +28,9 @@ std::string temp_dir(const std::string& name) {
 // every metric of paper-900w, lose no metric to the law it supervises (pi-tuned) on the three
 // paper scenarios and beat it on every metric of paper-900w. Training is deterministic under
 // the fixed seed, so this is the same policy on every machine. About half a minute on one
-// core. The seed is 3: of seeds 1-3, seed 1's policy ties pi-tuned on every metric and seed
-// 2's loses 4 on the 300 -> 900 W step; the rate over many runs is buckrl-bench-train's.
+// core. The seed is 3: of seeds 1-6 (default.toml's taylor5 kernel) 3 and 6 pass; 2's and
+// 5's policies tie pi-tuned on every metric of paper-900w, 1's loses 2 on the 300 -> 900 W
+// step, 4's 1 on the 900 -> 300 W step; the rate over many runs is buckrl-bench-train's.
 TEST(TrainLocalSlow, BeatsAFixedDutyAndThePiOnPaper900w) {
   config::RunConfig c = config::load_run_config(config::default_config_path());
   c.seed = 3;
