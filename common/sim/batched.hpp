@@ -8,11 +8,12 @@
 /// each lane with its own step size, so edges are exact and the loop vectorizes. No allocation
 /// in `step`. Two integrators (`BatchedIntegrator`):
 ///
-/// - kRk4 (the default): classical RK4. The diode topology clamps iL at 0 per substep (no
+/// - kRk4 (the built-in default): classical RK4. The diode topology clamps iL at 0 per substep (no
 ///   event location: use the scalar integrators for DCM studies). The dead time starting each
 ///   interval is one explicit step (its body diode chosen by iL at its start, as the scalar
 ///   simulator does), exact to second order in td.
-/// - kTaylor5: each step a fifth-order Taylor series of the interval's solution. Within an
+/// - kTaylor5 (deploy/configs/default.toml's): each step a fifth-order Taylor series of the
+/// interval's solution. Within an
 ///   interval eq. (1) has constant inputs, so its Taylor coefficients follow from a
 ///   recurrence, 1 / vc's by the reciprocal's convolution, with one division per step where
 ///   RK4 divides in each of its four stages. Its error per step is (w0 h)^6 / 720 (w0 = 1 /

@@ -130,10 +130,10 @@ rl::CheckpointMeta resume_from(const std::string& path, rl::LearnerCore& core, s
 /// warns on stderr if gnuplot fails.
 void plot_curves(const std::string& csv_path, const std::string& png_path);
 
-/// Scores `policy_ckpt`, the Table II PI, the tuned PI of training (eval::kStrongestBaseline)
-/// and toc, the strongest classical controller, and the laws the policy supervises (held_laws:
-/// what learning adds) on each scenario (CVODE); writes SCENARIO.png, SCENARIO.json and
-/// summary.txt (the tables) into `out_dir`.
+/// Scores `policy_ckpt`, the Table II PI, the tuned PI of training (eval::kStrongestBaseline),
+/// toc and toc-margin (the strongest classical controllers on the nominal plant), and the laws the
+/// policy supervises (held_laws: what learning adds) on each scenario (CVODE); writes SCENARIO.png,
+/// SCENARIO.json and summary.txt (the tables) into `out_dir`.
 struct FinalReport {
   std::string tables;    ///< Per scenario the table and every verdict (summary.txt).
   std::string verdicts;  ///< The policy's verdicts only, one line each, named by scenario.
