@@ -8,22 +8,22 @@
 /// each lane with its own step size, so edges are exact and the loop vectorizes. No allocation
 /// in `step`. Two integrators (`BatchedIntegrator`):
 ///
-/// - kRk4 (the built-in default): classical RK4. The diode topology clamps iL at 0 per substep (no
-///   event location: use the scalar integrators for DCM studies). The dead time starting each
-///   interval is one explicit step (its body diode chosen by iL at its start, as the scalar
-///   simulator does), exact to second order in td.
+/// - kRk4 (the built-in default): classical RK4. The diode topology clamps iL at 0 per
+///   substep (no event location: use the scalar integrators for DCM studies). The dead time
+///   starting each interval is one explicit step (its body diode chosen by iL at its start, as
+///   the scalar simulator does), exact to second order in td.
 /// - kTaylor5 (deploy/configs/default.toml's): each step a fifth-order Taylor series of the
-/// interval's solution. Within an
-///   interval eq. (1) has constant inputs, so its Taylor coefficients follow from a
-///   recurrence, 1 / vc's by the reciprocal's convolution, with one division per step where
-///   RK4 divides in each of its four stages. Its error per step is (w0 h)^6 / 720 (w0 = 1 /
-///   sqrt(LC)) against two RK4 steps' (w0 h)^5 / 1920: one step per interval ends 1000
-///   periods nearer the true state than two RK4 steps do (tested). A series holds only up to
-///   the model's next kink, so a lane whose step crosses the CPL's Vmin or 0 V (a start-up, a
-///   collapse) or whose diode current would turn negative (DCM) redoes that step with
-///   kKinkRk4Substeps RK4 steps, clamping a diode lane's iL at 0 after each. The dead time
-///   changes only the switch-node voltage and the series resistance, so it enters as a kick to
-///   the interval's start state, exact to second order in td (`dead_kick`).
+///   interval's solution. Within an interval eq. (1) has constant inputs, so its Taylor
+///   coefficients follow from a recurrence, 1 / vc's by the reciprocal's convolution, with one
+///   division per step where RK4 divides in each of its four stages. Its error per step is
+///   (w0 h)^6 / 720 (w0 = 1 / sqrt(LC)) against two RK4 steps' (w0 h)^5 / 1920: one step
+///   per interval ends 1000 periods nearer the true state than two RK4 steps do (tested). A
+///   series holds only up to the model's next kink, so a lane whose step crosses the CPL's
+///   Vmin or 0 V (a start-up, a collapse) or whose diode current would turn negative (DCM)
+///   redoes that step with kKinkRk4Substeps RK4 steps, clamping a diode lane's iL at 0 after
+///   each. The dead time changes only the switch-node voltage and the series resistance, so it
+///   enters as a kick to the interval's start state, exact to second order in td
+///   (`dead_kick`).
 
 #include <Eigen/Core>
 
