@@ -96,7 +96,7 @@ double max_error(const BatchedBuck& b, const std::vector<PlantState>& ref) {
   return max_error(x, ref);
 }
 
-// The Taylor step against RK4 with two steps per interval, the kernel's rk4 (the default), on
+// The Taylor step against RK4 with two steps per interval, the kernel's rk4 (built in), on
 // the same lanes over 1000 periods of a varying duty from 100 V (above the CPL's Vmin all
 // along: no step is redone). The reference is RK4 at 64 steps per interval, converged where
 // CVODE at rtol 1e-10 is not (1e-7 V off both). Measured: switched 5.7e-8 against 1.7e-7,
