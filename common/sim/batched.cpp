@@ -178,6 +178,12 @@ void BatchedBuck::integrate(const Array& drive_v, const Array& r_ohm, const Arra
 
 namespace {
 
+/// The dead time at an edge of an interval `interval_s` long (s): min(td, interval) where the
+/// period switches (0 < d < 1), else 0. `&`, not `&&`: GCC vectorizes the loops that call it.
+[[gnu::always_inline]] inline double edge_dead_s(double d, double td_s, double interval_s) {
+  return (d > 0.0) & (d < 1.0) ? std::min(td_s, interval_s) : 0.0;
+}
+
 constexpr int kOrder = 5;  // of the Taylor series
 constexpr double kInverse[kOrder] = {1.0, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5};
 constexpr double kHalfPower[kOrder + 1] = {1.0, 1.0 / 2, 1.0 / 4, 1.0 / 8, 1.0 / 16, 1.0 / 32};
@@ -288,35 +294,23 @@ void BatchedBuck::redo_kinks(const Array& drive_v, const Array& r_ohm, const Arr
 
 bool BatchedBuck::taylor_step(const Array& drive_v, const Array& r_ohm, const Array& h_s,
                               const DeadLanes* dead) {
+  // The form this batch needs: index bits (midpoint, diode, dead) as the template's.
+  using Step = bool (BatchedBuck::*)(const Array&, const Array&, const Array&, const DeadLanes&);
+  static constexpr Step kForms[8] = {
+      &BatchedBuck::taylor_step<false, false, false>, &BatchedBuck::taylor_step<false, false, true>,
+      &BatchedBuck::taylor_step<false, true, false>,  &BatchedBuck::taylor_step<false, true, true>,
+      &BatchedBuck::taylor_step<true, false, false>,  &BatchedBuck::taylor_step<true, false, true>,
+      &BatchedBuck::taylor_step<true, true, false>,   &BatchedBuck::taylor_step<true, true, true>};
   const int form = (any_filter_ ? 4 : 0) + (any_diode_ ? 2 : 0) + (dead ? 1 : 0);
-  const DeadLanes dl = dead ? *dead : DeadLanes{};
-  switch (form) {
-    case 0:
-      return taylor_step<false, false, false>(drive_v, r_ohm, h_s, dl);
-    case 1:
-      return taylor_step<false, false, true>(drive_v, r_ohm, h_s, dl);
-    case 2:
-      return taylor_step<false, true, false>(drive_v, r_ohm, h_s, dl);
-    case 3:
-      return taylor_step<false, true, true>(drive_v, r_ohm, h_s, dl);
-    case 4:
-      return taylor_step<true, false, false>(drive_v, r_ohm, h_s, dl);
-    case 5:
-      return taylor_step<true, false, true>(drive_v, r_ohm, h_s, dl);
-    case 6:
-      return taylor_step<true, true, false>(drive_v, r_ohm, h_s, dl);
-    default:
-      return taylor_step<true, true, true>(drive_v, r_ohm, h_s, dl);
-  }
+  return (this->*kForms[form])(drive_v, r_ohm, h_s, dead ? *dead : DeadLanes{});
 }
 
 void BatchedBuck::integrate_taylor(const Array& drive_v, const Array& r_ohm, const Array& h_s,
-                                   bool dead, bool on) {
-  const DeadLanes dl = dead_lanes(on);
+                                   const DeadLanes* dead) {
   // The sensor filters see each step as two straight segments, through its midpoint: vc is
   // a parabola within an interval, whose bulge a single chord would leave out of their input.
   for (int s = 0; s < substeps_; ++s) {
-    const DeadLanes* first_dead = dead && s == 0 ? &dl : nullptr;
+    const DeadLanes* first_dead = s == 0 ? dead : nullptr;
     if (taylor_step(drive_v, r_ohm, h_s, first_dead)) redo_kinks(drive_v, r_ohm, h_s, first_dead);
     il_.swap(il_next_);  // O(1): the arrays trade their buffers
     vc_.swap(vc_next_);
@@ -329,45 +323,40 @@ void BatchedBuck::integrate_taylor(const Array& drive_v, const Array& r_ohm, con
 }
 
 void BatchedBuck::taylor_lengths(const Eigen::Ref<const Array>& duty) {
-  // d_, off_, each interval's step (h_, h_off_) and dead time (share_, share_off_: min(td,
-  // interval) where the period switches, 0 < d < 1, else 0) in one loop GCC vectorizes.
+  // Each interval's step (h_, h_off_) and dead time (share_, share_off_) in one loop GCC
+  // vectorizes; nothing on this path reads d_ and off_.
   const double *u = duty.data(), *td = td_.data();
-  double *d = d_.data(), *off = off_.data(), *h_on = h_.data(), *h_off = h_off_.data();
+  double *h_on = h_.data(), *h_off = h_off_.data();
   double *share_on = share_.data(), *share_off = share_off_.data();
   const double period = period_s_, step_s = period_s_ / substeps_;
   const bool dead = any_dead_time_;
 #pragma GCC ivdep
   for (Eigen::Index i = 0; i < d_.size(); ++i) {
     const double di = std::min(std::max(u[i], 0.0), 1.0), offi = 1.0 - di;
-    d[i] = di;
-    off[i] = offi;
     h_on[i] = di * step_s;
     h_off[i] = offi * step_s;
     if (dead) {
-      const bool switches = (di > 0.0) & (di < 1.0);
-      share_on[i] = switches ? std::min(td[i], di * period) : 0.0;
-      share_off[i] = switches ? std::min(td[i], offi * period) : 0.0;
+      share_on[i] = edge_dead_s(di, td[i], di * period);
+      share_off[i] = edge_dead_s(di, td[i], offi * period);
     }
   }
 }
 
 void BatchedBuck::step_switched_taylor() {
+  const DeadLanes on = dead_lanes(true), off = dead_lanes(false);
   // On interval: the high-side switch, after the dead time starting it (if any: dead_kick).
-  integrate_taylor(vin_v_, series_on_, h_, any_dead_time_, true);
+  integrate_taylor(vin_v_, series_on_, h_, any_dead_time_ ? &on : nullptr);
   // Off interval: the low-side switch (or the diode, without Ron), after its dead time.
-  integrate_taylor(zero_, series_off_, h_off_, any_dead_time_, false);
+  integrate_taylor(zero_, series_off_, h_off_, any_dead_time_ ? &off : nullptr);
 }
 
 void BatchedBuck::dead_length(const Array& interval) {
-  // min(td, interval T) where the period switches (0 < d < 1), else 0: a loop GCC vectorizes
-  // (Eigen's && of two comparisons is not).
+  // A loop GCC vectorizes (Eigen's && of two comparisons is not).
   const double *d = d_.data(), *td = td_.data(), *length = interval.data();
   double* share = share_.data();
 #pragma GCC ivdep
-  for (Eigen::Index i = 0; i < share_.size(); ++i) {
-    const double di = d[i], tdi = td[i], interval_s = length[i] * period_s_;
-    share[i] = (di > 0.0) & (di < 1.0) ? std::min(tdi, interval_s) : 0.0;
-  }
+  for (Eigen::Index i = 0; i < share_.size(); ++i)
+    share[i] = edge_dead_s(d[i], td[i], length[i] * period_s_);
 }
 
 void BatchedBuck::step_averaged() {
@@ -375,7 +364,7 @@ void BatchedBuck::step_averaged() {
   h_.setConstant(period_s_ * inv_n);
   auto run = [this] {
     if (integrator_ == BatchedIntegrator::kTaylor5)
-      integrate_taylor(drive_, r_, h_, false, true);
+      integrate_taylor(drive_, r_, h_, nullptr);
     else
       integrate(drive_, r_, h_);
   };
@@ -400,9 +389,9 @@ void BatchedBuck::averaged_dead_inputs() {
 #pragma GCC ivdep
   for (Eigen::Index i = 0; i < d_.size(); ++i) {
     const double di = d[i], tdi = td[i], vini = vin[i], vfi = vf[i], ili = il[i];
-    const bool switches = (di > 0.0) & (di < 1.0);
-    const double rise_s = switches ? std::min(tdi, di * period) : 0.0;
-    const double dead_s = (switches ? std::min(tdi, off[i] * period) : 0.0) + rise_s;
+    const double offi = off[i];  // loaded apart: a load under ?: would not vectorize
+    const double rise_s = edge_dead_s(di, tdi, di * period);
+    const double dead_s = edge_dead_s(di, tdi, offi * period) + rise_s;
     const double node_v = dead_time_node_voltage(ili, vini, vfi);
     drive[i] = vini * (di - rise_s / period) + node_v * (dead_s / period);
     const double conducts = diode[i] > 0.0 ? di : 1.0 - dead_s / period;  // the diode: while on
@@ -457,7 +446,6 @@ void BatchedBuck::step(const Eigen::Ref<const Array>& duty) {
     return;
   }
   const double inv_n = 1.0 / substeps_;
-  r_ = r_l_ + ron_;
   // On interval, after the dead time at its start (if any): the high-side switch.
   if (any_dead_time_) {
     dead_step(d_);
@@ -465,7 +453,7 @@ void BatchedBuck::step(const Eigen::Ref<const Array>& duty) {
   } else {
     h_ = d_ * (period_s_ * inv_n);
   }
-  integrate(vin_v_, r_, h_);
+  integrate(vin_v_, series_on_, h_);
   // Off interval, after its dead time: the low-side switch (or the diode, without Ron).
   if (any_dead_time_) {
     dead_step(off_);
@@ -473,8 +461,7 @@ void BatchedBuck::step(const Eigen::Ref<const Array>& duty) {
   } else {
     h_ = off_ * (period_s_ * inv_n);
   }
-  r_ = diode_.select(r_l_, r_);
-  integrate(zero_, r_, h_);
+  integrate(zero_, series_off_, h_);
 }
 
 }  // namespace buckrl::sim

@@ -133,10 +133,10 @@ class BatchedBuck {
   /// moved so that the interval's own dynamics from there end where the dead time's and then
   /// its own would.
   static void dead_kick(const Lanes& x, const DeadLanes& d, Eigen::Index i, double& il, double& vc);
-  /// kTaylor5: `substeps_` steps of every lane; `dead`: the first starts with the dead time,
-  /// of the on interval (`on`) or the off one.
-  void integrate_taylor(const Array& drive_v, const Array& r_ohm, const Array& h_s, bool dead,
-                        bool on);
+  /// kTaylor5: `substeps_` steps of every lane; the first starts with the dead time `dead`
+  /// (dead_lanes: the on interval's or the off one's), unless it is null.
+  void integrate_taylor(const Array& drive_v, const Array& r_ohm, const Array& h_s,
+                        const DeadLanes* dead);
   /// One Taylor step of length h_s of every lane (its dead time kicked in first, with `dead`
   /// or kDead); flags in kink_ (1) the lanes whose step crossed a kink and returns whether
   /// there are any; the new state into *_next_. kMidpoint: the state at h_s / 2 into *_mid_
@@ -150,8 +150,8 @@ class BatchedBuck {
   /// Redoes the flagged lanes' step (and midpoint) from their start with RK4, into *_next_.
   void redo_kinks(const Array& drive_v, const Array& r_ohm, const Array& h_s,
                   const DeadLanes* dead);
-  /// kTaylor5, switched: d_, off_ from `duty`, the on and off intervals' steps (h_, h_off_)
-  /// and dead times (share_, share_off_).
+  /// kTaylor5, switched: from `duty`, the on and off intervals' steps (h_, h_off_) and dead
+  /// times (share_, share_off_); d_ and off_ are rk4's and the averaged model's.
   void taylor_lengths(const Eigen::Ref<const Array>& duty);
   /// The switched period, kTaylor5, after taylor_lengths.
   void step_switched_taylor();
@@ -181,8 +181,9 @@ class BatchedBuck {
   Array fvo_, fil_, fvin_, fx_vo_, fx_il_, fz_, fe_, fx1_;  // filter state, scratch
   // kTaylor5's dead time (DeadLanes) per interval: on, off
   Array dead_pos_on_, dead_pos_off_, dead_jump_, dead_dr_off_;
-  Array series_on_, series_off_, h_off_, share_off_;  // kTaylor5, switched: per interval
-  Eigen::Index num_diode_ = 0, num_dead_time_ = 0;    // lanes of each
+  Array series_on_, series_off_;  // switched: the on and off intervals' series resistance
+  Array h_off_, share_off_;       // kTaylor5, switched: the off interval's step, dead time
+  Eigen::Index num_diode_ = 0, num_dead_time_ = 0;  // lanes of each
   bool any_diode_ = false;
   bool any_dead_time_ = false;
   bool any_filter_ = false;
