@@ -80,9 +80,10 @@ const Key<Env> kEnvKeys[] = {
      .doc = "plant model"},
     {.name = "substeps",
      .member = &Env::substeps,
-     .lo = 1,
+     .lo = 0,
      .hi = 1000,
-     .doc = "integration steps per switch interval (taylor5: 1 is more accurate than rk4's 2)"},
+     .doc = "integration steps per switch interval; 0 (the default): the integrator's own, rk4 2, "
+            "taylor5 1 (more accurate than rk4's 2)"},
     {.name = "integrator",
      .member = enum_member<Env, &Env::integrator, sim::kBatchedIntegratorNames>(),
      .doc = "the training kernel's integrator: rk4 or taylor5 (sim::BatchedBuck)"},
@@ -418,6 +419,8 @@ RunConfig parse_run_config(const toml::table& doc, const std::string& path) {
           t.fail("episode_s", fmt::format("must be at least one agent step (periods_per_step / "
                                           "plant.switching_frequency_hz = {:g} s), got {:g}",
                                           step_s, c.env.episode_s));
+        // Resolved here, so a run folder's config.toml names the steps its kernel took.
+        c.env.substeps = rl::resolved_substeps(c.env);
       },
       [&] { return rl::validate(c.env); });
   section(

@@ -218,8 +218,8 @@ TEST(RunConfig, RefusesUnknownSectionsAndBadValues) {
 
 // The batched kernel's integrator is an [env] key: rk4 by default, taylor5 by name, anything
 // else refused naming the key and the names it takes.
-// default.toml trains on taylor5 at one step per interval; a config without the key gets the
-// built-in rk4 at 2, as every shipped config but default.toml does.
+// default.toml trains on taylor5 at its own one step per interval; a config without the key gets
+// the built-in rk4 at 2, as every shipped config but default.toml does.
 TEST(RunConfig, TheBatchedIntegratorIsAnEnvKey) {
   const RunConfig def = load_run_config(default_config_path());
   EXPECT_EQ(def.env.integrator, sim::BatchedIntegrator::kTaylor5);
@@ -227,8 +227,16 @@ TEST(RunConfig, TheBatchedIntegratorIsAnEnvKey) {
   const RunConfig mcu = load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/mcu.toml");
   EXPECT_EQ(mcu.env.integrator, sim::BatchedIntegrator::kRk4);
   EXPECT_EQ(mcu.env.substeps, 2);
+  // The steps follow the integrator unless set: rk4 on default.toml steps twice per interval.
   const RunConfig t = load_run_config(default_config_path(), {"env.integrator=rk4"});
   EXPECT_EQ(t.env.integrator, sim::BatchedIntegrator::kRk4);
+  EXPECT_EQ(t.env.substeps, 2);
+  const RunConfig three =
+      load_run_config(default_config_path(), {"env.integrator=rk4", "env.substeps=3"});
+  EXPECT_EQ(three.env.substeps, 3);
+  // A run folder's config.toml names the resolved steps, so reloading it changes nothing.
+  EXPECT_NE(to_toml(def).find("substeps = 1"), std::string::npos);
+  EXPECT_NE(load_error("[env]\nsubsteps = -1\n").find("env.substeps"), std::string::npos);
   const std::string bad = load_error("[env]\nintegrator = 'euler'\n");
   EXPECT_NE(bad.find("env.integrator"), std::string::npos) << bad;
   EXPECT_NE(bad.find("taylor5"), std::string::npos) << bad;

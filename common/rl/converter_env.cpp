@@ -18,7 +18,7 @@ Status validate(const EnvConfig& c) {
   if (c.load_steps_per_episode < 0) return Status::error("load_steps_per_episode must be >= 0");
   if (!(c.start_rest_prob >= 0.0 && c.start_rest_prob <= 1.0))
     return Status::error("start_rest_prob must be in [0, 1]");
-  if (c.substeps < 1) return Status::error("substeps must be >= 1");
+  if (c.substeps < 0) return Status::error("substeps must be >= 0 (0: the integrator's own)");
   return {};
 }
 
@@ -31,7 +31,7 @@ ConverterEnv::ConverterEnv(const EnvConfig& env, const ObservationConfig& obs,
       actions_(actions),
       vref_v_(vref_v),
       obs_dim_(static_cast<int>(obs.features.size())),
-      sim_(env.num_envs, env.fidelity, env.substeps, env.integrator),
+      sim_(env.num_envs, env.fidelity, resolved_substeps(env), env.integrator),
       ranges_(ranges) {
   if (Status e = validate(env); !e.ok()) throw std::invalid_argument("env: " + e.message());
   sim_.set_period_s(nominal.period_s());

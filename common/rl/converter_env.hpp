@@ -29,10 +29,15 @@ struct EnvConfig {
   int load_steps_per_episode = 2;  ///< CPL steps at uniform random times in the episode.
   double start_rest_prob = 0.25;   ///< Chance of starting from 0 V (start-up); else at Vref.
   sim::Fidelity fidelity = sim::Fidelity::kSwitched;
-  int substeps = 2;  ///< Integration steps per on / off interval (taylor5: 1 suffices).
+  /// Integration steps per on / off interval; 0: the integrator's own (sim::default_substeps).
+  int substeps = 0;
   sim::BatchedIntegrator integrator = sim::BatchedIntegrator::kRk4;  ///< sim::BatchedBuck's
 };
 Status validate(const EnvConfig& c);
+/// c.substeps, or the integrator's own when it is 0. O(1).
+inline int resolved_substeps(const EnvConfig& c) {
+  return c.substeps > 0 ? c.substeps : sim::default_substeps(c.integrator);
+}
 
 /// Per-step outputs, one entry per lane, valid until the next `step`.
 struct EnvStep {

@@ -31,5 +31,10 @@ inline constexpr std::array<util::EnumName<BatchedIntegrator>, 2> kBatchedIntegr
 inline std::string_view to_string(BatchedIntegrator k) {
   return util::name_of(kBatchedIntegratorNames, k);
 }
+/// Steps per on / off interval an integrator needs by default: rk4 2, taylor5 1 (more accurate
+/// than rk4's 2, BatchedFidelity.IsMoreAccurateThanTwoRk4StepsPerInterval).
+constexpr int default_substeps(BatchedIntegrator k) {
+  return k == BatchedIntegrator::kTaylor5 ? 1 : 2;
+}
 
 }  // namespace buckrl::sim
