@@ -178,6 +178,9 @@ const Key<Toc> kTocKeys[] = {
      .unit = "V",
      .lo = 0,
      .doc = "land this far below Vref coming from below (0 = on Vref)"},
+    {.name = "identify",
+     .member = &Toc::identify,
+     .doc = "estimate L and C online (the start-up's rise, each transient) instead of the model's"},
 };
 
 using Pf = sim::PlatformConfig;

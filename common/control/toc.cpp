@@ -69,12 +69,18 @@ double switching_surface_v(const TocConfig& c, StatePoint x, double it_a, double
 }
 
 TimeOptimalController::TimeOptimalController(const TocConfig& c, std::string name)
-    : c_(c), name_(std::move(name)), pi_(c.pi, name_ + "-pi") {
+    : c_(c),
+      model_(c),
+      identifier_(PlantIdentifierConfig{.period_s = c.sample_period_s}),
+      name_(std::move(name)),
+      pi_(c.pi, name_ + "-pi") {
   if (Status e = validate(c); !e.ok()) throw std::invalid_argument("toc: " + e.message());
 }
 
 void TimeOptimalController::reset() {
   pi_.reset();
+  model_ = c_;
+  identifier_.reset();
   first_ = true;
   pi_active_ = false;
   out_prev_ = out_prev2_ = 0.0;
@@ -86,13 +92,26 @@ double TimeOptimalController::load_current_at(double vo_v) const {
   return vo_v > 1.0 ? power_w_ / vo_v : 0.0;
 }
 
+void TimeOptimalController::identify(const Measurement& m) {
+  if (first_ || !c_.identify) return;
+  const double duty = c_.delay_periods ? out_prev2_ : out_prev_;  // as estimate_load's
+  identifier_.observe(prev_, m, duty, c_.series_resistance_ohm * prev_.il_a + c_.node_drop_v,
+                      c_.inductance_h);
+  // Within a factor 2 of the model: a wild estimate must not steer the surface.
+  auto held = [](std::optional<double> x, double model) {
+    return x ? std::clamp(*x, 0.5 * model, 2.0 * model) : model;
+  };
+  model_.inductance_h = held(identifier_.inductance_h(), c_.inductance_h);
+  model_.capacitance_f = held(identifier_.capacitance_f(), c_.capacitance_f);
+}
+
 void TimeOptimalController::estimate_load(const Measurement& m) {
   if (first_) return;
   // The duty the plant applied over the last period: the one returned then, or the one before
   // under a one-period delay. Its PWM triangle's mean iL, less C dvo / T, fed the load.
   const double duty = c_.delay_periods ? out_prev2_ : out_prev_;
-  const double io = charge_balance_load_a(prev_, m.vo_v, duty, c_.inductance_h, c_.capacitance_f,
-                                          c_.sample_period_s,
+  const double io = charge_balance_load_a(prev_, m.vo_v, duty, model_.inductance_h,
+                                          model_.capacitance_f, c_.sample_period_s,
                                           c_.series_resistance_ohm * prev_.il_a + c_.node_drop_v);
   power_w_ += c_.load_gain * (std::max(io, 0.0) * 0.5 * (prev_.vo_v + m.vo_v) - power_w_);
   target_a_ = power_w_ / c_.vref_v;
@@ -108,13 +127,13 @@ double TimeOptimalController::surface_duty(StatePoint x, double vin_v) const {
     return lo;
   };
   // The peak current is at the end of the on-time (iL rises while on, vo < Vin).
-  auto peak = [&](double d) { return natural_trajectory(c_, x, true, d * t, io, vin_v).il_a; };
+  auto peak = [&](double d) { return natural_trajectory(model_, x, true, d * t, io, vin_v).il_a; };
   double hi = 1.0;
   if (peak(1.0) > c_.current_max_a)
     hi = peak(0.0) >= c_.current_max_a
              ? 0.0
              : bisect(0.0, 1.0, [&](double d) { return peak(d) <= c_.current_max_a; });
-  auto valley = [&](double d) { return period_map(c_, x, d, io, vin_v).il_a; };
+  auto valley = [&](double d) { return period_map(model_, x, d, io, vin_v).il_a; };
   double lo = 0.0;
   if (valley(0.0) < c_.current_min_a)
     lo = valley(hi) <= c_.current_min_a
@@ -122,7 +141,8 @@ double TimeOptimalController::surface_duty(StatePoint x, double vin_v) const {
              : bisect(0.0, hi, [&](double d) { return valley(d) < c_.current_min_a; });
   const double target_v = x.vo_v < c_.vref_v ? landing_target_v() : c_.vref_v;
   auto g = [&](double d) {
-    return switching_surface_v(c_, period_map(c_, x, d, io, vin_v), target_a_, vin_v, target_v);
+    return switching_surface_v(model_, period_map(model_, x, d, io, vin_v), target_a_, vin_v,
+                               target_v);
   };
   if (g(hi) <= 0.0) return hi;
   if (g(lo) >= 0.0) return lo;
@@ -140,15 +160,16 @@ void TimeOptimalController::update_margin(double vo_v) {
 }
 
 double TimeOptimalController::update(const Measurement& m) {
+  identify(m);
   estimate_load(m);
   // The state at the start of the period this duty applies to.
   StatePoint x{m.il_a, m.vo_v};
-  if (c_.delay_periods) x = period_map(c_, x, out_prev_, load_current_at(m.vo_v), m.vin_v);
+  if (c_.delay_periods) x = period_map(model_, x, out_prev_, load_current_at(m.vo_v), m.vin_v);
   update_margin(x.vo_v);
   const double t = c_.sample_period_s;
   const double drop = c_.series_resistance_ohm * target_a_ + c_.node_drop_v;
   const double ripple_a = (m.vin_v - drop - c_.vref_v) * ((c_.vref_v + drop) / m.vin_v) * t /
-                          c_.inductance_h;  // the steady dI
+                          model_.inductance_h;  // the steady dI
   const double valley_a = target_a_ - 0.5 * ripple_a;
   if (pi_active_ && (std::fabs(x.vo_v - c_.vref_v) > c_.takeover_v ||
                      std::fabs(target_a_ - target_at_handover_a_) > c_.takeover_a))
@@ -180,6 +201,7 @@ void TimeOptimalController::record(const Measurement& m, double duty) {
 }
 
 void TimeOptimalController::observe(const Measurement& m, double applied_duty) {
+  identify(m);
   estimate_load(m);
   update_margin(m.vo_v);
   record(m, applied_duty);

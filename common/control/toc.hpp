@@ -38,6 +38,7 @@
 
 #include "control/controller.hpp"
 #include "control/pi.hpp"
+#include "control/plant_identifier.hpp"
 #include "util/status.hpp"
 
 namespace buckrl::control {
@@ -71,6 +72,10 @@ struct TocConfig {
   /// that low target, where the hand-over happens too, so toc never holds vo low where it
   /// keeps the converter. 0 = on Vref.
   double landing_margin_v = 0.0;
+  /// Estimate L and C online (control::PlantIdentifier: the start-up's rise, every transient's
+  /// volt-seconds) and solve the surface, the limits and the load estimate on the estimates,
+  /// each held within a factor 2 of the model's, instead of on the model's own.
+  bool identify = false;
   PiConfig pi;  ///< The PI near the equilibrium (e.g. pi-tuned's gains).
 };
 
@@ -119,9 +124,15 @@ class TimeOptimalController final : public Controller {
   /// The PI near the equilibrium, preset at the hand-over: a supervisor's law continues
   /// bumplessly from a copy of it.
   const DoubleLoopPi& pi() const { return pi_; }
+  /// The L (H) and C (F) the surface is solved on: the model's, or with TocConfig::identify
+  /// the estimates once they exist.
+  double model_inductance_h() const { return model_.inductance_h; }
+  double model_capacitance_f() const { return model_.capacitance_f; }
 
  private:
   void estimate_load(const Measurement& m);
+  /// With TocConfig::identify: the last period into the identifier, its estimates into model_.
+  void identify(const Measurement& m);
   /// The duty that ends the period from `x` on the surface, within the current limits.
   double surface_duty(StatePoint x, double vin_v) const;
   double load_current_at(double vo_v) const;
@@ -132,6 +143,8 @@ class TimeOptimalController final : public Controller {
   void record(const Measurement& m, double duty);
 
   TocConfig c_;
+  TocConfig model_;  // c_ with the identified L and C (c_'s own without identify)
+  PlantIdentifier identifier_;
   std::string name_;
   DoubleLoopPi pi_;
   bool first_ = true;

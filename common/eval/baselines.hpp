@@ -6,7 +6,9 @@
 ///   pi:FILE    a controller file (below)
 ///   smc        sliding-mode control with a saturated surface (control/smc.hpp)
 ///   toc        deploy/controllers/toc.toml: near-time-optimal boundary control (control/toc.hpp)
-///              handing over to pi-tuned; toc-mcu the same for the MCU setup's delay
+///              handing over to pi-tuned; toc-mcu the same for the MCU setup's delay;
+///              toc-margin landing 0.07 V low; toc-identify toc-margin on L and C identified
+///              online (TocConfig::identify)
 ///
 /// Every learned policy is scored against "pi" (the paper's baseline) and against
 /// kStrongestBaseline, the strongest classical controller the project has (README "Results").

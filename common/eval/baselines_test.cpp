@@ -126,6 +126,31 @@ TEST(Toc, ALandingMarginTakesTheStartUpsPeakToPiTunedsWithoutAnOffset) {
   }
 }
 
+// toc-identify (toc-margin with identify = true): on a plant off its model (L +16 %, C -9 %,
+// Vin 211 V) toc-margin's start-up lands on the model's ellipses and overshoots 1.8 V; the
+// start-up's own rise gives the identifier L and C, so toc-identify's lands within 0.04 V, and
+// within 10 % of the plant's L and C. On the nominal plant it ties toc-margin on every metric.
+TEST(Toc, IdentifyingLAndCLandsTheStartUpOffTheModel) {
+  const Scenario off = load_scenario(
+      "paper-900w", {{"inductance_h", 2.325e-3}, {"capacitance_f", 136.2e-6}, {"vin_v", 211.0}});
+  const Evaluated identify = evaluate_baseline("toc-identify", off, {});
+  const Evaluated margin = evaluate_baseline("toc-margin", off, {});
+  ASSERT_EQ(identify.run.status, RunStatus::kOk) << identify.run.message;
+  EXPECT_GT(margin.metrics.events[0].peak_deviation_v, 1.0);
+  EXPECT_LT(identify.metrics.events[0].peak_deviation_v, 0.04);
+  for (const EventMetrics& m : identify.metrics.events) {
+    EXPECT_FALSE(m.limit_cycle) << event_label(m) << " ripple " << m.ss_ripple_pp_v;
+    EXPECT_FALSE(m.offset) << event_label(m) << " error " << m.ss_mean_error_v;
+    EXPECT_LE(m.peak_il_a, off.current_max_a + 0.05) << event_label(m);
+  }
+  const Comparison c = compare_metrics(identify.metrics, margin.metrics);
+  EXPECT_EQ(c.losses, 0) << c.summary("toc-margin");
+  const Scenario nominal = load_scenario("paper-900w");
+  const Comparison n = compare_metrics(evaluate_baseline("toc-identify", nominal, {}).metrics,
+                                       evaluate_baseline("toc-margin", nominal, {}).metrics);
+  EXPECT_EQ(n.losses + n.wins, 0) << n.summary("toc-margin");
+}
+
 // toc-mcu on the MCU setup (one period of delay, ADC noise and errors, DPWM, dead time, Ron,
 // ESR): it predicts across the delay and holds every event without a limit cycle, an offset
 // or a current violation.

@@ -45,10 +45,12 @@ nlohmann::json to_json(const Comparison& c);
 inline constexpr const char* kStrongestBaseline = "pi-tuned";
 /// The baselines verdicts are given against, in this order: the paper's PI, the tuned PI, the
 /// two strongest on an MCU (docs/results.md): the PI retuned there and sliding mode, and the
-/// near-time-optimal controllers (toc, toc-margin, toc-mcu: control/toc.hpp); toc-margin, toc
-/// landing 0.07 V low from below, is the strongest on the nominal plant.
-inline constexpr std::array<const char*, 7> kVerdictBaselines{
-    "pi", kStrongestBaseline, "pi-tuned-mcu", "smc", "toc", "toc-margin", "toc-mcu"};
+/// near-time-optimal controllers (toc, toc-margin, toc-identify, toc-mcu: control/toc.hpp);
+/// toc-margin, toc landing 0.07 V low from below, is the strongest on the nominal plant, and
+/// toc-identify, the same on L and C identified from the start-up, off it.
+inline constexpr std::array<const char*, 8> kVerdictBaselines{
+    "pi",  kStrongestBaseline, "pi-tuned-mcu", "smc",
+    "toc", "toc-margin",       "toc-identify", "toc-mcu"};
 /// How a verdict names baseline `name`: "PI" for the paper's, else the name.
 std::string baseline_label(const std::string& name);
 

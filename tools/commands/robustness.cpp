@@ -267,11 +267,11 @@ Handler add_robustness(CLI::App& rb) {
   rb.add_option("-n,--count", a->count, "number of plants")->capture_default_str();
   rb.add_option("--env-id", a->env_id, "plant stream: seed = run.seed + env id")
       ->capture_default_str();
-  rb.add_option(
-        "--baseline", a->baseline,
-        "the strongest baseline for this plant space, scored beside the Table II PI: "
-        "a shipped controller (pi-tuned, pi-tuned-wide, pi-tuned-mcu, toc, toc-margin, toc-mcu), "
-        "pi:FILE or smc")
+  rb.add_option("--baseline", a->baseline,
+                "the strongest baseline for this plant space, scored beside the Table II PI: "
+                "a shipped controller (pi-tuned, pi-tuned-wide, pi-tuned-mcu, toc, toc-margin, "
+                "toc-identify, toc-mcu), "
+                "pi:FILE or smc")
       ->capture_default_str();
   rb.add_option("--noise-seeds", a->noise_seeds,
                 "noise streams per plant, paired as in eval --noise-seeds (a metric or a flag "
