@@ -181,6 +181,14 @@ const Key<Toc> kTocKeys[] = {
     {.name = "identify",
      .member = &Toc::identify,
      .doc = "estimate L and C online (the start-up's rise, each transient) instead of the model's"},
+    {.name = "startup_ramp",
+     .member = &Toc::startup_ramp,
+     .doc = "the start-up's hand-over resumes the PI's soft-start reference at vo"},
+    {.name = "startup_margin_v",
+     .member = &Toc::startup_margin_v,
+     .unit = "V",
+     .lo = 0,
+     .doc = "the start-up's landing margin, when wider than landing_margin_v"},
 };
 
 using Pf = sim::PlatformConfig;

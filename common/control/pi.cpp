@@ -111,6 +111,14 @@ void DoubleLoopPi::preset(const Measurement& m, double iref_a, double duty) {
   resume_a_ = std::numeric_limits<double>::quiet_NaN();
 }
 
+void DoubleLoopPi::preset_ramped(const Measurement& m, double iref_a, double duty,
+                                 double reference_v) {
+  preset(m, iref_a, duty);
+  if (soft_start_gain_ == 0.0) return;
+  reference_v_ = std::min(reference_v, c_.vref_v);
+  voltage_integral_a_ = iref_a_ - c_.kvp * (reference_v_ - m.vo_v);
+}
+
 ConstantDuty::ConstantDuty(double duty) : duty_(duty) {
   if (!(duty >= 0.0 && duty <= 1.0))
     throw std::invalid_argument(fmt::format("duty must be in [0, 1] (got {})", duty));

@@ -61,6 +61,9 @@ class DoubleLoopPi final : public Controller {
   /// duty `duty` (each clamped to its limits): a controller that had the converter hands it
   /// over without a bump; the next update moves on from there by one step. O(1).
   void preset(const Measurement& m, double iref_a, double duty);
+  /// The same with the soft-start reference resuming at `reference_v` (V, at most Vref), so
+  /// the loop approaches Vref along the soft-start's curve; as preset without a soft-start.
+  void preset_ramped(const Measurement& m, double iref_a, double duty, double reference_v);
 
  private:
   PiConfig c_;

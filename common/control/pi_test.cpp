@@ -82,6 +82,33 @@ TEST(DoubleLoopPi, SoftStartRaisesTheReferenceFromTheFirstSampleAlongAFirstOrder
   EXPECT_EQ(pi.current_reference_a(), 0.0);  // -0.1 A clamped at the 0 A limit
 }
 
+// preset_ramped: the same integrals as preset against the resumed reference, so the next
+// update moves the reference one soft-start step from there (99.88 V toward Vref), not to
+// Vref at once; without a soft-start it is preset.
+TEST(DoubleLoopPi, ARampedPresetResumesTheSoftStartAtTheGivenReference) {
+  PiConfig c;
+  c.kvi = 0.0;
+  c.kvp = 0.1;
+  c.soft_start_s = 1e-3;
+  const double a = 1.0 - std::exp(-50e-6 / 1e-3);
+  DoubleLoopPi ramped(c), plain(c);
+  ramped.reset();
+  plain.reset();
+  const Measurement m{0.0, 99.88, 5.0, 200.0};
+  ramped.preset_ramped(m, 5.0, 0.5, 99.88);
+  plain.preset(m, 5.0, 0.5);
+  ramped.update({50e-6, 99.88, 5.0, 200.0});
+  plain.update({50e-6, 99.88, 5.0, 200.0});
+  EXPECT_NEAR(ramped.current_reference_a(), 5.0 + 0.1 * (0.12 * a), 1e-9);
+  EXPECT_NEAR(plain.current_reference_a(), 5.0, 1e-9);  // preset on Vref: the same error
+  c.soft_start_s = 0.0;
+  DoubleLoopPi no_soft_start(c);
+  no_soft_start.reset();
+  no_soft_start.preset_ramped(m, 5.0, 0.5, 99.88);
+  no_soft_start.update({50e-6, 99.88, 5.0, 200.0});
+  EXPECT_NEAR(no_soft_start.current_reference_a(), 5.0, 1e-9);
+}
+
 TEST(DoubleLoopPi, WithoutSoftStartTheReferenceIsVrefFromTheFirstSample) {
   PiConfig c;
   c.kvi = 0.0;

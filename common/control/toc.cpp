@@ -19,9 +19,10 @@ Status validate(const TocConfig& c) {
                       {"takeover_a", c.takeover_a}})
     if (!(v > 0.0) || !std::isfinite(v))
       return Status::error(fmt::format("{} must be > 0 (got {})", n, v));
-  if (!(c.landing_margin_v >= 0.0 && c.landing_margin_v < c.takeover_v))
-    return Status::error(
-        fmt::format("landing_margin_v must be in [0, takeover_v) (got {})", c.landing_margin_v));
+  for (auto [n, v] : {std::pair{"landing_margin_v", c.landing_margin_v},
+                      {"startup_margin_v", c.startup_margin_v}})
+    if (!(v >= 0.0 && v < c.takeover_v))
+      return Status::error(fmt::format("{} must be in [0, takeover_v) (got {})", n, v));
   if (!(c.series_resistance_ohm >= 0.0) || !(c.node_drop_v >= 0.0) ||
       !std::isfinite(c.series_resistance_ohm) || !std::isfinite(c.node_drop_v))
     return Status::error("series_resistance_ohm and node_drop_v must be >= 0 and finite");
@@ -81,6 +82,7 @@ void TimeOptimalController::reset() {
   pi_.reset();
   model_ = c_;
   identifier_.reset();
+  handed_over_ = false;
   first_ = true;
   pi_active_ = false;
   out_prev_ = out_prev2_ = 0.0;
@@ -151,11 +153,14 @@ double TimeOptimalController::surface_duty(StatePoint x, double vin_v) const {
 
 void TimeOptimalController::update_margin(double vo_v) {
   // Armed by every approach from beyond takeover_v below Vref; let go near the low target, so
-  // a regime in which toc keeps the converter (no hand-over) ends on Vref, not below it.
+  // a regime in which toc keeps the converter (no hand-over) ends on Vref, not below it, and
+  // while the PI has it: a margin wider than handover_v would else outlast the PI's return
+  // to Vref and hold toc's next landing from above that far low.
   constexpr double kDecayPeriods = 80.0;  // 4 ms at 20 kHz: 0.9 mV a period
   if (vo_v < c_.vref_v - c_.takeover_v)
-    margin_v_ = c_.landing_margin_v;
-  else if (std::fabs(vo_v - landing_target_v()) < c_.handover_v)
+    margin_v_ =
+        handed_over_ ? c_.landing_margin_v : std::max(c_.landing_margin_v, c_.startup_margin_v);
+  else if (pi_active_ || std::fabs(vo_v - landing_target_v()) < c_.handover_v)
     margin_v_ = std::max(0.0, margin_v_ - c_.landing_margin_v / kDecayPeriods);
 }
 
@@ -186,7 +191,11 @@ double TimeOptimalController::update(const Measurement& m) {
       target_at_handover_a_ = target_a_;
       // Preset on the state this duty starts from (under a delay, the one predicted a period
       // on: the sample would be stale), so the PI's next update moves on from this duty.
-      pi_.preset({m.time_s, x.vo_v, x.il_a, m.vin_v}, valley_a, duty);
+      if (c_.startup_ramp && !handed_over_)
+        pi_.preset_ramped({m.time_s, x.vo_v, x.il_a, m.vin_v}, valley_a, duty, x.vo_v);
+      else
+        pi_.preset({m.time_s, x.vo_v, x.il_a, m.vin_v}, valley_a, duty);
+      handed_over_ = true;
     }
   }
   record(m, duty);

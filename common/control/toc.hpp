@@ -76,6 +76,14 @@ struct TocConfig {
   /// volt-seconds) and solve the surface, the limits and the load estimate on the estimates,
   /// each held within a factor 2 of the model's, instead of on the model's own.
   bool identify = false;
+  /// At the first hand-over after reset (the start-up's) the PI's soft-start reference resumes
+  /// at the sampled vo, so the PI closes the landing margin along its soft-start curve, not as
+  /// a step (DoubleLoopPi::preset_ramped); later hand-overs preset it on Vref.
+  bool startup_ramp = false;
+  /// The margin of the start-up's landing (before the first hand-over after reset), when
+  /// wider than landing_margin_v (V): the start-up lands from the current limit, a load step's
+  /// dip from a few volts, and a margin wide enough for the one costs the other IAE.
+  double startup_margin_v = 0.0;
   PiConfig pi;  ///< The PI near the equilibrium (e.g. pi-tuned's gains).
 };
 
@@ -149,6 +157,7 @@ class TimeOptimalController final : public Controller {
   DoubleLoopPi pi_;
   bool first_ = true;
   bool pi_active_ = false;
+  bool handed_over_ = false;  // since reset
   Measurement prev_{};
   double out_prev_ = 0.0, out_prev2_ = 0.0;  // the duties returned one and two updates ago
   double power_w_ = 0.0;                     // load estimate, as a power (W)

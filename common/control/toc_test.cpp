@@ -104,6 +104,8 @@ TEST(Toc, BadSettingsAreRefusedNamingTheField) {
   EXPECT_NE(why([](TocConfig& c) { c.pi.kvp = -1.0; }).find("pi"), std::string::npos);
   EXPECT_NE(why([](TocConfig& c) { c.landing_margin_v = c.takeover_v; }).find("landing_margin_v"),
             std::string::npos);
+  EXPECT_NE(why([](TocConfig& c) { c.startup_margin_v = -0.1; }).find("startup_margin_v"),
+            std::string::npos);
   TocConfig negative_vref;
   negative_vref.vref_v = -1.0;
   EXPECT_THROW(TimeOptimalController{negative_vref}, std::invalid_argument);

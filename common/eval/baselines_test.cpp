@@ -126,10 +126,12 @@ TEST(Toc, ALandingMarginTakesTheStartUpsPeakToPiTunedsWithoutAnOffset) {
   }
 }
 
-// toc-identify (toc-margin with identify = true): on a plant off its model (L +16 %, C -9 %,
-// Vin 211 V) toc-margin's start-up lands on the model's ellipses and overshoots 1.8 V; the
-// start-up's own rise gives the identifier L and C, so toc-identify's lands within 0.04 V, and
-// within 10 % of the plant's L and C. On the nominal plant it ties toc-margin on every metric.
+// toc-identify (toc-margin with L and C identified, the start-up's wider margin and ramped
+// hand-over, a -3 A valley floor): on a plant off its model (L +16 %, C -9 %, Vin 211 V)
+// toc-margin's start-up lands on the model's ellipses and overshoots 1.8 V; the start-up's own
+// rise gives the identifier L and C, so toc-identify's lands within 0.04 V, and it beats
+// pi-tuned on every metric there. On the nominal plant it beats toc, toc-margin and pi-tuned on
+// every metric of paper-900w.
 TEST(Toc, IdentifyingLAndCLandsTheStartUpOffTheModel) {
   const Scenario off = load_scenario(
       "paper-900w", {{"inductance_h", 2.325e-3}, {"capacitance_f", 136.2e-6}, {"vin_v", 211.0}});
@@ -143,12 +145,17 @@ TEST(Toc, IdentifyingLAndCLandsTheStartUpOffTheModel) {
     EXPECT_FALSE(m.offset) << event_label(m) << " error " << m.ss_mean_error_v;
     EXPECT_LE(m.peak_il_a, off.current_max_a + 0.05) << event_label(m);
   }
-  const Comparison c = compare_metrics(identify.metrics, margin.metrics);
-  EXPECT_EQ(c.losses, 0) << c.summary("toc-margin");
+  EXPECT_EQ(compare_metrics(identify.metrics, margin.metrics).losses, 0);
+  const Comparison off_pi =
+      compare_metrics(identify.metrics, evaluate_baseline("pi-tuned", off, {}).metrics);
+  EXPECT_TRUE(off_pi.beats_on_every_metric()) << off_pi.summary("pi-tuned");
   const Scenario nominal = load_scenario("paper-900w");
-  const Comparison n = compare_metrics(evaluate_baseline("toc-identify", nominal, {}).metrics,
-                                       evaluate_baseline("toc-margin", nominal, {}).metrics);
-  EXPECT_EQ(n.losses + n.wins, 0) << n.summary("toc-margin");
+  const Evaluated on_model = evaluate_baseline("toc-identify", nominal, {});
+  for (const char* baseline : {"toc", "toc-margin", "pi-tuned"}) {
+    const Comparison n =
+        compare_metrics(on_model.metrics, evaluate_baseline(baseline, nominal, {}).metrics);
+    EXPECT_TRUE(n.beats_on_every_metric()) << n.summary(baseline);
+  }
 }
 
 // toc-mcu on the MCU setup (one period of delay, ADC noise and errors, DPWM, dead time, Ron,
