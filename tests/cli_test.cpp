@@ -174,13 +174,14 @@ TEST(Cli, TrainLocalThenEvalPolicyBesideThePi) {
                        " -s paper-500w --model averaged --integrator rk4 --json");
   ASSERT_TRUE(e.code == 0 || e.code == 3) << e.err;  // an untrained policy may collapse
   const auto j = nlohmann::json::parse(e.out);
-  ASSERT_EQ(j["results"].size(), 5u);  // beside the paper's PI, pi-tuned, toc and toc-margin
+  ASSERT_EQ(j["results"].size(), 6u);  // beside the PI, pi-tuned, toc, toc-margin, toc-identify
   EXPECT_EQ(j["results"][0]["controller"], "dqn");
   EXPECT_EQ(j["results"][1]["controller"], "pi");
   EXPECT_EQ(j["results"][2]["controller"], "pi-tuned");
   EXPECT_EQ(j["results"][3]["controller"], "toc");
   EXPECT_EQ(j["results"][4]["controller"], "toc-margin");
-  for (const char* b : {"pi-tuned", "toc", "toc-margin"})
+  EXPECT_EQ(j["results"][5]["controller"], "toc-identify");
+  for (const char* b : {"pi-tuned", "toc", "toc-margin", "toc-identify"})
     EXPECT_TRUE(j["results"][0]["versus"].contains(b)) << b;
   EXPECT_TRUE(j["results"][3]["versus"].contains("toc-margin"));  // baselines against each other
   // Exported as C, both variants are scored by eval like any controller.

@@ -180,7 +180,7 @@ TEST(HeldLaws, AreTheLawAndTheTocActionHeldAndTheFinalReportScoresThePolicyAgain
   const FinalReport r = evaluate_against_pi(dir + "/toc.ckpt", {"paper-500w"}, dir + "/eval");
   EXPECT_NE(r.verdicts.find("paper-500w: dqn against hold:1: "), std::string::npos) << r.verdicts;
   EXPECT_NE(r.verdicts.find("paper-500w: dqn against hold:3: "), std::string::npos) << r.verdicts;
-  for (const char* b : {"the PI", "the pi-tuned", "the toc ", "the toc-margin"})  // every baseline
+  for (const char* b : {"the PI", "the pi-tuned", "the toc ", "the toc-margin", "the toc-identify"})
     EXPECT_NE(r.verdicts.find(b), std::string::npos) << b << " in " << r.verdicts;
   save_untrained(config::load_run_config(config::data_dir() + "/configs/paper.toml"),
                  dir + "/paper.ckpt");
