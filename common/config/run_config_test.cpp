@@ -129,6 +129,22 @@ TEST(RunConfig, DefaultCascadeLawIsThePiTunedController) {
   EXPECT_EQ(toc.actions.toc.handover_a, toc_file["toc"]["handover_a"].value_or(0.0));
   EXPECT_EQ(toc.actions.toc.takeover_v, toc_file["toc"]["takeover_v"].value_or(0.0));
   EXPECT_EQ(toc.actions.toc.takeover_a, toc_file["toc"]["takeover_a"].value_or(0.0));
+  // toc-identify-action.toml: the same law, its toc action toc-identify.toml's settings, and
+  // the start-up to the policy.
+  const RunConfig ti =
+      load_run_config(std::string(BUCKRL_DATA_DIR) + "/configs/toc-identify-action.toml");
+  expect_law_is(ti, "pi-tuned");
+  EXPECT_FALSE(ti.actions.law_at_startup);
+  const toml::table ti_file =
+      toml::parse_file(std::string(BUCKRL_DATA_DIR) + "/controllers/toc-identify.toml");
+  const control::TocConfig& a = ti.actions.toc;
+  EXPECT_EQ(a.identify, ti_file["toc"]["identify"].value_or(false));
+  EXPECT_EQ(a.startup_ramp, ti_file["toc"]["startup_ramp"].value_or(false));
+  EXPECT_EQ(a.startup_margin_v, ti_file["toc"]["startup_margin_v"].value_or(0.0));
+  EXPECT_EQ(a.landing_margin_v, ti_file["toc"]["landing_margin_v"].value_or(0.0));
+  EXPECT_EQ(a.current_min_a, ti_file["toc"]["current_min_a"].value_or(0.0));
+  EXPECT_EQ(a.current_max_a, ti_file["toc"]["current_max_a"].value_or(0.0));
+  EXPECT_EQ(a.handover_a, ti_file["toc"]["handover_a"].value_or(0.0));
   const toml::table scenario =
       toml::parse_file(std::string(BUCKRL_DATA_DIR) + "/scenarios/mcu-900w.toml");
   for (const auto& [name, range, member] : sim::kParasitics)

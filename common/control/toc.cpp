@@ -82,7 +82,7 @@ void TimeOptimalController::reset() {
   pi_.reset();
   model_ = c_;
   identifier_.reset();
-  handed_over_ = false;
+  started_up_ = false;
   first_ = true;
   pi_active_ = false;
   out_prev_ = out_prev2_ = 0.0;
@@ -159,7 +159,7 @@ void TimeOptimalController::update_margin(double vo_v) {
   constexpr double kDecayPeriods = 80.0;  // 4 ms at 20 kHz: 0.9 mV a period
   if (vo_v < c_.vref_v - c_.takeover_v)
     margin_v_ =
-        handed_over_ ? c_.landing_margin_v : std::max(c_.landing_margin_v, c_.startup_margin_v);
+        started_up_ ? c_.landing_margin_v : std::max(c_.landing_margin_v, c_.startup_margin_v);
   else if (pi_active_ || std::fabs(vo_v - landing_target_v()) < c_.handover_v)
     margin_v_ = std::max(0.0, margin_v_ - c_.landing_margin_v / kDecayPeriods);
 }
@@ -191,11 +191,11 @@ double TimeOptimalController::update(const Measurement& m) {
       target_at_handover_a_ = target_a_;
       // Preset on the state this duty starts from (under a delay, the one predicted a period
       // on: the sample would be stale), so the PI's next update moves on from this duty.
-      if (c_.startup_ramp && !handed_over_)
+      if (c_.startup_ramp && !started_up_)
         pi_.preset_ramped({m.time_s, x.vo_v, x.il_a, m.vin_v}, valley_a, duty, x.vo_v);
       else
         pi_.preset({m.time_s, x.vo_v, x.il_a, m.vin_v}, valley_a, duty);
-      handed_over_ = true;
+      started_up_ = true;
     }
   }
   record(m, duty);
@@ -210,6 +210,8 @@ void TimeOptimalController::record(const Measurement& m, double duty) {
 }
 
 void TimeOptimalController::observe(const Measurement& m, double applied_duty) {
+  // Another controller may close the start-up: it has ended once vo comes near Vref.
+  if (m.vo_v >= c_.vref_v - c_.handover_v) started_up_ = true;
   identify(m);
   estimate_load(m);
   update_margin(m.vo_v);

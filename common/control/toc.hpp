@@ -76,11 +76,12 @@ struct TocConfig {
   /// volt-seconds) and solve the surface, the limits and the load estimate on the estimates,
   /// each held within a factor 2 of the model's, instead of on the model's own.
   bool identify = false;
-  /// At the first hand-over after reset (the start-up's) the PI's soft-start reference resumes
+  /// At the start-up's hand-over (the first since reset, unless `observe` saw vo come within
+  /// handover_v of Vref under another controller first) the PI's soft-start reference resumes
   /// at the sampled vo, so the PI closes the landing margin along its soft-start curve, not as
   /// a step (DoubleLoopPi::preset_ramped); later hand-overs preset it on Vref.
   bool startup_ramp = false;
-  /// The margin of the start-up's landing (before the first hand-over after reset), when
+  /// The margin of the start-up's landing (until it ends, as for startup_ramp), when
   /// wider than landing_margin_v (V): the start-up lands from the current limit, a load step's
   /// dip from a few volts, and a margin wide enough for the one costs the other IAE.
   double startup_margin_v = 0.0;
@@ -157,7 +158,7 @@ class TimeOptimalController final : public Controller {
   DoubleLoopPi pi_;
   bool first_ = true;
   bool pi_active_ = false;
-  bool handed_over_ = false;  // since reset
+  bool started_up_ = false;  // since reset: a hand-over, or vo within handover_v of Vref observed
   Measurement prev_{};
   double out_prev_ = 0.0, out_prev2_ = 0.0;  // the duties returned one and two updates ago
   double power_w_ = 0.0;                     // load estimate, as a power (W)
