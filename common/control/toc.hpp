@@ -31,8 +31,10 @@
 /// toc takes back beyond takeover_v, or when the load estimate moves by takeover_a.
 ///
 /// The model (L, C, the current limit, the delay) is what the controller believes: a scenario's
-/// plant may differ. Contract as control::Controller: `update` once per period in time order
-/// after `reset`; O(1) (two bisections of 40 steps), no allocation. Not thread-safe.
+/// plant may differ. With TocConfig::identify, L and C are fitted online instead
+/// (control::PlantIdentifier), starting from the model's. Contract as control::Controller:
+/// `update` once per period in time order after `reset`; O(1) (two bisections of 40 steps), no
+/// allocation. Not thread-safe.
 
 #include <string>
 
