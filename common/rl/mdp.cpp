@@ -226,6 +226,7 @@ Modulator::Modulator(const ActionConfig& c, double vref_v, double agent_dt_s)
     if (c.toc_action) {
       toc_.emplace(toc_model(c, p), "toc");
       take_back_ = c.toc_take_back;
+      ramped_handover_ = c.toc.startup_ramp;
     }
   }
 }
@@ -280,6 +281,9 @@ double Modulator::run_toc(const control::Measurement& m) {
   overrode_ = excursion_ = true;
   delegated_ = !toc_->pi_active();
   handed_over_ = !delegated_;
+  // A ramped start-up hand-over (TocConfig::startup_ramp) approaches Vref from below: its
+  // samples may never reach it, and the hold after the excursion would never end.
+  if (handed_over_ && ramped_handover_) reached_ = true;
   return d;
 }
 

@@ -256,6 +256,7 @@ class Modulator {
   std::optional<control::TimeOptimalController> toc_;  // toc_action only
   bool delegated_ = false;                             // toc has the converter
   bool take_back_ = false;                             // toc_take_back
+  bool ramped_handover_ = false;                       // toc_startup_ramp
   bool handed_over_ = false;  // toc handed over last period: the law continues from its PI
   double run_toc(const control::Measurement& m);
   double finish_law(double duty, const control::Measurement& m, bool delegate);

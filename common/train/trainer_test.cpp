@@ -151,6 +151,30 @@ TEST(TocAction, HeldItIsTocOnThePaperLoadStepsAndBeatsPiTuned) {
   }
 }
 
+// toc-identify-action.toml's toc action held (no decisions) is toc-identify from reset: on a
+// plant off the model (L 2.033 mH, C 131.7 uF, Vin 204.5 V) it ties it on every metric of
+// paper-900w. Its start-up's ramped hand-over approaches Vref from below, so no sample reaches
+// it; before the Modulator counted that hand-over as reaching Vref the law's hold after the
+// start-up never ended, and the 300 -> 900 W step fell to the full-on and full-off overrides
+// (+-0.2 % in 0.80 against 0.38 ms).
+TEST(TocAction, HeldOnTocIdentifysSettingsItIsTocIdentify) {
+  const config::RunConfig c =
+      config::load_run_config(config::data_dir() + "/configs/toc-identify-action.toml");
+  const rl::ActionSpace actions(c.actions);
+  auto critic = rl::make_critic(config::architecture(c), actions.features(), c.seed);
+  auto policy = greedy_policy(c, *critic, "toc-identify-action");
+  policy->hold_action(actions.size() - 1);
+  ASSERT_TRUE(actions.delegates(actions.size() - 1));
+  const eval::Scenario s =
+      eval::load_scenario("paper-900w", {{"inductance_h", 2.0330165887952343e-3},
+                                         {"capacitance_f", 131.66737678777188e-6},
+                                         {"vin_v", 204.46846765178432}});
+  const eval::Metrics held = eval::evaluate(s, *policy, {}).metrics;
+  const eval::Comparison c_ti =
+      eval::compare_metrics(held, eval::evaluate_baseline("toc-identify", s, {}).metrics);
+  EXPECT_EQ(c_ti.wins + c_ti.losses, 0) << c_ti.summary("toc-identify");
+}
+
 // An untrained checkpoint of config `c` at `path`, as a run would write it.
 void save_untrained(const config::RunConfig& c, const std::string& path) {
   const rl::ActionSpace actions(c.actions);
