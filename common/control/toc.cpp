@@ -94,11 +94,18 @@ double TimeOptimalController::load_current_at(double vo_v) const {
   return vo_v > 1.0 ? power_w_ / vo_v : 0.0;
 }
 
+double TimeOptimalController::last_period_duty() const {
+  // The one returned then, or the one before under a one-period delay.
+  return c_.delay_periods ? out_prev2_ : out_prev_;
+}
+
+double TimeOptimalController::last_period_loss_v() const {
+  return c_.series_resistance_ohm * prev_.il_a + c_.node_drop_v;
+}
+
 void TimeOptimalController::identify(const Measurement& m) {
   if (first_ || !c_.identify) return;
-  const double duty = c_.delay_periods ? out_prev2_ : out_prev_;  // as estimate_load's
-  identifier_.observe(prev_, m, duty, c_.series_resistance_ohm * prev_.il_a + c_.node_drop_v,
-                      c_.inductance_h);
+  identifier_.observe(prev_, m, last_period_duty(), last_period_loss_v(), c_.inductance_h);
   // Within a factor 2 of the model: a wild estimate must not steer the surface.
   auto held = [](std::optional<double> x, double model) {
     return x ? std::clamp(*x, 0.5 * model, 2.0 * model) : model;
@@ -109,12 +116,11 @@ void TimeOptimalController::identify(const Measurement& m) {
 
 void TimeOptimalController::estimate_load(const Measurement& m) {
   if (first_) return;
-  // The duty the plant applied over the last period: the one returned then, or the one before
-  // under a one-period delay. Its PWM triangle's mean iL, less C dvo / T, fed the load.
-  const double duty = c_.delay_periods ? out_prev2_ : out_prev_;
-  const double io = charge_balance_load_a(prev_, m.vo_v, duty, model_.inductance_h,
-                                          model_.capacitance_f, c_.sample_period_s,
-                                          c_.series_resistance_ohm * prev_.il_a + c_.node_drop_v);
+  // The PWM triangle of the duty the plant applied over the last period: its mean iL, less
+  // C dvo / T, fed the load.
+  const double io =
+      charge_balance_load_a(prev_, m.vo_v, last_period_duty(), model_.inductance_h,
+                            model_.capacitance_f, c_.sample_period_s, last_period_loss_v());
   power_w_ += c_.load_gain * (std::max(io, 0.0) * 0.5 * (prev_.vo_v + m.vo_v) - power_w_);
   target_a_ = power_w_ / c_.vref_v;
 }

@@ -135,13 +135,13 @@ class TimeOptimalController final : public Controller {
   /// The PI near the equilibrium, preset at the hand-over: a supervisor's law continues
   /// bumplessly from a copy of it.
   const DoubleLoopPi& pi() const { return pi_; }
-  /// The L (H) and C (F) the surface is solved on: the model's, or with TocConfig::identify
-  /// the estimates once they exist.
-  double model_inductance_h() const { return model_.inductance_h; }
-  double model_capacitance_f() const { return model_.capacitance_f; }
 
  private:
   void estimate_load(const Measurement& m);
+  /// The duty the plant applied over the period that ended at this sample, and its switch
+  /// node's loss below ideal (V), R iL + node drop at that period's start.
+  double last_period_duty() const;
+  double last_period_loss_v() const;
   /// With TocConfig::identify: the last period into the identifier, its estimates into model_.
   void identify(const Measurement& m);
   /// The duty that ends the period from `x` on the surface, within the current limits.

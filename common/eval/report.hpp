@@ -51,6 +51,11 @@ inline constexpr const char* kStrongestBaseline = "pi-tuned";
 inline constexpr std::array<const char*, 8> kVerdictBaselines{
     "pi",  kStrongestBaseline, "pi-tuned-mcu", "smc",
     "toc", "toc-margin",       "toc-identify", "toc-mcu"};
+/// The baselines a policy is scored beside the paper's PI, by `buckrl eval` (no -c) and by
+/// `train`'s final report: the tuned PI it is trained against and the near-time-optimal
+/// controllers on the nominal plant and off it.
+inline constexpr std::array<const char*, 4> kPolicyBaselines{kStrongestBaseline, "toc",
+                                                             "toc-margin", "toc-identify"};
 /// How a verdict names baseline `name`: "PI" for the paper's, else the name.
 std::string baseline_label(const std::string& name);
 

@@ -248,12 +248,9 @@ FinalReport evaluate_against_pi(const std::string& policy_ckpt,
   const auto laws = held_laws(policy_ckpt);  // what learning adds: the policy against them
   for (const auto& name : scenarios) {
     const eval::Scenario s = eval::load_scenario(name);
-    std::vector<eval::Evaluated> results{eval::evaluate(s, *policy, {}),
-                                         eval::evaluate_pi(s, {}),
-                                         eval::evaluate_baseline(eval::kStrongestBaseline, s, {}),
-                                         eval::evaluate_baseline("toc", s, {}),
-                                         eval::evaluate_baseline("toc-margin", s, {}),
-                                         eval::evaluate_baseline("toc-identify", s, {})};
+    std::vector<eval::Evaluated> results{eval::evaluate(s, *policy, {}), eval::evaluate_pi(s, {})};
+    for (const char* b : eval::kPolicyBaselines)
+      results.push_back(eval::evaluate_baseline(b, s, {}));
     for (const auto& law : laws) results.push_back(eval::evaluate(s, *law, {}));
     const fs::path base = fs::path(out_dir) / name;
     eval::plot_runs(base.string() + ".png", s, results, {});

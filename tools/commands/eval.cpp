@@ -44,15 +44,13 @@ sim::SimulatorOptions simulator_options(const EvalArgs& a) {
   return opt;
 }
 
-// A policy is scored beside the PI, the tuned PI it was trained against, toc, toc-margin and
-// toc-identify (the strongest classical controller), unless controllers are named.
+// A policy is scored beside the PI and eval::kPolicyBaselines, unless controllers are named.
 std::vector<std::string> controller_specs(const EvalArgs& a) {
   std::vector<std::string> specs = a.controllers;
   if (!a.policy.empty()) specs.insert(specs.begin(), "dqn:" + a.policy);
   if (a.controllers.empty()) specs.push_back("pi");
   if (a.controllers.empty() && !a.policy.empty())
-    for (const char* b : {eval::kStrongestBaseline, "toc", "toc-margin", "toc-identify"})
-      specs.push_back(b);
+    for (const char* b : eval::kPolicyBaselines) specs.push_back(b);
   return specs;
 }
 
